@@ -1,0 +1,70 @@
+"""The vvlp-sumo command: help, version, channel, config show and one-line errors."""
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from vvlp_sumo import __version__
+from vvlp_sumo.cli import main
+
+
+def run(*args):
+    """Run the installed entry point the way a user does (a real process)."""
+    return subprocess.run([sys.executable, "-m", "vvlp_sumo", *args], capture_output=True, text=True)
+
+
+def test_help_and_version():
+    out = run("--help")
+    assert out.returncode == 0 and "channel" in out.stdout
+    out = run("--version")
+    assert out.returncode == 0 and __version__ in out.stdout
+
+
+def test_channel_sweep_table_csv_and_plot(tmp_path, capsys):
+    csv, png = tmp_path / "lb.csv", tmp_path / "lb.png"
+    assert main(["channel", "--range", "5:20:5", "--preset", "survey2023", "--csv", str(csv),
+                 "--plot", str(png)]) == 0
+    table = pd.read_csv(csv)
+    assert len(table) == 4 * 3 * 3  # distances x weathers x daylights
+    clear_night = table[(table.weather == "clear") & (table.daylight == "night")]
+    assert list(clear_night.power_uw.round(2)) == pytest.approx([5.89, 1.47, 0.65, 0.37], abs=0.01)
+    assert png.stat().st_size > 10_000
+    assert "snr_db" in capsys.readouterr().out
+
+
+def test_channel_single_point_off_axis(capsys):
+    assert main(["channel", "--tx", "1.5,8,0.3", "--weather", "fog", "--daylight", "night"]) == 0
+    out = capsys.readouterr().out
+    assert "fog" in out and "OK" in out
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["channel", "--weather", "snow"], "snow"),
+    (["channel", "--daylight", "dusk"], "dusk"),
+    (["channel", "--preset", "fast"], "fast"),
+    (["channel", "--range", "5:1:1"], "--range"),
+    (["channel", "--set", "tx.power_w=-2"], "tx.power_w"),
+    (["channel", "--bogus"], "--bogus"),
+])
+def test_bad_input_is_one_line_without_traceback(args, needle):
+    out = run(*args)
+    assert out.returncode != 0
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_misspelt_toml_key_via_cli(tmp_path):
+    p = tmp_path / "my.toml"
+    p.write_text("[qrx]\nresponsivity = 0.4\n")
+    out = run("channel", "--config", str(p))
+    assert out.returncode != 0
+    assert out.stderr.count("\n") == 1 and "qrx.responsivity" in out.stderr and "my.toml" in out.stderr
+
+
+def test_config_show_prints_resolved_toml():
+    out = run("config", "show", "--preset", "survey2023")
+    assert out.returncode == 0
+    assert 'preset = "survey2023"' in out.stdout and 'model = "survey_per_sample"' in out.stdout

@@ -1,0 +1,256 @@
+"""Optical channel: received power per quadrant, weather attenuation, delay, noise and SNR.
+
+All functions are vectorised over links (structure of arrays). A link is one TX seen by one
+receiver; geometry is given in the *receiver-face frame* (PHYSICS.md 1): origin at the receiver,
+x lateral (toward the face's second receiver), y along the face's outward normal, z up.
+
+Models and their sources:
+
+* Received power, ``solid_angle`` (PHYSICS.md 2, paper Eq. 3 for a point source):
+  P_r = I(h, v) A_rx cos(psi) / d^2, psi the incidence angle at the aperture.
+* Received power, ``survey_planar_corners`` (SURVEY_PRESET.md 3): planar-angle corner
+  approximation of the survey's simulator, without the incidence cosine.
+* Weather: factor 10^(-a d / 10), a in dB/m (paper Table), d the 3-D distance.
+* Delay: tau = d / c (paper Eq. 4), d 3-D (``physics``) or horizontal (survey).
+* Noise: paper Eq. (5) per quadrant in the effective band B_eff, as a one-sided PSD
+  N0 = sigma^2 / B_eff, per-sample variance N0 f_s / 2 (PHYSICS.md 4); or the survey
+  simulator's per-sample variance K_P P + K_0 (SURVEY_PRESET.md 7).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import Config
+from .constants import BOLTZMANN_J_PER_K, ELEMENTARY_CHARGE_C
+from .errors import ConfigError
+from .optics.qrx import QrxResponse, make_qrx_response
+from .optics.tx_patterns import LambertianPattern, TabulatedPattern, make_pattern
+from .reasons import Reason, combine
+
+
+@dataclass(frozen=True, eq=False)
+class ChannelModel:
+    """A configuration with its TX pattern and QRX response built once (files read once)."""
+
+    cfg: Config
+    pattern: LambertianPattern | TabulatedPattern
+    qrx: QrxResponse
+
+    @classmethod
+    def from_config(cls, cfg: Config) -> "ChannelModel":
+        if cfg.qrx.power_model == "survey_planar_corners" and cfg.tx.pattern != "lambertian":
+            raise ConfigError("qrx.power_model = 'survey_planar_corners' needs tx.pattern = 'lambertian'")
+        return cls(cfg, make_pattern(cfg.tx), make_qrx_response(cfg.qrx))
+
+
+@dataclass(frozen=True)
+class LinkGeometry:
+    """Links in the receiver-face frame (arrays of n links).
+
+    ``tx_xyz_m``: TX position relative to the receiver [m], shape (n, 3).
+    ``tx_boresight_xy``: unit horizontal boresight of the TX in the same frame, shape (n, 2)
+    (flat road, A1: boresights are horizontal). A tail light facing the receiver of a parallel
+    follower has boresight (0, -1).
+    """
+
+    tx_xyz_m: np.ndarray
+    tx_boresight_xy: np.ndarray
+
+    @property
+    def distance_m(self) -> np.ndarray:
+        """3-D TX-RX distance [m]."""
+        return np.linalg.norm(self.tx_xyz_m, axis=-1)
+
+    @property
+    def horizontal_distance_m(self) -> np.ndarray:
+        return np.hypot(self.tx_xyz_m[..., 0], self.tx_xyz_m[..., 1])
+
+    @property
+    def bearing_rad(self) -> np.ndarray:
+        """Horizontal angle of arrival theta = atan2(x, y) [rad] (paper Eq. 4)."""
+        return np.arctan2(self.tx_xyz_m[..., 0], self.tx_xyz_m[..., 1])
+
+    @property
+    def incidence_cos(self) -> np.ndarray:
+        """cos(psi) of the incidence angle at the receiver aperture (normal +y)."""
+        return self.tx_xyz_m[..., 1] / self.distance_m
+
+    def tx_frame_angles_rad(self) -> tuple[np.ndarray, np.ndarray]:
+        """(h, v) of the TX->RX direction in the lamp's H-V frame (see optics.tx_patterns)."""
+        to_rx = -self.tx_xyz_m / self.distance_m[..., None]
+        b = self.tx_boresight_xy
+        right = np.stack([b[..., 1], -b[..., 0]], axis=-1)  # b x z_up
+        fwd = np.sum(to_rx[..., :2] * b, axis=-1)
+        lat = np.sum(to_rx[..., :2] * right, axis=-1)
+        return np.arctan2(lat, fwd), np.arctan2(to_rx[..., 2], np.hypot(lat, fwd))
+
+    @property
+    def tx_heading_from_y_rad(self) -> np.ndarray:
+        """Target heading relative to the face normal, from +y toward +x [rad]: the angle of the
+        TX's *back* direction (-boresight). 0 for a parallel leading vehicle's tail light."""
+        return np.arctan2(-self.tx_boresight_xy[..., 0], -self.tx_boresight_xy[..., 1])
+
+
+def facing_geometry(tx_xyz_m: np.ndarray) -> LinkGeometry:
+    """Links whose TXs face the receiver face squarely (boresight -y: parallel vehicles)."""
+    tx = np.atleast_2d(np.asarray(tx_xyz_m, dtype=float))
+    bore = np.broadcast_to(np.array([0.0, -1.0]), tx.shape[:-1] + (2,))
+    return LinkGeometry(tx, bore)
+
+
+# Survey simulator's normalisation of the planar corner model [deg^2] per integer Lambertian
+# order (SURVEY_PRESET.md 3). Other orders: the disk integral 2 pi int_0^90 r cos^m(r) dr (ours).
+SURVEY_PLANAR_NORM_DEG2 = {11: 1769.303, 3: 3666.131, 1: 7575.257}
+
+
+def _planar_norm_deg2(order: float) -> float:
+    if order in SURVEY_PLANAR_NORM_DEG2:
+        return SURVEY_PLANAR_NORM_DEG2[int(order)]
+    r = np.linspace(0.0, 90.0, 20001)
+    return float(2 * np.pi * np.trapezoid(r * np.cos(np.radians(r)) ** order, r))
+
+
+def _survey_planar_power_w(geom: LinkGeometry, power_w: float, order: float,
+                           side_m: float) -> np.ndarray:
+    """SURVEY_PRESET.md 3: P = P_tx |a1-a2| |b1-b2| mean(cos^m(sqrt(a^2+b^2))) / N_norm."""
+    x, y, z = (geom.tx_xyz_m[..., i] for i in range(3))
+    hdg_deg = np.degrees(geom.tx_heading_from_y_rad)
+    half = side_m / 2
+    a1 = 90.0 - np.degrees(np.arctan2(y, x - half)) - hdg_deg
+    a2 = 90.0 - np.degrees(np.arctan2(y, x + half)) - hdg_deg
+    b1 = 90.0 - np.degrees(np.arctan2(y, z - half))
+    b2 = 90.0 - np.degrees(np.arctan2(y, z + half))
+    corners = [np.cos(np.radians(np.hypot(a, b))) ** order for a in (a1, a2) for b in (b1, b2)]
+    return power_w * np.abs(a1 - a2) * np.abs(b1 - b2) * np.mean(corners, axis=0) / _planar_norm_deg2(order)
+
+
+def received_power_w(geom: LinkGeometry, model: ChannelModel) -> tuple[np.ndarray, np.ndarray]:
+    """Optical power at the receiver aperture before weather attenuation [W], and a reason.
+
+    Reasons: BEHIND_RECEIVER (y <= 0), PATTERN_ZERO (no light toward the receiver).
+    """
+    cfg, pattern = model.cfg, model.pattern
+    front = geom.tx_xyz_m[..., 1] > 0.0
+    if cfg.qrx.power_model == "survey_planar_corners":
+        power = _survey_planar_power_w(geom, cfg.tx.power_w, pattern.order, cfg.qrx.detector_side_m)
+        h, _ = geom.tx_frame_angles_rad()
+        power = np.where(np.abs(h) < np.pi / 2, power, 0.0)
+    else:
+        h, v = geom.tx_frame_angles_rad()
+        intensity = pattern.intensity_w_per_sr(h, v)
+        d = geom.distance_m
+        power = intensity * cfg.qrx.aperture_area_m2 * np.clip(geom.incidence_cos, 0.0, None) / d**2
+    power = np.where(front, power, 0.0)
+    reason = combine(np.where(front, Reason.OK, Reason.BEHIND_RECEIVER),
+                     np.where(power > 0.0, Reason.OK, Reason.PATTERN_ZERO))
+    return power, reason
+
+
+def attenuation_factor(distance_m: np.ndarray, attenuation_db_per_m: float) -> np.ndarray:
+    """Weather power factor 10^(-a d / 10) (paper Table 'Attenuation', ref. fograin)."""
+    return 10.0 ** (-attenuation_db_per_m * np.asarray(distance_m) / 10.0)
+
+
+def propagation_delay_s(geom: LinkGeometry, cfg: Config) -> np.ndarray:
+    """One-way delay tau = d / c (paper Eq. 4); d 3-D or horizontal per timing.delay_geometry."""
+    d = geom.distance_m if cfg.timing.delay_geometry == "3d" else geom.horizontal_distance_m
+    return d / cfg.timing.speed_of_light_m_per_s
+
+
+def quadrant_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float,
+                               cfg: Config) -> np.ndarray:
+    """Paper Eq. (5): noise variance of one quadrant's photocurrent in B = B_eff [A^2].
+
+    sigma^2 = 2 q gamma P B + 2 q I_bg I_B2 B + 4 k T (I_B2 B / R + (2 pi C)^2 Gamma I_B3 B^3 / g)
+    """
+    n, gamma = cfg.noise, cfg.qrx.responsivity_a_per_w
+    b = n.effective_bandwidth_hz
+    q, k = ELEMENTARY_CHARGE_C, BOLTZMANN_J_PER_K
+    shot = 2 * q * gamma * np.asarray(quadrant_power_w) * b + 2 * q * background_a * n.i_b2 * b
+    thermal = 4 * k * n.temperature_k * (
+        n.i_b2 * b / n.feedback_resistance_ohm
+        + (2 * np.pi * n.capacitance_f) ** 2 * n.channel_noise_factor * n.i_b3 * b**3
+        / n.transconductance_s)
+    return shot + thermal
+
+
+# Survey simulator's per-sample noise coefficients (SURVEY_PRESET.md 7), with its rounded
+# q = 1.6e-19 C and k = 1.38e-23 J/K and B = 10 MHz; the 0.01 factors scale 10 MHz -> 100 kHz.
+SURVEY_K_P_A2_PER_W = 1.6e-12            # 2 q gamma B_fe, not scaled to 100 kHz
+SURVEY_BG_COEF_A = 1.7984e-12            # 2 q I_B2 B_fe
+SURVEY_THERMAL_R_COEF_A2_PER_K = 1.092338e-19   # 4 k I_B2 B_fe / R
+SURVEY_THERMAL_C_COEF_A2_PER_K = 1.868668e-20   # 4 k (2 pi C)^2 Gamma I_B3 B_fe^3 / g
+
+
+def per_sample_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float,
+                                 cfg: Config) -> np.ndarray:
+    """Variance of one ADC sample of one quadrant's noise [A^2].
+
+    ``psd``: N0 f_s / 2 with N0 = sigma^2(Eq. 5) / B_eff (PHYSICS.md 4).
+    ``survey_per_sample``: K_P P + K_0 (SURVEY_PRESET.md 7); P is the quadrant's total power.
+    """
+    if cfg.noise.model == "survey_per_sample":
+        t = cfg.noise.temperature_k
+        k0 = (0.01 * SURVEY_BG_COEF_A * background_a
+              + t * (0.01 * SURVEY_THERMAL_R_COEF_A2_PER_K + 0.01**3 * SURVEY_THERMAL_C_COEF_A2_PER_K))
+        return SURVEY_K_P_A2_PER_W * np.asarray(quadrant_power_w) + k0
+    return noise_psd_a2_per_hz(quadrant_power_w, background_a, cfg) * cfg.noise.adc_rate_hz / 2
+
+
+def noise_psd_a2_per_hz(quadrant_power_w: np.ndarray, background_a: float, cfg: Config) -> np.ndarray:
+    """One-sided noise PSD N0 of one quadrant in the pass band [A^2/Hz].
+
+    ``psd``: sigma^2(Eq. 5, B = B_eff) / B_eff. ``survey_per_sample``: the PSD that the survey's
+    per-sample variance implies at the ADC rate, 2 var / f_s.
+    """
+    if cfg.noise.model == "survey_per_sample":
+        return 2 * per_sample_noise_variance_a2(quadrant_power_w, background_a, cfg) / cfg.noise.adc_rate_hz
+    return quadrant_noise_variance_a2(quadrant_power_w, background_a, cfg) / cfg.noise.effective_bandwidth_hz
+
+
+@dataclass(frozen=True)
+class LinkBudget:
+    """Per-link channel quantities (arrays of n links; NaN where ``reason`` is not OK)."""
+
+    distance_m: np.ndarray
+    bearing_rad: np.ndarray
+    power_w: np.ndarray                 # after weather attenuation, all four quadrants
+    quadrant_power_w: np.ndarray        # shape (n, 4): A, B, C, D
+    delay_s: np.ndarray
+    noise_psd_a2_per_hz: np.ndarray     # shape (n, 4), one-sided, per quadrant
+    noise_sigma_per_sample_a: np.ndarray  # shape (n, 4)
+    noise_sigma_band_a: np.ndarray      # shape (n, 4), in the effective band B_eff
+    snr_band_db: np.ndarray             # tone power / noise power in B_eff, summed quadrants
+    reason: np.ndarray
+
+
+def link_budget(geom: LinkGeometry, model: ChannelModel, weather: str | None = None,
+                daylight: str | None = None) -> LinkBudget:
+    """Everything the measurement stage needs about each link, for one weather x daylight
+    (default: the configured conditions)."""
+    cfg, qrx = model.cfg, model.qrx
+    raw_power, reason = received_power_w(geom, model)
+    d = geom.distance_m
+    power = raw_power * attenuation_factor(d, cfg.weather.attenuation_db_per_m(weather))
+    theta = geom.bearing_rad
+    reason = combine(np.where(d <= cfg.qrx.max_range_m, Reason.OK, Reason.OUT_OF_RANGE), reason,
+                     np.where(qrx.in_fov(theta), Reason.OK, Reason.OUT_OF_FOV))
+    q_power = power[..., None] * qrx.quadrant_shares(theta)
+    bg = cfg.daylight.background_a(daylight)
+    n0 = noise_psd_a2_per_hz(q_power, bg, cfg)
+    sample_var = per_sample_noise_variance_a2(q_power, bg, cfg)
+    # Tone amplitude of the summed quadrant photocurrents: gamma P / 2 (SURVEY_PRESET.md 7:
+    # the LED is modulated between 0 and its peak power), pass-band power A^2 / 2.
+    amplitude = cfg.qrx.responsivity_a_per_w * power / 2
+    snr = amplitude**2 / 2 / (np.sum(n0, axis=-1) * cfg.noise.effective_bandwidth_hz)
+    with np.errstate(divide="ignore"):
+        snr_db = 10 * np.log10(snr)
+    return LinkBudget(
+        distance_m=d, bearing_rad=theta, power_w=power, quadrant_power_w=q_power,
+        delay_s=propagation_delay_s(geom, cfg), noise_psd_a2_per_hz=n0,
+        noise_sigma_per_sample_a=np.sqrt(sample_var),
+        noise_sigma_band_a=np.sqrt(n0 * cfg.noise.effective_bandwidth_hz),
+        snr_band_db=np.where(reason == Reason.OK, snr_db, np.nan), reason=reason)

@@ -1,0 +1,158 @@
+"""The ``vvlp-sumo`` command.
+
+Every user error (bad name, bad file, bad value) is reported as one line
+``vvlp-sumo: error: ...`` with exit code 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import __version__
+from .config import DAYLIGHTS, PRESETS, WEATHERS, check_choice, resolve, to_toml, tomllib
+from .errors import VvlpError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _parse_set(items: Sequence[str]) -> dict[str, Any]:
+    """``--set section.key=value`` pairs; values are TOML literals, else plain strings."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or "." not in key:
+            raise VvlpError(f"--set {item!r}: expected section.key=value, e.g. tx.power_w=1.5")
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key.strip()] = text.strip()
+    return out
+
+
+def _add_config_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help=f"configuration preset: {', '.join(PRESETS)} (default physics)")
+    p.add_argument("--config", default=None, metavar="FILE.toml",
+                   help="TOML file overriding preset fields (see docs/configuration.md)")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override one configuration field (repeatable)")
+
+
+def _config_from(args: argparse.Namespace):
+    if args.preset is not None:
+        check_choice("preset", args.preset, PRESETS)
+    return resolve(args.preset, args.config, _parse_set(args.set))
+
+
+def _names(text: str, choices: tuple[str, ...], what: str) -> list[str]:
+    if text == "all":
+        return list(choices)
+    return [check_choice(what, name.strip(), choices) for name in text.split(",")]
+
+
+def _floats(text: str, n_min: int, n_max: int, what: str, sep: str = ",") -> list[float]:
+    try:
+        values = [float(v) for v in text.split(sep)]
+    except ValueError:
+        values = []
+    if not n_min <= len(values) <= n_max or not all(np.isfinite(values)):
+        raise VvlpError(f"{what} {text!r}: expected {n_min}{'-' + str(n_max) if n_max > n_min else ''} "
+                        f"numbers separated by '{sep}'")
+    return values
+
+
+def _cmd_channel(args: argparse.Namespace) -> int:
+    from .report.link_budget import link_budget_table
+
+    cfg = _config_from(args)
+    weathers = _names(args.weather, WEATHERS, "weather")
+    daylights = _names(args.daylight, DAYLIGHTS, "daylight")
+    if args.tx is not None:
+        xyz = _floats(args.tx, 2, 3, "--tx")
+        points = np.array([xyz + [0.0] * (3 - len(xyz))])
+    else:
+        start, stop, step = _floats(args.range, 3, 3, "--range", sep=":")
+        if not (0 < start <= stop and step > 0):
+            raise VvlpError(f"--range {args.range!r}: expected START:STOP:STEP with 0 < START <= STOP, STEP > 0")
+        y = np.arange(start, stop + step * 1e-9, step)
+        points = np.stack([np.zeros_like(y), y, np.zeros_like(y)], axis=-1)
+    table = link_budget_table(cfg, points, weathers, daylights)
+    import pandas as pd
+
+    with pd.option_context("display.max_rows", None, "display.width", 200,
+                           "display.float_format", "{:.4g}".format):
+        print(f"# link budget, preset {cfg.preset}; TX in the receiver-face frame "
+              f"(x lateral, y along the face normal, z up), P in uW, sigma in nA")
+        print(table.to_string(index=False))
+    if args.csv:
+        table.to_csv(args.csv, index=False)
+        print(f"wrote {args.csv}")
+    if args.plot:
+        from .report.channel_plot import plot_channel
+
+        plot_channel(table, args.plot, title=f"Link budget ({cfg.preset} preset)")
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _cmd_config_show(args: argparse.Namespace) -> int:
+    print(to_toml(_config_from(args)), end="")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="vvlp-sumo", description="Vehicular visible light positioning (VLP) "
+                     "co-simulation for Eclipse SUMO.")
+    parser.add_argument("--version", action="version", version=f"vvlp-sumo {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    ch = sub.add_parser("channel", help="link budget (power per quadrant, noise, SNR, delay) "
+                        "for one TX position or a range sweep")
+    ch.add_argument("--tx", metavar="X,Y[,Z]", help="TX position [m] in the receiver-face frame")
+    ch.add_argument("--range", default="1:20:1", metavar="START:STOP:STEP",
+                    help="on-axis range sweep [m] when --tx is not given (default 1:20:1)")
+    ch.add_argument("--weather", default="all", metavar="W[,W]",
+                    help=f"{', '.join(WEATHERS)} or all (default all)")
+    ch.add_argument("--daylight", default="all", metavar="D[,D]",
+                    help=f"{', '.join(DAYLIGHTS)} or all (default all)")
+    ch.add_argument("--plot", metavar="FILE.png", help="draw power and SNR versus distance")
+    ch.add_argument("--csv", metavar="FILE.csv", help="also write the table as CSV")
+    _add_config_args(ch)
+    ch.set_defaults(func=_cmd_channel)
+
+    cf = sub.add_parser("config", help="configuration tools")
+    cf_sub = cf.add_subparsers(dest="config_command", metavar="ACTION", parser_class=_Parser)
+    show = cf_sub.add_parser("show", help="print the resolved configuration as TOML")
+    _add_config_args(show)
+    show.set_defaults(func=_cmd_config_show)
+    cf.set_defaults(func=lambda a: (cf.print_help(), 0)[1])
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not hasattr(args, "func"):
+        parser.print_help()
+        return 0
+    try:
+        return int(args.func(args))
+    except VvlpError as exc:
+        print(f"vvlp-sumo: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("vvlp-sumo: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,354 @@
+"""Typed run configuration, the two presets and TOML loading with validation.
+
+A :class:`Config` has one section per part of the physics (``tx``, ``qrx``, ``noise``,
+``weather``, ``daylight``, ``timing``). Every field carries its unit in its name and, in its
+metadata, the accepted range or choices and the source of its default value.
+
+Presets:
+
+``physics`` (default)
+    The survey's model done right (shared/design/PHYSICS.md, docs/physics.md).
+``survey2023``
+    Reproduces the survey's published simulator, deviations included
+    (shared/design/SURVEY_PRESET.md). Every deviation is one named field below.
+
+Users override fields from TOML (``[section] field = value``, optionally ``preset = "..."`` at
+the top) or from Python with :meth:`Config.replace`. Unknown keys, wrong types and out-of-range
+values raise :class:`~vvlp_sumo.errors.ConfigError` naming the key and what is accepted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Mapping
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+from .constants import SPEED_OF_LIGHT_AIR_SURVEY_M_PER_S, SPEED_OF_LIGHT_VACUUM_M_PER_S
+from .errors import ConfigError
+
+WEATHERS = ("clear", "rain", "fog")
+DAYLIGHTS = ("night", "indirect_sun", "direct_sun")
+PRESETS = ("physics", "survey2023")
+
+_INF = math.inf
+
+
+def _num(default: float, lo: float = -_INF, hi: float = _INF, *, lo_open: bool = False,
+         unit: str = "", source: str = "") -> Any:
+    """A float field with a closed (or left-open) range [lo, hi]."""
+    return field(default=default, metadata={"kind": float, "lo": lo, "hi": hi, "lo_open": lo_open,
+                                            "unit": unit, "source": source})
+
+
+def _choice(default: str, choices: tuple[str, ...], *, source: str = "") -> Any:
+    return field(default=default, metadata={"kind": str, "choices": choices, "source": source})
+
+
+def _text(default: str, *, source: str = "") -> Any:
+    return field(default=default, metadata={"kind": "path", "source": source})
+
+
+@dataclass(frozen=True)
+class TxConfig:
+    """Transmitter (LED head/tail light)."""
+
+    power_w: float = _num(2.0, 0.0, lo_open=True, unit="W",
+                          source="paper Table 'Simulator Setup Parameters': tail light 2 W")
+    pattern: str = _choice("lambertian", ("lambertian", "tabulated", "asymmetric_example"),
+                           source="PHYSICS.md section 2")
+    half_power_angle_deg: float = _num(20.0, 0.0, 89.0, lo_open=True, unit="deg",
+                                       source="paper: 20 deg Lambertian tail light (also 35, 50)")
+    #: How the Lambertian order m = -ln 2 / ln cos(Phi) is used: exactly ("exact", PHYSICS.md),
+    #: or truncated to an integer as the survey's simulator did ("truncate", SURVEY_PRESET.md 3).
+    lambertian_order_rounding: str = _choice("exact", ("exact", "truncate"),
+                                             source="PHYSICS.md 2 / SURVEY_PRESET.md 3")
+    #: Tabulated pattern file (CSV or NPZ, docs/physics.md "Tabulated TX patterns"); used when
+    #: pattern = "tabulated".
+    pattern_file: str = _text("")
+    tone_frequency_hz: float = _num(1.0e6, 0.0, lo_open=True, unit="Hz",
+                                    source="paper Table: pure tone, 1 MHz")
+
+
+@dataclass(frozen=True)
+class QrxConfig:
+    """Quadrant-photodiode receiver (QRX) behind a plano-convex lens."""
+
+    responsivity_a_per_w: float = _num(0.5, 0.0, lo_open=True, unit="A/W",
+                                       source="paper Table: gamma_i = 0.5 A/W")
+    aperture_area_m2: float = _num(31.2e-6, 0.0, lo_open=True, unit="m^2",
+                                   source="paper Table: 6.3 mm diameter aperture stop, 31.2 mm^2")
+    #: "solid_angle": P = I(phi) A cos(psi) / d^2 (PHYSICS.md 2); "survey_planar_corners": the
+    #: survey simulator's planar-angle corner approximation without incidence cosine
+    #: (SURVEY_PRESET.md 3).
+    power_model: str = _choice("solid_angle", ("solid_angle", "survey_planar_corners"),
+                               source="PHYSICS.md 2 / SURVEY_PRESET.md 3")
+    detector_side_m: float = _num(6.3e-3, 0.0, lo_open=True, unit="m",
+                                  source="paper Table: d_H = 6.3 mm (used by the planar model)")
+    #: QRX response table: "plano_convex_survey2023" (shipped) or a path to a CSV file with
+    #: columns angle_deg, imbalance.
+    response_table: str = _text("plano_convex_survey2023",
+                                source="SURVEY_PRESET.md: ray-traced table of the survey")
+    #: Interpolation of the response table: monotone cubic ("pchip") or linear (survey).
+    response_interpolation: str = _choice("pchip", ("pchip", "linear"),
+                                          source="PHYSICS.md 3 / SURVEY_PRESET.md 6")
+    usable_fov_deg: float = _num(53.0, 0.0, 89.0, lo_open=True, unit="deg",
+                                 source="PHYSICS.md 3: the table saturates at |theta| >= 54 deg")
+    max_range_m: float = _num(50.0, 0.0, lo_open=True, unit="m",
+                              source="ours: links beyond this are not evaluated")
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    """Receiver noise, paper Eq. (5) with the parameter table's values."""
+
+    #: "psd": sigma^2 of Eq. (5) in the effective band, treated as a one-sided PSD
+    #: N0 = sigma^2 / B_eff, per-sample variance N0 f_s / 2 (PHYSICS.md 4).
+    #: "survey_per_sample": the survey simulator's per-sample variance K_P P + K_0
+    #: (SURVEY_PRESET.md 7).
+    model: str = _choice("psd", ("psd", "survey_per_sample"),
+                         source="PHYSICS.md 4 / SURVEY_PRESET.md 7")
+    effective_bandwidth_hz: float = _num(100.0e3, 0.0, lo_open=True, unit="Hz",
+                                         source="paper Table note b: 100 kHz band-pass")
+    transconductance_s: float = _num(30e-3, 0.0, lo_open=True, unit="S",
+                                     source="paper Table: g = 30 mS")
+    #: Input capacitance of each quadrant's front end. We apply the full table value to each
+    #: quadrant channel (conservative; the table gives one front end's C).
+    capacitance_f: float = _num(45e-12, 0.0, unit="F", source="paper Table: C = 45 pF")
+    feedback_resistance_ohm: float = _num(2840.0, 0.0, lo_open=True, unit="Ohm",
+                                          source="paper Table: R = 2.84 kOhm")
+    channel_noise_factor: float = _num(1.5, 0.0, unit="1", source="paper Table: Gamma = 1.5")
+    i_b2: float = _num(0.562, 0.0, unit="1", source="paper Table: I_B2 = 0.562")
+    i_b3: float = _num(0.0868, 0.0, unit="1", source="paper Table: I_B3 = 0.0868")
+    temperature_k: float = _num(298.0, 0.0, lo_open=True, unit="K", source="paper Table: 298 K")
+    adc_rate_hz: float = _num(10.0e6, 0.0, lo_open=True, unit="Hz",
+                              source="paper Section IV: 10 MSPS ADCs")
+
+
+@dataclass(frozen=True)
+class WeatherConfig:
+    """Weather attenuation 10^(-a d / 10) with a in dB/m (paper Table, ref. fograin)."""
+
+    condition: str = _choice("clear", WEATHERS)
+    clear_db_per_m: float = _num(0.0, 0.0, 10.0, unit="dB/m", source="paper Table: clear")
+    rain_db_per_m: float = _num(0.1, 0.0, 10.0, unit="dB/m",
+                                source="paper Table: heavy rain (~10 mm/h) 0.1 dB/m")
+    fog_db_per_m: float = _num(0.3, 0.0, 10.0, unit="dB/m",
+                               source="paper Table: dense fog (~200 m) 0.3 dB/m")
+
+    def attenuation_db_per_m(self, condition: str | None = None) -> float:
+        return float(getattr(self, f"{check_choice('weather', condition or self.condition, WEATHERS)}_db_per_m"))
+
+
+@dataclass(frozen=True)
+class DaylightConfig:
+    """Background (ambient light) photocurrent per receiver channel (paper Table, Moreira)."""
+
+    condition: str = _choice("night", DAYLIGHTS)
+    night_background_a: float = _num(10e-6, 0.0, 1.0, unit="A",
+                                     source="paper Table: night-time 10 uA")
+    indirect_sun_background_a: float = _num(750e-6, 0.0, 1.0, unit="A",
+                                            source="paper Table: day, indirect sun 750 uA")
+    direct_sun_background_a: float = _num(5100e-6, 0.0, 1.0, unit="A",
+                                          source="paper text (ES5) via PHYSICS.md 4: 5100 uA")
+
+    def background_a(self, condition: str | None = None) -> float:
+        return float(getattr(self, f"{check_choice('daylight', condition or self.condition, DAYLIGHTS)}_background_a"))
+
+
+@dataclass(frozen=True)
+class TimingConfig:
+    """Estimation rate, measurement window and propagation conventions."""
+
+    vlp_rate_hz: float = _num(100.0, 0.0, 10_000.0, lo_open=True, unit="Hz",
+                              source="paper Section IV: 100 Hz positioning rate")
+    #: "period": the measurement window is the whole estimation period (PHYSICS.md 5);
+    #: "fixed": a window of window_s seconds (survey: 1 ms, SURVEY_PRESET.md 1).
+    window_mode: str = _choice("period", ("period", "fixed"),
+                               source="PHYSICS.md 5 / SURVEY_PRESET.md 1")
+    window_s: float = _num(1e-3, 0.0, 1.0, lo_open=True, unit="s",
+                           source="SURVEY_PRESET.md 1: 10 000 samples at 10 MSPS")
+    #: "continuous": amplitude and delay vary across the window; "frozen_at_start": the channel
+    #: is frozen at the first sample of the interval (SURVEY_PRESET.md 1).
+    channel_update: str = _choice("continuous", ("continuous", "frozen_at_start"),
+                                  source="PHYSICS.md 4 / SURVEY_PRESET.md 1")
+    speed_of_light_m_per_s: float = _num(SPEED_OF_LIGHT_VACUUM_M_PER_S, 1e8, 4e8, unit="m/s",
+                                         source="SI exact value; survey used 299 702 547 (air)")
+    #: Delay from the 3-D distance ("3d", Eq. 4 with PHYSICS.md 2) or from the horizontal
+    #: distance only ("horizontal", SURVEY_PRESET.md 5).
+    delay_geometry: str = _choice("3d", ("3d", "horizontal"),
+                                  source="PHYSICS.md 2 / SURVEY_PRESET.md 5")
+
+    def window_length_s(self) -> float:
+        """Measurement window length [s]."""
+        return 1.0 / self.vlp_rate_hz if self.window_mode == "period" else self.window_s
+
+
+SECTIONS: dict[str, type] = {
+    "tx": TxConfig,
+    "qrx": QrxConfig,
+    "noise": NoiseConfig,
+    "weather": WeatherConfig,
+    "daylight": DaylightConfig,
+    "timing": TimingConfig,
+}
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole resolved configuration of a run."""
+
+    preset: str = "physics"
+    tx: TxConfig = field(default_factory=TxConfig)
+    qrx: QrxConfig = field(default_factory=QrxConfig)
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+    weather: WeatherConfig = field(default_factory=WeatherConfig)
+    daylight: DaylightConfig = field(default_factory=DaylightConfig)
+    timing: TimingConfig = field(default_factory=TimingConfig)
+
+    def replace(self, overrides: Mapping[str, Any], origin: str = "override") -> "Config":
+        """A copy with ``{"section": {"field": value}}`` or ``{"section.field": value}`` applied.
+
+        Every key and value is validated; ``origin`` (a file name, "--set") prefixes messages.
+        """
+        nested: dict[str, dict[str, Any]] = {}
+        for key, value in overrides.items():
+            if "." in key:
+                section, name = key.split(".", 1)
+                nested.setdefault(section, {})[name] = value
+            elif isinstance(value, Mapping):
+                nested.setdefault(key, {}).update(value)
+            else:
+                raise ConfigError(f"{origin}: unknown key '{key}'; expected a section "
+                                  f"({', '.join(SECTIONS)}) or 'preset'")
+        new = {}
+        for section, values in nested.items():
+            if section not in SECTIONS:
+                raise ConfigError(f"{origin}: unknown section '{section}'; expected one of "
+                                  f"{', '.join(SECTIONS)}")
+            current = getattr(self, section)
+            known = {f.name: f for f in fields(current)}
+            changes = {}
+            for name, value in values.items():
+                if name not in known:
+                    raise ConfigError(f"{origin}: unknown key '{section}.{name}'; expected one "
+                                      f"of {', '.join(known)}")
+                changes[name] = _validate(f"{section}.{name}", known[name], value, origin)
+            new[section] = dataclasses.replace(current, **changes)
+        return dataclasses.replace(self, **new)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def check_choice(what: str, value: str, choices: tuple[str, ...]) -> str:
+    """Return ``value`` if it is one of ``choices``, else raise a one-line ConfigError."""
+    if value not in choices:
+        raise ConfigError(f"unknown {what} '{value}'; expected one of {', '.join(choices)}")
+    return value
+
+
+def _validate(key: str, f: dataclasses.Field, value: Any, origin: str) -> Any:
+    meta = f.metadata
+    kind = meta.get("kind")
+    where = f"{origin}: {key}"
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where} = {value!r}: expected a number"
+                              f"{' in ' + meta.get('unit') if meta.get('unit') else ''}")
+        value = float(value)
+        lo, hi, lo_open = meta["lo"], meta["hi"], meta["lo_open"]
+        if not math.isfinite(value) or value < lo or value > hi or (lo_open and value == lo):
+            rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+            raise ConfigError(f"{where} = {value!r} is out of range; expected {rng}"
+                              f"{' ' + meta['unit'] if meta.get('unit') else ''}")
+        return value
+    if kind is str:
+        if not isinstance(value, str) or value not in meta["choices"]:
+            raise ConfigError(f"{where} = {value!r}: expected one of {', '.join(meta['choices'])}")
+        return value
+    if kind == "path":
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} = {value!r}: expected a string (file name)")
+        return value
+    raise AssertionError(f"field {key} has no validation kind")  # programming error
+
+
+def preset(name: str = "physics") -> Config:
+    """The named preset (``physics`` or ``survey2023``)."""
+    check_choice("preset", name, PRESETS)
+    if name == "physics":
+        return Config()
+    # survey2023: every value below is a fact about the survey's published simulator,
+    # documented item by item in shared/design/SURVEY_PRESET.md.
+    return Config(preset="survey2023").replace({
+        "tx.lambertian_order_rounding": "truncate",          # item 3: m = int(-ln2/ln cos)
+        "qrx.power_model": "survey_planar_corners",           # item 3
+        "qrx.response_interpolation": "linear",               # item 6
+        "noise.model": "survey_per_sample",                   # item 7
+        "weather.rain_db_per_m": 0.05,                        # item 4 (table says 0.1)
+        "weather.fog_db_per_m": 0.2,                          # item 4 (table says 0.3)
+        "daylight.night_background_a": 51e-6,                 # item 7 (table says 10 uA)
+        "daylight.indirect_sun_background_a": 739.5e-6,       # item 7 (table says 750 uA)
+        "daylight.direct_sun_background_a": 5100e-6,          # item 7
+        "timing.window_mode": "fixed",                        # item 1: 1 ms window
+        "timing.window_s": 1e-3,
+        "timing.channel_update": "frozen_at_start",           # item 1
+        "timing.speed_of_light_m_per_s": SPEED_OF_LIGHT_AIR_SURVEY_M_PER_S,  # item 5
+        "timing.delay_geometry": "horizontal",                # item 5
+    }, origin="survey2023 preset")
+
+
+def load_toml(path: str | Path, preset_name: str | None = None) -> Config:
+    """Load a TOML configuration file on top of its preset.
+
+    The preset is ``preset_name`` if given, else the file's top-level ``preset`` key, else
+    ``physics``.
+    """
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such configuration file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    file_preset = data.pop("preset", None)
+    if file_preset is not None and not isinstance(file_preset, str):
+        raise ConfigError(f"{path}: preset = {file_preset!r}: expected one of {', '.join(PRESETS)}")
+    name = preset_name or file_preset or "physics"
+    if name not in PRESETS:
+        raise ConfigError(f"{path}: preset = '{name}': expected one of {', '.join(PRESETS)}")
+    return preset(name).replace(data, origin=str(path))
+
+
+def resolve(preset_name: str | None = None, config_file: str | Path | None = None,
+            overrides: Mapping[str, Any] | None = None) -> Config:
+    """Preset, then the TOML file, then explicit overrides (CLI flags), in that order."""
+    cfg = load_toml(config_file, preset_name) if config_file else preset(preset_name or "physics")
+    return cfg.replace(overrides, origin="command line") if overrides else cfg
+
+
+def to_toml(cfg: Config) -> str:
+    """The resolved configuration as TOML text (loadable again with :func:`load_toml`)."""
+    lines = [f'preset = "{cfg.preset}"']
+    for section in SECTIONS:
+        lines.append(f"\n[{section}]")
+        obj = getattr(cfg, section)
+        for f in fields(obj):
+            value = getattr(obj, f.name)
+            if isinstance(value, str):
+                text = f'"{value}"'
+            else:
+                text = repr(float(value))
+            meta = f.metadata
+            note = " ".join(x for x in (f"[{meta['unit']}]" if meta.get("unit") else "",
+                                        meta.get("source", "")) if x)
+            lines.append(f"{f.name} = {text}" + (f"  # {note}" if note else ""))
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,1 @@
+"""Optics: TX radiation patterns (:mod:`.tx_patterns`) and the QRX response (:mod:`.qrx`)."""

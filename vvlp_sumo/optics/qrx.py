@@ -1,0 +1,134 @@
+"""QRX (quadrant photodiode behind a lens) angular response and its monotone inverse.
+
+The QRX splits the incident power of a link over its quadrants A, B, C, D. The horizontal
+imbalance phi_h = ((C+D) - (A+B)) / (A+B+C+D) is a monotone function f of the horizontal angle
+of arrival theta_h (PHYSICS.md 3). The default f is the survey authors' ray-traced table for the
+plano-convex design (``data/qrx_plano_convex_survey2023.csv``); it saturates at
+|theta_h| >= 54 deg, so the usable bearing FoV is +-53 deg.
+
+Quadrant shares (SURVEY_PRESET.md 6): A = B = (1 - phi_h)/4, C = D = (1 + phi_h)/4 of the link
+power (vertical imbalance is not modelled: it does not enter the horizontal bearing).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from ..errors import VvlpError
+from ..reasons import Reason
+
+SHIPPED_TABLES = {"plano_convex_survey2023": "qrx_plano_convex_survey2023.csv"}
+
+
+@dataclass(frozen=True, eq=False)
+class QrxResponse:
+    """Response table phi_h(theta_h) with a monotone interpolant and its exact inverse."""
+
+    angle_rad: np.ndarray
+    imbalance: np.ndarray
+    interpolation: str
+    usable_fov_rad: float
+
+    @cached_property
+    def _usable(self) -> tuple[np.ndarray, np.ndarray]:
+        keep = np.abs(self.angle_rad) <= self.usable_fov_rad + 1e-12
+        return self.angle_rad[keep], self.imbalance[keep]
+
+    @cached_property
+    def _pchip(self) -> PchipInterpolator:
+        return PchipInterpolator(self.angle_rad, self.imbalance, extrapolate=False)
+
+    @cached_property
+    def _pchip_derivative(self) -> PchipInterpolator:
+        return self._pchip.derivative()
+
+    def imbalance_of(self, theta_rad: np.ndarray) -> np.ndarray:
+        """phi_h = f(theta_h); clamped to the table's end values outside the table."""
+        theta = np.clip(np.asarray(theta_rad, float), self.angle_rad[0], self.angle_rad[-1])
+        if self.interpolation == "linear":
+            return np.interp(theta, self.angle_rad, self.imbalance)
+        return self._pchip(theta)
+
+    def slope_per_rad(self, theta_rad: np.ndarray) -> np.ndarray:
+        """d phi_h / d theta_h [1/rad] (for error propagation to the bearing)."""
+        theta = np.clip(np.asarray(theta_rad, float), self.angle_rad[0], self.angle_rad[-1])
+        if self.interpolation == "linear":
+            idx = np.clip(np.searchsorted(self.angle_rad, theta) - 1, 0, self.angle_rad.size - 2)
+            return (self.imbalance[idx + 1] - self.imbalance[idx]) / (
+                self.angle_rad[idx + 1] - self.angle_rad[idx])
+        return self._pchip_derivative(theta)
+
+    def in_fov(self, theta_rad: np.ndarray) -> np.ndarray:
+        """True where |theta_h| is inside the usable FoV."""
+        return np.abs(theta_rad) <= self.usable_fov_rad
+
+    def angle_of(self, imbalance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """theta_h = f^-1(phi_h) inside the usable FoV; NaN with OUT_OF_FOV outside.
+
+        Linear interpolation is inverted exactly by swapping the axes; PCHIP by Newton steps from
+        that start (the interpolant is monotone and smooth, so 6 steps reach ~1e-15 rad).
+        """
+        phi = np.asarray(imbalance, float)
+        a, f = self._usable
+        ok = (phi >= f[0]) & (phi <= f[-1])
+        theta = np.interp(np.where(ok, phi, 0.0), f, a)
+        if self.interpolation == "pchip":
+            for _ in range(6):
+                step = (self._pchip(theta) - phi) / self._pchip_derivative(theta)
+                theta = np.clip(theta - np.where(ok, step, 0.0), a[0], a[-1])
+        reason = np.where(ok, Reason.OK, Reason.OUT_OF_FOV).astype(np.int8)
+        return np.where(ok, theta, np.nan), reason
+
+    def quadrant_shares(self, theta_rad: np.ndarray) -> np.ndarray:
+        """Shares of the link power on quadrants (A, B, C, D), shape (..., 4), summing to 1."""
+        phi = self.imbalance_of(theta_rad)
+        left = (1.0 - phi) / 4.0
+        right = (1.0 + phi) / 4.0
+        return np.stack([left, left, right, right], axis=-1)
+
+
+def read_response_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a response table CSV with columns ``angle_deg, imbalance`` (``#`` comments)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError:
+        raise VvlpError(f"{path}: cannot read QRX response table") from None
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines or [c.strip() for c in lines[0].split(",")] != ["angle_deg", "imbalance"]:
+        raise VvlpError(f"{path}: QRX response table needs the header 'angle_deg,imbalance'")
+    try:
+        data = np.array([[float(c) for c in ln.split(",")] for ln in lines[1:]])
+    except ValueError as exc:
+        raise VvlpError(f"{path}: malformed QRX response row ({exc})") from None
+    if data.ndim != 2 or data.shape[1] != 2 or data.shape[0] < 3:
+        raise VvlpError(f"{path}: QRX response table needs at least 3 rows of 2 numbers")
+    return data[:, 0], data[:, 1]
+
+
+def make_qrx_response(qrx_cfg) -> QrxResponse:
+    """The response a :class:`~vvlp_sumo.config.QrxConfig` describes (shipped name or a path)."""
+    name = qrx_cfg.response_table
+    if name in SHIPPED_TABLES:
+        with resources.as_file(resources.files(__package__) / "data" / SHIPPED_TABLES[name]) as p:
+            angle_deg, phi = read_response_csv(p)
+    else:
+        angle_deg, phi = read_response_csv(name)
+    fov = np.radians(qrx_cfg.usable_fov_deg)
+    angle = np.radians(angle_deg)
+    if not np.all(np.diff(angle) > 0):
+        raise VvlpError(f"{name}: angle_deg must be strictly increasing")
+    inside = np.abs(angle) <= fov + 1e-12
+    if angle[0] > -fov + 1e-12 or angle[-1] < fov - 1e-12:
+        raise VvlpError(f"{name}: table does not cover the usable FoV +-{qrx_cfg.usable_fov_deg:g} deg "
+                        f"(qrx.usable_fov_deg)")
+    if not np.all(np.diff(phi[inside]) > 0):
+        raise VvlpError(f"{name}: imbalance is not strictly increasing inside the usable FoV "
+                        f"+-{qrx_cfg.usable_fov_deg:g} deg; lower qrx.usable_fov_deg")
+    return QrxResponse(angle, phi, qrx_cfg.response_interpolation, fov)

@@ -1,0 +1,39 @@
+"""Reason codes that go with every NaN ("no value") in vvlp-sumo.
+
+A missing measurement or fix is never a placeholder number: its value is NaN and a reason code
+from this one enum says why. Codes are stored as small integers in tables (column ``reason``)
+and their names are documented in docs/schema.md.
+"""
+
+from enum import IntEnum
+
+import numpy as np
+
+
+class Reason(IntEnum):
+    OK = 0
+    #: The TX is outside the receiver's usable field of view (QRX response saturates).
+    OUT_OF_FOV = 1
+    #: Another vehicle's footprint blocks the line of sight.
+    OCCLUDED = 2
+    #: The received signal is below the detection threshold derived from the noise model.
+    BELOW_THRESHOLD = 3
+    #: The TX radiation pattern is zero toward the receiver (behind the lamp, outside a table).
+    PATTERN_ZERO = 4
+    #: The TX is behind the receiver's face (incidence angle >= 90 deg).
+    BEHIND_RECEIVER = 5
+    #: A method needs a second link (second RX, second TX or previous measurement) that is missing.
+    NO_SECOND_LINK = 6
+    #: The geometry makes the estimate undefined (parallel bearings, negative discriminant).
+    DEGENERATE_GEOMETRY = 7
+    #: Beyond the configured maximum range.
+    OUT_OF_RANGE = 8
+
+
+def combine(*codes: np.ndarray) -> np.ndarray:
+    """Element-wise first non-OK reason of several reason arrays (earlier arguments win)."""
+    out = np.zeros(np.broadcast_shapes(*(np.shape(c) for c in codes)), dtype=np.int8)
+    for code in reversed(codes):
+        code = np.broadcast_to(np.asarray(code, dtype=np.int8), out.shape)
+        out = np.where(code != Reason.OK, code, out)
+    return out

@@ -1,0 +1,1 @@
+"""Tables, figures and text summaries (the only package that imports matplotlib)."""
