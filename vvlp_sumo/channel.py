@@ -169,7 +169,8 @@ def quadrant_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float
     n, gamma = cfg.noise, cfg.qrx.responsivity_a_per_w
     b = n.effective_bandwidth_hz
     q, k = ELEMENTARY_CHARGE_C, BOLTZMANN_J_PER_K
-    shot = 2 * q * gamma * np.asarray(quadrant_power_w) * b + 2 * q * background_a * n.i_b2 * b
+    shot = (2 * q * gamma * n.signal_shot_scale * np.asarray(quadrant_power_w) * b
+            + 2 * q * background_a * n.i_b2 * b)
     thermal = 4 * k * n.temperature_k * (
         n.i_b2 * b / n.feedback_resistance_ohm
         + (2 * np.pi * n.capacitance_f) ** 2 * n.channel_noise_factor * n.i_b3 * b**3
@@ -196,7 +197,7 @@ def per_sample_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: flo
         t = cfg.noise.temperature_k
         k0 = (0.01 * SURVEY_BG_COEF_A * background_a
               + t * (0.01 * SURVEY_THERMAL_R_COEF_A2_PER_K + 0.01**3 * SURVEY_THERMAL_C_COEF_A2_PER_K))
-        return SURVEY_K_P_A2_PER_W * np.asarray(quadrant_power_w) + k0
+        return SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale * np.asarray(quadrant_power_w) + k0
     return noise_psd_a2_per_hz(quadrant_power_w, background_a, cfg) * cfg.noise.adc_rate_hz / 2
 
 

@@ -47,6 +47,11 @@ def _num(default: float, lo: float = -_INF, hi: float = _INF, *, lo_open: bool =
                                             "unit": unit, "source": source})
 
 
+def _int(default: int, lo: int, hi: int, *, source: str = "") -> Any:
+    return field(default=default, metadata={"kind": int, "lo": lo, "hi": hi, "lo_open": False,
+                                            "unit": "", "source": source})
+
+
 def _choice(default: str, choices: tuple[str, ...], *, source: str = "") -> Any:
     return field(default=default, metadata={"kind": str, "choices": choices, "source": source})
 
@@ -129,6 +134,8 @@ class NoiseConfig:
     temperature_k: float = _num(298.0, 0.0, lo_open=True, unit="K", source="paper Table: 298 K")
     adc_rate_hz: float = _num(10.0e6, 0.0, lo_open=True, unit="Hz",
                               source="paper Section IV: 10 MSPS ADCs")
+    #: Scale of the signal shot-noise term (1 = Eq. 5; the survey's ES1 DFT used 0.01).
+    signal_shot_scale: float = _num(1.0, 0.0, 1.0, unit="1", source="SURVEY_PRESET.md, ES1 note")
 
 
 @dataclass(frozen=True)
@@ -190,6 +197,38 @@ class TimingConfig:
         return 1.0 / self.vlp_rate_hz if self.window_mode == "period" else self.window_s
 
 
+@dataclass(frozen=True)
+class MeasureConfig:
+    """Measurement techniques (survey Table II) and their fidelity (PHYSICS.md 4)."""
+
+    #: "analytic": draw lock-in outputs from their sampling distribution (fast, default);
+    #: "waveform": sample the quadrant currents at the ADC rate and run the DSP.
+    fidelity: str = _choice("analytic", ("analytic", "waveform"), source="PHYSICS.md 4")
+    #: Lock-in reference for the per-quadrant amplitudes: "estimated" (phase of the summed
+    #: signal) or "genie" (the true delay; SURVEY_PRESET.md 8).
+    bearing_reference: str = _choice("estimated", ("estimated", "genie"),
+                                     source="PHYSICS.md 4 / SURVEY_PRESET.md 8")
+    #: Phase of the DFT range: "ml" (angle of the averaged product) or "mean_of_angles"
+    #: (mean of per-sample angles; SURVEY_PRESET.md 9).
+    phase_estimator: str = _choice("ml", ("ml", "mean_of_angles"),
+                                   source="PHYSICS.md 4 / SURVEY_PRESET.md 9")
+    #: Range input: the sum of the four quadrant signals, or one front-end channel carrying the
+    #: whole link power (the survey's ES1 set-up, SURVEY_PRESET.md 10).
+    range_input: str = _choice("quadrant_sum", ("quadrant_sum", "single_channel"))
+    #: Minimum post-integration SNR (|amplitude| / noise sigma per component, squared) for a
+    #: detection. 13 dB: a Rayleigh false-alarm probability exp(-10^1.3 / 2) ~ 5e-5 per link.
+    detection_snr_db: float = _num(13.0, -20.0, 60.0, unit="dB", source="ours (see docstring)")
+    autodigital_r: int = _int(5000, 1, 10**7, source="paper ES1: r = 5000 (Bechadergue)")
+    autodigital_n: int = _int(4, 1, 1000, source="paper ES1: N = 4")
+    autodigital_clock_hz: float = _num(100e6, 0.0, 1e12, lo_open=True, unit="Hz",
+                                       source="paper ES1: f_clock = 100 MHz")
+    #: Comparator-input noise of the auto-digital receiver at the flip-flop sampling instants:
+    #: "bandlimited" (the band-pass output: correlated over ~1/B_eff) or "white_per_sample"
+    #: (independent per sample with the per-sample variance; SURVEY_PRESET.md 10).
+    autodigital_noise: str = _choice("bandlimited", ("bandlimited", "white_per_sample"),
+                                     source="PHYSICS.md 4 / SURVEY_PRESET.md 10")
+
+
 SECTIONS: dict[str, type] = {
     "tx": TxConfig,
     "qrx": QrxConfig,
@@ -197,6 +236,7 @@ SECTIONS: dict[str, type] = {
     "weather": WeatherConfig,
     "daylight": DaylightConfig,
     "timing": TimingConfig,
+    "measure": MeasureConfig,
 }
 
 
@@ -211,6 +251,7 @@ class Config:
     weather: WeatherConfig = field(default_factory=WeatherConfig)
     daylight: DaylightConfig = field(default_factory=DaylightConfig)
     timing: TimingConfig = field(default_factory=TimingConfig)
+    measure: MeasureConfig = field(default_factory=MeasureConfig)
 
     def replace(self, overrides: Mapping[str, Any], origin: str = "override") -> "Config":
         """A copy with ``{"section": {"field": value}}`` or ``{"section.field": value}`` applied.
@@ -258,11 +299,13 @@ def _validate(key: str, f: dataclasses.Field, value: Any, origin: str) -> Any:
     meta = f.metadata
     kind = meta.get("kind")
     where = f"{origin}: {key}"
-    if kind is float:
+    if kind is float or kind is int:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{where} = {value!r}: expected a number"
                               f"{' in ' + meta.get('unit') if meta.get('unit') else ''}")
-        value = float(value)
+        if kind is int and not float(value).is_integer():
+            raise ConfigError(f"{where} = {value!r}: expected a whole number")
+        value = kind(value)
         lo, hi, lo_open = meta["lo"], meta["hi"], meta["lo_open"]
         if not math.isfinite(value) or value < lo or value > hi or (lo_open and value == lo):
             rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
@@ -302,6 +345,9 @@ def preset(name: str = "physics") -> Config:
         "timing.channel_update": "frozen_at_start",           # item 1
         "timing.speed_of_light_m_per_s": SPEED_OF_LIGHT_AIR_SURVEY_M_PER_S,  # item 5
         "timing.delay_geometry": "horizontal",                # item 5
+        "measure.bearing_reference": "genie",                 # item 8
+        "measure.phase_estimator": "mean_of_angles",          # item 9
+        "measure.autodigital_noise": "white_per_sample",      # item 10
     }, origin="survey2023 preset")
 
 
@@ -345,6 +391,8 @@ def to_toml(cfg: Config) -> str:
             value = getattr(obj, f.name)
             if isinstance(value, str):
                 text = f'"{value}"'
+            elif isinstance(value, int):
+                text = str(value)
             else:
                 text = repr(float(value))
             meta = f.metadata

@@ -1,0 +1,92 @@
+"""What the measurement stage needs of each link over its measurement window.
+
+The channel (:mod:`vvlp_sumo.channel`) is evaluated at the window's start and end; within the
+window, tone amplitude and delay vary linearly (SUMO's motion is piecewise linear within a step,
+and a 10 ms window is short against vehicle dynamics). With ``timing.channel_update =
+"frozen_at_start"`` (survey) the end equals the start.
+
+Signal model (PHYSICS.md 4, SURVEY_PRESET.md 7 and 9): quadrant q of the receiver carries the
+photocurrent tone a_q(t) sin(2 pi f_e t - phi(t)) with a_q = gamma P_q / 2 and the round-trip
+phase phi = 2 pi f_e * 2 tau: the target's unit returns the ego's tone (Bechadergue's
+transponder scheme, co-located units by A2), so a phase measured against the ego's own tone gives
+d = c phi / (4 pi f_e). The range ambiguity is c / (2 f_e) = 150 m at 1 MHz.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..channel import (ChannelModel, LinkGeometry, link_budget, noise_psd_a2_per_hz,
+                       per_sample_noise_variance_a2)
+from ..reasons import combine
+
+
+@dataclass(frozen=True)
+class LinkSignals:
+    """Per-link tone parameters over one window (arrays over n links)."""
+
+    amplitude_a: np.ndarray            # (n, 2, 4) quadrant tone amplitude at window start/end [A]
+    delay_s: np.ndarray                # (n, 2) one-way delay at window start/end [s]
+    noise_var_per_sample_a2: np.ndarray  # (n, 4) per quadrant, per ADC sample [A^2]
+    noise_psd_a2_per_hz: np.ndarray    # (n, 4) one-sided PSD per quadrant [A^2/Hz]
+    single_noise_var_per_sample_a2: np.ndarray  # (n,) one front end with the whole link power
+    bearing_true_rad: np.ndarray       # (n,) horizontal AoA at mid-window [rad]
+    distance_true_m: np.ndarray        # (n,) 3-D distance at mid-window [m]
+    reason: np.ndarray                 # (n,) channel reason (OK where a link exists)
+    window_s: float
+    tone_frequency_hz: float
+    adc_rate_hz: float
+    speed_of_light_m_per_s: float
+
+    @property
+    def n_samples(self) -> int:
+        """ADC samples per window (the window holds a whole number of samples)."""
+        return max(1, int(round(self.window_s * self.adc_rate_hz)))
+
+    @property
+    def amplitude_mid_a(self) -> np.ndarray:
+        """(n, 4) window-average quadrant amplitude (exact for a linear ramp)."""
+        return self.amplitude_a.mean(axis=1)
+
+    @property
+    def phase_mid_rad(self) -> np.ndarray:
+        """(n,) window-average round-trip phase 4 pi f_e tau."""
+        return 4 * np.pi * self.tone_frequency_hz * self.delay_s.mean(axis=1)
+
+    @property
+    def lockin_var_per_component_a2(self) -> np.ndarray:
+        """(n, 4) variance of each I/Q component of a quadrant's lock-in amplitude estimate:
+        2 sigma_s^2 / N (= N0 / T for sigma_s^2 = N0 f_s / 2, PHYSICS.md 4)."""
+        return 2 * self.noise_var_per_sample_a2 / self.n_samples
+
+
+def link_signals(geom_start: LinkGeometry, geom_end: LinkGeometry | None, model: ChannelModel,
+                 weather: str | None = None, daylight: str | None = None) -> LinkSignals:
+    """Channel at both ends of the window, reduced to what the measurements need."""
+    cfg = model.cfg
+    if geom_end is None or cfg.timing.channel_update == "frozen_at_start":
+        geom_end = geom_start
+    lb0 = link_budget(geom_start, model, weather, daylight)
+    lb1 = lb0 if geom_end is geom_start else link_budget(geom_end, model, weather, daylight)
+    gamma = cfg.qrx.responsivity_a_per_w
+    amp = np.stack([lb0.quadrant_power_w, lb1.quadrant_power_w], axis=1) * gamma / 2
+    q_power_mid = 0.5 * (lb0.quadrant_power_w + lb1.quadrant_power_w)
+    bg = cfg.daylight.background_a(daylight)
+    ok = lb0.reason == 0
+    mid_xyz = 0.5 * (geom_start.tx_xyz_m + geom_end.tx_xyz_m)
+    return LinkSignals(
+        amplitude_a=np.where(ok[:, None, None], amp, 0.0),
+        delay_s=np.stack([lb0.delay_s, lb1.delay_s], axis=1),
+        noise_var_per_sample_a2=per_sample_noise_variance_a2(q_power_mid, bg, cfg),
+        noise_psd_a2_per_hz=noise_psd_a2_per_hz(q_power_mid, bg, cfg),
+        single_noise_var_per_sample_a2=per_sample_noise_variance_a2(q_power_mid.sum(-1), bg, cfg),
+        bearing_true_rad=np.arctan2(mid_xyz[:, 0], mid_xyz[:, 1]),
+        distance_true_m=np.linalg.norm(mid_xyz, axis=-1),
+        reason=combine(lb0.reason, lb1.reason),
+        window_s=cfg.timing.window_length_s(),
+        tone_frequency_hz=cfg.tx.tone_frequency_hz,
+        adc_rate_hz=cfg.noise.adc_rate_hz,
+        speed_of_light_m_per_s=cfg.timing.speed_of_light_m_per_s,
+    )
