@@ -63,8 +63,14 @@ class LinkSignals:
 
 
 def link_signals(geom_start: LinkGeometry, geom_end: LinkGeometry | None, model: ChannelModel,
-                 weather: str | None = None, daylight: str | None = None) -> LinkSignals:
-    """Channel at both ends of the window, reduced to what the measurements need."""
+                 weather: str | None = None, daylight: str | None = None,
+                 other_quadrant_power_w: np.ndarray | None = None) -> LinkSignals:
+    """Channel at both ends of the window, reduced to what the measurements need.
+
+    ``other_quadrant_power_w`` (n, 4): optical power that other lights (e.g. the target's second
+    TX, in its own frequency band by A4) put on the same receiver's quadrants. It does not enter
+    this link's lock-in, but its shot noise does (SURVEY_PRESET.md 7: K_P (P_q,txL + P_q,txR)).
+    """
     cfg = model.cfg
     if geom_end is None or cfg.timing.channel_update == "frozen_at_start":
         geom_end = geom_start
@@ -73,6 +79,8 @@ def link_signals(geom_start: LinkGeometry, geom_end: LinkGeometry | None, model:
     gamma = cfg.qrx.responsivity_a_per_w
     amp = np.stack([lb0.quadrant_power_w, lb1.quadrant_power_w], axis=1) * gamma / 2
     q_power_mid = 0.5 * (lb0.quadrant_power_w + lb1.quadrant_power_w)
+    if other_quadrant_power_w is not None:
+        q_power_mid = q_power_mid + other_quadrant_power_w
     bg = cfg.daylight.background_a(daylight)
     ok = lb0.reason == 0
     mid_xyz = 0.5 * (geom_start.tx_xyz_m + geom_end.tx_xyz_m)

@@ -1,0 +1,162 @@
+"""Measurement techniques at both fidelities (PHYSICS.md 4, SURVEY_PRESET.md 'Per link').
+
+Tolerances are Monte-Carlo ones. For n draws per fidelity of a measurement with std s, the
+difference of sample means has std s sqrt(2/n), and the log of a ratio of two sample stds has
+std ~ sqrt(2/(n-1)) ~ sqrt(2/n) (normal theory). The equivalence test makes 4 comparisons per
+grid cell over 45 cells, so it uses z = 4.0 (Bonferroni: family-wise false-alarm ~1 % for 180
+two-sided comparisons at 0.0063 % each).
+"""
+
+import numpy as np
+import pytest
+
+from vvlp_sumo.channel import ChannelModel, LinkGeometry, facing_geometry, link_budget
+from vvlp_sumo.config import DAYLIGHTS, preset
+from vvlp_sumo.measure import (differential_bearing, differential_range, link_signals,
+                               measure_links)
+from vvlp_sumo.reasons import Reason
+
+Z_FAMILY = 4.0
+
+
+def aimed_geometry(distance_m, bearing_deg, n):
+    """n copies of a TX at (distance, bearing) aimed at the receiver (so the TX pattern does not
+    confound the comparison), 0.2 m above it."""
+    b = np.radians(bearing_deg)
+    xy = distance_m * np.array([np.sin(b), np.cos(b)])
+    tx = np.tile([xy[0], xy[1], 0.2], (n, 1))
+    aim = np.tile(-xy / np.linalg.norm(xy), (n, 1))
+    return LinkGeometry(tx, aim)
+
+
+@pytest.mark.parametrize("daylight", DAYLIGHTS)
+def test_waveform_and_analytic_agree_statistically(daylight):
+    n = 200
+    cfg = preset("physics").replace({"timing.window_mode": "fixed", "timing.window_s": 1e-3,
+                                     "daylight.condition": daylight})
+    model = ChannelModel.from_config(cfg)
+    failures = []
+    for d in (1.5, 4.0, 8.0, 14.0, 20.0):
+        for bearing in (0.0, 20.0, 45.0):
+            sig = link_signals(aimed_geometry(d, bearing, n), None, model)
+            out = {f: measure_links(sig, model, np.random.default_rng(7 + i), f)
+                   for i, f in enumerate(("analytic", "waveform"))}
+            for name, truth in (("bearing_rad", np.radians(bearing)), ("range_m", sig.distance_true_m[0])):
+                a, w = (getattr(out[f], name) for f in ("analytic", "waveform"))
+                assert np.all(np.isfinite(a)) and np.all(np.isfinite(w))
+                sa, sw = np.std(a - truth, ddof=1), np.std(w - truth, ddof=1)
+                if abs(np.mean(a) - np.mean(w)) > Z_FAMILY * np.hypot(sa, sw) / np.sqrt(n):
+                    failures.append((d, bearing, name, "mean", np.mean(a) - truth, np.mean(w) - truth))
+                if abs(np.log(sw / sa)) > Z_FAMILY * np.sqrt(2 / (n - 1)):
+                    failures.append((d, bearing, name, "std", sa, sw))
+    assert not failures, failures
+
+
+def per_link_stds(daylight, fidelity, n):
+    """TX L on the axis of RX L; TX R 1.5 m to its right adds its shot noise (own band, A4)."""
+    cfg = preset("survey2023").replace({"daylight.condition": daylight})
+    model = ChannelModel.from_config(cfg)
+    out = []
+    for y in (5.0, 10.0, 20.0):
+        tx_r = link_budget(facing_geometry(np.tile([1.5, y, 0.0], (n, 1))), model)
+        sig = link_signals(facing_geometry(np.tile([0.0, y, 0.0], (n, 1))), None, model,
+                           other_quadrant_power_w=tx_r.quadrant_power_w)
+        m = measure_links(sig, model, np.random.default_rng(11), fidelity)
+        out.append((np.std(m.range_m), np.degrees(np.std(m.bearing_rad))))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("fidelity,n", [("analytic", 4000), ("waveform", 300)])
+@pytest.mark.parametrize("daylight,range_mm,bearing_deg", [
+    ("indirect_sun", (1.86, 6.98, 27.1), (0.0054, 0.0216, 0.0796)),
+    ("night", (1.05, 2.74, 8.40), (0.0030, 0.0083, 0.0263)),
+])
+def test_survey_per_link_static_stds(daylight, range_mm, bearing_deg, fidelity, n):
+    got = per_link_stds(daylight, fidelity, n)
+    np.testing.assert_array_less(np.abs(np.log(got[:, 0] * 1e3 / np.array(range_mm))), np.log(1.2))
+    np.testing.assert_array_less(np.abs(np.log(got[:, 1] / np.array(bearing_deg))), np.log(1.2))
+
+
+def test_predicted_std_matches_sampled_std():
+    n = 20000
+    model = ChannelModel.from_config(preset("physics").replace({"daylight.condition": "indirect_sun"}))
+    sig = link_signals(aimed_geometry(9.0, 25.0, n), None, model)
+    m = measure_links(sig, model, np.random.default_rng(5))
+    tol = 1 + 4 * np.sqrt(1 / (2 * n))
+    assert 1 / tol < np.std(m.range_m) / m.range_std_m[0] < tol
+    assert 1 / tol < np.std(m.bearing_rad) / m.bearing_std_rad[0] < tol
+
+
+def test_range_std_grows_like_distance_squared_when_background_limited():
+    """Direct sun, clear: noise is background-dominated, amplitude ~ 1/d^2, so std ~ d^2."""
+    n = 4000
+    model = ChannelModel.from_config(preset("physics").replace({"daylight.condition": "direct_sun"}))
+    stds = []
+    for y in (4.0, 8.0, 16.0):
+        sig = link_signals(facing_geometry(np.tile([0.0, y, 0.0], (n, 1))), None, model)
+        stds.append(np.std(measure_links(sig, model, np.random.default_rng(2)).range_m))
+    slope = np.polyfit(np.log([4.0, 8.0, 16.0]), np.log(stds), 1)[0]
+    # each log-std has sd ~ 1/sqrt(2n); the fitted slope over a log-span of ln 4 has sd ~ that / 1.4
+    assert abs(slope - 2.0) < 4 * np.sqrt(1 / (2 * n)) / 1.4 + 0.02  # 0.02: residual shot term
+
+
+def test_stds_scale_as_inverse_sqrt_window():
+    n = 4000
+    ratios = []
+    for field in ("range_m", "bearing_rad"):
+        s = []
+        for window in (1e-3, 4e-3):
+            cfg = preset("physics").replace({"timing.window_mode": "fixed", "timing.window_s": window,
+                                             "daylight.condition": "indirect_sun"})
+            model = ChannelModel.from_config(cfg)
+            sig = link_signals(aimed_geometry(10.0, 15.0, n), None, model)
+            s.append(np.std(getattr(measure_links(sig, model, np.random.default_rng(9)), field)))
+        ratios.append(s[0] / s[1])
+    np.testing.assert_allclose(ratios, 2.0, rtol=4 * np.sqrt(2 / (2 * n)))
+
+
+def test_no_measurement_is_nan_with_reason():
+    model = ChannelModel.from_config(preset("physics").replace({"daylight.condition": "direct_sun",
+                                                                "weather.condition": "fog"}))
+    geom = facing_geometry([[30.0, 10.0, 0.0], [0.0, 49.0, 0.0], [0.0, 5.0, 0.0]])
+    sig = link_signals(geom, None, model)
+    m = measure_links(sig, model, np.random.default_rng(0))
+    assert m.bearing_reason[0] == Reason.OUT_OF_FOV and np.isnan(m.bearing_rad[0])
+    assert m.range_reason[1] == Reason.BELOW_THRESHOLD and np.isnan(m.range_m[1])
+    assert m.range_reason[2] == Reason.OK and np.isfinite(m.range_m[2])
+
+
+def test_differential_measurements():
+    model = ChannelModel.from_config(preset("physics"))
+    n = 2000
+    rx_sep = 1.6
+    tx = np.tile([0.3, 8.0, 0.0], (n, 1))
+    sig_1 = link_signals(facing_geometry(tx), None, model)
+    sig_2 = link_signals(facing_geometry(tx - [rx_sep, 0, 0]), None, model)
+    m1 = measure_links(sig_1, model, np.random.default_rng(1))
+    m2 = measure_links(sig_2, model, np.random.default_rng(2))
+    dr, db = differential_range(m1, m2), differential_bearing(m1, m2)
+    true_dr = sig_1.distance_true_m[0] - sig_2.distance_true_m[0]
+    true_db = sig_1.bearing_true_rad[0] - sig_2.bearing_true_rad[0]
+    assert abs(np.mean(dr.value) - true_dr) < 4 * dr.std[0] / np.sqrt(n)
+    assert abs(np.mean(db.value) - true_db) < 4 * db.std[0] / np.sqrt(n)
+    tol = 1 + 4 * np.sqrt(1 / (2 * n))
+    assert 1 / tol < np.std(dr.value) / dr.std[0] < tol
+    # a missing partner link is NO_SECOND_LINK
+    far = link_signals(facing_geometry(np.tile([40.0, 8.0, 0.0], (n, 1))), None, model)
+    assert np.all(differential_bearing(m1, measure_links(far, model, np.random.default_rng(3))).reason
+                  == Reason.NO_SECOND_LINK)
+
+
+def test_moving_target_waveform_tracks_mid_window_truth():
+    """Amplitude and delay vary across the window: both fidelities measure the mid-window value."""
+    n = 300
+    model = ChannelModel.from_config(preset("physics").replace(
+        {"timing.window_mode": "fixed", "timing.window_s": 2e-3, "daylight.condition": "night"}))
+    g0 = facing_geometry(np.tile([0.5, 6.0, 0.0], (n, 1)))
+    g1 = facing_geometry(np.tile([0.5, 6.06, 0.0], (n, 1)))  # 30 m/s relative speed
+    sig = link_signals(g0, g1, model)
+    for i, fid in enumerate(("analytic", "waveform")):
+        m = measure_links(sig, model, np.random.default_rng(20 + i), fid)
+        err = m.range_m - sig.distance_true_m
+        assert abs(np.mean(err)) < 4 * m.range_std_m[0] / np.sqrt(n) + 1e-4
