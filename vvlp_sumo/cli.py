@@ -104,6 +104,27 @@ def _cmd_channel(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    if args.iterations < 2:
+        raise VvlpError(f"--iterations {args.iterations}: expected at least 2 (a std needs two)")
+    cfg = _config_from(args)
+    if args.scenario == "es1":
+        from .paper.es1 import CONDITIONS, es1_ranges_m, run_es1, write_es1
+
+        total = len(CONDITIONS) * len(es1_ranges_m(cfg))
+        with tqdm(total=total, desc="ES1 track points", unit="pt", disable=args.quiet) as bar:
+            table = run_es1(cfg, args.iterations, args.seed, progress=bar.update)
+        paths = write_es1(args.out, table)
+        summary = table.pivot_table(index="range_m", columns=["technique", "weather"], values="std_m")
+        print(f"ES1 ({cfg.preset} preset, {args.iterations} iterations): std of ranging error [m]")
+        print(summary.to_string(float_format="{:.3g}".format))
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
+
+
 def _cmd_config_show(args: argparse.Namespace) -> int:
     print(to_toml(_config_from(args)), end="")
     return 0
@@ -128,6 +149,16 @@ def build_parser() -> argparse.ArgumentParser:
     ch.add_argument("--csv", metavar="FILE.csv", help="also write the table as CSV")
     _add_config_args(ch)
     ch.set_defaults(func=_cmd_channel)
+
+    pp = sub.add_parser("paper", help="reproduce one of the survey's evaluation scenarios")
+    pp.add_argument("scenario", choices=["es1"], metavar="SCENARIO",
+                    help="es1 (auto-digital vs DFT ranging)")
+    pp.add_argument("--out", required=True, metavar="DIR", help="output folder (CSV, PNG)")
+    pp.add_argument("--iterations", type=int, default=100, help="Monte-Carlo iterations (default 100)")
+    pp.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    pp.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_config_args(pp)
+    pp.set_defaults(func=_cmd_paper)
 
     cf = sub.add_parser("config", help="configuration tools")
     cf_sub = cf.add_subparsers(dest="config_command", metavar="ACTION", parser_class=_Parser)
