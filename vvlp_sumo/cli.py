@@ -107,6 +107,8 @@ def _cmd_channel(args: argparse.Namespace) -> int:
 def _cmd_paper(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    if args.iterations is None:
+        args.iterations = {"es1": 100, "es2": 1000}[args.scenario]
     if args.iterations < 2:
         raise VvlpError(f"--iterations {args.iterations}: expected at least 2 (a std needs two)")
     cfg = _config_from(args)
@@ -120,6 +122,17 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         summary = table.pivot_table(index="range_m", columns=["technique", "weather"], values="std_m")
         print(f"ES1 ({cfg.preset} preset, {args.iterations} iterations): std of ranging error [m]")
         print(summary.to_string(float_format="{:.3g}".format))
+    elif args.scenario == "es2":
+        from .paper.es2 import PUBLISHED_TIMES_S, run_es2, write_es2
+
+        with tqdm(total=1, desc="ES2 replay", disable=args.quiet) as bar:
+            table, result = run_es2(cfg, args.iterations, args.seed)
+            bar.update(1)
+        paths = write_es2(args.out, table, result)
+        sel = table[np.isclose(table.t_window_start_s.values[:, None], PUBLISHED_TIMES_S).any(axis=1)]
+        print(f"ES2 ({cfg.preset} preset, {args.iterations} iterations): std of positioning error [m]")
+        print(sel.pivot_table(index="t_window_start_s", columns="method", values="std_m")
+              .to_string(float_format="{:.3g}".format))
     for p in paths:
         print(f"wrote {p}")
     return 0
@@ -151,10 +164,11 @@ def build_parser() -> argparse.ArgumentParser:
     ch.set_defaults(func=_cmd_channel)
 
     pp = sub.add_parser("paper", help="reproduce one of the survey's evaluation scenarios")
-    pp.add_argument("scenario", choices=["es1"], metavar="SCENARIO",
-                    help="es1 (auto-digital vs DFT ranging)")
+    pp.add_argument("scenario", choices=["es1", "es2"], metavar="SCENARIO",
+                    help="es1 (auto-digital vs DFT ranging), es2 (all methods, lane change)")
     pp.add_argument("--out", required=True, metavar="DIR", help="output folder (CSV, PNG)")
-    pp.add_argument("--iterations", type=int, default=100, help="Monte-Carlo iterations (default 100)")
+    pp.add_argument("--iterations", type=int, default=None,
+                    help="Monte-Carlo iterations (default: the survey's, 100 for es1, 1000 for es2)")
     pp.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_config_args(pp)

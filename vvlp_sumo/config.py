@@ -229,6 +229,32 @@ class MeasureConfig:
                                      source="PHYSICS.md 4 / SURVEY_PRESET.md 10")
 
 
+@dataclass(frozen=True)
+class PositioningConfig:
+    """Position estimation conventions (PHYSICS.md 5-6, SURVEY_PRESET.md 1 and 11)."""
+
+    #: Truth an estimate is compared with: at the window's end, when the estimate becomes
+    #: available ("window_end", PHYSICS.md 5), or at the middle of the estimation interval
+    #: ("interval_middle", the survey's sample 10 i + 5, SURVEY_PRESET.md 1).
+    error_reference: str = _choice("window_end", ("window_end", "interval_middle"),
+                                   source="PHYSICS.md 5 / SURVEY_PRESET.md 1")
+    #: Running fixes: alpha_v measured from +x as the formulas expect ("from_x"), or the survey's
+    #: angle from +y fed to them ("survey_from_y", SURVEY_PRESET.md 11).
+    running_fix_angle: str = _choice("from_x", ("from_x", "survey_from_y"),
+                                     source="PHYSICS.md 6 / SURVEY_PRESET.md 11")
+    #: Displacement between the actual measurement instants ("measurement_instants") or between
+    #: the ends of the two intervals ("survey_interval_ends", SURVEY_PRESET.md 11).
+    running_fix_displacement: str = _choice(
+        "measurement_instants", ("measurement_instants", "survey_interval_ends"),
+        source="PHYSICS.md 6 / SURVEY_PRESET.md 11")
+    #: Running fixes at every estimate ("every") or on odd estimate indices only ("odd", survey).
+    running_fix_every: str = _choice("every", ("every", "odd"), source="SURVEY_PRESET.md 11")
+    displacement_std_m: float = _num(0.000911, 0.0, 1.0, unit="m",
+                                     source="SURVEY_PRESET.md 11: N(0, 0.83 mm^2)")
+    heading_std_deg: float = _num(0.1414, 0.0, 90.0, unit="deg",
+                                  source="SURVEY_PRESET.md 11: N(0, 0.02 deg^2)")
+
+
 SECTIONS: dict[str, type] = {
     "tx": TxConfig,
     "qrx": QrxConfig,
@@ -237,6 +263,7 @@ SECTIONS: dict[str, type] = {
     "daylight": DaylightConfig,
     "timing": TimingConfig,
     "measure": MeasureConfig,
+    "positioning": PositioningConfig,
 }
 
 
@@ -252,6 +279,7 @@ class Config:
     daylight: DaylightConfig = field(default_factory=DaylightConfig)
     timing: TimingConfig = field(default_factory=TimingConfig)
     measure: MeasureConfig = field(default_factory=MeasureConfig)
+    positioning: PositioningConfig = field(default_factory=PositioningConfig)
 
     def replace(self, overrides: Mapping[str, Any], origin: str = "override") -> "Config":
         """A copy with ``{"section": {"field": value}}`` or ``{"section.field": value}`` applied.
@@ -348,6 +376,10 @@ def preset(name: str = "physics") -> Config:
         "measure.bearing_reference": "genie",                 # item 8
         "measure.phase_estimator": "mean_of_angles",          # item 9
         "measure.autodigital_noise": "white_per_sample",      # item 10
+        "positioning.error_reference": "interval_middle",     # item 1
+        "positioning.running_fix_angle": "survey_from_y",     # item 11
+        "positioning.running_fix_displacement": "survey_interval_ends",  # item 11
+        "positioning.running_fix_every": "odd",               # item 11
     }, origin="survey2023 preset")
 
 

@@ -1,0 +1,91 @@
+"""ES2: all seven methods in the survey's lane-change scenario (survey Section IV, ES2).
+
+The trajectory is the survey simulator's inline one (SURVEY_PRESET.md 12): 1000 samples at
+1 kHz; TX L moves x: -1 -> 1 m (samples 0-499) then 1 -> 3 m; y: 5 -> 7 m then 6 + u^1.2,
+u = 1 -> 3 (to 9.737 m); heading 5 deg, then 5 -> 4 deg; TX R = TX L + 1.5 (cos h, +sin h) (the
+simulator's sign, which differs from its trajectory files). Ego RX separation 1.6 m (paper
+Table). Conditions: clear, day with indirect sun; 1000 iterations.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..config import Config
+from ..positioning import METHODS
+from ..relative import RelativeTrajectory, replay, survey_metric
+
+#: Survey Table (SURVEY_PRESET.md, ES2): std of positioning error [m] at t = 0.1, 0.5, 0.9 s.
+PUBLISHED_STD_M = {
+    "direct_bearing": (9.8e-3, 9.0e-3, 2.8e-2),
+    "differential_bearing": (1.9e-2, 3.5e-2, 1.7e-1),
+    "direct_range": (3.5e-2, 2.5e-2, 5.9e-2),
+    "differential_range": (1.5e-1, 2.2e-1, 9.1e-1),
+    "hybrid": (5.7e-3, 3.1e-3, 1.2e-2),
+}
+PUBLISHED_TIMES_S = (0.1, 0.5, 0.9)
+EGO_RX_SEPARATION_M = 1.6   # paper Table: ego width L = 1.6 m
+TARGET_TX_SEPARATION_M = 1.5  # paper Table: target width 1.5 m
+
+
+def es2_trajectory() -> RelativeTrajectory:
+    half = 500
+    x = np.concatenate([np.linspace(-1.0, 1.0, half), np.linspace(1.0, 3.0, half)])
+    y = np.concatenate([np.linspace(5.0, 7.0, half), 6.0 + np.linspace(1.0, 3.0, half) ** 1.2])
+    h = np.radians(np.concatenate([np.full(half, 5.0), np.linspace(5.0, 4.0, half)]))
+    tx_l = np.stack([x, y, np.zeros_like(x)], -1)
+    tx_r = tx_l + TARGET_TX_SEPARATION_M * np.stack([np.cos(h), np.sin(h), np.zeros_like(h)], -1)
+    return RelativeTrajectory(np.stack([tx_l, tx_r], axis=1), h, 1000.0, EGO_RX_SEPARATION_M)
+
+
+def es2_config(cfg: Config) -> Config:
+    return cfg.replace({"weather.condition": "clear", "daylight.condition": "indirect_sun"}, origin="ES2")
+
+
+def run_es2(cfg: Config, iterations: int = 1000, seed: int = 0):
+    """(long table per method x estimate, the replay result)."""
+    result = replay(es2_trajectory(), es2_config(cfg), list(METHODS.values()), iterations, seed)
+    rows = []
+    for name in METHODS:
+        std, mean, valid = survey_metric(result, name)
+        crlb = np.sqrt(result.crlb_xy_m2[name].sum(-1))
+        max_err = result.max_error_m[name]
+        with warnings.catch_warnings():  # all-NaN columns give NaN
+            warnings.simplefilter("ignore", RuntimeWarning)
+            mean_max = np.nanmean(max_err, axis=0)
+        rows.append(pd.DataFrame({
+            "preset": cfg.preset, "method": name, "estimate": np.arange(result.t_estimate_s.size),
+            "t_window_start_s": result.t_window_start_s, "t_reference_s": result.t_estimate_s,
+            "std_m": std, "mean_m": mean, "sqrt_crlb_m": crlb, "mean_max_error_m": mean_max,
+            "valid_share": valid, "iterations": iterations}))
+    return pd.concat(rows, ignore_index=True), result
+
+
+def compare_with_published(table: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for name, values in PUBLISHED_STD_M.items():
+        sel = table[table.method == name]
+        for t, pub in zip(PUBLISHED_TIMES_S, values):
+            row = sel.iloc[int(np.argmin(np.abs(sel.t_window_start_s - t)))]
+            rows.append({"method": name, "t_s": t, "published_std_m": pub, "ours_std_m": row.std_m,
+                         "ratio": row.std_m / pub})
+    return pd.DataFrame(rows)
+
+
+def write_es2(out_dir, table: pd.DataFrame, result) -> list[Path]:
+    from ..report.es2_plot import plot_es2
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / "es2.csv", out / "es2.png"]
+    table.to_csv(paths[0], index=False)
+    plot_es2(table, es2_trajectory(), paths[1])
+    if table.preset.iloc[0] == "survey2023":
+        paths.append(out / "es2_vs_published.csv")
+        compare_with_published(table).to_csv(paths[-1], index=False)
+    return paths

@@ -1,0 +1,42 @@
+"""Position estimators: the survey's seven vehicular VLP methods (Tables III/IV, Section III-C).
+
+Each estimates target TX 1's position (x_1, y_1) in the ego's receiver-face frame from the
+measurements of one face pair (:class:`~.base.PairMeasurements`), vectorised over pairs, and
+gives NaN plus a reason code where it cannot. Registry ``METHODS``, name -> estimator:
+
+* ``direct_bearing`` - classical fix, direct bearing (triangulation); Soner & Coleri, IEEE TVT.
+* ``direct_range`` - classical fix, direct range (trilateration); Bechadergue et al.
+* ``differential_bearing`` - classical fix, differential bearing; Soner & Coleri, tech. report.
+* ``differential_range`` - classical fix, differential range; Roberts et al. (PDOA).
+* ``running_bearing`` - running fix, direct bearing; Soner & Coleri, IEEE PIMRC.
+* ``running_range`` - running fix, direct range; Soner & Coleri, tech. report.
+* ``hybrid`` - the survey's new method: x from direct bearing, y from direct range (Sec. III-C).
+
+Every estimator also gives its Cramer-Rao bound (``crlb_xy_m2``) from the predicted
+measurement variances (Fisher information of the two measurements it uses).
+"""
+
+from ..errors import VvlpError
+from .base import Estimator, Fix, PairMeasurements
+from .classical_differential import DifferentialBearing, DifferentialRange
+from .classical_direct import DirectBearing, DirectRange, Hybrid
+from .running import RunningBearing, RunningRange
+
+METHODS: dict[str, Estimator] = {e.name: e for e in (
+    DirectBearing(), DirectRange(), DifferentialBearing(), DifferentialRange(),
+    RunningBearing(), RunningRange(), Hybrid())}
+
+
+def get_methods(names) -> list[Estimator]:
+    """Estimators by name ("all" for every one); unknown names are a one-line error."""
+    if names in ("all", None):
+        return list(METHODS.values())
+    if isinstance(names, str):
+        names = [n.strip() for n in names.split(",")]
+    unknown = [n for n in names if n not in METHODS]
+    if unknown:
+        raise VvlpError(f"unknown method(s) {', '.join(unknown)}; expected {', '.join(METHODS)} or all")
+    return [METHODS[n] for n in names]
+
+
+__all__ = ["METHODS", "get_methods", "Estimator", "Fix", "PairMeasurements"]

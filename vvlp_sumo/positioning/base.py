@@ -1,0 +1,75 @@
+"""Inputs and outputs shared by the position estimators.
+
+Frame: the receiver-face frame of the ego's face (PHYSICS.md 1): origin at RX 1, x toward RX 2
+(at (L, 0)), y along the face normal. The estimated quantity is the position of target TX 1
+(x_1, y_1) in that frame (Eq. 1). Index order of the (2, 2) link arrays is [rx, tx].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..reasons import Reason
+
+
+@dataclass(frozen=True)
+class PairMeasurements:
+    """Measurements of n (ego face, target face) pairs at one estimate instant each."""
+
+    bearing_rad: np.ndarray        # (n, 2, 2) [rx, tx]; NaN where missing
+    bearing_std_rad: np.ndarray    # (n, 2, 2) predicted
+    range_m: np.ndarray            # (n, 2, 2)
+    range_std_m: np.ndarray        # (n, 2, 2)
+    rx_separation_m: np.ndarray    # (n,) L, known to the ego
+    #: The previous estimate's measurements (running fixes); NaN where there is none.
+    prev_bearing_rad: np.ndarray   # (n, 2, 2)
+    prev_range_m: np.ndarray       # (n, 2, 2)
+    #: TX 1 displacement relative to the receiver between the previous and the current
+    #: measurement, as the target reports it over VLC: length d_v [m] and angle alpha_v [rad]
+    #: counter-clockwise from the face frame's +x axis (see config positioning.*).
+    displacement_m: np.ndarray     # (n,)
+    displacement_angle_rad: np.ndarray  # (n,)
+
+
+@dataclass(frozen=True)
+class Fix:
+    """Estimated TX 1 position (NaN plus reason where there is no fix), arrays over n pairs."""
+
+    x_m: np.ndarray
+    y_m: np.ndarray
+    reason: np.ndarray
+
+    @classmethod
+    def from_xy(cls, x: np.ndarray, y: np.ndarray, missing: np.ndarray,
+                degenerate: np.ndarray) -> "Fix":
+        """NaN with NO_SECOND_LINK where inputs are missing, DEGENERATE_GEOMETRY where the
+        formula has no solution (non-finite, or behind the face: y <= 0)."""
+        bad = degenerate | ~np.isfinite(x) | ~np.isfinite(y) | (y <= 0)
+        reason = np.where(missing, Reason.NO_SECOND_LINK,
+                          np.where(bad, Reason.DEGENERATE_GEOMETRY, Reason.OK)).astype(np.int8)
+        ok = reason == Reason.OK
+        return cls(np.where(ok, x, np.nan), np.where(ok, y, np.nan), reason)
+
+
+class Estimator:
+    """A positioning method: ``estimate(measurements) -> Fix``; ``crlb_xy_m2`` gives the
+    Cramer-Rao bound on the variances of x_1 and y_1 (arrays (n,), (n,)) at the true position."""
+
+    name: str = ""
+    reference: str = ""
+    needs: str = ""
+
+    def estimate(self, m: PairMeasurements) -> Fix:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+def fisher_crlb(jac: np.ndarray, var: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CRLB diag for (x, y) from measurement Jacobians jac (n, k, 2) and variances var (n, k)
+    of k independent Gaussian measurements: diag((J^T W J)^-1), W = diag(1/var)."""
+    w = 1.0 / var
+    info = np.einsum("nki,nk,nkj->nij", jac, w, jac)
+    det = info[:, 0, 0] * info[:, 1, 1] - info[:, 0, 1] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return info[:, 1, 1] / det, info[:, 0, 0] / det

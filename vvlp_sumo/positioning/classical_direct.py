@@ -1,0 +1,90 @@
+"""Classical fixes with direct measurements, and the survey's hybrid (survey Table III,
+Section III-C).
+
+* ``direct_bearing`` - triangulation from theta_11 (RX 1) and theta_21 (RX 2) (Soner, TVT):
+  x = y tan theta_11, x - L = y tan theta_21.
+* ``direct_range`` - trilateration from d_11 and d_21 (Bechadergue): x = (d_11^2 - d_21^2 + L^2)
+  / (2 L), y = sqrt(d_11^2 - x^2).
+* ``hybrid`` - the survey's new method: x from triangulation, y from trilateration.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Estimator, Fix, PairMeasurements, fisher_crlb
+
+
+def _bearing_rows(x, y, rx_x):
+    """d theta / d(x, y) for a TX at (x, y) seen from an RX at (rx_x, 0)."""
+    r2 = (x - rx_x) ** 2 + y**2
+    return np.stack([y / r2, -(x - rx_x) / r2], axis=-1)
+
+
+def _range_rows(x, y, rx_x):
+    d = np.hypot(x - rx_x, y)
+    return np.stack([(x - rx_x) / d, y / d], axis=-1)
+
+
+def triangulate(theta_1: np.ndarray, theta_2: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x, y, degenerate) from bearings at (0, 0) and (L, 0)."""
+    t1, t2 = np.tan(theta_1), np.tan(theta_2)
+    denom = t1 - t2
+    degenerate = np.abs(denom) < 1e-9  # parallel bearings
+    with np.errstate(divide="ignore", invalid="ignore"):
+        y = L / denom
+    return y * t1, y, degenerate
+
+
+def trilaterate(d_1: np.ndarray, d_2: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x, y, degenerate) from ranges to (0, 0) and (L, 0); y > 0 root."""
+    x = (d_1**2 - d_2**2 + L**2) / (2 * L)
+    disc = d_1**2 - x**2
+    return x, np.sqrt(np.where(disc > 0, disc, np.nan)), disc <= 0
+
+
+class DirectBearing(Estimator):
+    name = "direct_bearing"
+    reference = "Soner & Coleri, IEEE TVT (QRX triangulation)"
+    needs = "bearing of TX 1 at both RXs"
+
+    def estimate(self, m: PairMeasurements) -> Fix:
+        th1, th2 = m.bearing_rad[:, 0, 0], m.bearing_rad[:, 1, 0]
+        x, y, deg = triangulate(th1, th2, m.rx_separation_m)
+        return Fix.from_xy(x, y, ~np.isfinite(th1) | ~np.isfinite(th2), deg)
+
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+        x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
+        jac = np.stack([_bearing_rows(x, y, 0.0), _bearing_rows(x, y, L)], axis=1)
+        return fisher_crlb(jac, np.stack([m.bearing_std_rad[:, 0, 0], m.bearing_std_rad[:, 1, 0]], -1) ** 2)
+
+
+class DirectRange(Estimator):
+    name = "direct_range"
+    reference = "Bechadergue et al. (trilateration)"
+    needs = "range of TX 1 at both RXs"
+
+    def estimate(self, m: PairMeasurements) -> Fix:
+        d1, d2 = m.range_m[:, 0, 0], m.range_m[:, 1, 0]
+        x, y, deg = trilaterate(d1, d2, m.rx_separation_m)
+        return Fix.from_xy(x, y, ~np.isfinite(d1) | ~np.isfinite(d2), deg)
+
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+        x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
+        jac = np.stack([_range_rows(x, y, 0.0), _range_rows(x, y, L)], axis=1)
+        return fisher_crlb(jac, np.stack([m.range_std_m[:, 0, 0], m.range_std_m[:, 1, 0]], -1) ** 2)
+
+
+class Hybrid(Estimator):
+    name = "hybrid"
+    reference = "Soner et al., survey Section III-C (new)"
+    needs = "bearing and range of TX 1 at both RXs"
+
+    def estimate(self, m: PairMeasurements) -> Fix:
+        fb, fr = DirectBearing().estimate(m), DirectRange().estimate(m)
+        missing = (~np.isfinite(m.bearing_rad[:, :, 0]).all(-1)) | (~np.isfinite(m.range_m[:, :, 0]).all(-1))
+        return Fix.from_xy(fb.x_m, fr.y_m, missing, (fb.reason != 0) | (fr.reason != 0))
+
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+        """Per axis, the bound of the method each coordinate comes from."""
+        return DirectBearing().crlb_xy_m2(tx1_xy, m)[0], DirectRange().crlb_xy_m2(tx1_xy, m)[1]

@@ -1,0 +1,74 @@
+"""Running fixes with direct measurements (survey Table III): one RX (RX 1) and one TX (TX 1),
+two consecutive measurements, and the TX's displacement D = d_v (cos alpha_v, sin alpha_v)
+relative to the receiver between them, reported over VLC (Soner, PIMRC; tech. report).
+alpha_v is counter-clockwise from the face frame's +x axis; the fix is for the later instant.
+
+* ``running_bearing``: p_1 = s_1 u(theta_1), p_1 - D = s_0 u(theta_0), u(t) = (sin t, cos t).
+* ``running_range``: |p_1| = d_1, |p_1 - D| = d_0; of the two circle intersections the one with
+  y > 0, and if both are in front, the one with the larger y (documented choice: a range-only
+  running fix cannot tell them apart).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Estimator, Fix, PairMeasurements, fisher_crlb
+from .classical_direct import _bearing_rows, _range_rows
+
+
+def _displacement(m: PairMeasurements) -> tuple[np.ndarray, np.ndarray]:
+    return m.displacement_m * np.cos(m.displacement_angle_rad), m.displacement_m * np.sin(m.displacement_angle_rad)
+
+
+class RunningBearing(Estimator):
+    name = "running_bearing"
+    reference = "Soner & Coleri, IEEE PIMRC (running fix, bearing)"
+    needs = "two consecutive bearings of TX 1 at RX 1 and the reported displacement"
+
+    def estimate(self, m: PairMeasurements) -> Fix:
+        t0, t1 = m.prev_bearing_rad[:, 0, 0], m.bearing_rad[:, 0, 0]
+        dx, dy = _displacement(m)
+        det = np.sin(t0 - t1)  # det [u1, -u0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s1 = (-dx * np.cos(t0) + np.sin(t0) * dy) / det
+        missing = ~np.isfinite(t0) | ~np.isfinite(t1) | ~np.isfinite(dx)
+        return Fix.from_xy(s1 * np.sin(t1), s1 * np.cos(t1), missing, (np.abs(det) < 1e-9) | ~(s1 > 0))
+
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+        x, y = tx1_xy[:, 0], tx1_xy[:, 1]
+        dx, dy = _displacement(m)
+        jac = np.stack([_bearing_rows(x - dx, y - dy, 0.0), _bearing_rows(x, y, 0.0)], axis=1)
+        # the previous measurement's std is taken equal to the current one's (same geometry to
+        # first order over one 10 ms period)
+        s = m.bearing_std_rad[:, 0, 0]
+        return fisher_crlb(jac, np.stack([s, s], -1) ** 2)
+
+
+class RunningRange(Estimator):
+    name = "running_range"
+    reference = "Soner & Coleri, technical report (running fix, range)"
+    needs = "two consecutive ranges of TX 1 at RX 1 and the reported displacement"
+
+    def estimate(self, m: PairMeasurements) -> Fix:
+        r0, r1 = m.prev_range_m[:, 0, 0], m.range_m[:, 0, 0]
+        dx, dy = _displacement(m)
+        dd = np.hypot(dx, dy)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ux, uy = dx / dd, dy / dd
+            a = (r1**2 - r0**2 + dd**2) / (2 * dd)
+            disc = r1**2 - a**2
+            b = np.sqrt(np.where(disc > 0, disc, np.nan))
+        cand = [(a * ux - s * b * uy, a * uy + s * b * ux) for s in (1.0, -1.0)]
+        pick_first = cand[0][1] >= cand[1][1]
+        x = np.where(pick_first, cand[0][0], cand[1][0])
+        y = np.where(pick_first, cand[0][1], cand[1][1])
+        missing = ~np.isfinite(r0) | ~np.isfinite(r1) | ~np.isfinite(dd)
+        return Fix.from_xy(x, y, missing, ~(disc > 0) | ~(dd > 0))
+
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+        x, y = tx1_xy[:, 0], tx1_xy[:, 1]
+        dx, dy = _displacement(m)
+        jac = np.stack([_range_rows(x - dx, y - dy, 0.0), _range_rows(x, y, 0.0)], axis=1)
+        s = m.range_std_m[:, 0, 0]
+        return fisher_crlb(jac, np.stack([s, s], -1) ** 2)

@@ -1,0 +1,180 @@
+"""Relative-trajectory source and its replay through the whole pipeline with Monte-Carlo draws.
+
+A relative trajectory gives the target's two TX positions in the ego's RX 1 face frame (origin
+at the ego's left receiver, x toward the right receiver at (L, 0), y forward) at a fixed sample
+rate, plus the target heading. This is the survey's trajectory format (shared/data/README.md:
+``x_RL, y_RL, x_RR, y_RR, hdg`` at 1 kHz, hdg in degrees). The target's tail lights point back:
+boresight -(sin h, cos h) for heading h from +y toward +x.
+
+:func:`replay` runs geometry -> channel -> measurements -> every estimator for every estimate
+instant and every Monte-Carlo iteration at once (vectorised over both), and returns the fixes,
+the truth and the bounds. Timing (PHYSICS.md 5): estimate k's window starts at k T
+(T = 1 / vlp_rate) and lasts T_w; the estimate is available at the window's end.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .channel import ChannelModel, LinkGeometry, link_budget
+from .config import Config
+from .errors import VvlpError
+from .measure import link_signals, measure_links
+from .positioning import Estimator, PairMeasurements
+
+TRAJECTORY_KEYS = ("x_RL", "y_RL", "x_RR", "y_RR", "hdg")
+
+
+@dataclass(frozen=True)
+class RelativeTrajectory:
+    """Target TX positions relative to the ego's RX 1, sampled at ``sample_rate_hz``."""
+
+    tx_xyz_m: np.ndarray        # (n_samples, 2, 3): [TX 1 (left), TX 2 (right)]
+    heading_rad: np.ndarray     # (n_samples,) target heading from +y toward +x
+    sample_rate_hz: float
+    rx_separation_m: float
+
+    @property
+    def duration_s(self) -> float:
+        return (self.tx_xyz_m.shape[0] - 1) / self.sample_rate_hz
+
+    def at(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(tx_xyz (..., 2, 3), heading (...)) at times t_s, linear between samples."""
+        pos = np.clip(np.asarray(t_s) * self.sample_rate_hz, 0, self.tx_xyz_m.shape[0] - 1)
+        i0 = np.minimum(np.floor(pos).astype(int), self.tx_xyz_m.shape[0] - 2)
+        f = (pos - i0)[..., None, None]
+        xyz = self.tx_xyz_m[i0] * (1 - f) + self.tx_xyz_m[i0 + 1] * f
+        h = self.heading_rad[i0] * (1 - f[..., 0, 0]) + self.heading_rad[i0 + 1] * f[..., 0, 0]
+        return xyz, h
+
+    @classmethod
+    def from_npz(cls, path: str | Path, rx_separation_m: float = 1.6, sample_rate_hz: float = 1000.0,
+                 tx_height_m: float = 0.0) -> "RelativeTrajectory":
+        """Load the survey's format (``x_RL, y_RL, x_RR, y_RR, hdg`` in m and deg)."""
+        path = Path(path)
+        try:
+            data = np.load(path)
+        except (OSError, ValueError) as exc:
+            raise VvlpError(f"{path}: cannot read relative trajectory ({exc})") from None
+        missing = [k for k in TRAJECTORY_KEYS if k not in data]
+        if missing:
+            raise VvlpError(f"{path}: missing array(s) {', '.join(missing)}; expected {', '.join(TRAJECTORY_KEYS)}")
+        arrays = [np.asarray(data[k], float) for k in TRAJECTORY_KEYS]
+        if len({a.shape for a in arrays}) != 1 or arrays[0].ndim != 1 or arrays[0].size < 2:
+            raise VvlpError(f"{path}: {', '.join(TRAJECTORY_KEYS)} must be 1-D arrays of one length >= 2")
+        x_l, y_l, x_r, y_r, hdg = arrays
+        z = np.full_like(x_l, tx_height_m)
+        xyz = np.stack([np.stack([x_l, y_l, z], -1), np.stack([x_r, y_r, z], -1)], axis=1)
+        return cls(xyz, np.radians(hdg), sample_rate_hz, rx_separation_m)
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    """Fixes of every method at every estimate (n_iter, n_est) plus truth and bounds."""
+
+    t_window_start_s: np.ndarray      # (n_est,) start of each estimate's measurement window
+    t_estimate_s: np.ndarray          # (n_est,) time the estimate refers to (error reference)
+    truth_xy_m: np.ndarray            # (n_est, 2) TX 1 truth at the error reference
+    fixes: dict                       # method -> (x (n_iter, n_est), y, reason)
+    max_error_m: dict                 # method -> (n_iter, n_est) max error over the following period
+    crlb_xy_m2: dict                  # method -> (n_est, 2) CRLB of the x and y variances
+
+
+def _link_geometry(tx_xyz: np.ndarray, heading: np.ndarray, rx_separation_m: float) -> LinkGeometry:
+    """Links (..., rx, tx) from TX positions (..., 2, 3) in the RX 1 frame."""
+    rx = np.array([[0.0, 0.0, 0.0], [rx_separation_m, 0.0, 0.0]])
+    rel = tx_xyz[..., None, :, :] - rx[:, None, :]                       # (..., rx, tx, 3)
+    bore = np.stack([-np.sin(heading), -np.cos(heading)], -1)[..., None, None, :]
+    bore = np.broadcast_to(bore, rel.shape[:-1] + (2,))
+    return LinkGeometry(rel.reshape(-1, 3), bore.reshape(-1, 2))
+
+
+def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iterations: int,
+           seed: int = 0) -> ReplayResult:
+    """Run the pipeline over the trajectory for ``iterations`` noise realisations."""
+    model = ChannelModel.from_config(cfg)
+    period = 1.0 / cfg.timing.vlp_rate_hz
+    window = cfg.timing.window_length_s()
+    n_est = int(np.floor((traj.duration_s - window - period) / period + 1e-9)) + 1
+    if n_est < 2:
+        raise VvlpError(f"trajectory of {traj.duration_s:g} s is too short for {cfg.timing.vlp_rate_hz:g} Hz")
+    t0 = np.arange(n_est) * period
+    t1 = t0 + window
+    t_ref = t1 if cfg.positioning.error_reference == "window_end" else t0 + period / 2
+    xyz0, h0 = traj.at(t0)
+    xyz1, h1 = traj.at(t1)
+    L = traj.rx_separation_m
+    rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape)  # noqa: E731
+    g0 = _link_geometry(rep(xyz0), rep(h0), L)
+    g1 = _link_geometry(rep(xyz1), rep(h1), L)
+    # the other TX of the same face adds shot noise at each receiver (own band, A4)
+    xyz_mid, h_mid = traj.at(0.5 * (t0 + t1))
+    g_other = _link_geometry(rep(xyz_mid[:, ::-1]), rep(h_mid), L)
+    # link (rx i, tx j) of g_other is TX 1-j at RX i: exactly the 'other' light of link (i, j)
+    other = link_budget(g_other, model).quadrant_power_w
+    rng_meas, rng_odo = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    sig = link_signals(g0, g1, model, other_quadrant_power_w=other)
+    meas = measure_links(sig, model, rng_meas)
+    shape = (iterations, n_est, 2, 2)
+
+    def field(a):
+        return a.reshape(shape)
+
+    bearing, range_m = field(meas.bearing_rad), field(meas.range_m)
+    prev = lambda a: np.concatenate([np.full_like(a[:, :1], np.nan), a[:, :-1]], axis=1)  # noqa: E731
+
+    pos = cfg.positioning
+    if pos.running_fix_displacement == "measurement_instants":
+        p_meas = xyz_mid[:, 0, :2]
+        disp = p_meas - np.concatenate([np.full((1, 2), np.nan), p_meas[:-1]])
+    else:  # survey: p[10 i + 9] - p[10 i - 1], the ends of the two intervals
+        p_end, _ = traj.at(t0 + period - 1 / traj.sample_rate_hz)
+        disp = p_end[:, 0, :2] - np.concatenate([np.full((1, 2), np.nan), p_end[:-1, 0, :2]])
+    d_v = np.hypot(disp[:, 0], disp[:, 1]) + rng_odo.standard_normal((iterations, n_est)) * pos.displacement_std_m
+    angle = np.arctan2(disp[:, 1], disp[:, 0]) if pos.running_fix_angle == "from_x" \
+        else np.arctan2(disp[:, 0], disp[:, 1])
+    alpha = angle + np.radians(pos.heading_std_deg) * rng_odo.standard_normal((iterations, n_est))
+    if pos.running_fix_every == "odd":
+        d_v = np.where(np.arange(n_est) % 2 == 1, d_v, np.nan)
+
+    pm = PairMeasurements(
+        bearing_rad=bearing.reshape(-1, 2, 2), bearing_std_rad=field(meas.bearing_std_rad).reshape(-1, 2, 2),
+        range_m=range_m.reshape(-1, 2, 2), range_std_m=field(meas.range_std_m).reshape(-1, 2, 2),
+        rx_separation_m=np.full(iterations * n_est, L),
+        prev_bearing_rad=prev(bearing).reshape(-1, 2, 2), prev_range_m=prev(range_m).reshape(-1, 2, 2),
+        displacement_m=d_v.reshape(-1), displacement_angle_rad=alpha.reshape(-1))
+    truth_ref, _ = traj.at(t_ref)
+    truth_xy = truth_ref[:, 0, :2]
+    # truth over the following period, at the trajectory's sample rate, for the max error
+    n_follow = max(2, int(round(period * traj.sample_rate_hz)) + 1)
+    follow_t = t_ref[:, None] + np.linspace(0.0, period, n_follow)[None, :]
+    follow_xy = traj.at(follow_t)[0][..., 0, :2]                          # (n_est, n_follow, 2)
+    crlb_truth = np.broadcast_to(xyz_mid[:, 0, :2], (iterations, n_est, 2)).reshape(-1, 2)
+    fixes, max_err, crlbs = {}, {}, {}
+    for est in methods:
+        f = est.estimate(pm)
+        x, y = f.x_m.reshape(iterations, n_est), f.y_m.reshape(iterations, n_est)
+        fixes[est.name] = (x, y, f.reason.reshape(iterations, n_est))
+        err = np.hypot(x[..., None] - follow_xy[None, ..., 0], y[..., None] - follow_xy[None, ..., 1])
+        max_err[est.name] = err.max(axis=-1)
+        cx, cy = est.crlb_xy_m2(crlb_truth, pm)
+        crlbs[est.name] = np.stack([cx.reshape(iterations, n_est)[0], cy.reshape(iterations, n_est)[0]], -1)
+    return ReplayResult(t0, t_ref, truth_xy, fixes, max_err, crlbs)
+
+
+def survey_metric(result: ReplayResult, method: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The survey's plotted metric per estimate (PHYSICS.md 5): per-axis std and mean of the
+    error over iterations, combined as sqrt(s_x^2 + s_y^2); and the share of valid fixes."""
+    x, y, _ = result.fixes[method]
+    ex, ey = x - result.truth_xy_m[:, 0], y - result.truth_xy_m[:, 1]
+    valid = np.isfinite(ex).mean(axis=0)
+    with warnings.catch_warnings():  # all-NaN columns (no fix at that estimate) give NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        std = np.hypot(np.nanstd(ex, axis=0, ddof=1), np.nanstd(ey, axis=0, ddof=1))
+        mean = np.hypot(np.nanmean(ex, axis=0), np.nanmean(ey, axis=0))
+    return std, mean, valid
