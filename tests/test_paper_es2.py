@@ -7,6 +7,7 @@ import pytest
 from vvlp_sumo.cli import main
 from vvlp_sumo.config import preset
 from vvlp_sumo.paper.es2 import compare_with_published, run_es2
+from vvlp_sumo.positioning import SURVEY_METHODS
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +33,7 @@ def test_survey_es2_matches_published_within_1_3(survey):
 
 
 def test_survey_es2_hybrid_has_the_lowest_std_at_every_estimate(survey):
-    piv = survey.pivot_table(index="estimate", columns="method", values="std_m")
+    piv = survey.pivot_table(index="estimate", columns="method", values="std_m")[list(SURVEY_METHODS)]
     others = piv.drop(columns="hybrid")
     assert (piv["hybrid"] < others.min(axis=1, skipna=True)).all()
 
@@ -80,9 +81,16 @@ def test_means_are_the_half_window_lag(physics, survey):
             assert np.all((mean > 0.02) & (mean < 0.045)), method
 
 
+def test_physics_fused_is_more_accurate_than_hybrid_and_meets_its_bound(physics):
+    piv = physics.pivot_table(index="estimate", columns="method", values="std_m")
+    assert piv.fused.median() < piv.hybrid.median()
+    g = physics[physics.method == "fused"]
+    assert (g.std_m / g.sqrt_crlb_m).between(0.9, 1.1).all()
+
+
 def test_paper_es2_command(tmp_path, capsys):
     assert main(["paper", "es2", "--out", str(tmp_path), "--iterations", "20", "--quiet"]) == 0
     table = pd.read_csv(tmp_path / "es2.csv")
-    assert table.method.nunique() == 7
+    assert table.method.nunique() == 8  # the survey's seven and our fused estimator
     assert (tmp_path / "es2.png").stat().st_size > 20_000
     assert "hybrid" in capsys.readouterr().out

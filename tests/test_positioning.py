@@ -98,6 +98,6 @@ def test_crlb_matches_sampled_spread_of_linearised_estimators():
 
 
 def test_registry_and_unknown_names():
-    assert len(METHODS) == 7 and [e.name for e in get_methods("hybrid,direct_range")] == ["hybrid", "direct_range"]
+    assert len(METHODS) == 8 and [e.name for e in get_methods("hybrid,direct_range")] == ["hybrid", "direct_range"]
     with pytest.raises(VvlpError, match="triangulation"):
         get_methods("triangulation")

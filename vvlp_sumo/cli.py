@@ -108,7 +108,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     if args.iterations is None:
-        args.iterations = {"es1": 100, "es2": 1000}[args.scenario]
+        args.iterations = {"es1": 100, "es2": 1000, "es3": 1000, "es4": 50}[args.scenario]
     if args.iterations < 2:
         raise VvlpError(f"--iterations {args.iterations}: expected at least 2 (a std needs two)")
     cfg = _config_from(args)
@@ -133,6 +133,25 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         print(f"ES2 ({cfg.preset} preset, {args.iterations} iterations): std of positioning error [m]")
         print(sel.pivot_table(index="t_window_start_s", columns="method", values="std_m")
               .to_string(float_format="{:.3g}".format))
+    elif args.scenario == "es3":
+        from .paper.es3 import run_es3, write_es3
+
+        with tqdm(total=20, desc="ES3 points", unit="pt", disable=args.quiet) as bar:
+            table = run_es3(cfg, args.iterations, args.seed, progress=bar.update)
+        paths = write_es3(args.out, table)
+        print(f"ES3 ({cfg.preset} preset, {args.iterations} iterations): sampled std / sqrt(CRLB)")
+        print(table.groupby("method")[["ratio_x", "ratio_y"]].agg(["min", "max"])
+              .to_string(float_format="{:.3f}".format))
+    elif args.scenario == "es4":
+        from .paper.es4 import run_es4, write_es4
+
+        table = run_es4(cfg, args.iterations, args.seed)
+        paths = write_es4(args.out, table)
+        summary = table.groupby("method", sort=False).agg(
+            median_std_m=("std_m", "median"), cm_level_share=("std_m", lambda s: float((s < 0.1).mean())),
+            no_fix_share=("std_m", lambda s: float(s.isna().mean())))
+        print(f"ES4 ({cfg.preset} preset, {args.iterations} iterations) over the 6 m x 14 m grid")
+        print(summary.to_string(float_format="{:.3g}".format))
     for p in paths:
         print(f"wrote {p}")
     return 0
@@ -164,11 +183,12 @@ def build_parser() -> argparse.ArgumentParser:
     ch.set_defaults(func=_cmd_channel)
 
     pp = sub.add_parser("paper", help="reproduce one of the survey's evaluation scenarios")
-    pp.add_argument("scenario", choices=["es1", "es2"], metavar="SCENARIO",
-                    help="es1 (auto-digital vs DFT ranging), es2 (all methods, lane change)")
+    pp.add_argument("scenario", choices=["es1", "es2", "es3", "es4"], metavar="SCENARIO",
+                    help="es1 (auto-digital vs DFT ranging), es2 (all methods, lane change), "
+                         "es3 (CRLB validation), es4 (operational range heat map)")
     pp.add_argument("--out", required=True, metavar="DIR", help="output folder (CSV, PNG)")
     pp.add_argument("--iterations", type=int, default=None,
-                    help="Monte-Carlo iterations (default: the survey's, 100 for es1, 1000 for es2)")
+                    help="Monte-Carlo iterations (default: the survey's; es1 100, es2/es3 1000, es4 50)")
     pp.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_config_args(pp)

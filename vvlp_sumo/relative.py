@@ -155,6 +155,7 @@ def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iter
     follow_t = t_ref[:, None] + np.linspace(0.0, period, n_follow)[None, :]
     follow_xy = traj.at(follow_t)[0][..., 0, :2]                          # (n_est, n_follow, 2)
     crlb_truth = np.broadcast_to(xyz_mid[:, 0, :2], (iterations, n_est, 2)).reshape(-1, 2)
+    crlb_truth_2 = np.broadcast_to(xyz_mid[:, 1, :2], (iterations, n_est, 2)).reshape(-1, 2)
     fixes, max_err, crlbs = {}, {}, {}
     for est in methods:
         f = est.estimate(pm)
@@ -162,7 +163,7 @@ def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iter
         fixes[est.name] = (x, y, f.reason.reshape(iterations, n_est))
         err = np.hypot(x[..., None] - follow_xy[None, ..., 0], y[..., None] - follow_xy[None, ..., 1])
         max_err[est.name] = err.max(axis=-1)
-        cx, cy = est.crlb_xy_m2(crlb_truth, pm)
+        cx, cy = est.crlb_xy_m2(crlb_truth, pm, crlb_truth_2)
         crlbs[est.name] = np.stack([cx.reshape(iterations, n_est)[0], cy.reshape(iterations, n_est)[0]], -1)
     return ReplayResult(t0, t_ref, truth_xy, fixes, max_err, crlbs)
 
@@ -178,3 +179,25 @@ def survey_metric(result: ReplayResult, method: str) -> tuple[np.ndarray, np.nda
         std = np.hypot(np.nanstd(ex, axis=0, ddof=1), np.nanstd(ey, axis=0, ddof=1))
         mean = np.hypot(np.nanmean(ex, axis=0), np.nanmean(ey, axis=0))
     return std, mean, valid
+
+
+def static_pair_measurements(tx_xyz_m: np.ndarray, heading_rad: np.ndarray, rx_separation_m: float,
+                             cfg: Config, iterations: int, seed: int = 0) -> PairMeasurements:
+    """Measurements of static targets (no previous estimate, no displacement).
+
+    ``tx_xyz_m`` (n_points, 2, 3) in the RX 1 face frame; returns PairMeasurements over
+    iterations x points (point index fastest).
+    """
+    model = ChannelModel.from_config(cfg)
+    rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape)  # noqa: E731
+    geom = _link_geometry(rep(tx_xyz_m), rep(heading_rad), rx_separation_m)
+    other = link_budget(_link_geometry(rep(tx_xyz_m[:, ::-1]), rep(heading_rad), rx_separation_m),
+                        model).quadrant_power_w
+    sig = link_signals(geom, None, model, other_quadrant_power_w=other)
+    meas = measure_links(sig, model, np.random.default_rng(seed))
+    n = iterations * tx_xyz_m.shape[0]
+    nan = np.full(n, np.nan)
+    return PairMeasurements(
+        meas.bearing_rad.reshape(n, 2, 2), meas.bearing_std_rad.reshape(n, 2, 2),
+        meas.range_m.reshape(n, 2, 2), meas.range_std_m.reshape(n, 2, 2), np.full(n, rx_separation_m),
+        np.full((n, 2, 2), np.nan), np.full((n, 2, 2), np.nan), nan, nan)

@@ -12,6 +12,11 @@ gives NaN plus a reason code where it cannot. Registry ``METHODS``, name -> esti
 * ``running_range`` - running fix, direct range; Soner & Coleri, tech. report.
 * ``hybrid`` - the survey's new method: x from direct bearing, y from direct range (Sec. III-C).
 
+Beyond the survey (ours, clearly not the paper's):
+
+* ``fused`` - maximum-likelihood fusion of every available bearing and range of both TXs at
+  both RXs, which also estimates the target's relative heading (:mod:`.fused`).
+
 Every estimator also gives its Cramer-Rao bound (``crlb_xy_m2``) from the predicted
 measurement variances (Fisher information of the two measurements it uses).
 """
@@ -20,11 +25,15 @@ from ..errors import VvlpError
 from .base import Estimator, Fix, PairMeasurements
 from .classical_differential import DifferentialBearing, DifferentialRange
 from .classical_direct import DirectBearing, DirectRange, Hybrid
+from .fused import Fused
 from .running import RunningBearing, RunningRange
 
 METHODS: dict[str, Estimator] = {e.name: e for e in (
     DirectBearing(), DirectRange(), DifferentialBearing(), DifferentialRange(),
-    RunningBearing(), RunningRange(), Hybrid())}
+    RunningBearing(), RunningRange(), Hybrid(), Fused())}
+#: The survey's seven methods (Table III and Section III-C), in the survey's order.
+SURVEY_METHODS = ("direct_bearing", "direct_range", "differential_bearing", "differential_range",
+                  "running_bearing", "running_range", "hybrid")
 
 
 def get_methods(names) -> list[Estimator]:
@@ -39,4 +48,4 @@ def get_methods(names) -> list[Estimator]:
     return [METHODS[n] for n in names]
 
 
-__all__ = ["METHODS", "get_methods", "Estimator", "Fix", "PairMeasurements"]
+__all__ = ["METHODS", "SURVEY_METHODS", "get_methods", "Estimator", "Fix", "PairMeasurements"]

@@ -37,7 +37,7 @@ class DifferentialBearing(Estimator):
             y = m.rx_separation_m / v
         return Fix.from_xy(u * y, y, _missing(b), ~(v > 0))
 
-    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.bearing_std_rad
         jac = np.stack([_bearing_rows(x, y, 0.0) - _bearing_rows(x, y, L),
@@ -61,7 +61,7 @@ class DifferentialRange(Estimator):
             y = np.sqrt(np.where(disc > 0, disc, np.nan))
         return Fix.from_xy(x, y, _missing(d), ~(disc > 0) | ~(r > 0))
 
-    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.range_std_m
         jac = np.stack([_range_rows(x, y, 0.0) - _range_rows(x, y, L),

@@ -53,7 +53,7 @@ class DirectBearing(Estimator):
         x, y, deg = triangulate(th1, th2, m.rx_separation_m)
         return Fix.from_xy(x, y, ~np.isfinite(th1) | ~np.isfinite(th2), deg)
 
-    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         jac = np.stack([_bearing_rows(x, y, 0.0), _bearing_rows(x, y, L)], axis=1)
         return fisher_crlb(jac, np.stack([m.bearing_std_rad[:, 0, 0], m.bearing_std_rad[:, 1, 0]], -1) ** 2)
@@ -69,7 +69,7 @@ class DirectRange(Estimator):
         x, y, deg = trilaterate(d1, d2, m.rx_separation_m)
         return Fix.from_xy(x, y, ~np.isfinite(d1) | ~np.isfinite(d2), deg)
 
-    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         jac = np.stack([_range_rows(x, y, 0.0), _range_rows(x, y, L)], axis=1)
         return fisher_crlb(jac, np.stack([m.range_std_m[:, 0, 0], m.range_std_m[:, 1, 0]], -1) ** 2)
@@ -85,6 +85,6 @@ class Hybrid(Estimator):
         missing = (~np.isfinite(m.bearing_rad[:, :, 0]).all(-1)) | (~np.isfinite(m.range_m[:, :, 0]).all(-1))
         return Fix.from_xy(fb.x_m, fr.y_m, missing, (fb.reason != 0) | (fr.reason != 0))
 
-    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         """Per axis, the bound of the method each coordinate comes from."""
         return DirectBearing().crlb_xy_m2(tx1_xy, m)[0], DirectRange().crlb_xy_m2(tx1_xy, m)[1]

@@ -35,7 +35,7 @@ class RunningBearing(Estimator):
         missing = ~np.isfinite(t0) | ~np.isfinite(t1) | ~np.isfinite(dx)
         return Fix.from_xy(s1 * np.sin(t1), s1 * np.cos(t1), missing, (np.abs(det) < 1e-9) | ~(s1 > 0))
 
-    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y = tx1_xy[:, 0], tx1_xy[:, 1]
         dx, dy = _displacement(m)
         jac = np.stack([_bearing_rows(x - dx, y - dy, 0.0), _bearing_rows(x, y, 0.0)], axis=1)
@@ -66,7 +66,7 @@ class RunningRange(Estimator):
         missing = ~np.isfinite(r0) | ~np.isfinite(r1) | ~np.isfinite(dd)
         return Fix.from_xy(x, y, missing, ~(disc > 0) | ~(dd > 0))
 
-    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements):
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y = tx1_xy[:, 0], tx1_xy[:, 1]
         dx, dy = _displacement(m)
         jac = np.stack([_range_rows(x - dx, y - dy, 0.0), _range_rows(x, y, 0.0)], axis=1)

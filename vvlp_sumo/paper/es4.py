@@ -1,0 +1,64 @@
+"""ES4: operational range of direct bearing, direct range and the hybrid over a 6 m x 14 m grid
+(survey Section IV, ES4): day, clear, indirect sun, 50 iterations, parallel target.
+
+Grid (ours; the survey gives only its size): TX 1 at x = -3 .. +3 m about the ego's centre line
+(RX 1 frame: -2.2 .. 3.8 m) and y = 1 .. 15 m in front, 0.25 m x 0.5 m cells. A cell is white
+(NaN) where the method has no fix, e.g. because a receiver cannot see the TX (usable FoV).
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..config import Config
+from ..positioning import get_methods
+from ..relative import static_pair_measurements
+
+EGO_RX_SEPARATION_M = 1.6
+TARGET_TX_SEPARATION_M = 1.5
+#: The survey's three (ES2's top performers) plus our fused estimator.
+ES4_METHODS = ("direct_bearing", "direct_range", "hybrid", "fused")
+
+
+def es4_grid() -> tuple[np.ndarray, np.ndarray]:
+    x = EGO_RX_SEPARATION_M / 2 + np.arange(-3.0, 3.0 + 1e-9, 0.25)
+    y = np.arange(1.0, 15.0 + 1e-9, 0.5)
+    return x, y
+
+
+def run_es4(cfg: Config, iterations: int = 50, seed: int = 0, methods=ES4_METHODS) -> pd.DataFrame:
+    cfg = cfg.replace({"weather.condition": "clear", "daylight.condition": "indirect_sun"}, origin="ES4")
+    gx, gy = es4_grid()
+    xx, yy = np.meshgrid(gx, gy)
+    tx1 = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(xx.size)])
+    tx = np.stack([tx1, tx1 + [TARGET_TX_SEPARATION_M, 0.0, 0.0]], axis=1)
+    pm = static_pair_measurements(tx, np.zeros(xx.size), EGO_RX_SEPARATION_M, cfg, iterations, seed)
+    rows = []
+    for est in get_methods(list(methods)):
+        fix = est.estimate(pm)
+        ex = fix.x_m.reshape(iterations, -1) - tx1[:, 0]
+        ey = fix.y_m.reshape(iterations, -1) - tx1[:, 1]
+        with warnings.catch_warnings():  # cells without any fix give NaN
+            warnings.simplefilter("ignore", RuntimeWarning)
+            std = np.hypot(np.nanstd(ex, axis=0, ddof=1), np.nanstd(ey, axis=0, ddof=1))
+            err = np.hypot(ex, ey)
+            cm = np.nanmean(err, axis=0) + np.nanstd(err, axis=0, ddof=1)
+        rows.append(pd.DataFrame({"preset": cfg.preset, "method": est.name, "x_m": tx1[:, 0], "y_m": tx1[:, 1],
+                                  "std_m": std, "mean_plus_std_error_m": cm,
+                                  "valid_share": np.isfinite(ex).mean(axis=0), "iterations": iterations}))
+    return pd.concat(rows, ignore_index=True)
+
+
+def write_es4(out_dir, table: pd.DataFrame) -> list[Path]:
+    from ..report.es4_plot import plot_es4
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / "es4.csv", out / "es4.png"]
+    table.to_csv(paths[0], index=False)
+    plot_es4(table, paths[1])
+    return paths

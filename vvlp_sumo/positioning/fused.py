@@ -1,0 +1,121 @@
+"""Ours, beyond the survey: a fused maximum-likelihood estimator using every available bearing and
+range of both TXs at both RXs (up to 8 measurements), weighted by their predicted variances.
+
+Unknowns: TX 1 position (x, y), the target's relative heading psi and its TX separation W (not
+known to the ego): TX 2 = TX 1 + W (cos psi, -sin psi) (the survey's trajectory convention,
+heading from +y toward +x). Gauss-Newton (weighted least squares, the ML estimate for Gaussian
+measurement errors) from the closed-form hybrid fix of each TX, 6 iterations.
+
+Weak priors keep the problem well posed when only TX 1 is seen (ours): psi ~ N(0, (30 deg)^2)
+and W ~ N(1.6 m, (0.3 m)^2) (passenger-car light separations; paper Table: 1.5-1.6 m). With both
+TXs in view the measurements outweigh them by orders of magnitude. It degrades gracefully: any
+subset of links that determines TX 1 gives a fix; with fewer, NaN with NO_SECOND_LINK.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..reasons import Reason
+from .base import Estimator, Fix, PairMeasurements
+from .classical_direct import DirectBearing, DirectRange, Hybrid
+
+PRIOR_HEADING_STD_RAD = np.radians(30.0)
+PRIOR_SEPARATION_M = 1.6
+PRIOR_SEPARATION_STD_M = 0.3
+GN_ITERATIONS = 6
+
+
+def _swap_tx(m: PairMeasurements) -> PairMeasurements:
+    """The same measurements with TX 1 and TX 2 exchanged (to fix TX 2 with the TX 1 methods)."""
+    f = lambda a: a[:, :, ::-1]  # noqa: E731
+    return PairMeasurements(f(m.bearing_rad), f(m.bearing_std_rad), f(m.range_m), f(m.range_std_m),
+                            m.rx_separation_m, f(m.prev_bearing_rad), f(m.prev_range_m),
+                            m.displacement_m, m.displacement_angle_rad)
+
+
+def _first_fix(m: PairMeasurements) -> Fix:
+    """Hybrid where it exists, else direct bearing, else direct range."""
+    fix = Hybrid().estimate(m)
+    for alt in (DirectBearing(), DirectRange()):
+        f2 = alt.estimate(m)
+        use = ~np.isfinite(fix.x_m) & np.isfinite(f2.x_m)
+        fix = Fix(np.where(use, f2.x_m, fix.x_m), np.where(use, f2.y_m, fix.y_m), np.where(use, f2.reason, fix.reason))
+    return fix
+
+
+def _model(p: np.ndarray, L: np.ndarray):
+    """Predicted (bearing, range) (n, 2, 2) [rx, tx] and their Jacobians (n, 2, 2, 4)."""
+    x, y, psi, w = p.T
+    q = np.stack([np.stack([x, y], -1), np.stack([x + w * np.cos(psi), y - w * np.sin(psi)], -1)], 1)  # (n, tx, 2)
+    dq = np.zeros(q.shape + (4,))
+    dq[:, :, 0, 0] = dq[:, :, 1, 1] = 1.0
+    dq[:, 1, :, 2] = np.stack([-w * np.sin(psi), -w * np.cos(psi)], -1)
+    dq[:, 1, :, 3] = np.stack([np.cos(psi), -np.sin(psi)], -1)
+    rx = np.stack([np.zeros_like(L), L], -1)                       # (n, rx)
+    rel_x = q[:, None, :, 0] - rx[:, :, None]                      # (n, rx, tx)
+    rel_y = np.broadcast_to(q[:, None, :, 1], rel_x.shape)
+    r2 = rel_x**2 + rel_y**2
+    d = np.sqrt(r2)
+    bearing = np.arctan2(rel_x, rel_y)
+    db = (rel_y[..., None] * dq[:, None, :, 0, :] - rel_x[..., None] * dq[:, None, :, 1, :]) / r2[..., None]
+    dd = (rel_x[..., None] * dq[:, None, :, 0, :] + rel_y[..., None] * dq[:, None, :, 1, :]) / d[..., None]
+    return bearing, d, db, dd
+
+
+def _normal_equations(p, m: PairMeasurements, with_residual: bool = True):
+    bearing, rng, db, dd = _model(p, m.rx_separation_m)
+    n = p.shape[0]
+    wb = np.where(np.isfinite(m.bearing_rad), 1.0 / m.bearing_std_rad**2, 0.0)
+    wr = np.where(np.isfinite(m.range_m), 1.0 / m.range_std_m**2, 0.0)
+    jac = np.concatenate([db.reshape(n, 4, 4), dd.reshape(n, 4, 4)], axis=1)   # (n, 8, 4)
+    w = np.concatenate([wb.reshape(n, 4), wr.reshape(n, 4)], axis=1)
+    info = np.einsum("nki,nk,nkj->nij", jac, w, jac)
+    info[:, 2, 2] += 1.0 / PRIOR_HEADING_STD_RAD**2
+    info[:, 3, 3] += 1.0 / PRIOR_SEPARATION_STD_M**2
+    if not with_residual:
+        return info, None
+    res_b = np.angle(np.exp(1j * (np.nan_to_num(m.bearing_rad) - bearing))).reshape(n, 4)
+    res_r = (np.nan_to_num(m.range_m) - rng).reshape(n, 4)
+    res = np.concatenate([res_b, res_r], axis=1)
+    grad = np.einsum("nki,nk,nk->ni", jac, w, res)
+    grad[:, 2] += (0.0 - p[:, 2]) / PRIOR_HEADING_STD_RAD**2
+    grad[:, 3] += (PRIOR_SEPARATION_M - p[:, 3]) / PRIOR_SEPARATION_STD_M**2
+    return info, grad
+
+
+class Fused(Estimator):
+    name = "fused"
+    reference = "ours (vvlp-sumo): weighted least squares / ML over all links, Gauss-Newton"
+    needs = "any bearings/ranges that determine TX 1 (uses all 8 when available)"
+
+    def estimate_full(self, m: PairMeasurements) -> tuple[Fix, np.ndarray, np.ndarray]:
+        """(fix of TX 1, relative heading psi [rad], TX separation W [m])."""
+        f1, f2 = _first_fix(m), _first_fix(_swap_tx(m))
+        have2 = np.isfinite(f2.x_m) & np.isfinite(f1.x_m)
+        psi0 = np.where(have2, np.arctan2(-(f2.y_m - f1.y_m), f2.x_m - f1.x_m), 0.0)
+        w0 = np.where(have2, np.hypot(f2.x_m - f1.x_m, f2.y_m - f1.y_m), PRIOR_SEPARATION_M)
+        p = np.stack([f1.x_m, f1.y_m, psi0, w0], -1)
+        ok = np.isfinite(f1.x_m)
+        p[~ok] = [0.0, 5.0, 0.0, PRIOR_SEPARATION_M]  # placeholder start for rows reported as NaN
+        for _ in range(GN_ITERATIONS):
+            info, grad = _normal_equations(p, m)
+            info[~ok] = np.eye(4)  # rows without a start are reported as NaN; keep them solvable
+            p = p + np.linalg.solve(info, grad[..., None])[..., 0]
+        fix = Fix.from_xy(p[:, 0], p[:, 1], ~ok, np.zeros(len(p), bool))
+        fix = Fix(fix.x_m, fix.y_m, np.where(ok, fix.reason, f1.reason).astype(np.int8))
+        good = fix.reason == Reason.OK
+        return fix, np.where(good, p[:, 2], np.nan), np.where(good, p[:, 3], np.nan)
+
+    def estimate(self, m: PairMeasurements) -> Fix:
+        return self.estimate_full(m)[0]
+
+    def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
+        """(x, y) block of the inverse Fisher information (with the priors) at the truth."""
+        if tx2_xy is None:
+            tx2_xy = tx1_xy + [PRIOR_SEPARATION_M, 0.0]
+        d = tx2_xy - tx1_xy
+        p = np.column_stack([tx1_xy, np.arctan2(-d[:, 1], d[:, 0]), np.hypot(d[:, 0], d[:, 1])])
+        info, _ = _normal_equations(p, m, with_residual=False)
+        cov = np.linalg.inv(info)
+        return cov[:, 0, 0], cov[:, 1, 1]
