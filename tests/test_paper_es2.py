@@ -88,9 +88,18 @@ def test_physics_fused_is_more_accurate_than_hybrid_and_meets_its_bound(physics)
     assert (g.std_m / g.sqrt_crlb_m).between(0.9, 1.1).all()
 
 
+@pytest.mark.parametrize("method", ["hybrid", "fused"])
+def test_physics_tracker_lowers_the_mobility_error(physics, method):
+    """The paper's error (max over the following period) averaged over ES2: a held fix lags the
+    moving target by up to 1.5 periods; the tracker's extrapolation removes most of it."""
+    raw = physics[physics.method == method].mean_max_error_m.mean()
+    trk = physics[physics.method == f"{method}_tracked"].mean_max_error_m.mean()
+    assert raw > 0.05 and trk < raw / 3, (raw, trk)
+
+
 def test_paper_es2_command(tmp_path, capsys):
     assert main(["paper", "es2", "--out", str(tmp_path), "--iterations", "20", "--quiet"]) == 0
     table = pd.read_csv(tmp_path / "es2.csv")
-    assert table.method.nunique() == 8  # the survey's seven and our fused estimator
+    assert table.method.nunique() == 10  # the survey's seven, our fused one, two tracked
     assert (tmp_path / "es2.png").stat().st_size > 20_000
     assert "hybrid" in capsys.readouterr().out

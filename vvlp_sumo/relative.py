@@ -79,10 +79,13 @@ class ReplayResult:
 
     t_window_start_s: np.ndarray      # (n_est,) start of each estimate's measurement window
     t_estimate_s: np.ndarray          # (n_est,) time the estimate refers to (error reference)
+    t_measured_s: np.ndarray          # (n_est,) window middle: the instant a fix describes
     truth_xy_m: np.ndarray            # (n_est, 2) TX 1 truth at the error reference
     fixes: dict                       # method -> (x (n_iter, n_est), y, reason)
     max_error_m: dict                 # method -> (n_iter, n_est) max error over the following period
     crlb_xy_m2: dict                  # method -> (n_est, 2) CRLB of the x and y variances
+    follow_t_s: np.ndarray            # (n_est, n_follow) instants of the following period
+    follow_xy_m: np.ndarray           # (n_est, n_follow, 2) TX 1 truth at those instants
 
 
 def _link_geometry(tx_xyz: np.ndarray, heading: np.ndarray, rx_separation_m: float) -> LinkGeometry:
@@ -161,11 +164,37 @@ def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iter
         f = est.estimate(pm)
         x, y = f.x_m.reshape(iterations, n_est), f.y_m.reshape(iterations, n_est)
         fixes[est.name] = (x, y, f.reason.reshape(iterations, n_est))
-        err = np.hypot(x[..., None] - follow_xy[None, ..., 0], y[..., None] - follow_xy[None, ..., 1])
-        max_err[est.name] = err.max(axis=-1)
+        max_err[est.name] = max_error_over(x, y, follow_xy)
         cx, cy = est.crlb_xy_m2(crlb_truth, pm, crlb_truth_2)
         crlbs[est.name] = np.stack([cx.reshape(iterations, n_est)[0], cy.reshape(iterations, n_est)[0]], -1)
-    return ReplayResult(t0, t_ref, truth_xy, fixes, max_err, crlbs)
+    return ReplayResult(t0, t_ref, 0.5 * (t0 + t1), truth_xy, fixes, max_err, crlbs, follow_t, follow_xy)
+
+
+def max_error_over(x: np.ndarray, y: np.ndarray, follow_xy: np.ndarray, vx: np.ndarray | None = None,
+                   vy: np.ndarray | None = None, t_fix: np.ndarray | None = None,
+                   follow_t: np.ndarray | None = None) -> np.ndarray:
+    """The paper's error (Eq. 1, Section II-B): the maximum over the following period of the
+    distance between the estimate and the truth. A held fix is constant; with a velocity
+    (tracker) the estimate is extrapolated from ``t_fix`` to each instant."""
+    px, py = x[..., None], y[..., None]
+    if vx is not None:
+        dt = (follow_t - t_fix[:, None])[None]
+        px, py = px + vx[..., None] * dt, py + vy[..., None] * dt
+    return np.hypot(px - follow_xy[None, ..., 0], py - follow_xy[None, ..., 1]).max(axis=-1)
+
+
+def tracked(result: ReplayResult, method: str, accel_std_m_s2: float | None = None):
+    """Run the constant-velocity tracker over a method's fixes: (x, y at the error reference,
+    max error over the following period), both (n_iter, n_est)."""
+    from .positioning.tracking import DEFAULT_ACCEL_STD_M_S2, track_constant_velocity
+
+    x, y, _ = result.fixes[method]
+    cov = result.crlb_xy_m2[method]
+    xf, yf, vx, vy = track_constant_velocity(result.t_measured_s, x, y, cov[:, 0], cov[:, 1],
+                                             accel_std_m_s2 or DEFAULT_ACCEL_STD_M_S2)
+    dt = result.t_estimate_s - result.t_measured_s
+    max_err = max_error_over(xf, yf, result.follow_xy_m, vx, vy, result.t_measured_s, result.follow_t_s)
+    return xf + vx * dt, yf + vy * dt, max_err
 
 
 def survey_metric(result: ReplayResult, method: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

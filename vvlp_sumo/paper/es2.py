@@ -18,7 +18,10 @@ import pandas as pd
 
 from ..config import Config
 from ..positioning import METHODS
-from ..relative import RelativeTrajectory, replay, survey_metric
+from ..relative import RelativeTrajectory, replay, survey_metric, tracked
+
+#: Methods also run through our constant-velocity tracker (rows "<method>_tracked").
+TRACKED_METHODS = ("hybrid", "fused")
 
 #: Survey Table (SURVEY_PRESET.md, ES2): std of positioning error [m] at t = 0.1, 0.5, 0.9 s.
 PUBLISHED_STD_M = {
@@ -48,10 +51,16 @@ def es2_config(cfg: Config) -> Config:
 
 
 def run_es2(cfg: Config, iterations: int = 1000, seed: int = 0):
-    """(long table per method x estimate, the replay result)."""
+    """(long table per method x estimate, the replay result). Besides every method, the
+    tracked hybrid and fused fixes (ours) appear as "<method>_tracked" (no CRLB)."""
     result = replay(es2_trajectory(), es2_config(cfg), list(METHODS.values()), iterations, seed)
+    for name in TRACKED_METHODS:
+        xt, yt, max_err = tracked(result, name)
+        result.fixes[f"{name}_tracked"] = (xt, yt, result.fixes[name][2])
+        result.max_error_m[f"{name}_tracked"] = max_err
+        result.crlb_xy_m2[f"{name}_tracked"] = np.full_like(result.crlb_xy_m2[name], np.nan)
     rows = []
-    for name in METHODS:
+    for name in result.fixes:
         std, mean, valid = survey_metric(result, name)
         crlb = np.sqrt(result.crlb_xy_m2[name].sum(-1))
         max_err = result.max_error_m[name]

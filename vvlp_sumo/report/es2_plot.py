@@ -19,8 +19,9 @@ def plot_es2(table: pd.DataFrame, traj, path) -> None:
     ax_t.legend(fontsize=7)
     for name, g in table.groupby("method", sort=False):
         g = g[g.std_m.notna()]  # running fixes every other estimate under survey2023
-        line, = ax_s.semilogy(g.t_window_start_s, g.std_m, label=name.replace("_", " "))
-        ax_m.semilogy(g.t_window_start_s, g.mean_m, color=line.get_color())
+        style = "--" if name.endswith("_tracked") else "-"
+        line, = ax_s.semilogy(g.t_window_start_s, g.std_m, style, label=name.replace("_", " "))
+        ax_m.semilogy(g.t_window_start_s, g.mean_m, style, color=line.get_color())
     ax_s.semilogy(table.t_window_start_s[table.method == "hybrid"],
                   table.sqrt_crlb_m[table.method == "hybrid"], "k:", lw=1, label="hybrid sqrt(CRLB)")
     for ax, what in ((ax_s, "(b) std"), (ax_m, "(c) mean")):
