@@ -14,13 +14,13 @@ the truth and the bounds. Timing (PHYSICS.md 5): estimate k's window starts at k
 
 from __future__ import annotations
 
-import warnings
 
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from . import metrics
 from .channel import ChannelModel, LinkGeometry, link_budget
 from .config import Config
 from .errors import VvlpError
@@ -164,23 +164,10 @@ def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iter
         f = est.estimate(pm)
         x, y = f.x_m.reshape(iterations, n_est), f.y_m.reshape(iterations, n_est)
         fixes[est.name] = (x, y, f.reason.reshape(iterations, n_est))
-        max_err[est.name] = max_error_over(x, y, follow_xy)
+        max_err[est.name] = metrics.max_error_over(x, y, follow_xy)
         cx, cy = est.crlb_xy_m2(crlb_truth, pm, crlb_truth_2)
         crlbs[est.name] = np.stack([cx.reshape(iterations, n_est)[0], cy.reshape(iterations, n_est)[0]], -1)
     return ReplayResult(t0, t_ref, 0.5 * (t0 + t1), truth_xy, fixes, max_err, crlbs, follow_t, follow_xy)
-
-
-def max_error_over(x: np.ndarray, y: np.ndarray, follow_xy: np.ndarray, vx: np.ndarray | None = None,
-                   vy: np.ndarray | None = None, t_fix: np.ndarray | None = None,
-                   follow_t: np.ndarray | None = None) -> np.ndarray:
-    """The paper's error (Eq. 1, Section II-B): the maximum over the following period of the
-    distance between the estimate and the truth. A held fix is constant; with a velocity
-    (tracker) the estimate is extrapolated from ``t_fix`` to each instant."""
-    px, py = x[..., None], y[..., None]
-    if vx is not None:
-        dt = (follow_t - t_fix[:, None])[None]
-        px, py = px + vx[..., None] * dt, py + vy[..., None] * dt
-    return np.hypot(px - follow_xy[None, ..., 0], py - follow_xy[None, ..., 1]).max(axis=-1)
 
 
 def tracked(result: ReplayResult, method: str, accel_std_m_s2: float | None = None):
@@ -193,22 +180,18 @@ def tracked(result: ReplayResult, method: str, accel_std_m_s2: float | None = No
     xf, yf, vx, vy = track_constant_velocity(result.t_measured_s, x, y, cov[:, 0], cov[:, 1],
                                              accel_std_m_s2 or DEFAULT_ACCEL_STD_M_S2)
     dt = result.t_estimate_s - result.t_measured_s
-    max_err = max_error_over(xf, yf, result.follow_xy_m, vx, vy, result.t_measured_s, result.follow_t_s)
+    max_err = metrics.max_error_over(xf, yf, result.follow_xy_m, vx, vy, result.t_measured_s,
+                                     result.follow_t_s)
     return xf + vx * dt, yf + vy * dt, max_err
 
 
 def survey_metric(result: ReplayResult, method: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The survey's plotted metric per estimate (PHYSICS.md 5): per-axis std and mean of the
-    error over iterations, combined as sqrt(s_x^2 + s_y^2); and the share of valid fixes."""
+    """The survey's plotted metric per estimate (:func:`vvlp_sumo.metrics.survey_metric`) of a
+    method's fixes against the truth at the error reference, and the share of valid fixes."""
     x, y, _ = result.fixes[method]
     ex, ey = x - result.truth_xy_m[:, 0], y - result.truth_xy_m[:, 1]
-    valid = np.isfinite(ex).mean(axis=0)
-    with warnings.catch_warnings():  # all-NaN columns (no fix at that estimate) give NaN
-        warnings.simplefilter("ignore", RuntimeWarning)
-        std = np.hypot(np.nanstd(ex, axis=0, ddof=1), np.nanstd(ey, axis=0, ddof=1))
-        mean = np.hypot(np.nanmean(ex, axis=0), np.nanmean(ey, axis=0))
-    return std, mean, valid
-
+    std, mean = metrics.survey_metric(ex, ey)
+    return std, mean, np.isfinite(ex).mean(axis=0)
 
 def static_pair_measurements(tx_xyz_m: np.ndarray, heading_rad: np.ndarray, rx_separation_m: float,
                              cfg: Config, iterations: int, seed: int = 0) -> PairMeasurements:

@@ -9,13 +9,13 @@ Table). Conditions: clear, day with indirect sun; 1000 iterations.
 
 from __future__ import annotations
 
-import warnings
 
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from .. import metrics
 from ..config import Config
 from ..positioning import METHODS
 from ..relative import RelativeTrajectory, replay, survey_metric, tracked
@@ -64,9 +64,7 @@ def run_es2(cfg: Config, iterations: int = 1000, seed: int = 0):
         std, mean, valid = survey_metric(result, name)
         crlb = np.sqrt(result.crlb_xy_m2[name].sum(-1))
         max_err = result.max_error_m[name]
-        with warnings.catch_warnings():  # all-NaN columns give NaN
-            warnings.simplefilter("ignore", RuntimeWarning)
-            mean_max = np.nanmean(max_err, axis=0)
+        mean_max = metrics.nan_quiet(np.nanmean, max_err, axis=0)
         rows.append(pd.DataFrame({
             "preset": cfg.preset, "method": name, "estimate": np.arange(result.t_estimate_s.size),
             "t_window_start_s": result.t_window_start_s, "t_reference_s": result.t_estimate_s,

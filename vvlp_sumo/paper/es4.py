@@ -8,12 +8,12 @@ Grid (ours; the survey gives only its size): TX 1 at x = -3 .. +3 m about the eg
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from .. import metrics
 from ..config import Config
 from ..positioning import get_methods
 from ..relative import static_pair_measurements
@@ -42,13 +42,9 @@ def run_es4(cfg: Config, iterations: int = 50, seed: int = 0, methods=ES4_METHOD
         fix = est.estimate(pm)
         ex = fix.x_m.reshape(iterations, -1) - tx1[:, 0]
         ey = fix.y_m.reshape(iterations, -1) - tx1[:, 1]
-        with warnings.catch_warnings():  # cells without any fix give NaN
-            warnings.simplefilter("ignore", RuntimeWarning)
-            std = np.hypot(np.nanstd(ex, axis=0, ddof=1), np.nanstd(ey, axis=0, ddof=1))
-            err = np.hypot(ex, ey)
-            cm = np.nanmean(err, axis=0) + np.nanstd(err, axis=0, ddof=1)
+        std, _ = metrics.survey_metric(ex, ey)
         rows.append(pd.DataFrame({"preset": cfg.preset, "method": est.name, "x_m": tx1[:, 0], "y_m": tx1[:, 1],
-                                  "std_m": std, "mean_plus_std_error_m": cm,
+                                  "std_m": std, "cm_level": metrics.is_cm_level(np.hypot(ex, ey)),
                                   "valid_share": np.isfinite(ex).mean(axis=0), "iterations": iterations}))
     return pd.concat(rows, ignore_index=True)
 

@@ -1,0 +1,62 @@
+"""Error metrics (PHYSICS.md 5) and the relative-trajectory source with the survey's files."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vvlp_sumo.config import preset
+from vvlp_sumo.errors import VvlpError
+from vvlp_sumo.metrics import is_cm_level, max_error_over, survey_metric
+from vvlp_sumo.positioning import get_methods
+from vvlp_sumo.relative import RelativeTrajectory, replay
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "survey_trajectories"
+
+
+def test_max_error_over_the_following_period():
+    v = 5.0  # m/s along y, one 10 ms period sampled at 11 instants
+    follow_t = np.linspace(0.0, 0.01, 11)[None, :]
+    follow_xy = np.stack([np.zeros_like(follow_t), 6.0 + v * follow_t], -1)
+    held = max_error_over(np.zeros((1, 1)), np.full((1, 1), 6.0), follow_xy)
+    assert held[0, 0] == pytest.approx(v * 0.01, rel=1e-12)  # the mobility-induced error
+    moving = max_error_over(np.zeros((1, 1)), np.full((1, 1), 6.0), follow_xy, np.zeros((1, 1)),
+                            np.full((1, 1), v), np.zeros(1), follow_t)
+    assert moving[0, 0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_cm_level_and_survey_metric():
+    rng = np.random.default_rng(0)
+    e_good = np.abs(0.05 + 0.02 * rng.standard_normal((5000, 1)))
+    e_bad = np.abs(0.08 + 0.04 * rng.standard_normal((5000, 1)))
+    assert is_cm_level(e_good)[0] and not is_cm_level(e_bad)[0]
+    ex = np.array([[0.01], [0.03]])
+    ey = np.array([[0.0], [0.0]])
+    std, mean = survey_metric(ex, ey)
+    assert std[0] == pytest.approx(np.std([0.01, 0.03], ddof=1)) and mean[0] == pytest.approx(0.02)
+
+
+def test_bad_trajectory_file_is_a_clear_error(tmp_path):
+    p = tmp_path / "t.npz"
+    np.savez(p, x_RL=np.zeros(3), y_RL=np.ones(3))
+    with pytest.raises(VvlpError, match="x_RR"):
+        RelativeTrajectory.from_npz(p)
+    p.write_text("not a zip")
+    with pytest.raises(VvlpError, match="t.npz"):
+        RelativeTrajectory.from_npz(p)
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/data (survey trajectories) not present")
+def test_replay_of_the_survey_platooning_trajectory():
+    traj = RelativeTrajectory.from_npz(SHARED / "generated_platooning.npz")
+    d = traj.tx_xyz_m[:, 1] - traj.tx_xyz_m[:, 0]
+    np.testing.assert_allclose(np.hypot(d[:, 0], d[:, 1]), 1.6, rtol=1e-9)
+    # the file's convention RR = RL + W (cos h, -sin h)
+    np.testing.assert_allclose(np.arctan2(-d[:, 1], d[:, 0]), traj.heading_rad, atol=1e-9)
+    cfg = preset("physics").replace({"daylight.condition": "indirect_sun"})
+    res = replay(traj, cfg, get_methods("hybrid,fused"), iterations=50, seed=1)
+    valid = np.isfinite(res.fixes["hybrid"][0]).mean(axis=0)
+    # ES6: no estimate where the TX leaves the FoV at the start or the end of the trajectory
+    assert valid.max() == 1.0 and valid.min() == 0.0
+    err = np.hypot(res.fixes["hybrid"][0] - res.truth_xy_m[:, 0], res.fixes["hybrid"][1] - res.truth_xy_m[:, 1])
+    assert np.nanmedian(err) < 0.1
