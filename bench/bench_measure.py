@@ -9,9 +9,8 @@ ends) for the same batch. Ratios say how many times the baseline's cost each fid
 from __future__ import annotations
 
 import argparse
-import time
-
 import numpy as np
+from _timing import cpu_seconds
 
 from vvlp_sumo.channel import ChannelModel, LinkGeometry
 from vvlp_sumo.config import preset
@@ -26,14 +25,6 @@ def random_links(n: int, rng: np.random.Generator) -> tuple[LinkGeometry, LinkGe
     bore = np.tile([0.0, -1.0], (n, 1))
     return LinkGeometry(tx, bore), LinkGeometry(tx + [0.0, 0.1, 0.0], bore)
 
-
-def cpu_seconds(fn, repeat: int = 3) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fn()
-        best = min(best, time.process_time() - t0)
-    return best
 
 
 def main() -> None:

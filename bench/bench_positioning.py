@@ -11,22 +11,13 @@ estimator costs relative to it.
 from __future__ import annotations
 
 import argparse
-import time
-
 import numpy as np
+from _timing import cpu_seconds
 
 from vvlp_sumo.config import preset
 from vvlp_sumo.positioning import METHODS, PairMeasurements
 from vvlp_sumo.relative import static_pair_measurements
 
-
-def cpu_seconds(fn, repeat: int = 5) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fn()
-        best = min(best, time.process_time() - t0)
-    return best
 
 
 def main() -> None:

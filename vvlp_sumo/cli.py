@@ -126,9 +126,9 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         from .paper.es2 import PUBLISHED_TIMES_S, run_es2, write_es2
 
         with tqdm(total=1, desc="ES2 replay", disable=args.quiet) as bar:
-            table, result = run_es2(cfg, args.iterations, args.seed)
+            table, _ = run_es2(cfg, args.iterations, args.seed)
             bar.update(1)
-        paths = write_es2(args.out, table, result)
+        paths = write_es2(args.out, table)
         sel = table[np.isclose(table.t_window_start_s.values[:, None], PUBLISHED_TIMES_S).any(axis=1)]
         print(f"ES2 ({cfg.preset} preset, {args.iterations} iterations): std of positioning error [m]")
         print(sel.pivot_table(index="t_window_start_s", columns="method", values="std_m")

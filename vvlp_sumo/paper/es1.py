@@ -24,6 +24,7 @@ import pandas as pd
 
 from ..channel import ChannelModel, facing_geometry
 from ..config import Config
+from . import write_table_and_figure
 from ..measure import link_signals, measure_links
 from ..measure.autodigital import AutoDigitalParams, autodigital_range
 from .published import ES1_CONDITIONS, ES1_STD_M
@@ -93,13 +94,9 @@ def write_es1(out_dir: str | Path, table: pd.DataFrame) -> list[Path]:
     """CSV table, PNG figure and (survey2023) the comparison with the published numbers."""
     from ..report.es1_plot import plot_es1
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / "es1.csv", out / "es1.png"]
-    table.to_csv(paths[0], index=False)
     compare = compare_with_published(table) if table.preset.iloc[0] == "survey2023" else None
-    plot_es1(table, paths[1], compare)
+    paths = write_table_and_figure(out_dir, "es1", table, lambda t, p: plot_es1(t, p, compare))
     if compare is not None:
-        paths.append(out / "es1_vs_published.csv")
+        paths.append(paths[0].with_name("es1_vs_published.csv"))
         compare.to_csv(paths[-1], index=False)
     return paths

@@ -17,6 +17,7 @@ import pandas as pd
 
 from .. import metrics
 from ..config import Config
+from . import write_table_and_figure
 from ..positioning import METHODS
 from ..relative import RelativeTrajectory, replay, survey_metric, tracked
 
@@ -84,15 +85,11 @@ def compare_with_published(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def write_es2(out_dir, table: pd.DataFrame, result) -> list[Path]:
+def write_es2(out_dir, table: pd.DataFrame) -> list[Path]:
     from ..report.es2_plot import plot_es2
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / "es2.csv", out / "es2.png"]
-    table.to_csv(paths[0], index=False)
-    plot_es2(table, es2_trajectory(), paths[1])
+    paths = write_table_and_figure(out_dir, "es2", table, lambda t, p: plot_es2(t, es2_trajectory(), p))
     if table.preset.iloc[0] == "survey2023":
-        paths.append(out / "es2_vs_published.csv")
+        paths.append(paths[0].with_name("es2_vs_published.csv"))
         compare_with_published(table).to_csv(paths[-1], index=False)
     return paths

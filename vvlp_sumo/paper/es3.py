@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..config import Config
+from . import write_table_and_figure
 from ..positioning import METHODS
 from ..relative import RelativeTrajectory, replay
 
@@ -69,9 +70,4 @@ def run_es3(cfg: Config, iterations: int = 1000, seed: int = 0, progress=None) -
 def write_es3(out_dir, table: pd.DataFrame) -> list[Path]:
     from ..report.es3_plot import plot_es3
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / "es3.csv", out / "es3.png"]
-    table.to_csv(paths[0], index=False)
-    plot_es3(table, paths[1])
-    return paths
+    return write_table_and_figure(out_dir, "es3", table, plot_es3)

@@ -15,6 +15,7 @@ import pandas as pd
 
 from .. import metrics
 from ..config import Config
+from . import write_table_and_figure
 from ..positioning import get_methods
 from ..relative import static_pair_measurements
 
@@ -52,9 +53,4 @@ def run_es4(cfg: Config, iterations: int = 50, seed: int = 0, methods=ES4_METHOD
 def write_es4(out_dir, table: pd.DataFrame) -> list[Path]:
     from ..report.es4_plot import plot_es4
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / "es4.csv", out / "es4.png"]
-    table.to_csv(paths[0], index=False)
-    plot_es4(table, paths[1])
-    return paths
+    return write_table_and_figure(out_dir, "es4", table, plot_es4)
