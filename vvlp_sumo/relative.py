@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from . import metrics
-from .channel import ChannelModel, LinkGeometry, link_budget
+from .channel import ChannelModel
 from .config import Config
 from .errors import VvlpError
-from .measure import link_signals, measure_links
+from .face_pairs import heading_boresight, measure_face_pairs
 from .positioning import Estimator, PairMeasurements
 
 TRAJECTORY_KEYS = ("x_RL", "y_RL", "x_RR", "y_RR", "hdg")
@@ -88,15 +88,6 @@ class ReplayResult:
     follow_xy_m: np.ndarray           # (n_est, n_follow, 2) TX 1 truth at those instants
 
 
-def _link_geometry(tx_xyz: np.ndarray, heading: np.ndarray, rx_separation_m: float) -> LinkGeometry:
-    """Links (..., rx, tx) from TX positions (..., 2, 3) in the RX 1 frame."""
-    rx = np.array([[0.0, 0.0, 0.0], [rx_separation_m, 0.0, 0.0]])
-    rel = tx_xyz[..., None, :, :] - rx[:, None, :]                       # (..., rx, tx, 3)
-    bore = np.stack([-np.sin(heading), -np.cos(heading)], -1)[..., None, None, :]
-    bore = np.broadcast_to(bore, rel.shape[:-1] + (2,))
-    return LinkGeometry(rel.reshape(-1, 3), bore.reshape(-1, 2))
-
-
 def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iterations: int,
            seed: int = 0) -> ReplayResult:
     """Run the pipeline over the trajectory for ``iterations`` noise realisations."""
@@ -112,17 +103,11 @@ def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iter
     xyz0, h0 = traj.at(t0)
     xyz1, h1 = traj.at(t1)
     L = traj.rx_separation_m
-    rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape)  # noqa: E731
-    g0 = _link_geometry(rep(xyz0), rep(h0), L)
-    g1 = _link_geometry(rep(xyz1), rep(h1), L)
-    # the other TX of the same face adds shot noise at each receiver (own band, A4)
-    xyz_mid, h_mid = traj.at(0.5 * (t0 + t1))
-    g_other = _link_geometry(rep(xyz_mid[:, ::-1]), rep(h_mid), L)
-    # link (rx i, tx j) of g_other is TX 1-j at RX i: exactly the 'other' light of link (i, j)
-    other = link_budget(g_other, model).quadrant_power_w
+    rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape).reshape((-1,) + a.shape[1:])  # noqa: E731
+    xyz_mid, _ = traj.at(0.5 * (t0 + t1))
     rng_meas, rng_odo = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
-    sig = link_signals(g0, g1, model, other_quadrant_power_w=other)
-    meas = measure_links(sig, model, rng_meas)
+    meas = measure_face_pairs(rep(xyz0), rep(heading_boresight(h0)), rep(xyz1), rep(heading_boresight(h1)),
+                              L, model, rng_meas)
     shape = (iterations, n_est, 2, 2)
 
     def field(a):
@@ -201,15 +186,10 @@ def static_pair_measurements(tx_xyz_m: np.ndarray, heading_rad: np.ndarray, rx_s
     iterations x points (point index fastest).
     """
     model = ChannelModel.from_config(cfg)
-    rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape)  # noqa: E731
-    geom = _link_geometry(rep(tx_xyz_m), rep(heading_rad), rx_separation_m)
-    other = link_budget(_link_geometry(rep(tx_xyz_m[:, ::-1]), rep(heading_rad), rx_separation_m),
-                        model).quadrant_power_w
-    sig = link_signals(geom, None, model, other_quadrant_power_w=other)
-    meas = measure_links(sig, model, np.random.default_rng(seed))
+    rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape).reshape((-1,) + a.shape[1:])  # noqa: E731
+    m = measure_face_pairs(rep(tx_xyz_m), rep(heading_boresight(heading_rad)), None, None,
+                           rx_separation_m, model, np.random.default_rng(seed))
     n = iterations * tx_xyz_m.shape[0]
     nan = np.full(n, np.nan)
-    return PairMeasurements(
-        meas.bearing_rad.reshape(n, 2, 2), meas.bearing_std_rad.reshape(n, 2, 2),
-        meas.range_m.reshape(n, 2, 2), meas.range_std_m.reshape(n, 2, 2), np.full(n, rx_separation_m),
-        np.full((n, 2, 2), np.nan), np.full((n, 2, 2), np.nan), nan, nan)
+    return PairMeasurements(m.bearing_rad, m.bearing_std_rad, m.range_m, m.range_std_m, np.full(n, rx_separation_m),
+                            np.full((n, 2, 2), np.nan), np.full((n, 2, 2), np.nan), nan, nan)

@@ -1,0 +1,63 @@
+"""Face pairs: one ego face (two receivers) seeing one target face (two TXs).
+
+Geometry of a face pair is given in the ego face's receiver frame (origin at RX 1, x toward RX 2
+at (L, 0), y along the face normal, z up): the two TX positions (n, 2, 3) and the target face's
+horizontal boresight (n, 2). :func:`measure_face_pairs` runs channel -> measurements for the
+four links of every pair (each link's noise includes the other TX's shot noise) and returns the
+direct measurements as (n, 2, 2) [rx, tx] arrays, the input of the position estimators.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .channel import ChannelModel, LinkGeometry, link_budget
+from .measure import link_signals, measure_links
+
+
+@dataclass(frozen=True)
+class FaceMeasurements:
+    bearing_rad: np.ndarray      # (n, 2, 2) [rx, tx]
+    bearing_std_rad: np.ndarray
+    bearing_reason: np.ndarray
+    range_m: np.ndarray
+    range_std_m: np.ndarray
+    range_reason: np.ndarray
+    snr_window_db: np.ndarray
+
+
+def heading_boresight(heading_rad: np.ndarray) -> np.ndarray:
+    """Tail-light boresight -(sin h, cos h) of a target with heading h from +y toward +x."""
+    return np.stack([-np.sin(heading_rad), -np.cos(heading_rad)], -1)
+
+
+def face_link_geometry(tx_xyz_m: np.ndarray, boresight_xy: np.ndarray,
+                       rx_separation_m: np.ndarray) -> LinkGeometry:
+    """The 4 links (rx, tx) of n face pairs, flattened in (pair, rx, tx) order."""
+    n = tx_xyz_m.shape[0]
+    rx = np.zeros((n, 2, 3))
+    rx[:, 1, 0] = rx_separation_m
+    rel = tx_xyz_m[:, None, :, :] - rx[:, :, None, :]                   # (n, rx, tx, 3)
+    bore = np.broadcast_to(boresight_xy[:, None, None, :], (n, 2, 2, 2))
+    return LinkGeometry(rel.reshape(-1, 3), bore.reshape(-1, 2))
+
+
+def measure_face_pairs(tx_start: np.ndarray, bore_start: np.ndarray, tx_end: np.ndarray | None,
+                       bore_end: np.ndarray | None, rx_separation_m: np.ndarray, model: ChannelModel,
+                       rng: np.random.Generator) -> FaceMeasurements:
+    """Measurements of n face pairs over their window (start and end geometry)."""
+    n = tx_start.shape[0]
+    L = np.broadcast_to(np.asarray(rx_separation_m, float), (n,))
+    g0 = face_link_geometry(tx_start, bore_start, L)
+    g1 = None if tx_end is None else face_link_geometry(tx_end, bore_end, L)
+    tx_mid = tx_start if tx_end is None else 0.5 * (tx_start + tx_end)
+    # link (rx i, tx j) of this geometry is TX 1-j at RX i: the other light of link (i, j)
+    other = link_budget(face_link_geometry(tx_mid[:, ::-1], bore_start, L), model).quadrant_power_w
+    sig = link_signals(g0, g1, model, other_quadrant_power_w=other)
+    m = measure_links(sig, model, rng)
+    s = (n, 2, 2)
+    return FaceMeasurements(m.bearing_rad.reshape(s), m.bearing_std_rad.reshape(s), m.bearing_reason.reshape(s),
+                            m.range_m.reshape(s), m.range_std_m.reshape(s), m.range_reason.reshape(s),
+                            m.snr_window_db.reshape(s))
