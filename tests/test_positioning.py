@@ -78,6 +78,10 @@ def test_missing_and_degenerate_inputs_give_nan_with_reason():
     assert np.all(METHODS["running_bearing"].estimate(m).reason == Reason.NO_SECOND_LINK)
 
 
+def first_pair(m: PairMeasurements) -> PairMeasurements:
+    return PairMeasurements(*(a[:1] if np.ndim(a) else a for a in (getattr(m, f) for f in m.__dataclass_fields__)))
+
+
 def test_crlb_matches_sampled_spread_of_linearised_estimators():
     """Small Gaussian noise on exact measurements: each classical method's spread meets its bound."""
     rng = np.random.default_rng(3)
@@ -92,9 +96,15 @@ def test_crlb_matches_sampled_spread_of_linearised_estimators():
     for name in ("direct_bearing", "direct_range", "hybrid", "differential_bearing", "differential_range"):
         est = METHODS[name]
         fix = est.estimate(noisy)
-        cx, cy = est.crlb_xy_m2(tx1[:1], PairMeasurements(*(getattr(base, f)[:1] for f in base.__dataclass_fields__)))
+        cx, cy = est.crlb_xy_m2(tx1[:1], first_pair(base))
         assert abs(np.std(fix.x_m) / np.sqrt(cx[0]) - 1) < tol, name
         assert abs(np.std(fix.y_m) / np.sqrt(cy[0]) - 1) < tol, name
+
+
+def test_running_fix_without_baseline_is_degenerate():
+    m = exact_measurements(TX1, TX1 + [1.5, 0.0], prev_tx1_xy=TX1 - [0.05, 0.0])
+    still = PairMeasurements(*(getattr(m, f) for f in list(m.__dataclass_fields__)[:-1]), displacement_std_m=0.02)
+    assert np.all(METHODS["running_bearing"].estimate(still).reason == Reason.DEGENERATE_GEOMETRY)
 
 
 def test_registry_and_unknown_names():

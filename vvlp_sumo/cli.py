@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -157,6 +158,67 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from .cosim.scenarios import SCENARIOS, routes_dir
+
+    for name, text in SCENARIOS.items():
+        print(f"{name:14s} {text}")
+    print(f"(files: {routes_dir()}; any .sumocfg path works too)")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .cosim.runner import SumoRun
+    from .cosim.scenarios import resolve_scenario
+    from .positioning import get_methods
+    from .report.run_report import write_report
+
+    if args.vlp_rate is not None and not args.vlp_rate > 0:
+        raise VvlpError(f"--vlp-rate {args.vlp_rate:g}: expected a positive rate in Hz")
+    overrides = _parse_set(args.set)
+    for key, value in (("timing.vlp_rate_hz", args.vlp_rate), ("weather.condition", args.weather),
+                       ("daylight.condition", args.daylight), ("measure.fidelity", args.fidelity)):
+        if value is not None:
+            overrides[key] = value
+    if args.preset is not None:
+        check_choice("preset", args.preset, PRESETS)
+    cfg = resolve(args.preset, args.config, overrides)
+    methods = get_methods(args.methods)
+    sumocfg = resolve_scenario(args.scenario)
+    sumo_args = ["--scale", str(args.demand_scale)] if args.demand_scale is not None else []
+    if args.gui:
+        import os
+
+        if not os.environ.get("DISPLAY"):
+            raise VvlpError("--gui needs a display (DISPLAY is not set); run without --gui")
+    run = SumoRun(sumocfg, cfg, methods, seed=args.seed, penetration=args.penetration,
+                  duration_s=args.duration, out_dir=args.out, sumo_args=tuple(sumo_args), gui=args.gui,
+                  manifest_extra={"command": "run", "scenario": args.scenario}, begin_s=args.begin,
+                  overwrite=args.overwrite, chunk_rows=args.chunk_rows)
+    status = "complete"
+    try:
+        with run, tqdm(total=args.duration, unit="sim-s", desc=Path(sumocfg).stem, disable=args.quiet,
+                       bar_format="{l_bar}{bar}| {n:.1f}/{total_fmt} sim-s [{elapsed}<{remaining}]") as bar:
+            run.run(progress=bar.update)
+    except KeyboardInterrupt:
+        status = "interrupted"
+    text, paths = write_report(args.out)
+    print(text, end="")
+    print(f"wrote {args.out} ({', '.join(p.name for p in paths)}; estimates/ parquet parts; manifest.json)")
+    return 130 if status == "interrupted" else 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .report.run_report import write_report
+
+    text, paths = write_report(args.dir)
+    print(text, end="")
+    print(f"wrote {', '.join(str(p) for p in paths)}")
+    return 0
+
+
 def _cmd_config_show(args: argparse.Namespace) -> int:
     print(to_toml(_config_from(args)), end="")
     return 0
@@ -193,6 +255,35 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_config_args(pp)
     pp.set_defaults(func=_cmd_paper)
+
+    sc = sub.add_parser("scenarios", help="list the shipped SUMO scenarios")
+    sc.set_defaults(func=_cmd_scenarios)
+
+    rn = sub.add_parser("run", help="run a SUMO scenario with VLP for every pair of equipped vehicles in view")
+    rn.add_argument("scenario", metavar="SCENARIO|FILE.sumocfg", help="a shipped scenario (see 'scenarios') or a .sumocfg")
+    rn.add_argument("--out", required=True, metavar="DIR", help="output folder (parquet parts, manifest, summary, figures)")
+    rn.add_argument("--duration", type=float, default=20.0, help="simulated seconds with VLP (default 20)")
+    rn.add_argument("--begin", type=float, default=0.0, metavar="S",
+                    help="run SUMO alone (warm-up) until S seconds, then start VLP (default 0)")
+    rn.add_argument("--overwrite", action="store_true", help="replace a previous run in --out")
+    rn.add_argument("--chunk-rows", type=int, default=200_000, help="rows per parquet part (default 200000)")
+    rn.add_argument("--vlp-rate", type=float, default=None, metavar="HZ", help="VLP estimation rate (default 100 Hz)")
+    rn.add_argument("--weather", default=None, help="clear, rain or fog")
+    rn.add_argument("--daylight", default=None, help="night, indirect_sun or direct_sun")
+    rn.add_argument("--methods", default="all", help="comma-separated method names or all (default)")
+    rn.add_argument("--fidelity", default=None, help="analytic (default) or waveform")
+    rn.add_argument("--seed", type=int, default=0, help="random seed for SUMO and the noise (default 0)")
+    rn.add_argument("--penetration", type=float, default=1.0,
+                    help="share of vehicles without a vlp.equipped param that are equipped (default 1)")
+    rn.add_argument("--demand-scale", type=float, default=None, metavar="S", help="scale the traffic demand (SUMO --scale)")
+    rn.add_argument("--gui", action="store_true", help="run in sumo-gui (needs a display)")
+    rn.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_config_args(rn)
+    rn.set_defaults(func=_cmd_run)
+
+    rp = sub.add_parser("report", help="regenerate summary and figures of a finished run")
+    rp.add_argument("dir", metavar="DIR", help="the run's --out folder")
+    rp.set_defaults(func=_cmd_report)
 
     cf = sub.add_parser("config", help="configuration tools")
     cf_sub = cf.add_subparsers(dest="config_command", metavar="ACTION", parser_class=_Parser)

@@ -135,7 +135,8 @@ def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iter
         range_m=range_m.reshape(-1, 2, 2), range_std_m=field(meas.range_std_m).reshape(-1, 2, 2),
         rx_separation_m=np.full(iterations * n_est, L),
         prev_bearing_rad=prev(bearing).reshape(-1, 2, 2), prev_range_m=prev(range_m).reshape(-1, 2, 2),
-        displacement_m=d_v.reshape(-1), displacement_angle_rad=alpha.reshape(-1))
+        displacement_m=d_v.reshape(-1), displacement_angle_rad=alpha.reshape(-1),
+        displacement_std_m=pos.displacement_std_m)
     truth_ref, _ = traj.at(t_ref)
     truth_xy = truth_ref[:, 0, :2]
     # truth over the following period, at the trajectory's sample rate, for the max error

@@ -31,6 +31,9 @@ class PairMeasurements:
     #: counter-clockwise from the face frame's +x axis (see config positioning.*).
     displacement_m: np.ndarray     # (n,)
     displacement_angle_rad: np.ndarray  # (n,)
+    #: std of the reported d_v [m]; a displacement below 3 of it leaves the running fix without
+    #: a baseline (DEGENERATE_GEOMETRY). 0 disables the test.
+    displacement_std_m: float = 0.0
 
 
 @dataclass(frozen=True)

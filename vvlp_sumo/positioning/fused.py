@@ -117,5 +117,9 @@ class Fused(Estimator):
         d = tx2_xy - tx1_xy
         p = np.column_stack([tx1_xy, np.arctan2(-d[:, 1], d[:, 0]), np.hypot(d[:, 0], d[:, 1])])
         info, _ = _normal_equations(p, m, with_residual=False)
-        cov = np.linalg.inv(info)
+        # rows whose measurements do not determine TX 1 have no bound (NaN)
+        usable = np.isfinite(info).all(axis=(1, 2))
+        usable[usable] = np.linalg.cond(info[usable]) < 1e12
+        cov = np.full_like(info, np.nan)
+        cov[usable] = np.linalg.inv(info[usable])
         return cov[:, 0, 0], cov[:, 1, 1]

@@ -21,6 +21,11 @@ def _displacement(m: PairMeasurements) -> tuple[np.ndarray, np.ndarray]:
     return m.displacement_m * np.cos(m.displacement_angle_rad), m.displacement_m * np.sin(m.displacement_angle_rad)
 
 
+def _no_baseline(m: PairMeasurements) -> np.ndarray:
+    """A reported displacement within 3 sigma of zero carries no baseline for the fix."""
+    return np.abs(m.displacement_m) < 3 * m.displacement_std_m
+
+
 class RunningBearing(Estimator):
     name = "running_bearing"
     reference = "Soner & Coleri, IEEE PIMRC (running fix, bearing)"
@@ -33,7 +38,8 @@ class RunningBearing(Estimator):
         with np.errstate(divide="ignore", invalid="ignore"):
             s1 = (-dx * np.cos(t0) + np.sin(t0) * dy) / det
         missing = ~np.isfinite(t0) | ~np.isfinite(t1) | ~np.isfinite(dx)
-        return Fix.from_xy(s1 * np.sin(t1), s1 * np.cos(t1), missing, (np.abs(det) < 1e-9) | ~(s1 > 0))
+        return Fix.from_xy(s1 * np.sin(t1), s1 * np.cos(t1), missing,
+                           (np.abs(det) < 1e-9) | ~(s1 > 0) | _no_baseline(m))
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y = tx1_xy[:, 0], tx1_xy[:, 1]
@@ -64,7 +70,7 @@ class RunningRange(Estimator):
         x = np.where(pick_first, cand[0][0], cand[1][0])
         y = np.where(pick_first, cand[0][1], cand[1][1])
         missing = ~np.isfinite(r0) | ~np.isfinite(r1) | ~np.isfinite(dd)
-        return Fix.from_xy(x, y, missing, ~(disc > 0) | ~(dd > 0))
+        return Fix.from_xy(x, y, missing, ~(disc > 0) | ~(dd > 0) | _no_baseline(m))
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y = tx1_xy[:, 0], tx1_xy[:, 1]

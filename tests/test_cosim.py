@@ -1,0 +1,166 @@
+"""Integration tests: the real SUMO (libsumo from PyPI) on the shipped scenarios.
+
+Thresholds from the physics: at its bound a 2-D Gaussian error has median |e| <= 0.83 sqrt(CRLB)
+(Rayleigh median sqrt(2 ln 2) sigma with sigma^2 = CRLB / 2; less with unequal axes); we allow
+1.5 sqrt(CRLB) for the estimator's small excess (ES2: within 10 %) and the lag of a fix that
+describes its window's middle, compared at the window's end.
+"""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from vvlp_sumo.config import preset
+from vvlp_sumo.cosim.runner import SumoRun
+from vvlp_sumo.cosim.scenarios import SCENARIOS, resolve_scenario
+from vvlp_sumo.positioning import get_methods
+from vvlp_sumo.reasons import Reason
+from vvlp_sumo.recorder import read_table
+
+CFG = preset("physics").replace({"daylight.condition": "indirect_sun"})
+MEDIAN_ERROR_OVER_SQRT_CRLB = 1.5
+
+
+def run_scenario(tmp_path, name, duration, methods="direct_bearing,direct_range,hybrid,fused", seed=0, **kw):
+    out = tmp_path / f"{name}-{seed}"
+    with SumoRun(resolve_scenario(name), CFG, get_methods(methods), seed=seed, duration_s=duration,
+                 out_dir=out, **kw) as run:
+        run.run()
+    return read_table(out, "estimates"), out
+
+
+@pytest.fixture(scope="module")
+def lane_change(tmp_path_factory):
+    return run_scenario(tmp_path_factory.mktemp("lc"), "lane_change", 6.0)[0]
+
+
+@pytest.fixture(scope="module")
+def platoon(tmp_path_factory):
+    return run_scenario(tmp_path_factory.mktemp("pl"), "platoon", 8.0, methods="direct_bearing,hybrid")[0]
+
+
+def pair(est, ego, target, method, ego_face="front", target_face="rear"):
+    return est[(est.ego == ego) & (est.target == target) & (est.method == method)
+               & (est.ego_face == ego_face) & (est.target_face == target_face)]
+
+
+def test_lane_change_hybrid_fixes_meet_the_physics(lane_change):
+    h = pair(lane_change, "ego", "target", "hybrid")
+    assert len(h) > 550 and (h.reason == Reason.OK).mean() > 0.95
+    ok = h[h.reason == Reason.OK]
+    assert np.median(ok.error_m / ok.sqrt_crlb_m) < MEDIAN_ERROR_OVER_SQRT_CRLB
+    # the target moves across into the ego's lane, continuously (SUMO lane-change duration 3 s)
+    x = h.sort_values("time_s").x_true_m.to_numpy()
+    assert x[0] > 2.5 and x[-1] < 0.5
+    assert np.max(np.abs(np.diff(x))) < 0.05
+    # the target sees the ego with its rear receivers too
+    assert (pair(lane_change, "target", "ego", "hybrid", "rear", "front").reason == Reason.OK).mean() > 0.9
+
+
+def test_merge_braking_hybrid_fixes(tmp_path):
+    est, _ = run_scenario(tmp_path, "merge_braking", 14.0, methods="hybrid")
+    h = pair(est, "ego", "merger", "hybrid")
+    ok = h[h.reason == Reason.OK]
+    assert len(ok) > 100
+    assert np.median(ok.error_m / ok.sqrt_crlb_m) < MEDIAN_ERROR_OVER_SQRT_CRLB
+    # the merger brakes hard in front: the gap closes while it is in view
+    first, last = ok.sort_values("time_s").iloc[[0, -1]].distance_m
+    assert last < first
+
+
+def test_platoon_followers_fix_their_leaders_continuously(platoon):
+    for leader, follower in (("p0", "p1"), ("p1", "p2"), ("p2", "p3"), ("p3", "p4")):
+        h = pair(platoon, follower, leader, "hybrid").sort_values("time_s")
+        assert (h.reason == Reason.OK).mean() > 0.99, (follower, leader)
+        assert np.max(np.diff(h.time_s)) < 0.011  # every 10 ms estimate is there
+
+
+def test_occlusion_hides_the_vehicle_behind_the_next(platoon):
+    """On the straight start of the single-lane platoon p1 blocks p2's view of p0."""
+    hidden = pair(platoon, "p2", "p0", "direct_bearing")
+    assert hidden.empty or (hidden.reason != Reason.OK).all()
+
+
+def test_no_link_beyond_the_receiver_fov(lane_change, platoon):
+    for est in (lane_change, platoon):
+        b = est[(est.method == "direct_bearing") & (est.reason == Reason.OK)]
+        bearing = np.degrees(np.arctan2(b.x_true_m, b.y_true_m))  # TX 1 at RX 1
+        assert (np.abs(bearing) <= 53.0 + 0.5).all()  # + the truth's motion within a window
+
+
+def test_same_seed_same_tables_other_seed_other_noise(tmp_path, lane_change):
+    a, _ = run_scenario(tmp_path, "lane_change", 6.0)
+    pd.testing.assert_frame_equal(a, lane_change)
+    b, _ = run_scenario(tmp_path, "lane_change", 6.0, seed=1)
+    assert len(b) == len(a)
+    assert not np.allclose(b.x_est_m.to_numpy(), a.x_est_m.to_numpy(), equal_nan=True)
+
+
+def test_run_time_api(tmp_path):
+    with SumoRun(resolve_scenario("lane_change"), CFG, get_methods("hybrid"), duration_s=1.0) as run:
+        run.step()
+        run.step()
+        cur = run.plugin.current
+        names = [run.registry.ids[i] for i in cur["pairs"].ego]
+        assert "ego" in names and np.isfinite(cur["fixes"]["hybrid"].x_m).any()
+        assert cur["measurements"].bearing_rad.shape[1:] == (2, 2)
+
+
+def cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "vvlp_sumo", *args], capture_output=True, text=True, **kw)
+
+
+def test_cli_run_report_and_scenarios(tmp_path):
+    out = tmp_path / "run"
+    r = cli("run", "platoon", "--duration", "2", "--methods", "hybrid,fused", "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "hybrid" in r.stdout and (out / "summary.md").is_file() and (out / "error_cdf.png").is_file()
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "complete" and "1.28" in manifest["sumo_version"]
+    assert pd.read_parquet(out / "episodes.parquet").n_fixes.min() >= 1
+    r = cli("report", str(out))
+    assert r.returncode == 0 and "fused" in r.stdout
+    r = cli("scenarios")
+    assert all(name in r.stdout for name in SCENARIOS)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["run", "nowhere", "--out", "{tmp}/a"], "unknown scenario 'nowhere'"),
+    (["run", "{tmp}/missing.sumocfg", "--out", "{tmp}/b"], "missing.sumocfg"),
+    (["run", "{tmp}/broken.sumocfg", "--out", "{tmp}/c"], "SUMO failed to start"),
+    (["run", "platoon", "--methods", "magic", "--out", "{tmp}/d"], "magic"),
+    (["run", "platoon", "--vlp-rate", "-5", "--out", "{tmp}/e"], "--vlp-rate"),
+    (["run", "platoon", "--weather", "snow", "--out", "{tmp}/f"], "snow"),
+    (["report", "{tmp}"], "not a vvlp-sumo run folder"),
+])
+def test_bad_input_gives_one_line_errors(tmp_path, args, needle):
+    (tmp_path / "broken.sumocfg").write_text("<configuration><input><net-file value='x.net.xml'/></input")
+    r = cli(*[a.format(tmp=tmp_path) for a in args])
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in r.stderr, r.stderr
+
+
+def test_killed_run_keeps_finished_chunks(tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "vvlp_sumo", "run", "highway", "--begin", "60",
+                             "--duration", "60", "--methods", "hybrid", "--chunk-rows", "2000",
+                             "--out", str(out), "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "estimates").glob("part-*.parquet"))) < 2:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    parts = list((out / "estimates").glob("part-*.parquet"))
+    assert len(parts) >= 2
+    est = read_table(out, "estimates")
+    assert len(est) >= 2000 and set(est.method) == {"hybrid"}
+    assert json.loads((out / "manifest.json").read_text())["status"] == "running"  # i.e. incomplete
+    r = cli("run", "highway", "--out", str(out))
+    assert r.returncode == 2 and "--overwrite" in r.stderr

@@ -1,0 +1,105 @@
+"""Vehicle registry and pose history: truth at any instant between SUMO steps.
+
+SUMO's motion is piecewise linear within a step, so poses are interpolated linearly between
+the snapshots taken after each ``simulationStep`` (angles along the shorter arc). A vehicle has
+a pose at time t only if it was present in both bracketing snapshots.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..geometry import Vehicles
+
+
+@dataclass
+class Registry:
+    """Per-vehicle constants, indexed by a dense integer id assigned at first sight."""
+
+    index: dict = field(default_factory=dict)
+    ids: list = field(default_factory=list)
+    length_m: list = field(default_factory=list)
+    width_m: list = field(default_factory=list)
+    light_height_m: list = field(default_factory=list)
+    light_inset_m: list = field(default_factory=list)
+    equipped: list = field(default_factory=list)
+
+    def add(self, vid: str, length_m: float, width_m: float, height_m: float, inset_m: float,
+            equipped: bool) -> int:
+        if vid in self.index:
+            return self.index[vid]
+        self.index[vid] = len(self.ids)
+        self.ids.append(vid)
+        self.length_m.append(length_m)
+        self.width_m.append(width_m)
+        self.light_height_m.append(height_m)
+        self.light_inset_m.append(inset_m)
+        self.equipped.append(equipped)
+        return self.index[vid]
+
+    def arrays(self, idx: np.ndarray) -> tuple[np.ndarray, ...]:
+        return tuple(np.asarray(a, float)[idx] for a in
+                     (self.length_m, self.width_m, self.light_height_m, self.light_inset_m))
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    time_s: float
+    idx: np.ndarray          # registry indices present
+    x_m: np.ndarray
+    y_m: np.ndarray
+    angle_rad: np.ndarray
+    speed_m_s: np.ndarray
+
+
+class PoseHistory:
+    """The last ``keep`` snapshots; :meth:`vehicles_at` interpolates between them."""
+
+    def __init__(self, registry: Registry, keep: int):
+        self.registry = registry
+        self.snaps: deque[Snapshot] = deque(maxlen=max(2, keep))
+        self._cache: tuple[np.ndarray, np.ndarray] | None = None
+
+    def push(self, snap: Snapshot) -> None:
+        self.snaps.append(snap)
+        self._cache = None
+
+    def _dense_all(self) -> tuple[np.ndarray, np.ndarray]:
+        """(times (k,), states (k, n, 4)), rebuilt once after each push."""
+        n = len(self.registry.ids)
+        if self._cache is None or self._cache[1].shape[1] != n:
+            self._cache = (np.array([s.time_s for s in self.snaps]),
+                           np.stack([self._dense(s, n) for s in self.snaps]))
+        return self._cache
+
+    @property
+    def span_s(self) -> tuple[float, float]:
+        return (self.snaps[0].time_s, self.snaps[-1].time_s) if self.snaps else (np.nan, np.nan)
+
+    def _dense(self, snap: Snapshot, n: int) -> np.ndarray:
+        out = np.full((n, 4), np.nan)
+        out[snap.idx] = np.column_stack([snap.x_m, snap.y_m, snap.angle_rad, snap.speed_m_s])
+        return out
+
+    def state_at(self, t_s: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """(m, 4) x, y, angle, speed of vehicles ``idx`` at times ``t_s`` (m,); NaN if unknown."""
+        times, dense = self._dense_all()                                # (k,), (k, n, 4)
+        t_s = np.broadcast_to(np.asarray(t_s, float), idx.shape)
+        k = np.clip(np.searchsorted(times, t_s, side="right") - 1, 0, len(times) - 2)
+        t0, t1 = times[k], times[k + 1]
+        f = np.where(t1 > t0, (t_s - t0) / np.where(t1 > t0, t1 - t0, 1.0), 0.0)
+        outside = (t_s < times[0] - 1e-9) | (t_s > times[-1] + 1e-9)
+        a, b = dense[k, idx], dense[k + 1, idx]
+        out = a + (b - a) * f[:, None]
+        d_ang = np.angle(np.exp(1j * (b[:, 2] - a[:, 2])))
+        out[:, 2] = a[:, 2] + d_ang * f
+        out[outside] = np.nan
+        return out
+
+    def vehicles_at(self, t_s, idx: np.ndarray) -> Vehicles:
+        st = self.state_at(t_s, idx)
+        length, width, height, inset = self.registry.arrays(idx)
+        return Vehicles(st[:, 0], st[:, 1], st[:, 2], length, width, height, inset)

@@ -1,0 +1,291 @@
+"""The per-instant VLP pipeline over all vehicles: pairs in view -> measurements -> fixes.
+
+Pure numpy on poses (no SUMO here, so it is testable with synthetic poses); the runner
+(:mod:`.runner`) feeds it SUMO's vehicles. At each VLP instant t (window [t - T_w, t]):
+
+1. equipped vehicles present over the window; neighbours within range by a k-d tree (no all-pairs
+   step, once per SUMO step for all its VLP instants); for each ordered (ego, target) pair and each (ego face, target face) combination, keep
+   those where the target face's lights are ahead of the ego face and the ego face is ahead of
+   the target face (followers see tail lights with front receivers, leaders see head lights with
+   rear receivers, oncoming traffic head light to front receiver);
+2. their four links in the ego face's receiver frame at the window's start and end; a link whose
+   line of sight crosses another vehicle's footprint is OCCLUDED;
+3. measurements for all of them at once (:func:`vvlp_sumo.face_pairs.measure_face_pairs`);
+   pairs with no measured link are dropped (not in view);
+4. every estimator on every pair; running fixes use the pair's previous estimate if it was the
+   previous VLP instant.
+
+Errors against the truth over the following period need poses after t, so they are finished
+later by :meth:`VlpPlugin.finalize` once the history covers t + T.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import cKDTree
+
+from .. import metrics
+from ..channel import ChannelModel
+from ..config import Config
+from ..face_pairs import FaceMeasurements, measure_face_pairs
+from ..geometry import (FACE_NAMES, TX_ORDER, Vehicles, face_normals, segments_hit_boxes,
+                        to_face_frame, unit_positions, vector_to_face_frame)
+from ..positioning import Estimator, PairMeasurements
+from ..reasons import Reason
+from .history import PoseHistory
+
+#: Extra reach of the candidate search [m]: pairs found at a step's last instant are used for
+#: all its instants (0.1 s at up to 50 m/s relative speed moves 5 m).
+CANDIDATE_MARGIN_M = 5.0
+#: Follow-period samples for the paper's max-over-interval error (every T/10).
+N_FOLLOW = 11
+
+
+@dataclass
+class PairSet:
+    """Face pairs of one instant (arrays over pairs)."""
+
+    ego: np.ndarray          # registry indices
+    target: np.ndarray
+    ego_face: np.ndarray     # FRONT / REAR
+    target_face: np.ndarray
+
+
+def _face_geometry(v: Vehicles, pairs_ego_pos: np.ndarray, pairs_tgt_pos: np.ndarray, ps: PairSet):
+    """TX positions (n, 2, 3) and target boresight (n, 2) in the ego face frames, rx separation."""
+    units = unit_positions(v)                         # (m, face, unit, 3)
+    normals = face_normals(v)
+    e, g = pairs_ego_pos, pairs_tgt_pos
+    origin = units[e, ps.ego_face, 0]
+    n_e = normals[e, ps.ego_face]
+    tx_world = units[g, ps.target_face][:, list(TX_ORDER)]
+    tx = to_face_frame(tx_world, origin, n_e)
+    bore = vector_to_face_frame(normals[g, ps.target_face], n_e)
+    sep = np.linalg.norm(units[e, ps.ego_face, 1, :2] - units[e, ps.ego_face, 0, :2], axis=-1)
+    return tx, bore, sep
+
+
+class VlpPlugin:
+    def __init__(self, cfg: Config, methods: list[Estimator], history: PoseHistory, seed: int):
+        self.cfg, self.methods, self.history = cfg, methods, history
+        self.model = ChannelModel.from_config(cfg)
+        self.period_s = 1.0 / cfg.timing.vlp_rate_hz
+        self.window_s = cfg.timing.window_length_s()
+        self.max_range_m = cfg.qrx.max_range_m
+        self.seed_seq = np.random.SeedSequence(seed)
+        self._prev: dict = {}
+        self.pending: list[dict] = []
+        #: the latest instant's pairs, measurements and fixes (run-time API)
+        self.current: dict = {}
+
+    # ----------------------------------------------------------------- pairs
+    def candidate_pairs(self, v: Vehicles, present: np.ndarray, equipped: np.ndarray) -> tuple[PairSet, np.ndarray, np.ndarray]:
+        """Pairs of equipped vehicles within range, faces facing each other.
+
+        Returns the PairSet (registry indices) and the positions of ego and target in ``v``."""
+        pos_eq = np.flatnonzero(equipped)
+        empty = (PairSet(*(np.zeros(0, int) for _ in range(4))), np.zeros(0, int), np.zeros(0, int))
+        if pos_eq.size < 2:
+            return empty
+        centres = v.centre_xy()[pos_eq]
+        reach = self.max_range_m + float(np.max(v.length_m[pos_eq])) + CANDIDATE_MARGIN_M
+        ij = cKDTree(centres).query_pairs(reach, output_type="ndarray")
+        if ij.size == 0:
+            return empty
+        ordered = np.concatenate([ij, ij[:, ::-1]])
+        e_pos, g_pos = pos_eq[ordered[:, 0]], pos_eq[ordered[:, 1]]
+        faces = np.array([(a, b) for a in (0, 1) for b in (0, 1)])
+        e_pos, g_pos = np.repeat(e_pos, 4), np.repeat(g_pos, 4)
+        fe, fg = np.tile(faces[:, 0], len(ordered)), np.tile(faces[:, 1], len(ordered))
+        units = unit_positions(v)
+        normals = face_normals(v)
+        e_mid = units[e_pos, fe].mean(axis=1)[:, :2]
+        g_mid = units[g_pos, fg].mean(axis=1)[:, :2]
+        d = g_mid - e_mid
+        facing = (np.sum(d * normals[e_pos, fe], -1) > 0) & (np.sum(-d * normals[g_pos, fg], -1) > 0)
+        close = np.hypot(d[:, 0], d[:, 1]) <= self.max_range_m + CANDIDATE_MARGIN_M
+        keep = facing & close
+        ps = PairSet(present[e_pos[keep]], present[g_pos[keep]], fe[keep], fg[keep])
+        return ps, e_pos[keep], g_pos[keep]
+
+    def occluded_links(self, v: Vehicles, ps: PairSet, e_pos: np.ndarray, g_pos: np.ndarray) -> np.ndarray:
+        """(n, 2, 2) [rx, tx] True where another vehicle's footprint blocks the line of sight."""
+        units = unit_positions(v)
+        rx = units[e_pos, ps.ego_face][:, :, None, :2]                      # (n, rx, 1, 2)
+        tx = units[g_pos, ps.target_face][:, list(TX_ORDER)][:, None, :, :2]  # (n, 1, tx, 2)
+        rx, tx = np.broadcast_arrays(rx, tx)
+        p0, p1 = rx.reshape(-1, 2), tx.reshape(-1, 2)
+        link_pair = np.repeat(np.arange(len(ps.ego)), 4)
+        centres = v.centre_xy()
+        known = np.flatnonzero(np.isfinite(centres).all(-1))  # vehicles with a pose at t
+        half_diag = 0.5 * float(np.max(np.hypot(v.length_m, v.width_m)))
+        mid = 0.5 * (p0 + p1)
+        radius = 0.5 * np.hypot(*(p1 - p0).T) + half_diag
+        cand = cKDTree(centres[known]).query_ball_point(mid, radius)
+        rows = np.repeat(np.arange(len(p0)), [len(c) for c in cand])
+        occ = known[np.concatenate([np.asarray(c, int) for c in cand])] if rows.size else np.zeros(0, int)
+        not_self = (occ != e_pos[link_pair[rows]]) & (occ != g_pos[link_pair[rows]])
+        rows, occ = rows[not_self], occ[not_self]
+        hit = segments_hit_boxes(p0[rows], p1[rows], centres[occ], v.heading[occ],
+                                 v.length_m[occ] / 2, v.width_m[occ] / 2)
+        blocked = np.zeros(len(p0), bool)
+        blocked[rows[hit]] = True
+        return blocked.reshape(-1, 2, 2)
+
+    # ----------------------------------------------------------------- a step's instants
+    def estimate(self, times_s: np.ndarray, present_idx: np.ndarray, equipped_mask: np.ndarray,
+                 context: dict | None = None) -> list[int]:
+        """Run the pipeline at the VLP instants ``times_s`` of one SUMO step, all at once.
+
+        Candidate pairs come from the poses at the last instant (range with a margin for the
+        step's motion); each instant then has its own geometry, visibility and occlusion.
+        Returns the number of pairs in view per instant."""
+        times_s = np.atleast_1d(np.asarray(times_s, float))
+        k_n = times_s.size
+        v_last = self.history.vehicles_at(times_s[-1], present_idx)
+        v_first = self.history.vehicles_at(times_s[0] - self.window_s, present_idx)
+        ok = np.isfinite(v_last.x_m) & np.isfinite(v_first.x_m)
+        ps, e_pos, g_pos = self.candidate_pairs(v_last, present_idx, equipped_mask & ok)
+        n = len(ps.ego)
+        self.current = {"time_s": float(times_s[-1]), "pairs": ps, "fixes": {}, "measurements": None}
+        if n == 0:
+            return [0] * k_n
+        # rows: instant-major (k, pair); vehicles of row r: its ego and target at its instant
+        t_rows = np.repeat(times_s, n)
+        rep = PairSet(*(np.tile(a, k_n) for a in (ps.ego, ps.target, ps.ego_face, ps.target_face)))
+        m_rows = k_n * n
+        idx = np.concatenate([rep.ego, rep.target])
+        v1 = self.history.vehicles_at(np.concatenate([t_rows, t_rows]), idx)
+        v0 = self.history.vehicles_at(np.concatenate([t_rows, t_rows]) - self.window_s, idx)
+        e_pos, g_pos = np.arange(m_rows), m_rows + np.arange(m_rows)
+        tx1, bore1, sep = _face_geometry(v1, e_pos, g_pos, rep)
+        tx0, bore0, _ = _face_geometry(v0, e_pos, g_pos, rep)
+        rng = np.random.default_rng(self.seed_seq.spawn(1)[0])
+        m = measure_face_pairs(tx0, bore0, tx1, bore1, sep, self.model, rng)
+        m = _apply_occlusion(m, self._occluded(times_s, present_idx, rep, n))
+        pm = self._pair_measurements(times_s, rep, m, 0.5 * (tx0 + tx1), sep, n, rng)
+        seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
+        sel = np.flatnonzero(seen)
+        counts = np.bincount(sel // n, minlength=k_n).tolist()
+        if sel.size == 0:
+            return counts
+        take = lambda a: a[sel]  # noqa: E731
+        pm = PairMeasurements(*(take(getattr(pm, f)) if np.ndim(getattr(pm, f)) else getattr(pm, f)
+                                for f in pm.__dataclass_fields__))
+        rows_ps = PairSet(*(take(a) for a in (rep.ego, rep.target, rep.ego_face, rep.target_face)))
+        truth, truth2 = tx1[sel, 0, :2], tx1[sel, 1, :2]
+        fixes = {est.name: est.estimate(pm) for est in self.methods}
+        crlb = {est.name: est.crlb_xy_m2(truth, pm, truth2) for est in self.methods}
+        last = t_rows[sel] == times_s[-1]
+        self.current.update(
+            pairs=PairSet(*(a[last] for a in (rows_ps.ego, rows_ps.target, rows_ps.ego_face, rows_ps.target_face))),
+            fixes={k: type(f)(f.x_m[last], f.y_m[last], f.reason[last]) for k, f in fixes.items()},
+            measurements=FaceMeasurements(*(getattr(m, f)[sel][last] for f in m.__dataclass_fields__)))
+        ctx = context or {}
+        self.pending.append({"time_s": t_rows[sel], "pairs": rows_ps, "truth": truth, "fixes": fixes,
+                             "crlb": crlb, "distance_m": np.hypot(truth[:, 0], truth[:, 1]),
+                             "ctx": {k: np.asarray(val)[rows_ps.ego] for k, val in ctx.items()} |
+                                    {f"target_{k}": np.asarray(val)[rows_ps.target] for k, val in ctx.items()}})
+        return counts
+
+    def _occluded(self, times_s: np.ndarray, present_idx: np.ndarray, rep: PairSet, n: int) -> np.ndarray:
+        """Occlusion per instant against every vehicle's footprint at that instant."""
+        out = []
+        for k, t in enumerate(times_s):
+            v = self.history.vehicles_at(t, present_idx)
+            pos = {r: i for i, r in enumerate(present_idx.tolist())}
+            sl = slice(k * n, (k + 1) * n)
+            ps = PairSet(rep.ego[sl], rep.target[sl], rep.ego_face[sl], rep.target_face[sl])
+            e_pos = np.array([pos[r] for r in ps.ego.tolist()])
+            g_pos = np.array([pos[r] for r in ps.target.tolist()])
+            out.append(self.occluded_links(v, ps, e_pos, g_pos))
+        return np.concatenate(out)
+
+    def _pair_measurements(self, times_s, rep: PairSet, m: FaceMeasurements, tx_mid: np.ndarray,
+                           sep: np.ndarray, n: int, rng: np.random.Generator) -> PairMeasurements:
+        """Running-fix inputs: the previous instant's row of the same pair (within the step), or
+        the pair's last row of the previous step."""
+        rows = len(rep.ego)
+        prev_b = np.full((rows, 2, 2), np.nan)
+        prev_r = np.full((rows, 2, 2), np.nan)
+        prev_p = np.full((rows, 2), np.nan)
+        prev_b[n:], prev_r[n:], prev_p[n:] = m.bearing_rad[:-n], m.range_m[:-n], tx_mid[:-n, 0, :2]
+        keys = list(zip(rep.ego[:n].tolist(), rep.target[:n].tolist(), rep.ego_face[:n].tolist(),
+                        rep.target_face[:n].tolist()))
+        for i, key in enumerate(keys):
+            old = self._prev.get(key)
+            if old is not None and abs(old[0] - (times_s[0] - self.period_s)) < 1e-9:
+                prev_b[i], prev_r[i], prev_p[i] = old[1], old[2], old[3]
+        self._prev = {key: (times_s[-1], m.bearing_rad[rows - n + i], m.range_m[rows - n + i],
+                            tx_mid[rows - n + i, 0, :2]) for i, key in enumerate(keys)}
+        disp = tx_mid[:, 0, :2] - prev_p
+        pos = self.cfg.positioning
+        d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * rng.standard_normal(rows)
+        alpha = np.arctan2(disp[:, 1], disp[:, 0]) + np.radians(pos.heading_std_deg) * rng.standard_normal(rows)
+        return PairMeasurements(m.bearing_rad, m.bearing_std_rad, m.range_m, m.range_std_m, sep,
+                                prev_b, prev_r, d_v, alpha, pos.displacement_std_m)
+
+    # ----------------------------------------------------------------- errors
+    def finalize(self, up_to_s: float, registry_ids: list, force: bool = False) -> pd.DataFrame | None:
+        """Rows of pending estimates whose following period is covered by the history (or all,
+        with ``force``: the run's end, where the period is cut to what is known)."""
+        ready = [p for p in self.pending if force or p["time_s"].max() + self.period_s <= up_to_s + 1e-9]
+        if not ready:
+            return None
+        self.pending = self.pending[len(ready):] if not force else []
+        cols: dict[str, list] = {}
+        ids = np.asarray(registry_ids, dtype=object)
+        for p in ready:
+            for key, arr in self._columns(p, ids).items():
+                cols.setdefault(key, []).append(arr)
+        return pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
+
+    def _follow_truth(self, p: dict) -> np.ndarray:
+        """(n, N_FOLLOW, 2) TX 1 in the ego face frame at t .. t + T (NaN where unknown)."""
+        ps = p["pairs"]
+        n = len(ps.ego)
+        t = (p["time_s"][None, :] + np.linspace(0.0, self.period_s, N_FOLLOW)[:, None]).ravel()  # time-major
+        idx = np.concatenate([np.tile(ps.ego, N_FOLLOW), np.tile(ps.target, N_FOLLOW)])
+        v = self.history.vehicles_at(np.concatenate([t, t]), idx)
+        m = n * N_FOLLOW
+        rep = PairSet(*(np.tile(a, N_FOLLOW) for a in (ps.ego, ps.target, ps.ego_face, ps.target_face)))
+        tx, _, _ = _face_geometry(v, np.arange(m), m + np.arange(m), rep)
+        return tx[:, 0, :2].reshape(N_FOLLOW, n, 2).transpose(1, 0, 2)
+
+    def _columns(self, p: dict, ids: np.ndarray) -> dict[str, np.ndarray]:
+        """Long-format columns (pair x method) of one instant (docs/schema.md, estimates)."""
+        ps = p["pairs"]
+        n, k = len(ps.ego), len(p["fixes"])
+        follow = self._follow_truth(p)
+        x = np.concatenate([f.x_m for f in p["fixes"].values()])
+        y = np.concatenate([f.y_m for f in p["fixes"].values()])
+        tile = lambda a: np.tile(a, k)  # noqa: E731
+        tx, ty = tile(p["truth"][:, 0]), tile(p["truth"][:, 1])
+        err = metrics.euclidean_error_m(x, y, tx, ty)
+        fx, fy = np.tile(follow[..., 0], (k, 1)), np.tile(follow[..., 1], (k, 1))
+        max_err = metrics.nan_quiet(np.nanmax, metrics.euclidean_error_m(x[:, None], y[:, None], fx, fy), axis=1)
+        # a bound can come out negative from round-off where the geometry barely fixes TX 1
+        crlb = np.concatenate([np.sqrt(np.where(c[0] + c[1] >= 0, c[0] + c[1], np.nan)) for c in p["crlb"].values()])
+        cols = {
+            "time_s": tile(p["time_s"]), "ego": tile(ids[ps.ego]), "target": tile(ids[ps.target]),
+            "ego_face": tile(np.asarray(FACE_NAMES, dtype=object)[ps.ego_face]),
+            "target_face": tile(np.asarray(FACE_NAMES, dtype=object)[ps.target_face]),
+            "method": np.repeat(np.asarray(list(p["fixes"]), dtype=object), n),
+            "x_true_m": tx, "y_true_m": ty, "x_est_m": x, "y_est_m": y, "error_m": err,
+            "max_error_m": np.where(np.isfinite(err), max_err, np.nan), "sqrt_crlb_m": crlb,
+            "reason": np.concatenate([f.reason for f in p["fixes"].values()]).astype(np.int8),
+            "distance_m": tile(p["distance_m"])}
+        cols.update({key: tile(val) for key, val in p["ctx"].items()})
+        return cols
+
+
+def _apply_occlusion(m: FaceMeasurements, blocked: np.ndarray) -> FaceMeasurements:
+    occ = np.int8(Reason.OCCLUDED)
+    return FaceMeasurements(
+        np.where(blocked, np.nan, m.bearing_rad), np.where(blocked, np.nan, m.bearing_std_rad),
+        np.where(blocked, occ, m.bearing_reason), np.where(blocked, np.nan, m.range_m),
+        np.where(blocked, np.nan, m.range_std_m), np.where(blocked, occ, m.range_reason),
+        np.where(blocked, np.nan, m.snr_window_db))

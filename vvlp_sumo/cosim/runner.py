@@ -1,0 +1,255 @@
+"""Drive SUMO through libsumo and run the VLP plugin at its own rate.
+
+libsumo holds global state: one simulation per process (never two at once, never in threads).
+The runner owns ``simulationStep``: after each SUMO step it snapshots every vehicle's pose, then
+runs the plugin at every VLP instant inside the step (SUMO step length and VLP rate are
+independent), and writes finished estimates in chunks.
+
+Equipment and light geometry come from SUMO ``<param>`` of the vehicle or its vType:
+``vlp.equipped`` (true/false), ``vlp.lightHeight`` [m], ``vlp.lightInset`` [m]; vehicles without
+``vlp.equipped`` are equipped with probability ``penetration`` (deterministic per vehicle id and
+seed).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import sys
+import tempfile
+import time
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..config import Config
+from ..errors import VvlpError
+from ..positioning import Estimator
+from ..recorder import Recorder
+from .history import PoseHistory, Registry, Snapshot
+from .plugin import VlpPlugin
+
+#: Default light height [m] (paper Table: ego lights at 1.1 m; same for targets: no height offset).
+DEFAULT_LIGHT_HEIGHT_M = 1.1
+#: Default inset of the lights from the vehicle's side [m]: a 1.8 m wide SUMO car then has a
+#: 1.5 m light separation (paper Table: target width L = 1.5 m).
+DEFAULT_LIGHT_INSET_M = 0.15
+
+
+class _Captured:
+    text = ""
+
+
+@contextlib.contextmanager
+def _captured_stderr():
+    """Capture what SUMO's C++ core writes to file descriptor 2 (it bypasses sys.stderr), so its
+    messages can become part of our one-line error."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    result = _Captured()
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield result
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            result.text = tmp.read().decode(errors="replace")
+
+
+def _param(libsumo, vid: str, type_id: str, key: str) -> str:
+    value = libsumo.vehicle.getParameter(vid, key)
+    return value if value != "" else libsumo.vehicletype.getParameter(type_id, key)
+
+
+def _float_param(text: str, default: float, what: str, vid: str) -> float:
+    if text == "":
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        raise VvlpError(f"vehicle {vid}: param {what}={text!r}: expected a number in metres") from None
+    if not math.isfinite(value) or value < 0:
+        raise VvlpError(f"vehicle {vid}: param {what}={text!r}: expected a non-negative number")
+    return value
+
+
+class SumoRun:
+    """A SUMO run with the VLP plugin. Use as a context manager, or call start/step/close.
+
+    Run-time API: after :meth:`step`, ``plugin.current`` holds the latest instant's pairs
+    (registry indices; names in ``registry.ids``), measurements and fixes per method.
+    """
+
+    def __init__(self, sumocfg: str | Path, cfg: Config, methods: list[Estimator], seed: int = 0,
+                 penetration: float = 1.0, duration_s: float | None = None, out_dir: str | Path | None = None,
+                 sumo_args: tuple[str, ...] = (), gui: bool = False,
+                 manifest_extra: dict | None = None, begin_s: float = 0.0, overwrite: bool = False,
+                 chunk_rows: int = 200_000):
+        self.sumocfg = Path(sumocfg)
+        if not 0.0 <= penetration <= 1.0:
+            raise VvlpError(f"--penetration {penetration:g}: expected a share in [0, 1]")
+        if duration_s is not None and not duration_s > 0:
+            raise VvlpError(f"--duration {duration_s:g}: expected a positive number of seconds")
+        if not begin_s >= 0:
+            raise VvlpError(f"--begin {begin_s:g}: expected a non-negative time in seconds")
+        self.begin_s = begin_s
+        self.cfg, self.methods, self.seed = cfg, methods, seed
+        self.penetration, self.duration_s = penetration, duration_s
+        self.sumo_args, self.gui = tuple(sumo_args), gui
+        self.registry = Registry()
+        period = 1.0 / cfg.timing.vlp_rate_hz
+        self.history = PoseHistory(self.registry, keep=64)
+        self.plugin = VlpPlugin(cfg, methods, self.history, seed)
+        self.period_s = period
+        self.recorder = None
+        if out_dir is not None:
+            self.recorder = Recorder(out_dir, {
+                "vvlp_sumo_version": __version__, "sumocfg": str(self.sumocfg), "seed": seed,
+                "penetration": penetration, "duration_s": duration_s, "methods": [m.name for m in methods],
+                "config": cfg.to_dict(), "numpy_version": np.__version__, "begin_s": begin_s,
+                **(manifest_extra or {})}, overwrite=overwrite, chunk_rows=max(1, chunk_rows))
+        self._libsumo = None
+        self._next_k = 0
+        self.t_s = 0.0
+        self.pairs_per_instant: list[int] = []
+        self.wall_s = {"sumo": 0.0, "vlp": 0.0}
+
+    # ------------------------------------------------------------------ lifecycle
+    def start(self) -> None:
+        if not self.sumocfg.is_file():
+            raise VvlpError(f"{self.sumocfg}: no such SUMO configuration file")
+        import libsumo
+
+        binary = "sumo-gui" if self.gui else "sumo"
+        args = [binary, "-c", str(self.sumocfg), "--seed", str(self.seed), "--no-step-log", "true",
+                "--duration-log.disable", "true", *self.sumo_args]
+        with _captured_stderr() as captured:
+            try:
+                libsumo.start(args)
+                failure = None
+            except Exception as exc:  # libsumo raises its own exception types with SUMO's message
+                failure = str(exc).strip() or type(exc).__name__
+        sumo_errors = [ln.strip() for ln in captured.text.splitlines() if ln.strip()]
+        if failure is not None:
+            details = " ".join(ln for ln in sumo_errors if ln.startswith("Error")) or failure
+            raise VvlpError(f"{self.sumocfg}: SUMO failed to start: {details} ({failure})")
+        if sumo_errors:  # warnings while loading: pass them on
+            print("\n".join(sumo_errors), file=sys.stderr)
+        self._libsumo = libsumo
+        self.sumo_version = libsumo.getVersion()[1]
+        if self.recorder:
+            self.recorder.manifest["sumo_version"] = self.sumo_version
+        self.t_s = libsumo.simulation.getTime()
+        while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP
+            try:
+                libsumo.simulationStep()
+            except Exception as exc:
+                raise VvlpError(f"SUMO: {str(exc).strip()}") from None
+            self.t_s = libsumo.simulation.getTime()
+        self._snapshot()
+        self._next_k = int(math.floor(self.t_s / self.period_s + 1e-9)) + 1
+
+    def close(self, status: str = "complete") -> None:
+        if self._libsumo is not None:
+            if self.recorder:
+                self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids, force=True))
+            self._libsumo.close()
+            self._libsumo = None
+        if self.recorder:
+            self.recorder.close(status, sim_time_s=self.t_s, wall_s=self.wall_s,
+                                mean_pairs_per_instant=float(np.mean(self.pairs_per_instant)) if self.pairs_per_instant else 0.0)
+
+    def __enter__(self) -> "SumoRun":
+        self.start()
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is KeyboardInterrupt:
+            self.close("interrupted")
+        elif exc_type is not None:
+            self.close("failed")
+        else:
+            self.close("complete")
+
+    # ------------------------------------------------------------------ stepping
+    @property
+    def finished(self) -> bool:
+        ls = self._libsumo
+        over = self.duration_s is not None and self.t_s >= self.begin_s + self.duration_s - 1e-9
+        return over or ls.simulation.getMinExpectedNumber() <= 0
+
+    def step(self) -> int:
+        """One SUMO step and the VLP instants inside it; returns the pairs evaluated."""
+        ls = self._libsumo
+        t0 = time.perf_counter()
+        try:
+            ls.simulationStep()
+        except Exception as exc:
+            raise VvlpError(f"SUMO: {str(exc).strip()}") from None
+        self.t_s = ls.simulation.getTime()
+        present, equipped, ctx = self._snapshot()
+        t1 = time.perf_counter()
+        times = []
+        while self._next_k * self.period_s <= self.t_s + 1e-9:
+            t_k = self._next_k * self.period_s
+            self._next_k += 1
+            if t_k - self.plugin.window_s >= self.history.span_s[0] - 1e-9:
+                times.append(t_k)  # (a window starting before the first pose is skipped)
+        counts = self.plugin.estimate(np.array(times), present, equipped, ctx) if times else []
+        self.pairs_per_instant += counts
+        n_pairs = int(sum(counts))
+        if self.recorder:
+            self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids))
+        self.wall_s["sumo"] += t1 - t0
+        self.wall_s["vlp"] += time.perf_counter() - t1
+        return n_pairs
+
+    def _equipped(self, vid: str, type_id: str) -> bool:
+        text = _param(self._libsumo, vid, type_id, "vlp.equipped").strip().lower()
+        if text in ("true", "1", "yes"):
+            return True
+        if text in ("false", "0", "no"):
+            return False
+        if text:
+            raise VvlpError(f"vehicle {vid}: param vlp.equipped={text!r}: expected true or false")
+        u = np.random.default_rng([self.seed, zlib.crc32(vid.encode())]).random()
+        return bool(u < self.penetration)
+
+    def _snapshot(self):
+        ls = self._libsumo
+        ids = ls.vehicle.getIDList()
+        idx = np.empty(len(ids), int)
+        state = np.empty((len(ids), 4))
+        for k, vid in enumerate(ids):
+            if vid not in self.registry.index:
+                type_id = ls.vehicle.getTypeID(vid)
+                self.registry.add(
+                    vid, ls.vehicle.getLength(vid), ls.vehicle.getWidth(vid),
+                    _float_param(_param(ls, vid, type_id, "vlp.lightHeight"), DEFAULT_LIGHT_HEIGHT_M, "vlp.lightHeight", vid),
+                    _float_param(_param(ls, vid, type_id, "vlp.lightInset"), DEFAULT_LIGHT_INSET_M, "vlp.lightInset", vid),
+                    self._equipped(vid, type_id))
+            idx[k] = self.registry.index[vid]
+            x, y = ls.vehicle.getPosition(vid)
+            state[k] = (x, y, math.radians(ls.vehicle.getAngle(vid)), ls.vehicle.getSpeed(vid))
+        self.history.push(Snapshot(self.t_s, idx, *state.T))
+        n = len(self.registry.ids)
+        speed = np.full(n, np.nan)
+        speed[idx] = state[:, 3]
+        lane = np.full(n, "", dtype=object)
+        lane[idx] = [ls.vehicle.getLaneID(v) for v in ids]
+        equipped = np.asarray(self.registry.equipped, bool)[idx]
+        return idx, equipped, {"speed_m_s": speed, "lane": lane}
+
+    def run(self, progress=None) -> None:
+        """Step to the end (or ``duration_s``); ``progress(sim_seconds)`` after each step."""
+        last = self.t_s
+        while not self.finished:
+            self.step()
+            if progress:
+                progress(self.t_s - last)
+                last = self.t_s

@@ -1,0 +1,141 @@
+"""Summary, episodes and figures of a SUMO run (``vvlp-sumo run`` writes them; ``vvlp-sumo report
+DIR`` regenerates them from the run's parquet parts). Schema: docs/schema.md."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from ..errors import VvlpError  # noqa: E402
+from ..metrics import CM_LEVEL_M  # noqa: E402
+from ..reasons import Reason  # noqa: E402
+from ..recorder import read_table  # noqa: E402
+
+PAIR_KEYS = ["ego", "target", "ego_face", "target_face", "method"]
+
+
+def method_summary(est: pd.DataFrame) -> pd.DataFrame:
+    """Per method: pair-instants in view, availability, error quantiles, cm-level share."""
+    ok = est.reason == Reason.OK
+    g = est.assign(ok=ok, err=est.error_m.where(ok), max_err=est.max_error_m.where(ok)).groupby("method", sort=False)
+    return pd.DataFrame({
+        "pair_instants": g.size(),
+        "availability": g.ok.mean(),
+        "median_error_m": g.err.median(),
+        "p95_error_m": g.err.quantile(0.95),
+        "median_max_error_m": g.max_err.median(),
+        "cm_level_share": g.max_err.apply(lambda s: float((s.dropna() < CM_LEVEL_M).mean()) if s.notna().any() else np.nan),
+    })
+
+
+def episodes(est: pd.DataFrame, period_s: float) -> pd.DataFrame:
+    """Continuous fix periods per (pair, method): begin/end, count, min/max error, and why each
+    ended (the next row's reason, or LEFT_VIEW when the pair was no longer in view)."""
+    if est.empty:
+        return pd.DataFrame()
+    d = est.sort_values(PAIR_KEYS + ["time_s"]).reset_index(drop=True)
+    key = d.groupby(PAIR_KEYS, sort=False).ngroup()
+    ok = d.reason == Reason.OK
+    new_key = key != key.shift()
+    gap = (d.time_s - d.time_s.shift()) > 1.5 * period_s
+    start = ok & (new_key | gap | ~ok.shift(fill_value=False))
+    run_id = start.cumsum().where(ok)
+    nxt_same = (key.shift(-1) == key) & ((d.time_s.shift(-1) - d.time_s) <= 1.5 * period_s)
+    end_reason = np.where(nxt_same, d.reason.shift(-1).fillna(0).astype(int).map(lambda r: Reason(r).name), "LEFT_VIEW")
+    d = d.assign(run=run_id, end_reason=end_reason)
+    g = d[ok].groupby("run")
+    return pd.DataFrame({
+        **{k: g[k].first() for k in PAIR_KEYS},
+        "begin_s": g.time_s.min(), "end_s": g.time_s.max(), "n_fixes": g.size(),
+        "min_error_m": g.error_m.min(), "max_error_m": g.max_error_m.max(),
+        "end_reason": g.end_reason.last()}).reset_index(drop=True)
+
+
+def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
+    paths = []
+    ok = est[est.reason == Reason.OK]
+    if ok.empty:
+        return paths
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for name, g in ok.groupby("method", sort=False):
+        e = np.sort(g.max_error_m.dropna().to_numpy())
+        if e.size:
+            ax.semilogx(e, np.arange(1, e.size + 1) / e.size, label=name.replace("_", " "))
+    ax.axvline(CM_LEVEL_M, color="orange", lw=1)
+    ax.set(xlabel="paper's error: max over the following period [m]", ylabel="CDF", title="Error CDF per method")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    paths.append(out / "error_cdf.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    bins = np.arange(0, np.ceil(ok.distance_m.max()) + 1, 1.0)
+    for name, g in ok.groupby("method", sort=False):
+        med = g.groupby(pd.cut(g.distance_m, bins), observed=True).error_m.median()
+        ax.semilogy([iv.mid for iv in med.index], med.to_numpy(), marker=".", label=name.replace("_", " "))
+    ax.set(xlabel="distance to TX 1 [m]", ylabel="median error at the estimate instant [m]", title="Error versus distance")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    paths.append(out / "error_vs_distance.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    counts = ok.groupby(["ego", "target", "ego_face", "target_face"]).size().sort_values(ascending=False)
+    fig, axes = plt.subplots(min(3, len(counts)), 1, figsize=(8, 2.6 * min(3, len(counts))),
+                             constrained_layout=True, squeeze=False)
+    for ax, pair in zip(axes[:, 0], counts.index[:3]):
+        sel = est[(est.ego == pair[0]) & (est.target == pair[1]) & (est.ego_face == pair[2]) & (est.target_face == pair[3])]
+        for name in ("direct_bearing", "direct_range", "hybrid", "fused"):
+            g = sel[sel.method == name]
+            if not g.empty:
+                ax.semilogy(g.time_s, g.max_error_m, lw=0.8, label=name.replace("_", " "))
+        ax.axhline(CM_LEVEL_M, color="orange", lw=1)
+        ax.set(xlabel="t [s]", ylabel="error [m]", title=f"{pair[0]} ({pair[2]}) sees {pair[1]} ({pair[3]})")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    paths.append(out / "error_vs_time.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
+    """Regenerate summary.md, episodes parquet and figures from a run folder."""
+    out = Path(out_dir)
+    manifest_path = out / "manifest.json"
+    if not manifest_path.is_file():
+        raise VvlpError(f"{out}: not a vvlp-sumo run folder (no manifest.json)")
+    try:
+        manifest = json.loads(manifest_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise VvlpError(f"{manifest_path}: broken manifest ({exc})") from None
+    est = read_table(out, "estimates")
+    period = 1.0 / manifest.get("config", {}).get("timing", {}).get("vlp_rate_hz", 100.0)
+    paths = []
+    if not est.empty:
+        episodes(est, period).to_parquet(out / "episodes.parquet", index=False)
+        paths.append(out / "episodes.parquet")
+    summary = method_summary(est) if not est.empty else pd.DataFrame()
+    lines = [f"# vvlp-sumo run: {manifest.get('sumocfg', '?')}", "",
+             f"status: {manifest.get('status')}; simulated {manifest.get('sim_time_s', float('nan')):.1f} s; "
+             f"preset {manifest.get('config', {}).get('preset')}; seed {manifest.get('seed')}; "
+             f"mean pairs in view per VLP instant {manifest.get('mean_pairs_per_instant', float('nan')):.1f}", ""]
+    if summary.empty:
+        lines.append("No pair of equipped vehicles was in view.")
+    else:
+        lines += ["Per method (availability: share of pair-instants in view with a fix; errors of the fixes;",
+                  f"cm-level share: fixes whose max error over the following period is < {CM_LEVEL_M * 100:.0f} cm):", "",
+                  "```", summary.to_string(float_format="{:.3g}".format), "```"]
+    text = "\n".join(lines) + "\n"
+    (out / "summary.md").write_text(text)
+    paths.append(out / "summary.md")
+    paths += _figures(est, out)
+    return text, paths
