@@ -122,11 +122,17 @@ class VlpPlugin:
         centres = v.centre_xy()
         known = np.flatnonzero(np.isfinite(centres).all(-1))  # vehicles with a pose at t
         half_diag = 0.5 * float(np.max(np.hypot(v.length_m, v.width_m)))
-        mid = 0.5 * (p0 + p1)
-        radius = 0.5 * np.hypot(*(p1 - p0).T) + half_diag
-        cand = cKDTree(centres[known]).query_ball_point(mid, radius)
-        rows = np.repeat(np.arange(len(p0)), [len(c) for c in cand])
-        occ = known[np.concatenate([np.asarray(c, int) for c in cand])] if rows.size else np.zeros(0, int)
+        # one neighbour query per pair (its four links lie within the hull of the two faces)
+        seg = (p1 - p0).reshape(-1, 4, 2)
+        mid = (0.5 * (p0 + p1)).reshape(-1, 4, 2).mean(axis=1)
+        radius = 0.5 * np.hypot(seg[..., 0], seg[..., 1]).max(axis=1) + 1.0 + half_diag
+        cand = cKDTree(centres[known]).query_ball_point(mid, radius, return_sorted=False)
+        counts = np.fromiter((len(c) for c in cand), int, len(cand))
+        pair_of = np.repeat(np.arange(len(cand)), counts)
+        occ_pair = known[np.concatenate(cand).astype(int)] if counts.sum() else np.zeros(0, int)
+        # expand to the four links of each pair
+        rows = (4 * pair_of[:, None] + np.arange(4)[None, :]).ravel()
+        occ = np.repeat(occ_pair, 4)
         not_self = (occ != e_pos[link_pair[rows]]) & (occ != g_pos[link_pair[rows]])
         rows, occ = rows[not_self], occ[not_self]
         hit = segments_hit_boxes(p0[rows], p1[rows], centres[occ], v.heading[occ],

@@ -18,8 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..channel import (ChannelModel, LinkGeometry, link_budget, noise_psd_a2_per_hz,
-                       per_sample_noise_variance_a2)
+from ..channel import ChannelModel, LinkGeometry, link_budget, per_sample_noise_variance_a2
 from ..reasons import combine
 
 
@@ -30,7 +29,6 @@ class LinkSignals:
     amplitude_a: np.ndarray            # (n, 2, 4) quadrant tone amplitude at window start/end [A]
     delay_s: np.ndarray                # (n, 2) one-way delay at window start/end [s]
     noise_var_per_sample_a2: np.ndarray  # (n, 4) per quadrant, per ADC sample [A^2]
-    noise_psd_a2_per_hz: np.ndarray    # (n, 4) one-sided PSD per quadrant [A^2/Hz]
     single_noise_var_per_sample_a2: np.ndarray  # (n,) one front end with the whole link power
     bearing_true_rad: np.ndarray       # (n,) horizontal AoA at mid-window [rad]
     distance_true_m: np.ndarray        # (n,) 3-D distance at mid-window [m]
@@ -88,7 +86,6 @@ def link_signals(geom_start: LinkGeometry, geom_end: LinkGeometry | None, model:
         amplitude_a=np.where(ok[:, None, None], amp, 0.0),
         delay_s=np.stack([lb0.delay_s, lb1.delay_s], axis=1),
         noise_var_per_sample_a2=per_sample_noise_variance_a2(q_power_mid, bg, cfg),
-        noise_psd_a2_per_hz=noise_psd_a2_per_hz(q_power_mid, bg, cfg),
         single_noise_var_per_sample_a2=per_sample_noise_variance_a2(q_power_mid.sum(-1), bg, cfg),
         bearing_true_rad=np.arctan2(mid_xyz[:, 0], mid_xyz[:, 1]),
         distance_true_m=np.linalg.norm(mid_xyz, axis=-1),

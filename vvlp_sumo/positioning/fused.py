@@ -4,7 +4,8 @@ range of both TXs at both RXs (up to 8 measurements), weighted by their predicte
 Unknowns: TX 1 position (x, y), the target's relative heading psi and its TX separation W (not
 known to the ego): TX 2 = TX 1 + W (cos psi, -sin psi) (the survey's trajectory convention,
 heading from +y toward +x). Gauss-Newton (weighted least squares, the ML estimate for Gaussian
-measurement errors) from the closed-form hybrid fix of each TX, 6 iterations.
+measurement errors) from the closed-form hybrid fix of each TX, at most 6 iterations (a row stops
+once its position step is below 1 um).
 
 Weak priors keep the problem well posed when only TX 1 is seen (ours): psi ~ N(0, (30 deg)^2)
 and W ~ N(1.6 m, (0.3 m)^2) (passenger-car light separations; paper Table: 1.5-1.6 m). With both
@@ -32,6 +33,10 @@ def _swap_tx(m: PairMeasurements) -> PairMeasurements:
     return PairMeasurements(f(m.bearing_rad), f(m.bearing_std_rad), f(m.range_m), f(m.range_std_m),
                             m.rx_separation_m, f(m.prev_bearing_rad), f(m.prev_range_m),
                             m.displacement_m, m.displacement_angle_rad)
+
+
+def _rows(m: PairMeasurements, idx: np.ndarray) -> PairMeasurements:
+    return PairMeasurements(*(a[idx] if np.ndim(a) else a for a in (getattr(m, f) for f in m.__dataclass_fields__)))
 
 
 def _first_fix(m: PairMeasurements) -> Fix:
@@ -98,10 +103,15 @@ class Fused(Estimator):
         p = np.stack([f1.x_m, f1.y_m, psi0, w0], -1)
         ok = np.isfinite(f1.x_m)
         p[~ok] = [0.0, 5.0, 0.0, PRIOR_SEPARATION_M]  # placeholder start for rows reported as NaN
-        for _ in range(GN_ITERATIONS):
-            info, grad = _normal_equations(p, m)
-            info[~ok] = np.eye(4)  # rows without a start are reported as NaN; keep them solvable
-            p = p + np.linalg.solve(info, grad[..., None])[..., 0]
+        active = np.flatnonzero(ok)
+        for _ in range(GN_ITERATIONS):  # Gauss-Newton; rows stop once their step is below 1 um
+            if active.size == 0:
+                break
+            sub = _rows(m, active)
+            info, grad = _normal_equations(p[active], sub)
+            step = np.linalg.solve(info, grad[..., None])[..., 0]
+            p[active] += step
+            active = active[np.abs(step[:, :2]).max(axis=1) > 1e-6]
         fix = Fix.from_xy(p[:, 0], p[:, 1], ~ok, np.zeros(len(p), bool))
         fix = Fix(fix.x_m, fix.y_m, np.where(ok, fix.reason, f1.reason).astype(np.int8))
         good = fix.reason == Reason.OK
@@ -119,7 +129,8 @@ class Fused(Estimator):
         info, _ = _normal_equations(p, m, with_residual=False)
         # rows whose measurements do not determine TX 1 have no bound (NaN)
         usable = np.isfinite(info).all(axis=(1, 2))
-        usable[usable] = np.linalg.cond(info[usable]) < 1e12
+        scale = np.sqrt(np.abs(np.einsum("nii->ni", info[usable]))).prod(axis=1) ** 2
+        usable[usable] = np.linalg.det(info[usable]) > 1e-12 * scale  # well conditioned enough
         cov = np.full_like(info, np.nan)
         cov[usable] = np.linalg.inv(info[usable])
         return cov[:, 0, 0], cov[:, 1, 1]
