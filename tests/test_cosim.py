@@ -164,3 +164,41 @@ def test_killed_run_keeps_finished_chunks(tmp_path):
     assert json.loads((out / "manifest.json").read_text())["status"] == "running"  # i.e. incomplete
     r = cli("run", "highway", "--out", str(out))
     assert r.returncode == 2 and "--overwrite" in r.stderr
+
+
+@pytest.mark.skipif(not __import__("shutil").which("xvfb-run"), reason="no Xvfb to give sumo-gui a display")
+def test_gui_draws_estimates_next_to_the_vehicles(tmp_path):
+    """In sumo-gui (on a virtual display) each ego's latest fused fix of the target's TX 1 is a
+    POI, within a few cm of the target's left tail light. The script ends with os._exit: closing
+    sumo-gui through libsumo hung intermittently under Xvfb here (docs/cosim.md)."""
+    script = tmp_path / "gui.py"
+    script.write_text("""
+import os, libsumo, numpy as np
+from vvlp_sumo.config import preset
+from vvlp_sumo.cosim.runner import SumoRun
+from vvlp_sumo.cosim.scenarios import resolve_scenario
+from vvlp_sumo.positioning import get_methods
+run = SumoRun(resolve_scenario("lane_change"), preset("physics"), get_methods("fused"), duration_s=2.0, gui=True)
+run.start()
+for _ in range(10):
+    run.step()
+pois = [p for p in libsumo.poi.getIDList() if p.startswith("vlp:ego>target")]
+x, y = libsumo.poi.getPosition(pois[0])
+tx, ty = libsumo.vehicle.getPosition("target")
+a = np.radians(libsumo.vehicle.getAngle("target"))
+h, l = np.array([np.sin(a), np.cos(a)]), np.array([-np.cos(a), np.sin(a)])
+tx1 = np.array([tx, ty]) - 5.0 * h + 0.75 * l   # the left tail light (5 m car, 1.5 m apart)
+print("POI", len(pois), float(np.hypot(x - tx1[0], y - tx1[1])), flush=True)
+os._exit(0)
+""")
+    r = subprocess.run(["xvfb-run", "-a", sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    n, dist = r.stdout.split()[-2:]
+    assert int(n) == 1
+    assert float(dist) < 0.2  # the fused fix at ~10 m: cm-level, far below the 1.5 m light separation
+
+
+def test_gui_without_display_is_a_clear_error(tmp_path):
+    env = {k: v for k, v in __import__("os").environ.items() if k != "DISPLAY"}
+    r = cli("run", "lane_change", "--gui", "--out", str(tmp_path / "g"), env=env)
+    assert r.returncode == 2 and "display" in r.stderr and "Traceback" not in r.stderr

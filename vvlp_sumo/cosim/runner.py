@@ -114,6 +114,7 @@ class SumoRun:
                 "config": cfg.to_dict(), "numpy_version": np.__version__, "begin_s": begin_s,
                 **(manifest_extra or {})}, overwrite=overwrite, chunk_rows=max(1, chunk_rows))
         self._libsumo = None
+        self._pois: set[str] = set()
         self._next_k = 0
         self.t_s = 0.0
         self.pairs_per_instant: list[int] = []
@@ -128,6 +129,8 @@ class SumoRun:
         binary = "sumo-gui" if self.gui else "sumo"
         args = [binary, "-c", str(self.sumocfg), "--seed", str(self.seed), "--no-step-log", "true",
                 "--duration-log.disable", "true", *self.sumo_args]
+        if self.gui:
+            args += ["--start", "true", "--quit-on-end", "true"]
         with _captured_stderr() as captured:
             try:
                 libsumo.start(args)
@@ -203,11 +206,48 @@ class SumoRun:
         counts = self.plugin.estimate(np.array(times), present, equipped, ctx) if times else []
         self.pairs_per_instant += counts
         n_pairs = int(sum(counts))
+        if self.gui and counts:
+            self._draw_estimates()
         if self.recorder:
             self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids))
         self.wall_s["sumo"] += t1 - t0
         self.wall_s["vlp"] += time.perf_counter() - t1
         return n_pairs
+
+    #: Methods drawn in sumo-gui, first available wins, and their marker colour (RGBA).
+    GUI_METHODS = (("fused", (255, 0, 255, 255)), ("hybrid", (0, 200, 255, 255)))
+
+    def _draw_estimates(self) -> None:
+        """Each ego's latest estimate of each target's TX 1 as a POI in sumo-gui (world frame),
+        next to the true vehicles, so a user can watch VLP work."""
+        from ..geometry import face_normals, unit_positions
+
+        cur = self.plugin.current
+        fixes = cur.get("fixes", {})
+        name, colour = next(((m, c) for m, c in self.GUI_METHODS if m in fixes), (None, None))
+        if name is None and fixes:
+            name, colour = next(iter(fixes)), (255, 255, 0, 255)
+        seen = set()
+        if name is not None:
+            ps, fix = cur["pairs"], fixes[name]
+            v = self.history.vehicles_at(np.full(ps.ego.shape, cur["time_s"]), ps.ego)
+            k = np.arange(len(ps.ego))
+            origin = unit_positions(v)[k, ps.ego_face, 0, :2]
+            n = face_normals(v)[k, ps.ego_face]
+            right = np.stack([n[:, 1], -n[:, 0]], -1)
+            world = origin + fix.x_m[:, None] * right + fix.y_m[:, None] * n
+            poi = self._libsumo.poi
+            for i in np.flatnonzero(np.isfinite(world).all(-1)):
+                pid = (f"vlp:{self.registry.ids[ps.ego[i]]}>{self.registry.ids[ps.target[i]]}:"
+                       f"{ps.ego_face[i]}{ps.target_face[i]}")
+                if pid in self._pois:
+                    poi.setPosition(pid, float(world[i, 0]), float(world[i, 1]))
+                else:
+                    poi.add(pid, float(world[i, 0]), float(world[i, 1]), colour, f"vlp.{name}", 100)
+                seen.add(pid)
+        for pid in self._pois - seen:
+            self._libsumo.poi.remove(pid)
+        self._pois = seen
 
     def _equipped(self, vid: str, type_id: str) -> bool:
         text = _param(self._libsumo, vid, type_id, "vlp.equipped").strip().lower()
