@@ -34,6 +34,7 @@ from ..face_pairs import FaceMeasurements, measure_face_pairs
 from ..geometry import (FACE_NAMES, TX_ORDER, Vehicles, face_normals, segments_hit_boxes,
                         to_face_frame, unit_positions, vector_to_face_frame)
 from ..positioning import Estimator, PairMeasurements
+from ..containers import take_rows
 from ..reasons import Reason
 from .history import PoseHistory
 
@@ -52,6 +53,10 @@ class PairSet:
     target: np.ndarray
     ego_face: np.ndarray     # FRONT / REAR
     target_face: np.ndarray
+
+    def tile(self, k: int) -> "PairSet":
+        """The pairs repeated k times (instant-major rows)."""
+        return PairSet(*(np.tile(a, k) for a in (self.ego, self.target, self.ego_face, self.target_face)))
 
 
 def _face_geometry(v: Vehicles, pairs_ego_pos: np.ndarray, pairs_tgt_pos: np.ndarray, ps: PairSet):
@@ -161,7 +166,7 @@ class VlpPlugin:
             return [0] * k_n
         # rows: instant-major (k, pair); vehicles of row r: its ego and target at its instant
         t_rows = np.repeat(times_s, n)
-        rep = PairSet(*(np.tile(a, k_n) for a in (ps.ego, ps.target, ps.ego_face, ps.target_face)))
+        rep = ps.tile(k_n)
         m_rows = k_n * n
         idx = np.concatenate([rep.ego, rep.target])
         v1 = self.history.vehicles_at(np.concatenate([t_rows, t_rows]), idx)
@@ -171,25 +176,20 @@ class VlpPlugin:
         tx0, bore0, _ = _face_geometry(v0, e_pos, g_pos, rep)
         rng = np.random.default_rng(self.seed_seq.spawn(1)[0])
         m = measure_face_pairs(tx0, bore0, tx1, bore1, sep, self.model, rng)
-        m = _apply_occlusion(m, self._occluded(times_s, present_idx, rep, n))
+        m = _apply_occlusion(m, self._occluded(times_s, present_idx, ps))
         pm = self._pair_measurements(times_s, rep, m, 0.5 * (tx0 + tx1), sep, n, rng)
         seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
         sel = np.flatnonzero(seen)
         counts = np.bincount(sel // n, minlength=k_n).tolist()
         if sel.size == 0:
             return counts
-        take = lambda a: a[sel]  # noqa: E731
-        pm = PairMeasurements(*(take(getattr(pm, f)) if np.ndim(getattr(pm, f)) else getattr(pm, f)
-                                for f in pm.__dataclass_fields__))
-        rows_ps = PairSet(*(take(a) for a in (rep.ego, rep.target, rep.ego_face, rep.target_face)))
+        pm, rows_ps, m = take_rows(pm, sel), take_rows(rep, sel), take_rows(m, sel)
         truth, truth2 = tx1[sel, 0, :2], tx1[sel, 1, :2]
         fixes = {est.name: est.estimate(pm) for est in self.methods}
         crlb = {est.name: est.crlb_xy_m2(truth, pm, truth2) for est in self.methods}
-        last = t_rows[sel] == times_s[-1]
-        self.current.update(
-            pairs=PairSet(*(a[last] for a in (rows_ps.ego, rows_ps.target, rows_ps.ego_face, rows_ps.target_face))),
-            fixes={k: type(f)(f.x_m[last], f.y_m[last], f.reason[last]) for k, f in fixes.items()},
-            measurements=FaceMeasurements(*(getattr(m, f)[sel][last] for f in m.__dataclass_fields__)))
+        last = np.flatnonzero(t_rows[sel] == times_s[-1])
+        self.current.update(pairs=take_rows(rows_ps, last), measurements=take_rows(m, last),
+                            fixes={k: take_rows(f, last) for k, f in fixes.items()})
         ctx = context or {}
         self.pending.append({"time_s": t_rows[sel], "pairs": rows_ps, "truth": truth, "fixes": fixes,
                              "crlb": crlb, "distance_m": np.hypot(truth[:, 0], truth[:, 1]),
@@ -197,18 +197,13 @@ class VlpPlugin:
                                     {f"target_{k}": np.asarray(val)[rows_ps.target] for k, val in ctx.items()}})
         return counts
 
-    def _occluded(self, times_s: np.ndarray, present_idx: np.ndarray, rep: PairSet, n: int) -> np.ndarray:
+    def _occluded(self, times_s: np.ndarray, present_idx: np.ndarray, ps: PairSet) -> np.ndarray:
         """Occlusion per instant against every vehicle's footprint at that instant."""
-        out = []
-        for k, t in enumerate(times_s):
-            v = self.history.vehicles_at(t, present_idx)
-            pos = {r: i for i, r in enumerate(present_idx.tolist())}
-            sl = slice(k * n, (k + 1) * n)
-            ps = PairSet(rep.ego[sl], rep.target[sl], rep.ego_face[sl], rep.target_face[sl])
-            e_pos = np.array([pos[r] for r in ps.ego.tolist()])
-            g_pos = np.array([pos[r] for r in ps.target.tolist()])
-            out.append(self.occluded_links(v, ps, e_pos, g_pos))
-        return np.concatenate(out)
+        order = np.argsort(present_idx)
+        where = lambda reg: order[np.searchsorted(present_idx[order], reg)]  # noqa: E731
+        e_pos, g_pos = where(ps.ego), where(ps.target)
+        return np.concatenate([self.occluded_links(self.history.vehicles_at(t, present_idx), ps, e_pos, g_pos)
+                               for t in times_s])
 
     def _pair_measurements(self, times_s, rep: PairSet, m: FaceMeasurements, tx_mid: np.ndarray,
                            sep: np.ndarray, n: int, rng: np.random.Generator) -> PairMeasurements:
@@ -257,7 +252,7 @@ class VlpPlugin:
         idx = np.concatenate([np.tile(ps.ego, N_FOLLOW), np.tile(ps.target, N_FOLLOW)])
         v = self.history.vehicles_at(np.concatenate([t, t]), idx)
         m = n * N_FOLLOW
-        rep = PairSet(*(np.tile(a, N_FOLLOW) for a in (ps.ego, ps.target, ps.ego_face, ps.target_face)))
+        rep = ps.tile(N_FOLLOW)
         tx, _, _ = _face_geometry(v, np.arange(m), m + np.arange(m), rep)
         return tx[:, 0, :2].reshape(N_FOLLOW, n, 2).transpose(1, 0, 2)
 

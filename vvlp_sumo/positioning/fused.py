@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..containers import take_rows
 from ..reasons import Reason
 from .base import Estimator, Fix, PairMeasurements
 from .classical_direct import DirectBearing, DirectRange, Hybrid
@@ -33,10 +34,6 @@ def _swap_tx(m: PairMeasurements) -> PairMeasurements:
     return PairMeasurements(f(m.bearing_rad), f(m.bearing_std_rad), f(m.range_m), f(m.range_std_m),
                             m.rx_separation_m, f(m.prev_bearing_rad), f(m.prev_range_m),
                             m.displacement_m, m.displacement_angle_rad)
-
-
-def _rows(m: PairMeasurements, idx: np.ndarray) -> PairMeasurements:
-    return PairMeasurements(*(a[idx] if np.ndim(a) else a for a in (getattr(m, f) for f in m.__dataclass_fields__)))
 
 
 def _first_fix(m: PairMeasurements) -> Fix:
@@ -107,7 +104,7 @@ class Fused(Estimator):
         for _ in range(GN_ITERATIONS):  # Gauss-Newton; rows stop once their step is below 1 um
             if active.size == 0:
                 break
-            sub = _rows(m, active)
+            sub = take_rows(m, active)
             info, grad = _normal_equations(p[active], sub)
             step = np.linalg.solve(info, grad[..., None])[..., 0]
             p[active] += step
