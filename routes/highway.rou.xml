@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- highway: background traffic on 3 lanes plus on-ramp traffic. Demand scales with SUMO's
-     scale option (vvlp-sumo run highway --demand-scale S); at scale 1 about 3600 veh/h. -->
+     scale option (option demand-scale S of vvlp-sumo run); at scale 1 about 3600 veh/h. -->
 <routes>
     <vType id="car" length="5" width="1.8" accel="2.6" decel="4.5" sigma="0.5" speedDev="0.1"
            lcCooperative="0.8"/>
