@@ -118,8 +118,14 @@ def cli(*args, **kw):
 
 def test_cli_run_report_and_scenarios(tmp_path):
     out = tmp_path / "run"
-    r = cli("run", "platoon", "--duration", "2", "--methods", "hybrid,fused", "--out", str(out), "--quiet")
+    r = cli("run", "platoon", "--duration", "2", "--methods", "hybrid,fused", "--out", str(out), "--quiet",
+            "--measurements")
     assert r.returncode == 0, r.stderr
+    links = read_table(out, "links")
+    est = read_table(out, "estimates")
+    assert len(links) == 4 * len(est) / 2  # four links per pair-instant, two methods per pair-instant
+    ok = links[links.range_reason == Reason.OK]
+    assert ok.snr_window_db.min() >= 13.0 and (ok.range_m > 0).all()
     assert "hybrid" in r.stdout and (out / "summary.md").is_file() and (out / "error_cdf.png").is_file()
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "complete" and "1.28" in manifest["sumo_version"]

@@ -196,7 +196,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     run = SumoRun(sumocfg, cfg, methods, seed=args.seed, penetration=args.penetration,
                   duration_s=args.duration, out_dir=args.out, sumo_args=tuple(sumo_args), gui=args.gui,
                   manifest_extra={"command": "run", "scenario": args.scenario}, begin_s=args.begin,
-                  overwrite=args.overwrite, chunk_rows=args.chunk_rows)
+                  overwrite=args.overwrite, chunk_rows=args.chunk_rows, measurements=args.measurements)
     status = "complete"
     try:
         with run, tqdm(total=args.duration, unit="sim-s", desc=Path(sumocfg).stem, disable=args.quiet,
@@ -267,6 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run SUMO alone (warm-up) until S seconds, then start VLP (default 0)")
     rn.add_argument("--overwrite", action="store_true", help="replace a previous run in --out")
     rn.add_argument("--chunk-rows", type=int, default=200_000, help="rows per parquet part (default 200000)")
+    rn.add_argument("--measurements", action="store_true",
+                    help="also write the per-link measurement table (links/: bearing, range, SNR)")
     rn.add_argument("--vlp-rate", type=float, default=None, metavar="HZ", help="VLP estimation rate (default 100 Hz)")
     rn.add_argument("--weather", default=None, help="clear, rain or fog")
     rn.add_argument("--daylight", default=None, help="night, indirect_sun or direct_sun")

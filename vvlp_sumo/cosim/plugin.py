@@ -74,7 +74,8 @@ def _face_geometry(v: Vehicles, pairs_ego_pos: np.ndarray, pairs_tgt_pos: np.nda
 
 
 class VlpPlugin:
-    def __init__(self, cfg: Config, methods: list[Estimator], history: PoseHistory, seed: int):
+    def __init__(self, cfg: Config, methods: list[Estimator], history: PoseHistory, seed: int,
+                 keep_links: bool = False):
         self.cfg, self.methods, self.history = cfg, methods, history
         self.model = ChannelModel.from_config(cfg)
         self.period_s = 1.0 / cfg.timing.vlp_rate_hz
@@ -83,6 +84,9 @@ class VlpPlugin:
         self.seed_seq = np.random.SeedSequence(seed)
         self._prev: dict = {}
         self.pending: list[dict] = []
+        #: with keep_links, per-link measurement rows of the latest step (see take_links)
+        self.keep_links = keep_links
+        self._links: list[dict] = []
         #: the latest instant's pairs, measurements and fixes (run-time API)
         self.current: dict = {}
 
@@ -184,6 +188,8 @@ class VlpPlugin:
         if sel.size == 0:
             return counts
         pm, rows_ps, m = take_rows(pm, sel), take_rows(rep, sel), take_rows(m, sel)
+        if self.keep_links:
+            self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
         truth, truth2 = tx1[sel, 0, :2], tx1[sel, 1, :2]
         fixes = {est.name: est.estimate(pm) for est in self.methods}
         crlb = {est.name: est.crlb_xy_m2(truth, pm, truth2) for est in self.methods}
@@ -228,6 +234,31 @@ class VlpPlugin:
         alpha = np.arctan2(disp[:, 1], disp[:, 0]) + np.radians(pos.heading_std_deg) * rng.standard_normal(rows)
         return PairMeasurements(m.bearing_rad, m.bearing_std_rad, m.range_m, m.range_std_m, sep,
                                 prev_b, prev_r, d_v, alpha, pos.displacement_std_m)
+
+    def take_links(self, registry_ids: list) -> pd.DataFrame | None:
+        """The measurement table rows gathered since the last call: one row per link (pair x RX x
+        TX) with bearing, range, their predicted stds, SNR and reasons (docs/schema.md, links)."""
+        if not self._links:
+            return None
+        ids = np.asarray(registry_ids, dtype=object)
+        cols: dict[str, list] = {}
+        for item in self._links:
+            ps, m = item["pairs"], item["m"]
+            rep = lambda a: np.repeat(a, 4)  # noqa: E731  (pair-major, then rx, tx)
+            fields = {"time_s": rep(item["time_s"]), "ego": rep(ids[ps.ego]), "target": rep(ids[ps.target]),
+                      "ego_face": rep(np.asarray(FACE_NAMES, dtype=object)[ps.ego_face]),
+                      "target_face": rep(np.asarray(FACE_NAMES, dtype=object)[ps.target_face]),
+                      "rx": np.tile([1, 1, 2, 2], len(ps.ego)).astype(np.int8),
+                      "tx": np.tile([1, 2, 1, 2], len(ps.ego)).astype(np.int8),
+                      "bearing_rad": m.bearing_rad.ravel(), "bearing_std_rad": m.bearing_std_rad.ravel(),
+                      "bearing_reason": m.bearing_reason.ravel().astype(np.int8),
+                      "range_m": m.range_m.ravel(), "range_std_m": m.range_std_m.ravel(),
+                      "range_reason": m.range_reason.ravel().astype(np.int8),
+                      "snr_window_db": m.snr_window_db.ravel()}
+            for k, v in fields.items():
+                cols.setdefault(k, []).append(v)
+        self._links = []
+        return pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
 
     # ----------------------------------------------------------------- errors
     def finalize(self, up_to_s: float, registry_ids: list, force: bool = False) -> pd.DataFrame | None:

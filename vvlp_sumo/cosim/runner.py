@@ -89,7 +89,7 @@ class SumoRun:
                  penetration: float = 1.0, duration_s: float | None = None, out_dir: str | Path | None = None,
                  sumo_args: tuple[str, ...] = (), gui: bool = False,
                  manifest_extra: dict | None = None, begin_s: float = 0.0, overwrite: bool = False,
-                 chunk_rows: int = 200_000):
+                 chunk_rows: int = 200_000, measurements: bool = False):
         self.sumocfg = Path(sumocfg)
         if not 0.0 <= penetration <= 1.0:
             raise VvlpError(f"--penetration {penetration:g}: expected a share in [0, 1]")
@@ -104,7 +104,7 @@ class SumoRun:
         self.registry = Registry()
         period = 1.0 / cfg.timing.vlp_rate_hz
         self.history = PoseHistory(self.registry, keep=64)
-        self.plugin = VlpPlugin(cfg, methods, self.history, seed)
+        self.plugin = VlpPlugin(cfg, methods, self.history, seed, keep_links=measurements and out_dir is not None)
         self.period_s = period
         self.recorder = None
         if out_dir is not None:
@@ -210,6 +210,7 @@ class SumoRun:
             self._draw_estimates()
         if self.recorder:
             self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids))
+            self.recorder.add("links", self.plugin.take_links(self.registry.ids))
         self.wall_s["sumo"] += t1 - t0
         self.wall_s["vlp"] += time.perf_counter() - t1
         return n_pairs
