@@ -13,8 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .channel import ChannelModel, LinkGeometry, link_budget
-from .measure import link_signals, measure_links
+from .channel import ChannelModel, LinkGeometry
+from .measure import measure_links
+from .measure.signals import signals_from_budgets, window_budgets
 
 
 @dataclass(frozen=True)
@@ -52,10 +53,11 @@ def measure_face_pairs(tx_start: np.ndarray, bore_start: np.ndarray, tx_end: np.
     L = np.broadcast_to(np.asarray(rx_separation_m, float), (n,))
     g0 = face_link_geometry(tx_start, bore_start, L)
     g1 = None if tx_end is None else face_link_geometry(tx_end, bore_end, L)
-    tx_mid = tx_start if tx_end is None else 0.5 * (tx_start + tx_end)
-    # link (rx i, tx j) of this geometry is TX 1-j at RX i: the other light of link (i, j)
-    other = link_budget(face_link_geometry(tx_mid[:, ::-1], bore_start, L), model).quadrant_power_w
-    sig = link_signals(g0, g1, model, other_quadrant_power_w=other)
+    lb0, lb1, g1 = window_budgets(g0, g1, model)
+    # the other light of link (rx i, tx j) is link (i, 1-j) of the same pair: its window-average
+    # quadrant power, with the TX axis swapped
+    other = (0.5 * (lb0.quadrant_power_w + lb1.quadrant_power_w)).reshape(n, 2, 2, 4)[:, :, ::-1]
+    sig = signals_from_budgets(lb0, lb1, g0, g1, model, other_quadrant_power_w=other.reshape(-1, 4))
     m = measure_links(sig, model, rng)
     s = (n, 2, 2)
     return FaceMeasurements(m.bearing_rad.reshape(s), m.bearing_std_rad.reshape(s), m.bearing_reason.reshape(s),

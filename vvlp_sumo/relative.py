@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import metrics
+from .containers import take_rows
 from .channel import ChannelModel
 from .config import Config
 from .errors import VvlpError
@@ -143,16 +144,15 @@ def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iter
     n_follow = max(2, int(round(period * traj.sample_rate_hz)) + 1)
     follow_t = t_ref[:, None] + np.linspace(0.0, period, n_follow)[None, :]
     follow_xy = traj.at(follow_t)[0][..., 0, :2]                          # (n_est, n_follow, 2)
-    crlb_truth = np.broadcast_to(xyz_mid[:, 0, :2], (iterations, n_est, 2)).reshape(-1, 2)
-    crlb_truth_2 = np.broadcast_to(xyz_mid[:, 1, :2], (iterations, n_est, 2)).reshape(-1, 2)
+    # bounds depend on geometry only: evaluate them on the first iteration's rows (iteration-major)
+    pm_first = take_rows(pm, np.arange(n_est))
     fixes, max_err, crlbs = {}, {}, {}
     for est in methods:
         f = est.estimate(pm)
         x, y = f.x_m.reshape(iterations, n_est), f.y_m.reshape(iterations, n_est)
         fixes[est.name] = (x, y, f.reason.reshape(iterations, n_est))
         max_err[est.name] = metrics.max_error_over(x, y, follow_xy)
-        cx, cy = est.crlb_xy_m2(crlb_truth, pm, crlb_truth_2)
-        crlbs[est.name] = np.stack([cx.reshape(iterations, n_est)[0], cy.reshape(iterations, n_est)[0]], -1)
+        crlbs[est.name] = np.stack(est.crlb_xy_m2(xyz_mid[:, 0, :2], pm_first, xyz_mid[:, 1, :2]), -1)
     return ReplayResult(t0, t_ref, 0.5 * (t0 + t1), truth_xy, fixes, max_err, crlbs, follow_t, follow_xy)
 
 

@@ -38,7 +38,7 @@ def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: 
     zq = sig.amplitude_mid_a * rot[:, None] + noise
     if not single_channel:
         return zq, zq.sum(axis=-1)
-    sd1 = np.sqrt(2 * sig.single_noise_var_per_sample_a2 / sig.n_samples)
+    sd1 = np.sqrt(sig.single_lockin_var_per_component_a2)
     z1 = sig.amplitude_mid_a.sum(-1) * rot + (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * sd1
     return zq, z1
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..channel import ChannelModel, LinkGeometry, link_budget, per_sample_noise_variance_a2
+from ..channel import ChannelModel, LinkBudget, LinkGeometry, link_budget, per_sample_noise_variance_a2
 from ..reasons import combine
 
 
@@ -59,6 +59,11 @@ class LinkSignals:
         2 sigma_s^2 / N (= N0 / T for sigma_s^2 = N0 f_s / 2, PHYSICS.md 4)."""
         return 2 * self.noise_var_per_sample_a2 / self.n_samples
 
+    @property
+    def single_lockin_var_per_component_a2(self) -> np.ndarray:
+        """(n,) the same for one front end carrying the whole link power (single_channel)."""
+        return 2 * self.single_noise_var_per_sample_a2 / self.n_samples
+
 
 def link_signals(geom_start: LinkGeometry, geom_end: LinkGeometry | None, model: ChannelModel,
                  weather: str | None = None, daylight: str | None = None,
@@ -69,11 +74,25 @@ def link_signals(geom_start: LinkGeometry, geom_end: LinkGeometry | None, model:
     TX, in its own frequency band by A4) put on the same receiver's quadrants. It does not enter
     this link's lock-in, but its shot noise does (SURVEY_PRESET.md 7: K_P (P_q,txL + P_q,txR)).
     """
-    cfg = model.cfg
-    if geom_end is None or cfg.timing.channel_update == "frozen_at_start":
+    lb0, lb1, geom_end = window_budgets(geom_start, geom_end, model, weather, daylight)
+    return signals_from_budgets(lb0, lb1, geom_start, geom_end, model, daylight, other_quadrant_power_w)
+
+
+def window_budgets(geom_start: LinkGeometry, geom_end: LinkGeometry | None, model: ChannelModel,
+                   weather: str | None = None, daylight: str | None = None):
+    """(budget at the window's start, at its end, the end geometry actually used)."""
+    if geom_end is None or model.cfg.timing.channel_update == "frozen_at_start":
         geom_end = geom_start
     lb0 = link_budget(geom_start, model, weather, daylight)
     lb1 = lb0 if geom_end is geom_start else link_budget(geom_end, model, weather, daylight)
+    return lb0, lb1, geom_end
+
+
+def signals_from_budgets(lb0: LinkBudget, lb1: LinkBudget, geom_start: LinkGeometry,
+                         geom_end: LinkGeometry, model: ChannelModel, daylight: str | None = None,
+                         other_quadrant_power_w: np.ndarray | None = None) -> LinkSignals:
+    """:func:`link_signals` from the two budgets of :func:`window_budgets`."""
+    cfg = model.cfg
     gamma = cfg.qrx.responsivity_a_per_w
     amp = np.stack([lb0.quadrant_power_w, lb1.quadrant_power_w], axis=1) * gamma / 2
     q_power_mid = 0.5 * (lb0.quadrant_power_w + lb1.quadrant_power_w)

@@ -49,14 +49,18 @@ def range_per_rad_m(sig: LinkSignals) -> float:
     return sig.speed_of_light_m_per_s / (4 * np.pi * sig.tone_frequency_hz)
 
 
+def range_component_var_a2(sig: LinkSignals, single_channel: bool) -> np.ndarray:
+    """(n,) noise variance per I/Q component of the range signal's lock-in amplitude."""
+    return sig.single_lockin_var_per_component_a2 if single_channel else sig.lockin_var_per_component_a2.sum(-1)
+
+
 def predicted_stds(sig: LinkSignals, model: ChannelModel, single_channel: bool = False
                    ) -> tuple[np.ndarray, np.ndarray]:
     """(bearing_std_rad, range_std_m) to first order in noise, from the true amplitudes."""
     a = sig.amplitude_mid_a
     var_c = sig.lockin_var_per_component_a2
     total = a.sum(-1)
-    var_range = (2 * sig.single_noise_var_per_sample_a2 / sig.n_samples) if single_channel \
-        else var_c.sum(-1)
+    var_range = range_component_var_a2(sig, single_channel)
     with np.errstate(divide="ignore", invalid="ignore"):
         range_std = range_per_rad_m(sig) * np.sqrt(var_range) / total
         left, right = a[:, 0] + a[:, 1], a[:, 2] + a[:, 3]
@@ -81,8 +85,7 @@ def measure_links(sig: LinkSignals, model: ChannelModel, rng: np.random.Generato
     phase = np.mod(phase + PHASE_WRAP_LOW_RAD, 2 * np.pi) - PHASE_WRAP_LOW_RAD
     range_m = range_per_rad_m(sig) * phase
 
-    var_range = (2 * sig.single_noise_var_per_sample_a2 / sig.n_samples) if single \
-        else sig.lockin_var_per_component_a2.sum(-1)
+    var_range = range_component_var_a2(sig, single)
     with np.errstate(divide="ignore"):
         snr_db = 10 * np.log10(np.abs(zr) ** 2 / var_range)
     detected = combine(sig.reason, np.where(snr_db >= m.detection_snr_db, Reason.OK,

@@ -58,6 +58,14 @@ def episodes(est: pd.DataFrame, period_s: float) -> pd.DataFrame:
         "end_reason": g.end_reason.last()}).reset_index(drop=True)
 
 
+def _finish(fig, ax, path: Path, paths: list[Path]) -> None:
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    paths.append(path)
+
+
 def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
     paths = []
     ok = est[est.reason == Reason.OK]
@@ -70,11 +78,7 @@ def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
             ax.semilogx(e, np.arange(1, e.size + 1) / e.size, label=name.replace("_", " "))
     ax.axvline(CM_LEVEL_M, color="orange", lw=1)
     ax.set(xlabel="paper's error: max over the following period [m]", ylabel="CDF", title="Error CDF per method")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
-    paths.append(out / "error_cdf.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, out / "error_cdf.png", paths)
 
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     bins = np.arange(0, np.ceil(ok.distance_m.max()) + 1, 1.0)
@@ -82,11 +86,7 @@ def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
         med = g.groupby(pd.cut(g.distance_m, bins), observed=True).error_m.median()
         ax.semilogy([iv.mid for iv in med.index], med.to_numpy(), marker=".", label=name.replace("_", " "))
     ax.set(xlabel="distance to TX 1 [m]", ylabel="median error at the estimate instant [m]", title="Error versus distance")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
-    paths.append(out / "error_vs_distance.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, out / "error_vs_distance.png", paths)
 
     counts = ok.groupby(["ego", "target", "ego_face", "target_face"]).size().sort_values(ascending=False)
     fig, axes = plt.subplots(min(3, len(counts)), 1, figsize=(8, 2.6 * min(3, len(counts))),
