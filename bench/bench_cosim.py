@@ -1,27 +1,32 @@
 """Benchmark: the SUMO plugin's cost against the same SUMO run without it, in one process.
 
-For each demand scale: SUMO alone over [begin, begin + duration] (after the same warm-up), then
-the same with the VLP plugin (analytic fidelity, 100 Hz, all methods, no output files). Prints
-wall times, their ratio, vehicles and pairs per instant, and the real-time factor.
+For each vehicle count: the highway scenario lengthened to hold that many vehicles at the
+shipped highway's density (bench/long_highway.py), SUMO alone over [begin, begin + duration]
+after the same warm-up, then the same with the VLP plugin (analytic fidelity, 100 Hz, all
+methods, no output files). Prints wall times, their ratio, vehicles and pairs per instant, the
+plugin's cost per face-pair instant and the real-time factor.
 
-    python bench/bench_cosim.py [--scales 0.5,1] [--begin 150] [--duration 5]
+    python bench/bench_cosim.py [--vehicles 100,1000,3000] [--begin 20] [--duration 2]
 """
 
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
+from pathlib import Path
 
 import libsumo
 
 from vvlp_sumo.config import preset
 from vvlp_sumo.cosim.runner import SumoRun
-from vvlp_sumo.cosim.scenarios import resolve_scenario
 from vvlp_sumo.positioning import get_methods
 
+from long_highway import write_scenario
 
-def sumo_alone_s(cfg_path, scale: float, begin: float, duration: float) -> float:
-    libsumo.start(["sumo", "-c", str(cfg_path), "--scale", str(scale), "--no-step-log", "true",
+
+def sumo_alone_s(cfg_path, begin: float, duration: float) -> float:
+    libsumo.start(["sumo", "-c", str(cfg_path), "--no-step-log", "true",
                    "--duration-log.disable", "true", "--seed", "0"])
     while libsumo.simulation.getTime() < begin - 1e-9:
         libsumo.simulationStep()
@@ -37,26 +42,28 @@ def sumo_alone_s(cfg_path, scale: float, begin: float, duration: float) -> float
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scales", default="0.5,1")
-    ap.add_argument("--begin", type=float, default=150.0)
-    ap.add_argument("--duration", type=float, default=5.0)
+    ap.add_argument("--vehicles", default="100,1000,3000")
+    ap.add_argument("--begin", type=float, default=20.0)
+    ap.add_argument("--duration", type=float, default=2.0)
     a = ap.parse_args()
-    path = resolve_scenario("highway")
-    print(f"{'scale':>6s} {'vehicles':>9s} {'pairs/instant':>14s} {'SUMO alone [s]':>15s} "
-          f"{'with plugin [s]':>16s} {'ratio':>7s} {'sim s per wall s':>17s}")
-    for scale in (float(s) for s in a.scales.split(",")):
-        alone = sumo_alone_s(path, scale, a.begin, a.duration)
-        run = SumoRun(path, preset("physics"), get_methods("all"), seed=0, duration_s=a.duration,
-                      begin_s=a.begin, sumo_args=("--scale", str(scale)))
-        run.start()
-        vehicles = len(libsumo.vehicle.getIDList())
-        t0 = time.perf_counter()
-        run.run()
-        wall = time.perf_counter() - t0
-        pairs = sum(run.pairs_per_instant) / max(1, len(run.pairs_per_instant))
-        run.close()
-        print(f"{scale:6.2f} {vehicles:9d} {pairs:14.1f} {alone:15.3f} {wall:16.2f} {wall / alone:7.3g} "
-              f"{a.duration / wall:17.3g}")
+    print(f"{'target':>7s} {'vehicles':>9s} {'pairs/instant':>14s} {'SUMO alone [s]':>15s} "
+          f"{'with plugin [s]':>16s} {'ratio':>7s} {'us/pair-instant':>16s} {'sim s per wall s':>17s}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for target in (int(s) for s in a.vehicles.split(",")):
+            path = write_scenario(target, Path(tmp) / str(target))
+            alone = sumo_alone_s(path, a.begin, a.duration)
+            run = SumoRun(path, preset("physics"), get_methods("all"), seed=0, duration_s=a.duration,
+                          begin_s=a.begin)
+            run.start()
+            vehicles = len(libsumo.vehicle.getIDList())
+            t0 = time.perf_counter()
+            run.run()
+            wall = time.perf_counter() - t0
+            pairs = sum(run.pairs_per_instant) / max(1, len(run.pairs_per_instant))
+            per_pair_us = (wall - alone) / max(1, sum(run.pairs_per_instant)) * 1e6
+            run.close()
+            print(f"{target:7d} {vehicles:9d} {pairs:14.1f} {alone:15.3f} {wall:16.2f} {wall / alone:7.3g} "
+                  f"{per_pair_us:16.1f} {a.duration / wall:17.3g}", flush=True)
 
 
 if __name__ == "__main__":

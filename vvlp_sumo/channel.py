@@ -20,6 +20,7 @@ Models and their sources:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -59,10 +60,11 @@ class LinkGeometry:
     tx_xyz_m: np.ndarray
     tx_boresight_xy: np.ndarray
 
-    @property
+    @cached_property
     def distance_m(self) -> np.ndarray:
-        """3-D TX-RX distance [m]."""
-        return np.linalg.norm(self.tx_xyz_m, axis=-1)
+        """3-D TX-RX distance [m] (computed once per geometry: every stage asks for it)."""
+        t = self.tx_xyz_m
+        return np.sqrt(t[..., 0] ** 2 + t[..., 1] ** 2 + t[..., 2] ** 2)
 
     @property
     def horizontal_distance_m(self) -> np.ndarray:

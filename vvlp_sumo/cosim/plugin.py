@@ -38,9 +38,10 @@ from ..containers import take_rows
 from ..reasons import Reason
 from .history import PoseHistory
 
-#: Extra reach of the candidate search [m]: pairs found at a step's last instant are used for
-#: all its instants (0.1 s at up to 50 m/s relative speed moves 5 m).
-CANDIDATE_MARGIN_M = 5.0
+#: Slack [m] added to the step's motion margin: SUMO paths bend between snapshots, so a pose
+#: within the step can lie slightly off the chord between its ends (ours; 0.1 s at 30 m/s on a
+#: 100 m radius bends ~1 cm off the chord, so 1 m is generous).
+MOTION_SLACK_M = 1.0
 #: Follow-period samples for the paper's max-over-interval error (every T/10).
 N_FOLLOW = 11
 
@@ -91,8 +92,10 @@ class VlpPlugin:
         self.current: dict = {}
 
     # ----------------------------------------------------------------- pairs
-    def candidate_pairs(self, v: Vehicles, present: np.ndarray, equipped: np.ndarray) -> tuple[PairSet, np.ndarray, np.ndarray]:
-        """Pairs of equipped vehicles within range, faces facing each other.
+    def candidate_pairs(self, v: Vehicles, present: np.ndarray, equipped: np.ndarray,
+                        margin_m: float = 0.0) -> tuple[PairSet, np.ndarray, np.ndarray]:
+        """Pairs of equipped vehicles within range (plus ``margin_m`` for the motion over the
+        step's instants), faces facing each other.
 
         Returns the PairSet (registry indices) and the positions of ego and target in ``v``."""
         pos_eq = np.flatnonzero(equipped)
@@ -100,7 +103,7 @@ class VlpPlugin:
         if pos_eq.size < 2:
             return empty
         centres = v.centre_xy()[pos_eq]
-        reach = self.max_range_m + float(np.max(v.length_m[pos_eq])) + CANDIDATE_MARGIN_M
+        reach = self.max_range_m + float(np.max(v.length_m[pos_eq])) + margin_m
         ij = cKDTree(centres).query_pairs(reach, output_type="ndarray")
         if ij.size == 0:
             return empty
@@ -115,39 +118,49 @@ class VlpPlugin:
         g_mid = units[g_pos, fg].mean(axis=1)[:, :2]
         d = g_mid - e_mid
         facing = (np.sum(d * normals[e_pos, fe], -1) > 0) & (np.sum(-d * normals[g_pos, fg], -1) > 0)
-        close = np.hypot(d[:, 0], d[:, 1]) <= self.max_range_m + CANDIDATE_MARGIN_M
+        close = np.hypot(d[:, 0], d[:, 1]) <= self.max_range_m + margin_m
         keep = facing & close
         ps = PairSet(present[e_pos[keep]], present[g_pos[keep]], fe[keep], fg[keep])
         return ps, e_pos[keep], g_pos[keep]
 
-    def occluded_links(self, v: Vehicles, ps: PairSet, e_pos: np.ndarray, g_pos: np.ndarray) -> np.ndarray:
-        """(n, 2, 2) [rx, tx] True where another vehicle's footprint blocks the line of sight."""
-        units = unit_positions(v)
-        rx = units[e_pos, ps.ego_face][:, :, None, :2]                      # (n, rx, 1, 2)
-        tx = units[g_pos, ps.target_face][:, list(TX_ORDER)][:, None, :, :2]  # (n, 1, tx, 2)
-        rx, tx = np.broadcast_arrays(rx, tx)
-        p0, p1 = rx.reshape(-1, 2), tx.reshape(-1, 2)
-        link_pair = np.repeat(np.arange(len(ps.ego)), 4)
-        centres = v.centre_xy()
-        known = np.flatnonzero(np.isfinite(centres).all(-1))  # vehicles with a pose at t
+    def occluded(self, times_s: np.ndarray, present_idx: np.ndarray, ps: PairSet, e_pos: np.ndarray,
+                 g_pos: np.ndarray, margin_m: float) -> np.ndarray:
+        """(k n, 2, 2) [rx, tx] per instant (instant-major): True where another vehicle's footprint
+        crosses the line of sight at that instant.
+
+        Occluder candidates of each pair come from one neighbour query at the step's last instant
+        (its four links lie within the hull of the two faces; radius widened by ``margin_m`` for
+        the step's motion); each instant then tests its own segments against its own boxes."""
+        k, m, n = len(times_s), len(present_idx), len(ps.ego)
+        v = self.history.vehicles_at(np.repeat(times_s, m), np.tile(present_idx, k))  # instant-major
+        units = unit_positions(v)[..., :2]                                  # (k m, face, unit, 2)
+        centres, heading = v.centre_xy(), v.heading
+        last = (k - 1) * m
+        rx_l, tx_l = units[last + e_pos, ps.ego_face], units[last + g_pos, ps.target_face]
+        mid = 0.5 * (rx_l.mean(axis=1) + tx_l.mean(axis=1))
+        seg = tx_l[:, None, :, :] - rx_l[:, :, None, :]
         half_diag = 0.5 * float(np.max(np.hypot(v.length_m, v.width_m)))
-        # one neighbour query per pair (its four links lie within the hull of the two faces)
-        seg = (p1 - p0).reshape(-1, 4, 2)
-        mid = (0.5 * (p0 + p1)).reshape(-1, 4, 2).mean(axis=1)
-        radius = 0.5 * np.hypot(seg[..., 0], seg[..., 1]).max(axis=1) + 1.0 + half_diag
-        cand = cKDTree(centres[known]).query_ball_point(mid, radius, return_sorted=False)
+        radius = 0.5 * np.hypot(seg[..., 0], seg[..., 1]).reshape(n, 4).max(axis=1) + half_diag + margin_m
+        known = np.flatnonzero(np.isfinite(centres[last:]).all(-1))  # vehicles with a pose at the end
+        cand = cKDTree(centres[last:][known]).query_ball_point(mid, radius, return_sorted=False)
         counts = np.fromiter((len(c) for c in cand), int, len(cand))
-        pair_of = np.repeat(np.arange(len(cand)), counts)
-        occ_pair = known[np.concatenate(cand).astype(int)] if counts.sum() else np.zeros(0, int)
-        # expand to the four links of each pair
-        rows = (4 * pair_of[:, None] + np.arange(4)[None, :]).ravel()
-        occ = np.repeat(occ_pair, 4)
-        not_self = (occ != e_pos[link_pair[rows]]) & (occ != g_pos[link_pair[rows]])
-        rows, occ = rows[not_self], occ[not_self]
-        hit = segments_hit_boxes(p0[rows], p1[rows], centres[occ], v.heading[occ],
-                                 v.length_m[occ] / 2, v.width_m[occ] / 2)
-        blocked = np.zeros(len(p0), bool)
-        blocked[rows[hit]] = True
+        pair_of = np.repeat(np.arange(n), counts)
+        occ = known[np.concatenate(cand).astype(int)] if counts.sum() else np.zeros(0, int)
+        keep = (occ != e_pos[pair_of]) & (occ != g_pos[pair_of])
+        pair_of, occ = pair_of[keep], occ[keep]
+        # rows (instant i, candidate c, link l = 2 rx + tx), broadcast then flattened
+        i = np.arange(k)[:, None, None] * m
+        rx_u, tx_u = (np.arange(4) // 2)[None, None, :], np.asarray(TX_ORDER)[np.arange(4) % 2][None, None, :]
+        pc, oc = pair_of[None, :, None], occ[None, :, None]
+        shape = (k, len(pair_of), 4)
+        p0 = units[i + e_pos[pc], ps.ego_face[pc], rx_u]
+        p1 = units[i + g_pos[pc], ps.target_face[pc], tx_u]
+        box = np.broadcast_to(i + oc, shape).ravel()
+        hit = segments_hit_boxes(p0.reshape(-1, 2), p1.reshape(-1, 2), centres[box], heading[box],
+                                 v.length_m[box] / 2, v.width_m[box] / 2)
+        out_row = np.broadcast_to((np.arange(k)[:, None, None] * n + pc) * 4 + np.arange(4), shape).ravel()
+        blocked = np.zeros(k * n * 4, bool)
+        blocked[out_row[hit]] = True
         return blocked.reshape(-1, 2, 2)
 
     # ----------------------------------------------------------------- a step's instants
@@ -163,7 +176,10 @@ class VlpPlugin:
         v_last = self.history.vehicles_at(times_s[-1], present_idx)
         v_first = self.history.vehicles_at(times_s[0] - self.window_s, present_idx)
         ok = np.isfinite(v_last.x_m) & np.isfinite(v_first.x_m)
-        ps, e_pos, g_pos = self.candidate_pairs(v_last, present_idx, equipped_mask & ok)
+        # two vehicles' distance changes over the step by at most the sum of their displacements
+        moved = np.hypot(v_last.x_m - v_first.x_m, v_last.y_m - v_first.y_m)[ok]
+        margin_m = 2.0 * float(moved.max(initial=0.0)) + MOTION_SLACK_M
+        ps, e_pos, g_pos = self.candidate_pairs(v_last, present_idx, equipped_mask & ok, margin_m)
         n = len(ps.ego)
         self.current = {"time_s": float(times_s[-1]), "pairs": ps, "fixes": {}, "measurements": None}
         if n == 0:
@@ -175,12 +191,12 @@ class VlpPlugin:
         idx = np.concatenate([rep.ego, rep.target])
         v1 = self.history.vehicles_at(np.concatenate([t_rows, t_rows]), idx)
         v0 = self.history.vehicles_at(np.concatenate([t_rows, t_rows]) - self.window_s, idx)
-        e_pos, g_pos = np.arange(m_rows), m_rows + np.arange(m_rows)
-        tx1, bore1, sep = _face_geometry(v1, e_pos, g_pos, rep)
-        tx0, bore0, _ = _face_geometry(v0, e_pos, g_pos, rep)
+        e_row, g_row = np.arange(m_rows), m_rows + np.arange(m_rows)
+        tx1, bore1, sep = _face_geometry(v1, e_row, g_row, rep)
+        tx0, bore0, _ = _face_geometry(v0, e_row, g_row, rep)
         rng = np.random.default_rng(self.seed_seq.spawn(1)[0])
         m = measure_face_pairs(tx0, bore0, tx1, bore1, sep, self.model, rng)
-        m = _apply_occlusion(m, self._occluded(times_s, present_idx, ps))
+        m = _apply_occlusion(m, self.occluded(times_s, present_idx, ps, e_pos, g_pos, margin_m))
         pm = self._pair_measurements(times_s, rep, m, 0.5 * (tx0 + tx1), sep, n, rng)
         seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
         sel = np.flatnonzero(seen)
@@ -202,14 +218,6 @@ class VlpPlugin:
                              "ctx": {k: np.asarray(val)[rows_ps.ego] for k, val in ctx.items()} |
                                     {f"target_{k}": np.asarray(val)[rows_ps.target] for k, val in ctx.items()}})
         return counts
-
-    def _occluded(self, times_s: np.ndarray, present_idx: np.ndarray, ps: PairSet) -> np.ndarray:
-        """Occlusion per instant against every vehicle's footprint at that instant."""
-        order = np.argsort(present_idx)
-        where = lambda reg: order[np.searchsorted(present_idx[order], reg)]  # noqa: E731
-        e_pos, g_pos = where(ps.ego), where(ps.target)
-        return np.concatenate([self.occluded_links(self.history.vehicles_at(t, present_idx), ps, e_pos, g_pos)
-                               for t in times_s])
 
     def _pair_measurements(self, times_s, rep: PairSet, m: FaceMeasurements, tx_mid: np.ndarray,
                            sep: np.ndarray, n: int, rng: np.random.Generator) -> PairMeasurements:

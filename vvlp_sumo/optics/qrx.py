@@ -72,7 +72,8 @@ class QrxResponse:
         """theta_h = f^-1(phi_h) inside the usable FoV; NaN with OUT_OF_FOV outside.
 
         Linear interpolation is inverted exactly by swapping the axes; PCHIP by Newton steps from
-        that start (the interpolant is monotone and smooth, so 6 steps reach ~1e-15 rad).
+        that start (the interpolant is monotone and smooth: at most 6 steps, stopping once every
+        step is below 1e-13 rad; quadratic convergence gets there in 2-3 from this start).
         """
         phi = np.asarray(imbalance, float)
         a, f = self._usable
@@ -80,8 +81,10 @@ class QrxResponse:
         theta = np.interp(np.where(ok, phi, 0.0), f, a)
         if self.interpolation == "pchip":
             for _ in range(6):
-                step = (self._pchip(theta) - phi) / self._pchip_derivative(theta)
-                theta = np.clip(theta - np.where(ok, step, 0.0), a[0], a[-1])
+                step = np.where(ok, (self._pchip(theta) - phi) / self._pchip_derivative(theta), 0.0)
+                theta = np.clip(theta - step, a[0], a[-1])
+                if not np.any(np.abs(step) > 1e-13):
+                    break
         reason = np.where(ok, Reason.OK, Reason.OUT_OF_FOV).astype(np.int8)
         return np.where(ok, theta, np.nan), reason
 

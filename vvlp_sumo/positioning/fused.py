@@ -5,7 +5,7 @@ Unknowns: TX 1 position (x, y), the target's relative heading psi and its TX sep
 known to the ego): TX 2 = TX 1 + W (cos psi, -sin psi) (the survey's trajectory convention,
 heading from +y toward +x). Gauss-Newton (weighted least squares, the ML estimate for Gaussian
 measurement errors) from the closed-form hybrid fix of each TX, at most 6 iterations (a row stops
-once its position step is below 1 um).
+once its step is below 1 % of a standard deviation).
 
 Weak priors keep the problem well posed when only TX 1 is seen (ours): psi ~ N(0, (30 deg)^2)
 and W ~ N(1.6 m, (0.3 m)^2) (passenger-car light separations; paper Table: 1.5-1.6 m). With both
@@ -26,6 +26,9 @@ PRIOR_HEADING_STD_RAD = np.radians(30.0)
 PRIOR_SEPARATION_M = 1.6
 PRIOR_SEPARATION_STD_M = 0.3
 GN_ITERATIONS = 6
+#: Gauss-Newton stops for a row when its step is below 1 % of a standard deviation (decrement
+#: 1e-4), a thousand times finer than the estimate's own spread (ours).
+STEP_SIGMA2 = 1e-4
 
 
 def _swap_tx(m: PairMeasurements) -> PairMeasurements:
@@ -72,7 +75,7 @@ def _normal_equations(p, m: PairMeasurements, with_residual: bool = True):
     wr = np.where(np.isfinite(m.range_m), 1.0 / m.range_std_m**2, 0.0)
     jac = np.concatenate([db.reshape(n, 4, 4), dd.reshape(n, 4, 4)], axis=1)   # (n, 8, 4)
     w = np.concatenate([wb.reshape(n, 4), wr.reshape(n, 4)], axis=1)
-    info = np.einsum("nki,nk,nkj->nij", jac, w, jac)
+    info = (jac * w[..., None]).transpose(0, 2, 1) @ jac  # J^T W J (matmul: ~5x einsum)
     info[:, 2, 2] += 1.0 / PRIOR_HEADING_STD_RAD**2
     info[:, 3, 3] += 1.0 / PRIOR_SEPARATION_STD_M**2
     if not with_residual:
@@ -80,7 +83,7 @@ def _normal_equations(p, m: PairMeasurements, with_residual: bool = True):
     res_b = np.angle(np.exp(1j * (np.nan_to_num(m.bearing_rad) - bearing))).reshape(n, 4)
     res_r = (np.nan_to_num(m.range_m) - rng).reshape(n, 4)
     res = np.concatenate([res_b, res_r], axis=1)
-    grad = np.einsum("nki,nk,nk->ni", jac, w, res)
+    grad = ((w * res)[:, None, :] @ jac)[:, 0]  # J^T W r
     grad[:, 2] += (0.0 - p[:, 2]) / PRIOR_HEADING_STD_RAD**2
     grad[:, 3] += (PRIOR_SEPARATION_M - p[:, 3]) / PRIOR_SEPARATION_STD_M**2
     return info, grad
@@ -101,14 +104,16 @@ class Fused(Estimator):
         ok = np.isfinite(f1.x_m)
         p[~ok] = [0.0, 5.0, 0.0, PRIOR_SEPARATION_M]  # placeholder start for rows reported as NaN
         active = np.flatnonzero(ok)
-        for _ in range(GN_ITERATIONS):  # Gauss-Newton; rows stop once their step is below 1 um
+        for _ in range(GN_ITERATIONS):  # Gauss-Newton; a row stops once its step is negligible
             if active.size == 0:
                 break
             sub = take_rows(m, active)
             info, grad = _normal_equations(p[active], sub)
             step = np.linalg.solve(info, grad[..., None])[..., 0]
             p[active] += step
-            active = active[np.abs(step[:, :2]).max(axis=1) > 1e-6]
+            # Newton decrement step^T I step = step . grad: the step's size in standard deviations
+            # squared; below STEP_SIGMA2 the next step cannot move the fix by a visible amount
+            active = active[np.sum(step * grad, axis=1) > STEP_SIGMA2]
         fix = Fix.from_xy(p[:, 0], p[:, 1], ~ok, np.zeros(len(p), bool))
         fix = Fix(fix.x_m, fix.y_m, np.where(ok, fix.reason, f1.reason).astype(np.int8))
         good = fix.reason == Reason.OK
