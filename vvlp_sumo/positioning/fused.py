@@ -50,38 +50,44 @@ def _first_fix(m: PairMeasurements) -> Fix:
 
 
 def _model(p: np.ndarray, L: np.ndarray):
-    """Predicted (bearing, range) (n, 2, 2) [rx, tx] and their Jacobians (n, 2, 2, 4)."""
+    """Predicted bearings and ranges (n, 4) in (rx, tx) order and the Jacobian (n, 8, 4) of the
+    8 measurements (4 bearings, then 4 ranges) with respect to (x, y, psi, W)."""
     x, y, psi, w = p.T
-    q = np.stack([np.stack([x, y], -1), np.stack([x + w * np.cos(psi), y - w * np.sin(psi)], -1)], 1)  # (n, tx, 2)
-    dq = np.zeros(q.shape + (4,))
-    dq[:, :, 0, 0] = dq[:, :, 1, 1] = 1.0
-    dq[:, 1, :, 2] = np.stack([-w * np.sin(psi), -w * np.cos(psi)], -1)
-    dq[:, 1, :, 3] = np.stack([np.cos(psi), -np.sin(psi)], -1)
-    rx = np.stack([np.zeros_like(L), L], -1)                       # (n, rx)
-    rel_x = q[:, None, :, 0] - rx[:, :, None]                      # (n, rx, tx)
-    rel_y = np.broadcast_to(q[:, None, :, 1], rel_x.shape)
+    c, s = np.cos(psi), np.sin(psi)
+    qx = np.stack([x, x, x + w * c, x + w * c], -1)   # TX x per (rx, tx) row: t0, t1 per rx
+    qx = qx[:, [0, 2, 1, 3]]                          # -> (r0 t0, r0 t1, r1 t0, r1 t1)
+    rx_x = np.stack([np.zeros_like(L), np.zeros_like(L), L, L], -1)
+    rel_x = qx - rx_x
+    rel_y = np.stack([y, y - w * s, y, y - w * s], -1)
     r2 = rel_x**2 + rel_y**2
     d = np.sqrt(r2)
-    bearing = np.arctan2(rel_x, rel_y)
-    db = (rel_y[..., None] * dq[:, None, :, 0, :] - rel_x[..., None] * dq[:, None, :, 1, :]) / r2[..., None]
-    dd = (rel_x[..., None] * dq[:, None, :, 0, :] + rel_y[..., None] * dq[:, None, :, 1, :]) / d[..., None]
-    return bearing, d, db, dd
+    jac = np.zeros((p.shape[0], 8, 4))
+    jac[:, :4, 0], jac[:, :4, 1] = rel_y / r2, -rel_x / r2          # d bearing / d (x, y)
+    jac[:, 4:, 0], jac[:, 4:, 1] = rel_x / d, rel_y / d              # d range / d (x, y)
+    # TX 2 rows also move with psi and W: d(qx, qy)/d psi = (-W s, -W c), d/d W = (c, -s)
+    t2 = [1, 3]
+    ry, rx_, rr2, dd = rel_y[:, t2], rel_x[:, t2], r2[:, t2], d[:, t2]
+    ws, wc = (w * s)[:, None], (w * c)[:, None]
+    jac[:, t2, 2] = (-ry * ws + rx_ * wc) / rr2
+    jac[:, t2, 3] = (ry * c[:, None] + rx_ * s[:, None]) / rr2
+    jac[:, [5, 7], 2] = (-rx_ * ws - ry * wc) / dd
+    jac[:, [5, 7], 3] = (rx_ * c[:, None] - ry * s[:, None]) / dd
+    return np.arctan2(rel_x, rel_y), d, jac
 
 
 def _normal_equations(p, m: PairMeasurements, with_residual: bool = True):
-    bearing, rng, db, dd = _model(p, m.rx_separation_m)
+    bearing, rng, jac = _model(p, m.rx_separation_m)
     n = p.shape[0]
-    wb = np.where(np.isfinite(m.bearing_rad), 1.0 / m.bearing_std_rad**2, 0.0)
-    wr = np.where(np.isfinite(m.range_m), 1.0 / m.range_std_m**2, 0.0)
-    jac = np.concatenate([db.reshape(n, 4, 4), dd.reshape(n, 4, 4)], axis=1)   # (n, 8, 4)
-    w = np.concatenate([wb.reshape(n, 4), wr.reshape(n, 4)], axis=1)
+    wb = np.where(np.isfinite(m.bearing_rad), 1.0 / m.bearing_std_rad**2, 0.0).reshape(n, 4)
+    wr = np.where(np.isfinite(m.range_m), 1.0 / m.range_std_m**2, 0.0).reshape(n, 4)
+    w = np.concatenate([wb, wr], axis=1)
     info = (jac * w[..., None]).transpose(0, 2, 1) @ jac  # J^T W J (matmul: ~5x einsum)
     info[:, 2, 2] += 1.0 / PRIOR_HEADING_STD_RAD**2
     info[:, 3, 3] += 1.0 / PRIOR_SEPARATION_STD_M**2
     if not with_residual:
         return info, None
-    res_b = np.angle(np.exp(1j * (np.nan_to_num(m.bearing_rad) - bearing))).reshape(n, 4)
-    res_r = (np.nan_to_num(m.range_m) - rng).reshape(n, 4)
+    res_b = np.angle(np.exp(1j * (np.nan_to_num(m.bearing_rad).reshape(n, 4) - bearing)))
+    res_r = np.nan_to_num(m.range_m).reshape(n, 4) - rng
     res = np.concatenate([res_b, res_r], axis=1)
     grad = ((w * res)[:, None, :] @ jac)[:, 0]  # J^T W r
     grad[:, 2] += (0.0 - p[:, 2]) / PRIOR_HEADING_STD_RAD**2
