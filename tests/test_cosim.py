@@ -172,6 +172,43 @@ def test_killed_run_keeps_finished_chunks(tmp_path):
     assert r.returncode == 2 and "--overwrite" in r.stderr
 
 
+def _sorted(frame: pd.DataFrame) -> pd.DataFrame:
+    keys = [c for c in ("time_s", "ego", "target", "ego_face", "target_face", "method", "rx", "tx") if c in frame]
+    return frame.sort_values(keys).reset_index(drop=True)
+
+
+def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
+    """Kill a run (SIGKILL) after some parts are written, resume it: both tables are identical,
+    row for row, to the same run done in one go (noise depends only on seed and step; the last
+    written step is recomputed to restore the running fixes' state)."""
+    args = ["run", "platoon", "--duration", "3", "--methods", "all", "--chunk-rows", "2000",
+            "--measurements", "--quiet"]
+    whole, killed = tmp_path / "whole", tmp_path / "killed"
+    assert cli(*args, "--out", str(whole)).returncode == 0
+    proc = subprocess.Popen([sys.executable, "-m", "vvlp_sumo", *args, "--out", str(killed)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((killed / "estimates").glob("part-*.parquet"))) < 2:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert json.loads((killed / "manifest.json").read_text())["status"] == "running"
+    written = read_table(killed, "estimates")
+    assert 0 < len(written) < len(read_table(whole, "estimates"))  # killed part-way
+    r = cli("resume", str(killed), "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "resuming" in r.stderr
+    manifest = json.loads((killed / "manifest.json").read_text())
+    assert manifest["status"] == "complete" and len(manifest["resumed_unix_s"]) == 1
+    for table in ("estimates", "links"):
+        a, b = _sorted(read_table(whole, table)), _sorted(read_table(killed, table))
+        pd.testing.assert_frame_equal(a, b)
+    again = cli("resume", str(killed))
+    assert again.returncode == 2 and "complete" in again.stderr and len(again.stderr.strip().splitlines()) == 1
+    missing = cli("resume", str(tmp_path / "nothing"))
+    assert missing.returncode == 2 and "manifest.json" in missing.stderr
+
+
 @pytest.mark.skipif(not __import__("shutil").which("xvfb-run"), reason="no Xvfb to give sumo-gui a display")
 def test_gui_draws_estimates_next_to_the_vehicles(tmp_path):
     """In sumo-gui (on a virtual display) each ego's latest fused fix of the target's TX 1 is a

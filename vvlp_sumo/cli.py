@@ -168,12 +168,9 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from .cosim.runner import SumoRun
     from .cosim.scenarios import resolve_scenario
     from .positioning import get_methods
-    from .report.run_report import write_report
 
     if args.vlp_rate is not None and not args.vlp_rate > 0:
         raise VvlpError(f"--vlp-rate {args.vlp_rate:g}: expected a positive rate in Hz")
@@ -197,17 +194,37 @@ def _cmd_run(args: argparse.Namespace) -> int:
                   duration_s=args.duration, out_dir=args.out, sumo_args=tuple(sumo_args), gui=args.gui,
                   manifest_extra={"command": "run", "scenario": args.scenario}, begin_s=args.begin,
                   overwrite=args.overwrite, chunk_rows=args.chunk_rows, measurements=args.measurements)
+    return _run_with_progress(run, args.duration, Path(sumocfg).stem, args.quiet, args.out)
+
+
+def _run_with_progress(run, total_s: float, name: str, quiet: bool, out) -> int:
+    """Run to the end with a progress bar, then write and print the report; 130 on Ctrl-C."""
+    from tqdm import tqdm
+
+    from .report.run_report import write_report
+
     status = "complete"
     try:
-        with run, tqdm(total=args.duration, unit="sim-s", desc=Path(sumocfg).stem, disable=args.quiet,
+        with run, tqdm(total=total_s, unit="sim-s", desc=name, disable=quiet,
                        bar_format="{l_bar}{bar}| {n:.1f}/{total_fmt} sim-s [{elapsed}<{remaining}]") as bar:
             run.run(progress=bar.update)
     except KeyboardInterrupt:
         status = "interrupted"
-    text, paths = write_report(args.out)
+    text, paths = write_report(out)
     print(text, end="")
-    print(f"wrote {args.out} ({', '.join(p.name for p in paths)}; estimates/ parquet parts; manifest.json)")
+    print(f"wrote {out} ({', '.join(p.name for p in paths)}; estimates/ parquet parts; manifest.json)")
+    if status == "interrupted":
+        print(f"interrupted: finished parts are kept; continue with: vvlp-sumo resume {out}", file=sys.stderr)
     return 130 if status == "interrupted" else 0
+
+
+def _cmd_resume(args: argparse.Namespace) -> int:
+    from .cosim.runner import SumoRun
+
+    run = SumoRun.resume(args.dir)
+    print(f"resuming {args.dir} after t = {run.replay_until_s:.2f} s" if run.replay_until_s is not None
+          else f"resuming {args.dir} from the start (no estimates were written)", file=sys.stderr)
+    return _run_with_progress(run, run.duration_s or 0.0, Path(run.sumocfg).stem, args.quiet, args.dir)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -282,6 +299,11 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_config_args(rn)
     rn.set_defaults(func=_cmd_run)
+
+    rs = sub.add_parser("resume", help="continue an unfinished run (killed or interrupted) in its --out folder")
+    rs.add_argument("dir", metavar="DIR", help="the run's --out folder")
+    rs.add_argument("--quiet", action="store_true", help="no progress bar")
+    rs.set_defaults(func=_cmd_resume)
 
     rp = sub.add_parser("report", help="regenerate summary and figures of a finished run")
     rp.add_argument("dir", metavar="DIR", help="the run's --out folder")

@@ -4,6 +4,9 @@ Each table is a folder of parts ``part-00000.parquet``, ... Every part is writte
 name and renamed into place, so a killed run leaves only complete parts; the manifest says
 ``"status": "running"`` until the run ends (``complete``), is interrupted (``interrupted``) or
 fails (``failed``), and lists the parts written.
+
+An unfinished run can be reopened (:meth:`Recorder.reopen`): its finished parts stay, rows of a
+table after a given time are cut from its last parts (atomically), and new parts follow.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import pyarrow.parquet as pq
 
 from .errors import VvlpError
 
@@ -43,7 +47,65 @@ class Recorder:
         self.parts: dict[str, list[str]] = {}
         self.rows: dict[str, int] = {}
         self.manifest = {"schema_version": SCHEMA_VERSION, "status": "running",
-                         "started_unix_s": time.time(), "python": platform.python_version(), **manifest}
+                         "started_unix_s": time.time(), "python": platform.python_version(),
+                         "chunk_rows": chunk_rows, **manifest}
+        self._write_manifest()
+
+    @classmethod
+    def reopen(cls, out_dir: str | Path) -> "Recorder":
+        """An unfinished run's recorder, to continue it (parts found on disk are the truth: the
+        manifest may lag the last part by one write)."""
+        out = Path(out_dir)
+        path = out / "manifest.json"
+        try:
+            manifest = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise VvlpError(f"{path}: no run to resume here (no manifest.json)") from None
+        except (OSError, json.JSONDecodeError) as exc:
+            raise VvlpError(f"{path}: unreadable manifest ({exc})") from None
+        if manifest.get("status") == "complete":
+            raise VvlpError(f"{out}: the run is complete; nothing to resume")
+        self = cls.__new__(cls)
+        self.out, self.manifest = out, manifest
+        self.chunk_rows = int(manifest.get("chunk_rows", 200_000))
+        self.buffers, self.parts, self.rows = {}, {}, {}
+        for folder in sorted(p for p in out.iterdir() if p.is_dir() and any(p.glob("part-*.parquet"))):
+            for tmp in folder.glob("*.tmp"):  # a part that was being written when the run died
+                tmp.unlink()
+            parts = sorted(folder.glob("part-*.parquet"))
+            self.parts[folder.name] = [str(p.relative_to(out)) for p in parts]
+            self.rows[folder.name] = sum(pq.ParquetFile(p).metadata.num_rows for p in parts)
+        manifest.setdefault("resumed_unix_s", []).append(time.time())
+        manifest["status"] = "running"
+        self._write_manifest()
+        return self
+
+    def last_time_s(self, table: str) -> float | None:
+        """Largest ``time_s`` in a table's parts (None if it has none)."""
+        parts = self.parts.get(table, [])
+        if not parts:
+            return None
+        return float(pq.read_table(self.out / parts[-1], columns=["time_s"]).column("time_s").to_numpy().max())
+
+    def truncate_after(self, table: str, time_s: float) -> None:
+        """Drop a table's rows with ``time_s`` later than ``time_s`` (rewriting or removing its
+        last parts atomically)."""
+        parts = self.parts.get(table, [])
+        while parts:
+            path = self.out / parts[-1]
+            frame = pd.read_parquet(path)
+            keep = frame[frame["time_s"] <= time_s + 1e-9]
+            if len(keep) == len(frame):
+                break
+            self.rows[table] -= len(frame) - len(keep)
+            if keep.empty:
+                path.unlink()
+                parts.pop()
+                continue
+            tmp = path.with_name(path.name + ".tmp")
+            keep.to_parquet(tmp, index=False)
+            os.replace(tmp, path)
+            break
         self._write_manifest()
 
     def add(self, table: str, frame: pd.DataFrame | None) -> None:

@@ -194,7 +194,10 @@ class VlpPlugin:
         e_row, g_row = np.arange(m_rows), m_rows + np.arange(m_rows)
         tx1, bore1, sep = _face_geometry(v1, e_row, g_row, rep)
         tx0, bore0, _ = _face_geometry(v0, e_row, g_row, rep)
-        rng = np.random.default_rng(self.seed_seq.spawn(1)[0])
+        # the noise of a step depends only on the seed and the step's last instant, so a resumed
+        # run (or any subset of steps) draws exactly what the uninterrupted run drew
+        step_key = int(round(times_s[-1] / self.period_s))
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed_seq.entropy, spawn_key=(step_key,)))
         m = measure_face_pairs(tx0, bore0, tx1, bore1, sep, self.model, rng)
         m = _apply_occlusion(m, self.occluded(times_s, present_idx, ps, e_pos, g_pos, margin_m))
         pm = self._pair_measurements(times_s, rep, m, 0.5 * (tx0 + tx1), sep, n, rng)

@@ -112,13 +112,50 @@ class SumoRun:
                 "vvlp_sumo_version": __version__, "sumocfg": str(self.sumocfg), "seed": seed,
                 "penetration": penetration, "duration_s": duration_s, "methods": [m.name for m in methods],
                 "config": cfg.to_dict(), "numpy_version": np.__version__, "begin_s": begin_s,
-                **(manifest_extra or {})}, overwrite=overwrite, chunk_rows=max(1, chunk_rows))
+                "sumocfg_resolved": str(self.sumocfg.resolve()), "sumo_args": list(self.sumo_args),
+                "measurements": bool(measurements), **(manifest_extra or {})},
+                overwrite=overwrite, chunk_rows=max(1, chunk_rows))
         self._libsumo = None
         self._pois: set[str] = set()
         self._next_k = 0
         self.t_s = 0.0
         self.pairs_per_instant: list[int] = []
         self.wall_s = {"sumo": 0.0, "vlp": 0.0}
+        #: when resuming: the last VLP instant already written; earlier steps only move SUMO
+        self.replay_until_s: float | None = None
+
+    @classmethod
+    def resume(cls, out_dir: str | Path) -> "SumoRun":
+        """Continue an unfinished run in ``out_dir`` (killed, interrupted or failed) with the
+        arguments its manifest records. SUMO is restarted with the same seed and moved on without
+        VLP up to the last estimate written; the step that wrote it is recomputed (and not written
+        again) to restore the running fixes' previous measurements; output continues from there.
+        Noise depends only on the seed and the step, so the result equals an uninterrupted run."""
+        from ..config import preset as make_preset
+        from ..positioning import get_methods
+
+        recorder = Recorder.reopen(out_dir)
+        man = recorder.manifest
+        where = f"{Path(out_dir) / 'manifest.json'}"
+        try:
+            conf = dict(man["config"])
+            cfg = make_preset(conf.pop("preset")).replace(conf, origin=where)
+            run = cls(man["sumocfg_resolved"], cfg, get_methods(",".join(man["methods"])), seed=int(man["seed"]),
+                      penetration=float(man["penetration"]), duration_s=man["duration_s"],
+                      sumo_args=tuple(man["sumo_args"]), begin_s=float(man["begin_s"]),
+                      measurements=bool(man["measurements"]))
+        except KeyError as exc:
+            raise VvlpError(f"{where}: no field {exc} (written by an older vvlp-sumo?); cannot resume") from None
+        run.recorder = recorder
+        run.plugin.keep_links = bool(man["measurements"])
+        # continue after the last instant every table has (each is written in whole SUMO steps)
+        tables = ["estimates"] + (["links"] if run.plugin.keep_links else [])
+        lasts = [recorder.last_time_s(t) for t in tables]
+        last = None if None in lasts else min(lasts)
+        for table in list(recorder.parts):
+            recorder.truncate_after(table, -np.inf if last is None else last)
+        run.replay_until_s = last
+        return run
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
@@ -159,7 +196,9 @@ class SumoRun:
 
     def close(self, status: str = "complete") -> None:
         if self._libsumo is not None:
-            if self.recorder:
+            if self.recorder and status == "complete":
+                # the run's end: the last estimates' following period is cut to what is known.
+                # (Interrupted or failed: those rows are left out; a resume recomputes them whole.)
                 self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids, force=True))
             self._libsumo.close()
             self._libsumo = None
@@ -203,6 +242,12 @@ class SumoRun:
             self._next_k += 1
             if t_k - self.plugin.window_s >= self.history.span_s[0] - 1e-9:
                 times.append(t_k)  # (a window starting before the first pose is skipped)
+        if times and self.replay_until_s is not None and times[-1] <= self.replay_until_s + 1e-9:
+            # resuming: these instants are written already
+            if times[-1] >= self.replay_until_s - 1e-9:  # the last step written: restore the state
+                self.plugin.estimate(np.array(times), present, equipped, ctx)
+                self.plugin.pending, self.plugin._links = [], []
+            times = []
         counts = self.plugin.estimate(np.array(times), present, equipped, ctx) if times else []
         self.pairs_per_instant += counts
         n_pairs = int(sum(counts))
