@@ -211,12 +211,12 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
 
 @pytest.mark.skipif(not __import__("shutil").which("xvfb-run"), reason="no Xvfb to give sumo-gui a display")
 def test_gui_draws_estimates_next_to_the_vehicles(tmp_path):
-    """In sumo-gui (on a virtual display) each ego's latest fused fix of the target's TX 1 is a
-    POI, within a few cm of the target's left tail light. The script ends with os._exit: closing
-    sumo-gui through libsumo hung intermittently under Xvfb here (docs/cosim.md)."""
+    """In sumo-gui (on a virtual display, driven through TraCI) each ego's latest fused fix of the
+    target's TX 1 is a POI, within a few cm of the target's left tail light; the run closes
+    sumo-gui cleanly, and the CLI's --gui run finishes."""
     script = tmp_path / "gui.py"
     script.write_text("""
-import os, libsumo, numpy as np
+import numpy as np
 from vvlp_sumo.config import preset
 from vvlp_sumo.cosim.runner import SumoRun
 from vvlp_sumo.cosim.scenarios import resolve_scenario
@@ -225,20 +225,27 @@ run = SumoRun(resolve_scenario("lane_change"), preset("physics"), get_methods("f
 run.start()
 for _ in range(10):
     run.step()
-pois = [p for p in libsumo.poi.getIDList() if p.startswith("vlp:ego>target")]
-x, y = libsumo.poi.getPosition(pois[0])
-tx, ty = libsumo.vehicle.getPosition("target")
-a = np.radians(libsumo.vehicle.getAngle("target"))
+api = run.sumo
+pois = [p for p in api.poi.getIDList() if p.startswith("vlp:ego>target")]
+x, y = api.poi.getPosition(pois[0])
+tx, ty = api.vehicle.getPosition("target")
+a = np.radians(api.vehicle.getAngle("target"))
 h, l = np.array([np.sin(a), np.cos(a)]), np.array([-np.cos(a), np.sin(a)])
 tx1 = np.array([tx, ty]) - 5.0 * h + 0.75 * l   # the left tail light (5 m car, 1.5 m apart)
+run.close()
 print("POI", len(pois), float(np.hypot(x - tx1[0], y - tx1[1])), flush=True)
-os._exit(0)
 """)
     r = subprocess.run(["xvfb-run", "-a", sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
     n, dist = r.stdout.split()[-2:]
     assert int(n) == 1
     assert float(dist) < 0.2  # the fused fix at ~10 m: cm-level, far below the 1.5 m light separation
+    out = tmp_path / "gui_run"
+    r = subprocess.run(["xvfb-run", "-a", sys.executable, "-m", "vvlp_sumo", "run", "lane_change", "--gui",
+                        "--duration", "1", "--methods", "hybrid", "--quiet", "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads((out / "manifest.json").read_text())["status"] == "complete"
 
 
 def test_gui_without_display_is_a_clear_error(tmp_path):

@@ -1,4 +1,4 @@
-"""Drive SUMO through libsumo and run the VLP plugin at its own rate.
+"""Drive SUMO through libsumo (sumo-gui through TraCI) and run the VLP plugin at its own rate.
 
 libsumo holds global state: one simulation per process (never two at once, never in threads).
 The runner owns ``simulationStep``: after each SUMO step it snapshots every vehicle's pose, then
@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -61,9 +62,19 @@ def _captured_stderr():
             result.text = tmp.read().decode(errors="replace")
 
 
-def _param(libsumo, vid: str, type_id: str, key: str) -> str:
-    value = libsumo.vehicle.getParameter(vid, key)
-    return value if value != "" else libsumo.vehicletype.getParameter(type_id, key)
+def _param(api, vid: str, type_id: str, key: str) -> str:
+    value = api.vehicle.getParameter(vid, key)
+    return value if value != "" else api.vehicletype.getParameter(type_id, key)
+
+
+def _sumo_binary(name: str) -> str:
+    """A SUMO program from the eclipse-sumo wheel (also when its bin folder is not on PATH)."""
+    found = shutil.which(name)
+    if found:
+        return found
+    import sumo
+
+    return os.path.join(sumo.SUMO_HOME, "bin", name)
 
 
 def _float_param(text: str, default: float, what: str, vid: str) -> float:
@@ -115,7 +126,7 @@ class SumoRun:
                 "sumocfg_resolved": str(self.sumocfg.resolve()), "sumo_args": list(self.sumo_args),
                 "measurements": bool(measurements), **(manifest_extra or {})},
                 overwrite=overwrite, chunk_rows=max(1, chunk_rows))
-        self._libsumo = None
+        self._sumo = None
         self._pois: set[str] = set()
         self._next_k = 0
         self.t_s = 0.0
@@ -157,22 +168,35 @@ class SumoRun:
         run.replay_until_s = last
         return run
 
+    @property
+    def sumo(self):
+        """The SUMO API the run drives (the ``libsumo`` module, or ``traci`` with ``gui``): for
+        queries of one's own between steps, e.g. ``run.sumo.vehicle.getSpeed(vid)``."""
+        return self._sumo
+
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
         if not self.sumocfg.is_file():
             raise VvlpError(f"{self.sumocfg}: no such SUMO configuration file")
-        import libsumo
+        if self.gui:
+            # sumo-gui inside the process through libsumo is "highly experimental" (SUMO's Libsumo
+            # page) and closing it hung here; TraCI runs sumo-gui as its own process instead
+            import traci as api
 
-        binary = "sumo-gui" if self.gui else "sumo"
+            binary = _sumo_binary("sumo-gui")
+        else:
+            import libsumo as api
+
+            binary = "sumo"
         args = [binary, "-c", str(self.sumocfg), "--seed", str(self.seed), "--no-step-log", "true",
                 "--duration-log.disable", "true", *self.sumo_args]
         if self.gui:
             args += ["--start", "true", "--quit-on-end", "true"]
         with _captured_stderr() as captured:
             try:
-                libsumo.start(args)
+                api.start(args)
                 failure = None
-            except Exception as exc:  # libsumo raises its own exception types with SUMO's message
+            except Exception as exc:  # libsumo/traci raise their own exception types with SUMO's message
                 failure = str(exc).strip() or type(exc).__name__
         sumo_errors = [ln.strip() for ln in captured.text.splitlines() if ln.strip()]
         if failure is not None:
@@ -180,28 +204,28 @@ class SumoRun:
             raise VvlpError(f"{self.sumocfg}: SUMO failed to start: {details} ({failure})")
         if sumo_errors:  # warnings while loading: pass them on
             print("\n".join(sumo_errors), file=sys.stderr)
-        self._libsumo = libsumo
-        self.sumo_version = libsumo.getVersion()[1]
+        self._sumo = api
+        self.sumo_version = api.getVersion()[1]
         if self.recorder:
             self.recorder.manifest["sumo_version"] = self.sumo_version
-        self.t_s = libsumo.simulation.getTime()
+        self.t_s = api.simulation.getTime()
         while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP
             try:
-                libsumo.simulationStep()
+                api.simulationStep()
             except Exception as exc:
                 raise VvlpError(f"SUMO: {str(exc).strip()}") from None
-            self.t_s = libsumo.simulation.getTime()
+            self.t_s = api.simulation.getTime()
         self._snapshot()
         self._next_k = int(math.floor(self.t_s / self.period_s + 1e-9)) + 1
 
     def close(self, status: str = "complete") -> None:
-        if self._libsumo is not None:
+        if self._sumo is not None:
             if self.recorder and status == "complete":
                 # the run's end: the last estimates' following period is cut to what is known.
                 # (Interrupted or failed: those rows are left out; a resume recomputes them whole.)
                 self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids, force=True))
-            self._libsumo.close()
-            self._libsumo = None
+            self._sumo.close()
+            self._sumo = None
         if self.recorder:
             self.recorder.close(status, sim_time_s=self.t_s, wall_s=self.wall_s,
                                 mean_pairs_per_instant=float(np.mean(self.pairs_per_instant)) if self.pairs_per_instant else 0.0)
@@ -221,13 +245,13 @@ class SumoRun:
     # ------------------------------------------------------------------ stepping
     @property
     def finished(self) -> bool:
-        ls = self._libsumo
+        ls = self._sumo
         over = self.duration_s is not None and self.t_s >= self.begin_s + self.duration_s - 1e-9
         return over or ls.simulation.getMinExpectedNumber() <= 0
 
     def step(self) -> int:
         """One SUMO step and the VLP instants inside it; returns the pairs evaluated."""
-        ls = self._libsumo
+        ls = self._sumo
         t0 = time.perf_counter()
         try:
             ls.simulationStep()
@@ -282,7 +306,7 @@ class SumoRun:
             n = face_normals(v)[k, ps.ego_face]
             right = np.stack([n[:, 1], -n[:, 0]], -1)
             world = origin + fix.x_m[:, None] * right + fix.y_m[:, None] * n
-            poi = self._libsumo.poi
+            poi = self._sumo.poi
             for i in np.flatnonzero(np.isfinite(world).all(-1)):
                 pid = (f"vlp:{self.registry.ids[ps.ego[i]]}>{self.registry.ids[ps.target[i]]}:"
                        f"{ps.ego_face[i]}{ps.target_face[i]}")
@@ -292,11 +316,11 @@ class SumoRun:
                     poi.add(pid, float(world[i, 0]), float(world[i, 1]), colour, f"vlp.{name}", 100)
                 seen.add(pid)
         for pid in self._pois - seen:
-            self._libsumo.poi.remove(pid)
+            self._sumo.poi.remove(pid)
         self._pois = seen
 
     def _equipped(self, vid: str, type_id: str) -> bool:
-        text = _param(self._libsumo, vid, type_id, "vlp.equipped").strip().lower()
+        text = _param(self._sumo, vid, type_id, "vlp.equipped").strip().lower()
         if text in ("true", "1", "yes"):
             return True
         if text in ("false", "0", "no"):
@@ -307,7 +331,7 @@ class SumoRun:
         return bool(u < self.penetration)
 
     def _snapshot(self):
-        ls = self._libsumo
+        ls = self._sumo
         ids = ls.vehicle.getIDList()
         idx = np.empty(len(ids), int)
         state = np.empty((len(ids), 4))
