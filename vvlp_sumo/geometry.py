@@ -67,6 +67,19 @@ def unit_positions(v: Vehicles) -> np.ndarray:
     return np.concatenate([xy, z], axis=-1)
 
 
+def unit_xy(v: Vehicles, face: np.ndarray, unit: np.ndarray) -> np.ndarray:
+    """(n, 2) world position of one unit per vehicle (face and unit index per row): the same
+    points as :func:`unit_positions` without computing the other seven."""
+    a = v.angle_rad
+    h = np.stack([np.sin(a), np.cos(a)], -1)
+    l = np.stack([-np.cos(a), np.sin(a)], -1)
+    rear = face == REAR
+    base = np.stack([v.x_m, v.y_m], -1) - h * np.where(rear, v.length_m, 0.0)[:, None]
+    # front face: unit 0 at +l; rear face: unit 0 at -l (each face's unit 0 is on its left)
+    side = np.where(rear, -1.0, 1.0) * np.where(unit == 0, 1.0, -1.0)
+    return base + (side * (v.width_m / 2 - v.light_inset_m))[:, None] * l
+
+
 def to_face_frame(points_xyz: np.ndarray, origin_xyz: np.ndarray, normal_xy: np.ndarray) -> np.ndarray:
     """World points (n, ..., 3) into receiver-face frames (origin (n, 3), normal (n, 2))."""
     right = np.stack([normal_xy[:, 1], -normal_xy[:, 0]], -1)

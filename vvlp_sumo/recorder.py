@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+from pandas.api.types import union_categoricals
 import pyarrow.parquet as pq
 
 from .errors import VvlpError
@@ -125,7 +126,7 @@ class Recorder:
             folder.mkdir(exist_ok=True)
             part = folder / f"part-{len(self.parts.get(name, [])):05d}.parquet"
             tmp = part.with_name(part.name + ".tmp")
-            pd.concat(frames, ignore_index=True).to_parquet(tmp, index=False)
+            concat_frames(frames).to_parquet(tmp, index=False)
             os.replace(tmp, part)
             self.parts.setdefault(name, []).append(str(part.relative_to(self.out)))
         self._write_manifest()
@@ -140,9 +141,25 @@ class Recorder:
         _atomic_write_text(self.out / "manifest.json", json.dumps(self.manifest, indent=2, default=str))
 
 
+def concat_frames(frames: list[pd.DataFrame]) -> pd.DataFrame:
+    """Row-wise concatenation that keeps categorical (dictionary-encoded string) columns
+    categorical over the union of their categories (pd.concat would fall back to objects)."""
+    if len(frames) == 1:
+        return frames[0].reset_index(drop=True)
+    cols = {}
+    for c in frames[0].columns:
+        parts = [f[c] for f in frames]
+        if all(isinstance(p.dtype, pd.CategoricalDtype) for p in parts):
+            cols[c] = union_categoricals(parts)
+        else:
+            cols[c] = pd.concat(parts, ignore_index=True)
+    return pd.DataFrame(cols)
+
+
 def read_table(out_dir: str | Path, table: str) -> pd.DataFrame:
-    """All finished parts of a table (also of an interrupted run)."""
+    """All finished parts of a table (also of an interrupted run). String columns (vehicle ids,
+    faces, method, lanes) come back as pandas categoricals."""
     parts = sorted((Path(out_dir) / table).glob("part-*.parquet"))
     if not parts:
         return pd.DataFrame()
-    return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
+    return concat_frames([pd.read_parquet(p) for p in parts])

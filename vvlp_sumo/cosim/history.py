@@ -76,6 +76,11 @@ class PoseHistory:
         return self._cache
 
     @property
+    def snapshot_times_s(self) -> np.ndarray:
+        """Times of the snapshots held [s] (where the interpolated truth can bend)."""
+        return np.array([s.time_s for s in self.snaps])
+
+    @property
     def span_s(self) -> tuple[float, float]:
         return (self.snaps[0].time_s, self.snaps[-1].time_s) if self.snaps else (np.nan, np.nan)
 

@@ -32,18 +32,17 @@ from ..channel import ChannelModel
 from ..config import Config
 from ..face_pairs import FaceMeasurements, measure_face_pairs
 from ..geometry import (FACE_NAMES, TX_ORDER, Vehicles, face_normals, segments_hit_boxes,
-                        to_face_frame, unit_positions, vector_to_face_frame)
+                        to_face_frame, unit_positions, unit_xy, vector_to_face_frame)
 from ..positioning import Estimator, PairMeasurements
 from ..containers import take_rows
 from ..reasons import Reason
+from ..recorder import concat_frames
 from .history import PoseHistory
 
 #: Slack [m] added to the step's motion margin: SUMO paths bend between snapshots, so a pose
 #: within the step can lie slightly off the chord between its ends (ours; 0.1 s at 30 m/s on a
 #: 100 m radius bends ~1 cm off the chord, so 1 m is generous).
 MOTION_SLACK_M = 1.0
-#: Follow-period samples for the paper's max-over-interval error (every T/10).
-N_FOLLOW = 11
 
 
 @dataclass
@@ -218,8 +217,8 @@ class VlpPlugin:
         ctx = context or {}
         self.pending.append({"time_s": t_rows[sel], "pairs": rows_ps, "truth": truth, "fixes": fixes,
                              "crlb": crlb, "distance_m": np.hypot(truth[:, 0], truth[:, 1]),
-                             "ctx": {k: np.asarray(val)[rows_ps.ego] for k, val in ctx.items()} |
-                                    {f"target_{k}": np.asarray(val)[rows_ps.target] for k, val in ctx.items()}})
+                             "ctx": {k: val[rows_ps.ego] for k, val in ctx.items()} |
+                                    {f"target_{k}": val[rows_ps.target] for k, val in ctx.items()}})
         return counts
 
     def _pair_measurements(self, times_s, rep: PairSet, m: FaceMeasurements, tx_mid: np.ndarray,
@@ -251,14 +250,12 @@ class VlpPlugin:
         TX) with bearing, range, their predicted stds, SNR and reasons (docs/schema.md, links)."""
         if not self._links:
             return None
-        ids = np.asarray(registry_ids, dtype=object)
         cols: dict[str, list] = {}
         for item in self._links:
             ps, m = item["pairs"], item["m"]
             rep = lambda a: np.repeat(a, 4)  # noqa: E731  (pair-major, then rx, tx)
-            fields = {"time_s": rep(item["time_s"]), "ego": rep(ids[ps.ego]), "target": rep(ids[ps.target]),
-                      "ego_face": rep(np.asarray(FACE_NAMES, dtype=object)[ps.ego_face]),
-                      "target_face": rep(np.asarray(FACE_NAMES, dtype=object)[ps.target_face]),
+            fields = {"time_s": rep(item["time_s"]), "ego": rep(ps.ego), "target": rep(ps.target),
+                      "ego_face": rep(ps.ego_face), "target_face": rep(ps.target_face),
                       "rx": np.tile([1, 1, 2, 2], len(ps.ego)).astype(np.int8),
                       "tx": np.tile([1, 2, 1, 2], len(ps.ego)).astype(np.int8),
                       "bearing_rad": m.bearing_rad.ravel(), "bearing_std_rad": m.bearing_std_rad.ravel(),
@@ -269,7 +266,8 @@ class VlpPlugin:
             for k, v in fields.items():
                 cols.setdefault(k, []).append(v)
         self._links = []
-        return pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
+        frame = {k: np.concatenate(v) for k, v in cols.items()}
+        return pd.DataFrame(frame | _names(frame, registry_ids))
 
     # ----------------------------------------------------------------- errors
     def finalize(self, up_to_s: float, registry_ids: list, force: bool = False) -> pd.DataFrame | None:
@@ -279,33 +277,38 @@ class VlpPlugin:
         if not ready:
             return None
         self.pending = self.pending[len(ready):] if not force else []
-        cols: dict[str, list] = {}
-        ids = np.asarray(registry_ids, dtype=object)
-        for p in ready:
-            for key, arr in self._columns(p, ids).items():
-                cols.setdefault(key, []).append(arr)
-        return pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
+        return concat_frames([pd.DataFrame(self._columns(p, registry_ids)) for p in ready])
 
     def _follow_truth(self, p: dict) -> np.ndarray:
-        """(n, N_FOLLOW, 2) TX 1 in the ego face frame at t .. t + T (NaN where unknown)."""
-        ps = p["pairs"]
-        n = len(ps.ego)
-        t = (p["time_s"][None, :] + np.linspace(0.0, self.period_s, N_FOLLOW)[:, None]).ravel()  # time-major
-        idx = np.concatenate([np.tile(ps.ego, N_FOLLOW), np.tile(ps.target, N_FOLLOW)])
-        v = self.history.vehicles_at(np.concatenate([t, t]), idx)
-        m = n * N_FOLLOW
-        rep = ps.tile(N_FOLLOW)
-        tx, _, _ = _face_geometry(v, np.arange(m), m + np.arange(m), rep)
-        return tx[:, 0, :2].reshape(N_FOLLOW, n, 2).transpose(1, 0, 2)
+        """(n, k, 2) TX 1 in the ego face frame at both ends of [t, t + T] and at every SUMO
+        snapshot in between (NaN where unknown).
 
-    def _columns(self, p: dict, ids: np.ndarray) -> dict[str, np.ndarray]:
+        The truth is linear in time between snapshots, so the paper's maximum error over the
+        period is reached at one of these instants (exactly for a fixed face frame; the ego's
+        turning within T bends the path by under 0.1 mm at 20 m)."""
+        ps, t0 = p["pairs"], p["time_s"]
+        snaps = self.history.snapshot_times_s
+        inside = snaps[(snaps > t0.min()) & (snaps < t0.max() + self.period_s)]
+        t = np.concatenate([t0, t0 + self.period_s] + [np.clip(s, t0, t0 + self.period_s) for s in inside])
+        k = 2 + len(inside)
+        ve = self.history.vehicles_at(t, np.tile(ps.ego, k))
+        vg = self.history.vehicles_at(t, np.tile(ps.target, k))
+        ego_face = np.tile(ps.ego_face, k)
+        origin = unit_xy(ve, ego_face, np.zeros_like(ego_face))               # RX 1
+        normal = face_normals(ve)[np.arange(len(t)), ego_face]
+        d = unit_xy(vg, np.tile(ps.target_face, k), np.full_like(ego_face, TX_ORDER[0])) - origin
+        x = d[:, 0] * normal[:, 1] - d[:, 1] * normal[:, 0]                    # along right = (n_y, -n_x)
+        y = d[:, 0] * normal[:, 0] + d[:, 1] * normal[:, 1]
+        return np.stack([x, y], -1).reshape(k, len(t0), 2).transpose(1, 0, 2)
+
+    def _columns(self, p: dict, registry_ids: list) -> dict[str, np.ndarray]:
         """Long-format columns (pair x method) of one instant (docs/schema.md, estimates)."""
         ps = p["pairs"]
         n, k = len(ps.ego), len(p["fixes"])
         follow = self._follow_truth(p)
         x = np.concatenate([f.x_m for f in p["fixes"].values()])
         y = np.concatenate([f.y_m for f in p["fixes"].values()])
-        tile = lambda a: np.tile(a, k)  # noqa: E731
+        tile = lambda a: _tile(a, k)  # noqa: E731
         tx, ty = tile(p["truth"][:, 0]), tile(p["truth"][:, 1])
         err = metrics.euclidean_error_m(x, y, tx, ty)
         fx, fy = np.tile(follow[..., 0], (k, 1)), np.tile(follow[..., 1], (k, 1))
@@ -313,16 +316,32 @@ class VlpPlugin:
         # a bound can come out negative from round-off where the geometry barely fixes TX 1
         crlb = np.concatenate([np.sqrt(np.where(c[0] + c[1] >= 0, c[0] + c[1], np.nan)) for c in p["crlb"].values()])
         cols = {
-            "time_s": tile(p["time_s"]), "ego": tile(ids[ps.ego]), "target": tile(ids[ps.target]),
-            "ego_face": tile(np.asarray(FACE_NAMES, dtype=object)[ps.ego_face]),
-            "target_face": tile(np.asarray(FACE_NAMES, dtype=object)[ps.target_face]),
-            "method": np.repeat(np.asarray(list(p["fixes"]), dtype=object), n),
+            "time_s": tile(p["time_s"]), "ego": tile(ps.ego), "target": tile(ps.target),
+            "ego_face": tile(ps.ego_face), "target_face": tile(ps.target_face),
+            "method": pd.Categorical.from_codes(np.repeat(np.arange(k), n), categories=list(p["fixes"])),
             "x_true_m": tx, "y_true_m": ty, "x_est_m": x, "y_est_m": y, "error_m": err,
             "max_error_m": np.where(np.isfinite(err), max_err, np.nan), "sqrt_crlb_m": crlb,
             "reason": np.concatenate([f.reason for f in p["fixes"].values()]).astype(np.int8),
             "distance_m": tile(p["distance_m"])}
         cols.update({key: tile(val) for key, val in p["ctx"].items()})
-        return cols
+        return cols | _names(cols, registry_ids)
+
+
+def _tile(a, k: int):
+    """np.tile that keeps a pandas Categorical categorical."""
+    if isinstance(a, pd.Categorical):
+        return pd.Categorical.from_codes(np.tile(a.codes, k), dtype=a.dtype)
+    return np.tile(a, k)
+
+
+def _names(cols: dict, registry_ids: list) -> dict:
+    """Vehicle and face columns (registry / face indices) as dictionary-encoded strings."""
+    vehicles = pd.CategoricalDtype(registry_ids)
+    faces = pd.CategoricalDtype(list(FACE_NAMES))
+    return {"ego": pd.Categorical.from_codes(cols["ego"], dtype=vehicles),
+            "target": pd.Categorical.from_codes(cols["target"], dtype=vehicles),
+            "ego_face": pd.Categorical.from_codes(cols["ego_face"], dtype=faces),
+            "target_face": pd.Categorical.from_codes(cols["target_face"], dtype=faces)}
 
 
 def _apply_occlusion(m: FaceMeasurements, blocked: np.ndarray) -> FaceMeasurements:

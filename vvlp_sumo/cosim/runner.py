@@ -24,6 +24,7 @@ import zlib
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from .. import __version__
 from ..config import Config
@@ -128,6 +129,7 @@ class SumoRun:
                 overwrite=overwrite, chunk_rows=max(1, chunk_rows))
         self._sumo = None
         self._pois: set[str] = set()
+        self._lanes: dict[str, int] = {}  # lane id -> code (the lane columns are categorical)
         self._next_k = 0
         self.t_s = 0.0
         self.pairs_per_instant: list[int] = []
@@ -350,8 +352,9 @@ class SumoRun:
         n = len(self.registry.ids)
         speed = np.full(n, np.nan)
         speed[idx] = state[:, 3]
-        lane = np.full(n, "", dtype=object)
-        lane[idx] = [ls.vehicle.getLaneID(v) for v in ids]
+        lane_codes = np.full(n, -1)
+        lane_codes[idx] = [self._lanes.setdefault(ls.vehicle.getLaneID(v), len(self._lanes)) for v in ids]
+        lane = pd.Categorical.from_codes(lane_codes, categories=list(self._lanes))
         equipped = np.asarray(self.registry.equipped, bool)[idx]
         return idx, equipped, {"speed_m_s": speed, "lane": lane}
 

@@ -24,7 +24,7 @@ PAIR_KEYS = ["ego", "target", "ego_face", "target_face", "method"]
 def method_summary(est: pd.DataFrame) -> pd.DataFrame:
     """Per method: pair-instants in view, availability, error quantiles, cm-level share."""
     ok = est.reason == Reason.OK
-    g = est.assign(ok=ok, err=est.error_m.where(ok), max_err=est.max_error_m.where(ok)).groupby("method", sort=False)
+    g = est.assign(ok=ok, err=est.error_m.where(ok), max_err=est.max_error_m.where(ok)).groupby("method", sort=False, observed=True)
     return pd.DataFrame({
         "pair_instants": g.size(),
         "availability": g.ok.mean(),
@@ -41,7 +41,7 @@ def episodes(est: pd.DataFrame, period_s: float) -> pd.DataFrame:
     if est.empty:
         return pd.DataFrame()
     d = est.sort_values(PAIR_KEYS + ["time_s"]).reset_index(drop=True)
-    key = d.groupby(PAIR_KEYS, sort=False).ngroup()
+    key = d.groupby(PAIR_KEYS, sort=False, observed=True).ngroup()
     ok = d.reason == Reason.OK
     new_key = key != key.shift()
     gap = (d.time_s - d.time_s.shift()) > 1.5 * period_s
@@ -72,7 +72,7 @@ def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
     if ok.empty:
         return paths
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
-    for name, g in ok.groupby("method", sort=False):
+    for name, g in ok.groupby("method", sort=False, observed=True):
         e = np.sort(g.max_error_m.dropna().to_numpy())
         if e.size:
             ax.semilogx(e, np.arange(1, e.size + 1) / e.size, label=name.replace("_", " "))
@@ -82,13 +82,13 @@ def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
 
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     bins = np.arange(0, np.ceil(ok.distance_m.max()) + 1, 1.0)
-    for name, g in ok.groupby("method", sort=False):
+    for name, g in ok.groupby("method", sort=False, observed=True):
         med = g.groupby(pd.cut(g.distance_m, bins), observed=True).error_m.median()
         ax.semilogy([iv.mid for iv in med.index], med.to_numpy(), marker=".", label=name.replace("_", " "))
     ax.set(xlabel="distance to TX 1 [m]", ylabel="median error at the estimate instant [m]", title="Error versus distance")
     _finish(fig, ax, out / "error_vs_distance.png", paths)
 
-    counts = ok.groupby(["ego", "target", "ego_face", "target_face"]).size().sort_values(ascending=False)
+    counts = ok.groupby(["ego", "target", "ego_face", "target_face"], observed=True).size().sort_values(ascending=False)
     fig, axes = plt.subplots(min(3, len(counts)), 1, figsize=(8, 2.6 * min(3, len(counts))),
                              constrained_layout=True, squeeze=False)
     for ax, pair in zip(axes[:, 0], counts.index[:3]):
