@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from vvlp_sumo.geometry import (FRONT, REAR, Vehicles, face_normals, segments_hit_boxes, to_face_frame,
-                                unit_positions, vector_to_face_frame)
+                                unit_positions, unit_xy, vector_to_face_frame)
 
 
 def car(x, y, angle_deg, length=5.0, width=1.8, inset=0.15, height=1.1):
@@ -55,3 +55,46 @@ def test_segment_box_intersection():
     assert not hit((2, 0), (2, 10))      # beside it
     assert not hit((0, 0), (0, 2.0))     # stops short of it
     assert hit((-3, 0), (3, 10))         # diagonal through the middle
+
+
+def test_single_unit_positions_match_all_units():
+    """unit_xy (one light per vehicle) gives exactly the points unit_positions gives."""
+    rng = np.random.default_rng(3)
+    n = 40
+    v = Vehicles(rng.normal(0, 100, n), rng.normal(0, 100, n), rng.uniform(-7, 7, n), rng.uniform(4, 12, n),
+                 rng.uniform(1.6, 2.5, n), np.full(n, 1.1), rng.uniform(0.1, 0.3, n))
+    every = unit_positions(v)
+    face, unit = rng.integers(0, 2, n), rng.integers(0, 2, n)
+    np.testing.assert_array_equal(unit_xy(v, face, unit), every[np.arange(n), face, unit, :2])
+
+
+def test_follow_period_maximum_is_exact_across_a_sumo_step():
+    """The paper's max error over [t, t + T] from the period's ends and the SUMO snapshot inside
+    equals the maximum over a dense sampling when the target, first faster than the ego, brakes
+    at that snapshot: the relative path turns back there and the maximum is at the kink."""
+    from vvlp_sumo.config import preset
+    from vvlp_sumo.cosim.history import PoseHistory, Registry, Snapshot
+    from vvlp_sumo.cosim.plugin import PairSet, VlpPlugin, _face_geometry
+
+    reg = Registry()
+    ego, tgt = reg.add("ego", 5.0, 1.8, 1.1, 0.15, True), reg.add("tgt", 5.0, 1.8, 1.1, 0.15, True)
+    hist = PoseHistory(reg, keep=8)
+    idx = np.array([ego, tgt])
+    for t, y_tgt in ((0.0, 20.0), (0.1, 23.5), (0.2, 26.0)):  # ego 30 m/s; target 35, then 25 m/s
+        hist.push(Snapshot(t, idx, np.array([0.0, 0.5]), np.array([30.0 * t, y_tgt]), np.zeros(2), np.zeros(2)))
+    plugin = VlpPlugin(preset("physics"), [], hist, seed=0)
+    ps = PairSet(np.array([ego]), np.array([tgt]), np.array([FRONT]), np.array([REAR]))
+    t0 = np.array([0.095])
+    follow = plugin._follow_truth({"pairs": ps, "time_s": t0})          # (1, k, 2)
+    est = np.array([0.3, 14.0])                                         # some fix of TX 1
+    sampled = np.max(np.hypot(*(follow[0] - est).T))
+    dense_t = np.linspace(t0[0], t0[0] + plugin.period_s, 2001)
+    v = hist.vehicles_at(np.concatenate([dense_t, dense_t]), np.repeat(idx, dense_t.size))
+    m = dense_t.size
+    rep = PairSet(*(np.repeat(a, m) for a in (ps.ego, ps.target, ps.ego_face, ps.target_face)))
+    tx, _, _ = _face_geometry(v, np.arange(m), m + np.arange(m), rep)
+    dense = np.max(np.hypot(*(tx[:, 0, :2] - est).T))
+    assert follow.shape[1] == 3  # both ends and the snapshot at 0.1 s
+    np.testing.assert_allclose(sampled, dense, rtol=1e-12)
+    # the snapshot is where the maximum is: the ends alone would miss it
+    assert np.max(np.hypot(*(follow[0, :2] - est).T)) < dense - 1e-3
