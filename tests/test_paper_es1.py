@@ -9,13 +9,6 @@ from vvlp_sumo.config import preset
 from vvlp_sumo.measure.autodigital import AutoDigitalParams
 from vvlp_sumo.paper.es1 import compare_with_published, es1_config, run_es1
 
-#: The one published cell we do not reproduce within the issue's x1.5: at 2.577 m, clear night,
-#: only the flip-flop sample nearest each comparator crossing can flip, so the std hinges on
-#: that sample's fractional distance to the crossing (docs/validation.md, ES1). We assert it
-#: stays within the same order of magnitude.
-KNOWN_ES1_DISCREPANCY = (2.577, "autodigital", "clear, night")
-
-
 @pytest.fixture(scope="module")
 def survey_es1():
     return run_es1(preset("survey2023"), iterations=100, seed=0)
@@ -32,16 +25,41 @@ def test_es1_dft_matches_published_within_1_25(survey_es1):
 def test_es1_autodigital_matches_published_within_1_5(survey_es1):
     cmp = compare_with_published(survey_es1)
     ad = cmp[cmp.technique == "autodigital"]
-    known = (ad.range_m == KNOWN_ES1_DISCREPANCY[0]) & (ad.condition == KNOWN_ES1_DISCREPANCY[2])
-    bad = ad[~known & ((ad.ratio > 1.5) | (ad.ratio < 1 / 1.5))]
+    assert len(ad) == 8
+    bad = ad[(ad.ratio > 1.5) | (ad.ratio < 1 / 1.5)]
     assert bad.empty, bad
-    assert 0.1 < float(ad[known].ratio.iloc[0]) < 10
+
+
+def test_es1_master_clock_latency_decides_the_quiet_night_point(survey_es1):
+    """At 2.577 m, clear night, only the flip-flop sample nearest each crossing can flip, so the
+    std hinges on its distance to the crossing: 0.125 of a sample step when the flip-flop samples
+    on the clock edges (continuous time) -> ~6.4 mm; 0.375 when it registers one 10 GHz master
+    tick later (survey2023) -> ~2.1 mm (published 2.0 mm). Exactly on a lattice point at ~1 m no
+    sample can flip: std 0, as the survey reports (docs/validation.md, ES1)."""
+    from vvlp_sumo.channel import ChannelModel, facing_geometry
+    from vvlp_sumo.measure import link_signals
+    from vvlp_sumo.measure.autodigital import predicted_std_m
+
+    cfg = es1_config(preset("survey2023")).replace({"weather.condition": "clear", "daylight.condition": "night"})
+    d = float(survey_es1.range_m[(survey_es1.range_m - 2.577).abs() < 0.01].iloc[0])
+    sig = link_signals(facing_geometry(np.array([[0.0, d, 0.0]])), None, ChannelModel.from_config(cfg))
+    on_edge = cfg.replace({"measure.autodigital_master_clock_hz": 0.0})
+    assert predicted_std_m(sig, cfg)[0] == pytest.approx(2.08e-3, rel=0.05)
+    assert predicted_std_m(sig, on_edge)[0] == pytest.approx(6.45e-3, rel=0.05)
+    night = survey_es1[(survey_es1.technique == "autodigital") & (survey_es1.daylight == "night")]
+    assert night.std_m.iloc[0] == 0.0 and night.range_m.iloc[0] < 1.0
 
 
 def test_es1_dft_is_more_accurate_than_autodigital(survey_es1):
-    """The survey's conclusion: DFT-based ranging is more accurate at every point."""
+    """The survey's conclusion: DFT-based ranging is more accurate at every point, except where
+    the target sits exactly on an auto-digital lattice point and no noise sample is big enough to
+    move the output (std 0: the survey's 1 m clear-night mark), which happens only at short range
+    on the quiet clear night."""
     piv = survey_es1.pivot_table(index=["weather", "range_m"], columns="technique", values="std_m")
-    assert (piv.dft < piv.autodigital).all()
+    perfect = piv.autodigital == 0
+    assert (piv.dft < piv.autodigital)[~perfect].all()
+    quiet = piv[perfect].reset_index()
+    assert set(quiet.weather) == {"clear"} and quiet.range_m.max() < 2.5
 
 
 def test_autodigital_outputs_lie_on_the_lattice():

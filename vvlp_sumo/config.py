@@ -227,6 +227,11 @@ class MeasureConfig:
     #: (independent per sample with the per-sample variance; SURVEY_PRESET.md 10).
     autodigital_noise: str = _choice("bandlimited", ("bandlimited", "white_per_sample"),
                                      source="PHYSICS.md 4 / SURVEY_PRESET.md 10")
+    #: Master clock of a discrete-time simulation of the auto-digital circuit [Hz]; with one, the
+    #: D flip-flop registers its input one master tick after each clock edge (an edge is seen at
+    #: the first tick where the clock is high). 0: continuous time, samples on the edges.
+    autodigital_master_clock_hz: float = _num(0.0, 0.0, 1e15, unit="Hz",
+                                              source="ours / SURVEY_PRESET.md 10 (10 GHz; see docs/validation.md)")
 
 
 @dataclass(frozen=True)
@@ -376,6 +381,7 @@ def preset(name: str = "physics") -> Config:
         "measure.bearing_reference": "genie",                 # item 8
         "measure.phase_estimator": "mean_of_angles",          # item 9
         "measure.autodigital_noise": "white_per_sample",      # item 10
+        "measure.autodigital_master_clock_hz": 10e9,          # item 10 (the one-tick latency is ours)
         "positioning.error_reference": "interval_middle",     # item 1
         "positioning.running_fix_angle": "survey_from_y",     # item 11
         "positioning.running_fix_displacement": "survey_interval_ends",  # item 11

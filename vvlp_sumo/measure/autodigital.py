@@ -13,7 +13,11 @@ whole-sample shift on every pulse is c / (2 f_e r) = 2.997 cm.
 Comparator input at the flip-flop instants t_k: a sin(2 pi f_e t_k + psi0 - phi) + n_k, with
 a the link's tone amplitude and phi the round-trip phase (see :mod:`.signals`); the TX side has
 the same psi0 = -pi/32 (the survey's comparator phase offset, which keeps samples off the exact
-zero crossings of a tone on the lattice; it cancels in the XOR). Noise n_k:
+zero crossings of a tone on the lattice; it cancels in the XOR). The flip-flop instants are
+t_k = k / f_h, or with a master clock of a discrete-time simulation (``survey2023``: 10 GHz)
+one master tick later, t_k = k / f_h + 1 / f_master (an edge-triggered flip-flop sees the edge
+at the first tick where its clock is high; our reading of SURVEY_PRESET.md 10, docs/validation.md).
+Noise n_k:
 
 * ``bandlimited`` (physics): the 100 kHz band-pass output, n = n_c cos(w t) - n_s sin(w t) with
   n_c, n_s first-order Gauss-Markov processes (correlation exp(-2 B_eff dt), total variance
@@ -50,12 +54,24 @@ class AutoDigitalParams:
     n_pulses: int
     clock_hz: float
     speed_of_light_m_per_s: float
+    master_clock_hz: float = 0.0
 
     @classmethod
     def from_config(cls, cfg: Config) -> "AutoDigitalParams":
         m = cfg.measure
         return cls(cfg.tx.tone_frequency_hz, m.autodigital_r, m.autodigital_n,
-                   m.autodigital_clock_hz, cfg.timing.speed_of_light_m_per_s)
+                   m.autodigital_clock_hz, cfg.timing.speed_of_light_m_per_s, m.autodigital_master_clock_hz)
+
+    @property
+    def sample_delay_s(self) -> float:
+        """Flip-flop sampling instants after the clock edges: one master tick, or 0 [s]."""
+        return 1.0 / self.master_clock_hz if self.master_clock_hz > 0 else 0.0
+
+    @property
+    def sampling_phase_rad(self) -> float:
+        """Tone phase at the flip-flop instants, common to TX and RX: comparator offset plus the
+        tone's advance over the sampling delay [rad]."""
+        return COMPARATOR_PHASE_OFFSET_RAD + 2 * np.pi * self.tone_frequency_hz * self.sample_delay_s
 
     @property
     def flipflop_hz(self) -> float:
@@ -95,7 +111,7 @@ def _noise_sigma_a(sig: LinkSignals, cfg: Config) -> np.ndarray:
 
 def _edge_fraction(p: AutoDigitalParams) -> float:
     """Fractional flip-flop position of the TX comparator crossings (rising and falling)."""
-    x = -COMPARATOR_PHASE_OFFSET_RAD * p.r / (2 * np.pi)
+    x = -p.sampling_phase_rad * p.r / (2 * np.pi)
     return x - np.floor(x)
 
 
@@ -148,9 +164,9 @@ def _simulate(sig: LinkSignals, cfg: Config, p: AutoDigitalParams,
     """Event-level simulation at the flip-flop instants: comparator, XOR, counter."""
     n_links, k_total = sig.amplitude_a.shape[0], p.n_samples
     k = np.arange(k_total)
-    t = k / p.flipflop_hz
+    t = k / p.flipflop_hz + p.sample_delay_s
     # TX tone phase at the flip-flop instants: 2 pi f_e k / f_h = 2 pi k (r+1)/r = 2 pi (k mod r)/r
-    tx_phase = 2 * np.pi * (k % p.r) / p.r + COMPARATOR_PHASE_OFFSET_RAD
+    tx_phase = 2 * np.pi * (k % p.r) / p.r + p.sampling_phase_rad
     tx_bit = np.sin(tx_phase) >= 0
     ticks = np.diff(np.floor(np.arange(k_total + 1) * (p.clock_hz / p.flipflop_hz)))
     a = sig.amplitude_mid_a.sum(-1)
