@@ -79,6 +79,11 @@ def test_platoon_followers_fix_their_leaders_continuously(platoon):
         h = pair(platoon, follower, leader, "hybrid").sort_values("time_s")
         assert (h.reason == Reason.OK).mean() > 0.99, (follower, leader)
         assert np.max(np.diff(h.time_s)) < 0.011  # every 10 ms estimate is there
+        # SUMO context: same edge, and SUMO's bumper gap to the leader is the tail-light range
+        # (lights at the bumpers; the gap is of the latest SUMO step, 0.1 s at the platoon's
+        # few m/s of relative speed moves it by well under 0.5 m)
+        assert (h.edge.astype(str) == h.target_edge.astype(str)).all()
+        assert np.abs(h.gap_m - h.distance_m).max() < 0.5
 
 
 def test_occlusion_hides_the_vehicle_behind_the_next(platoon):

@@ -214,11 +214,9 @@ class VlpPlugin:
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
         self.current.update(pairs=take_rows(rows_ps, last), measurements=take_rows(m, last),
                             fixes={k: take_rows(f, last) for k, f in fixes.items()})
-        ctx = context or {}
         self.pending.append({"time_s": t_rows[sel], "pairs": rows_ps, "truth": truth, "fixes": fixes,
                              "crlb": crlb, "distance_m": np.hypot(truth[:, 0], truth[:, 1]),
-                             "ctx": {k: val[rows_ps.ego] for k, val in ctx.items()} |
-                                    {f"target_{k}": val[rows_ps.target] for k, val in ctx.items()}})
+                             "ctx": _row_context(context or {}, rows_ps)})
         return counts
 
     def _pair_measurements(self, times_s, rep: PairSet, m: FaceMeasurements, tx_mid: np.ndarray,
@@ -325,6 +323,19 @@ class VlpPlugin:
             "distance_m": tile(p["distance_m"])}
         cols.update({key: tile(val) for key, val in p["ctx"].items()})
         return cols | _names(cols, registry_ids)
+
+
+def _row_context(context: dict, ps: PairSet) -> dict:
+    """Per-row SUMO context from per-vehicle arrays (registry-indexed): each key for the ego and
+    as ``target_<key>`` for the target; ``leader``/``leader_gap_m`` become ``gap_m``, SUMO's
+    bumper-to-bumper gap when one of the pair is the other's leader, else NaN."""
+    ctx = dict(context)
+    leader, leader_gap = ctx.pop("leader", None), ctx.pop("leader_gap_m", None)
+    rows = {k: val[ps.ego] for k, val in ctx.items()} | {f"target_{k}": val[ps.target] for k, val in ctx.items()}
+    if leader is not None:
+        e, g = ps.ego, ps.target
+        rows["gap_m"] = np.where(leader[e] == g, leader_gap[e], np.where(leader[g] == e, leader_gap[g], np.nan))
+    return rows
 
 
 def _tile(a, k: int):

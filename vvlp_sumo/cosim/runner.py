@@ -354,9 +354,22 @@ class SumoRun:
         speed[idx] = state[:, 3]
         lane_codes = np.full(n, -1)
         lane_codes[idx] = [self._lanes.setdefault(ls.vehicle.getLaneID(v), len(self._lanes)) for v in ids]
-        lane = pd.Categorical.from_codes(lane_codes, categories=list(self._lanes))
+        lanes = list(self._lanes)
+        lane = pd.Categorical.from_codes(lane_codes, categories=lanes)
+        # SUMO lane ids are "<edge id>_<lane index>" (internal lanes too)
+        edge = pd.Categorical([ln.rsplit("_", 1)[0] for ln in lanes])
+        edge = pd.Categorical.from_codes(np.where(lane_codes >= 0, edge.codes[lane_codes], -1), dtype=edge.dtype)
+        # SUMO's leader on the lane ahead and the bumper-to-bumper gap to it (getLeader's distance
+        # excludes the follower's minGap: SUMO's TraCI vehicle reference)
+        leader, leader_gap = np.full(n, -1), np.full(n, np.nan)
+        for vid, k in zip(ids, idx):
+            found = ls.vehicle.getLeader(vid, self.cfg.qrx.max_range_m)
+            if found and found[0] in self.registry.index:
+                leader[k] = self.registry.index[found[0]]
+                leader_gap[k] = found[1] + ls.vehicle.getMinGap(vid)
         equipped = np.asarray(self.registry.equipped, bool)[idx]
-        return idx, equipped, {"speed_m_s": speed, "lane": lane}
+        return idx, equipped, {"speed_m_s": speed, "lane": lane, "edge": edge,
+                               "leader": leader, "leader_gap_m": leader_gap}
 
     def run(self, progress=None) -> None:
         """Step to the end (or ``duration_s``); ``progress(sim_seconds)`` after each step."""
