@@ -19,7 +19,7 @@ Models and their sources:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -85,8 +85,8 @@ class LinkGeometry:
         to_rx = -self.tx_xyz_m / self.distance_m[..., None]
         b = self.tx_boresight_xy
         right = np.stack([b[..., 1], -b[..., 0]], axis=-1)  # b x z_up
-        fwd = np.sum(to_rx[..., :2] * b, axis=-1)
-        lat = np.sum(to_rx[..., :2] * right, axis=-1)
+        fwd = to_rx[..., 0] * b[..., 0] + to_rx[..., 1] * b[..., 1]   # (sums over a length-2 axis
+        lat = to_rx[..., 0] * right[..., 0] + to_rx[..., 1] * right[..., 1]  # are slow in numpy)
         return np.arctan2(lat, fwd), np.arctan2(to_rx[..., 2], np.hypot(lat, fwd))
 
     @property
@@ -216,18 +216,44 @@ def noise_psd_a2_per_hz(quadrant_power_w: np.ndarray, background_a: float, cfg: 
 
 @dataclass(frozen=True)
 class LinkBudget:
-    """Per-link channel quantities (arrays of n links; NaN where ``reason`` is not OK)."""
+    """Per-link channel quantities (arrays of n links; NaN where ``reason`` is not OK).
+
+    The noise quantities are computed on first use (the measurement stage needs only the powers
+    and delays at the window's ends; it evaluates the noise at mid-window itself)."""
 
     distance_m: np.ndarray
     bearing_rad: np.ndarray
     power_w: np.ndarray                 # after weather attenuation, all four quadrants
     quadrant_power_w: np.ndarray        # shape (n, 4): A, B, C, D
     delay_s: np.ndarray
-    noise_psd_a2_per_hz: np.ndarray     # shape (n, 4), one-sided, per quadrant
-    noise_sigma_per_sample_a: np.ndarray  # shape (n, 4)
-    noise_sigma_band_a: np.ndarray      # shape (n, 4), in the effective band B_eff
-    snr_band_db: np.ndarray             # tone power / noise power in B_eff, summed quadrants
     reason: np.ndarray
+    cfg: Config = field(repr=False)
+    background_a: float = 0.0           # daylight background current of the budget [A]
+
+    @cached_property
+    def noise_psd_a2_per_hz(self) -> np.ndarray:
+        """(n, 4) one-sided noise PSD per quadrant [A^2/Hz]."""
+        return noise_psd_a2_per_hz(self.quadrant_power_w, self.background_a, self.cfg)
+
+    @cached_property
+    def noise_sigma_per_sample_a(self) -> np.ndarray:
+        """(n, 4) noise sigma of one ADC sample per quadrant [A]."""
+        return np.sqrt(per_sample_noise_variance_a2(self.quadrant_power_w, self.background_a, self.cfg))
+
+    @cached_property
+    def noise_sigma_band_a(self) -> np.ndarray:
+        """(n, 4) noise sigma per quadrant in the effective band B_eff [A]."""
+        return np.sqrt(self.noise_psd_a2_per_hz * self.cfg.noise.effective_bandwidth_hz)
+
+    @cached_property
+    def snr_band_db(self) -> np.ndarray:
+        """Tone power / noise power in B_eff, summed quadrants [dB]. Tone amplitude of the summed
+        quadrant photocurrents: gamma P / 2 (SURVEY_PRESET.md 7: the LED is modulated between 0
+        and its peak power), pass-band power A^2 / 2."""
+        amplitude = self.cfg.qrx.responsivity_a_per_w * self.power_w / 2
+        snr = amplitude**2 / 2 / (np.sum(self.noise_psd_a2_per_hz, axis=-1) * self.cfg.noise.effective_bandwidth_hz)
+        with np.errstate(divide="ignore"):
+            return np.where(self.reason == Reason.OK, 10 * np.log10(snr), np.nan)
 
 
 def link_budget(geom: LinkGeometry, model: ChannelModel, weather: str | None = None,
@@ -242,18 +268,6 @@ def link_budget(geom: LinkGeometry, model: ChannelModel, weather: str | None = N
     reason = combine(np.where(d <= cfg.qrx.max_range_m, Reason.OK, Reason.OUT_OF_RANGE), reason,
                      np.where(qrx.in_fov(theta), Reason.OK, Reason.OUT_OF_FOV))
     q_power = power[..., None] * qrx.quadrant_shares(theta)
-    bg = cfg.daylight.background_a(daylight)
-    n0 = noise_psd_a2_per_hz(q_power, bg, cfg)
-    sample_var = per_sample_noise_variance_a2(q_power, bg, cfg)
-    # Tone amplitude of the summed quadrant photocurrents: gamma P / 2 (SURVEY_PRESET.md 7:
-    # the LED is modulated between 0 and its peak power), pass-band power A^2 / 2.
-    amplitude = cfg.qrx.responsivity_a_per_w * power / 2
-    snr = amplitude**2 / 2 / (np.sum(n0, axis=-1) * cfg.noise.effective_bandwidth_hz)
-    with np.errstate(divide="ignore"):
-        snr_db = 10 * np.log10(snr)
-    return LinkBudget(
-        distance_m=d, bearing_rad=theta, power_w=power, quadrant_power_w=q_power,
-        delay_s=propagation_delay_s(geom, cfg), noise_psd_a2_per_hz=n0,
-        noise_sigma_per_sample_a=np.sqrt(sample_var),
-        noise_sigma_band_a=np.sqrt(n0 * cfg.noise.effective_bandwidth_hz),
-        snr_band_db=np.where(reason == Reason.OK, snr_db, np.nan), reason=reason)
+    return LinkBudget(distance_m=d, bearing_rad=theta, power_w=power, quadrant_power_w=q_power,
+                      delay_s=propagation_delay_s(geom, cfg), reason=reason, cfg=cfg,
+                      background_a=cfg.daylight.background_a(daylight))

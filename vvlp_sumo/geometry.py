@@ -93,7 +93,13 @@ def to_face_frame(points_xyz: np.ndarray, origin_xyz: np.ndarray, normal_xy: np.
 def vector_to_face_frame(vec_xy: np.ndarray, normal_xy: np.ndarray) -> np.ndarray:
     """Horizontal directions (n, 2) into face frames (normal (n, 2))."""
     right = np.stack([normal_xy[:, 1], -normal_xy[:, 0]], -1)
-    return np.stack([np.sum(vec_xy * right, -1), np.sum(vec_xy * normal_xy, -1)], -1)
+    return np.stack([_dot2(vec_xy, right), _dot2(vec_xy, normal_xy)], -1)
+
+
+def _dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot product of (..., 2) arrays (written out: numpy's sum over a length-2 axis is
+    several times slower)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
 
 
 def segments_hit_boxes(p0: np.ndarray, p1: np.ndarray, centre: np.ndarray, axis_u: np.ndarray,
@@ -102,8 +108,8 @@ def segments_hit_boxes(p0: np.ndarray, p1: np.ndarray, centre: np.ndarray, axis_
     centre (m, 2), unit long axis (m, 2), half sizes (m,). Liang-Barsky clipping in box frame."""
     axis_v = np.stack([-axis_u[:, 1], axis_u[:, 0]], -1)
     d0, d = p0 - centre, p1 - p0
-    a0 = np.stack([np.sum(d0 * axis_u, -1), np.sum(d0 * axis_v, -1)], -1)
-    da = np.stack([np.sum(d * axis_u, -1), np.sum(d * axis_v, -1)], -1)
+    a0 = np.stack([_dot2(d0, axis_u), _dot2(d0, axis_v)], -1)
+    da = np.stack([_dot2(d, axis_u), _dot2(d, axis_v)], -1)
     half = np.stack([half_len, half_wid], -1)
     t_lo, t_hi = np.zeros(len(p0)), np.ones(len(p0))
     with np.errstate(divide="ignore", invalid="ignore"):

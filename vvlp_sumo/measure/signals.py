@@ -15,6 +15,7 @@ d = c phi / (4 pi f_e). The range ambiguity is c / (2 f_e) = 150 m at 1 MHz.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -43,10 +44,10 @@ class LinkSignals:
         """ADC samples per window (the window holds a whole number of samples)."""
         return max(1, int(round(self.window_s * self.adc_rate_hz)))
 
-    @property
+    @cached_property
     def amplitude_mid_a(self) -> np.ndarray:
         """(n, 4) window-average quadrant amplitude (exact for a linear ramp)."""
-        return self.amplitude_a.mean(axis=1)
+        return 0.5 * (self.amplitude_a[:, 0] + self.amplitude_a[:, 1])
 
     @property
     def phase_mid_rad(self) -> np.ndarray:

@@ -68,23 +68,35 @@ class QrxResponse:
         """True where |theta_h| is inside the usable FoV."""
         return np.abs(theta_rad) <= self.usable_fov_rad
 
+    @cached_property
+    def _usable_span(self) -> tuple[int, int]:
+        """Table indices of the first and last knot inside the usable FoV."""
+        keep = np.flatnonzero(np.abs(self.angle_rad) <= self.usable_fov_rad + 1e-12)
+        return int(keep[0]), int(keep[-1])
+
     def angle_of(self, imbalance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """theta_h = f^-1(phi_h) inside the usable FoV; NaN with OUT_OF_FOV outside.
 
-        Linear interpolation is inverted exactly by swapping the axes; PCHIP by Newton steps from
-        that start (the interpolant is monotone and smooth: at most 6 steps, stopping once every
-        step is below 1e-13 rad; quadratic convergence gets there in 2-3 from this start).
+        Linear interpolation is inverted exactly by swapping the axes. PCHIP: the table interval
+        holding phi (f is strictly increasing there), then Newton steps on that interval's cubic
+        from the linear start, kept inside the interval (monotone and smooth: converged to
+        ~1e-15 rad within the 6 steps taken).
         """
         phi = np.asarray(imbalance, float)
         a, f = self._usable
         ok = (phi >= f[0]) & (phi <= f[-1])
-        theta = np.interp(np.where(ok, phi, 0.0), f, a)
-        if self.interpolation == "pchip":
+        if self.interpolation != "pchip":
+            theta = np.interp(np.where(ok, phi, 0.0), f, a)
+        else:
+            i0, i1 = self._usable_span
+            p = np.where(ok, phi, f[0])
+            j = np.clip(np.searchsorted(f, p, side="right") - 1, 0, len(f) - 2)   # usable interval
+            x0, h = a[j], a[j + 1] - a[j]
+            c0, c1, c2, c3 = self._pchip.c[:, i0 + j]                            # cubic in (theta - x0)
+            dx = (p - f[j]) / (f[j + 1] - f[j]) * h
             for _ in range(6):
-                step = np.where(ok, (self._pchip(theta) - phi) / self._pchip_derivative(theta), 0.0)
-                theta = np.clip(theta - step, a[0], a[-1])
-                if not np.any(np.abs(step) > 1e-13):
-                    break
+                dx = np.clip(dx - (((c0 * dx + c1) * dx + c2) * dx + c3 - p) / ((3 * c0 * dx + 2 * c1) * dx + c2), 0.0, h)
+            theta = x0 + dx
         reason = np.where(ok, Reason.OK, Reason.OUT_OF_FOV).astype(np.int8)
         return np.where(ok, theta, np.nan), reason
 
