@@ -86,7 +86,7 @@ def _normal_equations(p, m: PairMeasurements, with_residual: bool = True):
     info[:, 3, 3] += 1.0 / PRIOR_SEPARATION_STD_M**2
     if not with_residual:
         return info, None
-    res_b = np.angle(np.exp(1j * (np.nan_to_num(m.bearing_rad).reshape(n, 4) - bearing)))
+    res_b = np.mod(np.nan_to_num(m.bearing_rad).reshape(n, 4) - bearing + np.pi, 2 * np.pi) - np.pi  # wrapped
     res_r = np.nan_to_num(m.range_m).reshape(n, 4) - rng
     res = np.concatenate([res_b, res_r], axis=1)
     grad = ((w * res)[:, None, :] @ jac)[:, 0]  # J^T W r
@@ -110,16 +110,18 @@ class Fused(Estimator):
         ok = np.isfinite(f1.x_m)
         p[~ok] = [0.0, 5.0, 0.0, PRIOR_SEPARATION_M]  # placeholder start for rows reported as NaN
         active = np.flatnonzero(ok)
+        sub = take_rows(m, active)  # the measurements of the active rows, shrunk as rows stop
         for _ in range(GN_ITERATIONS):  # Gauss-Newton; a row stops once its step is negligible
             if active.size == 0:
                 break
-            sub = take_rows(m, active)
             info, grad = _normal_equations(p[active], sub)
             step = np.linalg.solve(info, grad[..., None])[..., 0]
             p[active] += step
             # Newton decrement step^T I step = step . grad: the step's size in standard deviations
             # squared; below STEP_SIGMA2 the next step cannot move the fix by a visible amount
-            active = active[np.sum(step * grad, axis=1) > STEP_SIGMA2]
+            going = np.sum(step * grad, axis=1) > STEP_SIGMA2
+            if not going.all():
+                active, sub = active[going], take_rows(sub, np.flatnonzero(going))
         fix = Fix.from_xy(p[:, 0], p[:, 1], ~ok, np.zeros(len(p), bool))
         fix = Fix(fix.x_m, fix.y_m, np.where(ok, fix.reason, f1.reason).astype(np.int8))
         good = fix.reason == Reason.OK
@@ -135,10 +137,18 @@ class Fused(Estimator):
         d = tx2_xy - tx1_xy
         p = np.column_stack([tx1_xy, np.arctan2(-d[:, 1], d[:, 0]), np.hypot(d[:, 0], d[:, 1])])
         info, _ = _normal_equations(p, m, with_residual=False)
-        # rows whose measurements do not determine TX 1 have no bound (NaN)
-        usable = np.isfinite(info).all(axis=(1, 2))
-        scale = np.sqrt(np.abs(np.einsum("nii->ni", info[usable]))).prod(axis=1) ** 2
-        usable[usable] = np.linalg.det(info[usable]) > 1e-12 * scale  # well conditioned enough
-        cov = np.full_like(info, np.nan)
-        cov[usable] = np.linalg.inv(info[usable])
-        return cov[:, 0, 0], cov[:, 1, 1]
+        # (x, y) block of the inverse by the Schur complement S = A - B D^-1 B^T of the (psi, W)
+        # block D (never singular: it holds the priors), written out for 2 x 2 blocks
+        a, b, dd = info[:, :2, :2], info[:, :2, 2:], info[:, 2:, 2:]
+        det_d = dd[:, 0, 0] * dd[:, 1, 1] - dd[:, 0, 1] * dd[:, 1, 0]
+        d_inv = np.stack([np.stack([dd[:, 1, 1], -dd[:, 0, 1]], -1),
+                          np.stack([-dd[:, 1, 0], dd[:, 0, 0]], -1)], 1) / det_d[:, None, None]
+        s = a - b @ d_inv @ b.transpose(0, 2, 1)
+        det_s = s[:, 0, 0] * s[:, 1, 1] - s[:, 0, 1] * s[:, 1, 0]
+        # rows whose measurements do not determine TX 1 have no bound (NaN): det(I) = det(D) det(S)
+        # must stand out of round-off against the product of I's diagonal
+        scale = np.abs(info[:, 0, 0] * info[:, 1, 1] * info[:, 2, 2] * info[:, 3, 3])
+        with np.errstate(invalid="ignore"):
+            usable = np.isfinite(det_s) & (det_d * det_s > 1e-12 * scale)
+        safe = np.where(usable, det_s, 1.0)
+        return np.where(usable, s[:, 1, 1] / safe, np.nan), np.where(usable, s[:, 0, 0] / safe, np.nan)
