@@ -124,10 +124,16 @@ def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
         episodes(est, period).to_parquet(out / "episodes.parquet", index=False)
         paths.append(out / "episodes.parquet")
     summary = method_summary(est) if not est.empty else pd.DataFrame()
+    conf = manifest.get("config", {})
+    begin, end = manifest.get("begin_s", float("nan")), manifest.get("sim_time_s", float("nan"))
+    wall = sum(manifest.get("wall_s", {}).values()) or float("nan")
     lines = [f"# vvlp-sumo run: {manifest.get('sumocfg', '?')}", "",
-             f"status: {manifest.get('status')}; simulated {manifest.get('sim_time_s', float('nan')):.1f} s; "
-             f"preset {manifest.get('config', {}).get('preset')}; seed {manifest.get('seed')}; "
-             f"mean pairs in view per VLP instant {manifest.get('mean_pairs_per_instant', float('nan')):.1f}", ""]
+             f"status: {manifest.get('status')}; VLP from {begin:.1f} s to {end:.1f} s of SUMO time; "
+             f"preset {conf.get('preset')}, {conf.get('weather', {}).get('condition')} weather, "
+             f"{conf.get('daylight', {}).get('condition', '?').replace('_', ' ')}; seed {manifest.get('seed')}", "",
+             f"mean face pairs in view per VLP instant {manifest.get('mean_pairs_per_instant', float('nan')):.1f}; "
+             f"wall time {wall:.1f} s ({(end - begin) / wall:.2g} simulated s per wall s"
+             f"{', last session' if manifest.get('resumed_unix_s') else ''})", ""]
     if summary.empty:
         lines.append("No pair of equipped vehicles was in view.")
     else:
