@@ -257,3 +257,23 @@ def test_gui_without_display_is_a_clear_error(tmp_path):
     env = {k: v for k, v in __import__("os").environ.items() if k != "DISPLAY"}
     r = cli("run", "lane_change", "--gui", "--out", str(tmp_path / "g"), env=env)
     assert r.returncode == 2 and "display" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_shared_window_edges_give_the_same_fixes():
+    """With back-to-back windows the plugin evaluates each window edge once (a window's start is
+    the previous window's end); the fixes equal those of evaluating both ends of every window."""
+    fixes = []
+    for abut in (True, False):
+        run = SumoRun(resolve_scenario("lane_change"), preset("physics"), get_methods("hybrid,fused"), duration_s=2.0)
+        assert run.plugin._windows_abut  # the default configuration has back-to-back windows
+        run.plugin._windows_abut = abut
+        run.start()
+        got = []
+        while not run.finished:
+            run.step()
+            if run.plugin.current["fixes"]:
+                got.append(run.plugin.current["fixes"]["fused"].x_m.copy())
+        run.close()
+        fixes.append(np.concatenate(got))
+    assert fixes[0].size > 10
+    np.testing.assert_allclose(fixes[0], fixes[1], rtol=0, atol=1e-12)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .channel import ChannelModel, LinkGeometry
+from .channel import ChannelModel, LinkBudget, LinkGeometry, link_budget
 from .measure import measure_links
 from .measure.signals import signals_from_budgets, window_budgets
 
@@ -54,6 +54,23 @@ def measure_face_pairs(tx_start: np.ndarray, bore_start: np.ndarray, tx_end: np.
     g0 = face_link_geometry(tx_start, bore_start, L)
     g1 = None if tx_end is None else face_link_geometry(tx_end, bore_end, L)
     lb0, lb1, g1 = window_budgets(g0, g1, model)
+    return measure_from_budgets(g0, lb0, g1, lb1, model, rng)
+
+
+def face_budgets(tx_xyz_m: np.ndarray, boresight_xy: np.ndarray, rx_separation_m: np.ndarray,
+                 model: ChannelModel) -> tuple[LinkGeometry, LinkBudget]:
+    """The 4 links of n face pairs at one instant each and their link budgets (for callers that
+    share one instant's budget between two windows, one's end and the next one's start)."""
+    n = tx_xyz_m.shape[0]
+    g = face_link_geometry(tx_xyz_m, boresight_xy, np.broadcast_to(np.asarray(rx_separation_m, float), (n,)))
+    return g, link_budget(g, model)
+
+
+def measure_from_budgets(g0: LinkGeometry, lb0: LinkBudget, g1: LinkGeometry, lb1: LinkBudget,
+                         model: ChannelModel, rng: np.random.Generator) -> FaceMeasurements:
+    """Measurements of n face pairs from their links' geometry and budgets at the window's start
+    and end (4 n links in (pair, rx, tx) order)."""
+    n = lb0.power_w.shape[0] // 4
     # the other light of link (rx i, tx j) is link (i, 1-j) of the same pair: its window-average
     # quadrant power, with the TX axis swapped
     other = (0.5 * (lb0.quadrant_power_w + lb1.quadrant_power_w)).reshape(n, 2, 2, 4)[:, :, ::-1]

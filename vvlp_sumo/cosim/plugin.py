@@ -30,7 +30,7 @@ from scipy.spatial import cKDTree
 from .. import metrics
 from ..channel import ChannelModel
 from ..config import Config
-from ..face_pairs import FaceMeasurements, measure_face_pairs
+from ..face_pairs import FaceMeasurements, face_budgets, measure_face_pairs, measure_from_budgets
 from ..geometry import (FACE_NAMES, TX_ORDER, Vehicles, face_normals, segments_hit_boxes,
                         to_face_frame, unit_positions, unit_xy, vector_to_face_frame)
 from ..positioning import Estimator, PairMeasurements
@@ -80,6 +80,10 @@ class VlpPlugin:
         self.model = ChannelModel.from_config(cfg)
         self.period_s = 1.0 / cfg.timing.vlp_rate_hz
         self.window_s = cfg.timing.window_length_s()
+        #: windows back to back (the default: window = VLP period) and a channel that follows the
+        #: motion: a window's start budget is the previous window's end budget
+        self._windows_abut = (cfg.timing.channel_update == "continuous"
+                              and abs(self.window_s - self.period_s) < 1e-12)
         self.max_range_m = cfg.qrx.max_range_m
         self.seed_seq = np.random.SeedSequence(seed)
         self._prev: dict = {}
@@ -121,6 +125,15 @@ class VlpPlugin:
         keep = facing & close
         ps = PairSet(present[e_pos[keep]], present[g_pos[keep]], fe[keep], fg[keep])
         return ps, e_pos[keep], g_pos[keep]
+
+    def _geometry_at(self, times_s: np.ndarray, ps: PairSet):
+        """Face geometry of the pairs at each time (rows instant-major): TX positions (k n, 2, 3),
+        target boresights (k n, 2), receiver separations (k n,)."""
+        k, n = len(times_s), len(ps.ego)
+        rep = ps.tile(k)
+        t = np.repeat(times_s, n)
+        v = self.history.vehicles_at(np.concatenate([t, t]), np.concatenate([rep.ego, rep.target]))
+        return _face_geometry(v, np.arange(k * n), k * n + np.arange(k * n), rep)
 
     def occluded(self, times_s: np.ndarray, present_idx: np.ndarray, ps: PairSet, e_pos: np.ndarray,
                  g_pos: np.ndarray, margin_m: float) -> np.ndarray:
@@ -187,17 +200,24 @@ class VlpPlugin:
         t_rows = np.repeat(times_s, n)
         rep = ps.tile(k_n)
         m_rows = k_n * n
-        idx = np.concatenate([rep.ego, rep.target])
-        v1 = self.history.vehicles_at(np.concatenate([t_rows, t_rows]), idx)
-        v0 = self.history.vehicles_at(np.concatenate([t_rows, t_rows]) - self.window_s, idx)
-        e_row, g_row = np.arange(m_rows), m_rows + np.arange(m_rows)
-        tx1, bore1, sep = _face_geometry(v1, e_row, g_row, rep)
-        tx0, bore0, _ = _face_geometry(v0, e_row, g_row, rep)
         # the noise of a step depends only on the seed and the step's last instant, so a resumed
         # run (or any subset of steps) draws exactly what the uninterrupted run drew
         step_key = int(round(times_s[-1] / self.period_s))
         rng = np.random.default_rng(np.random.SeedSequence(self.seed_seq.entropy, spawn_key=(step_key,)))
-        m = measure_face_pairs(tx0, bore0, tx1, bore1, sep, self.model, rng)
+        if self._windows_abut:
+            # each window starts where the previous one ended: geometry and link budgets at the
+            # k + 1 window edges, shared by neighbouring windows
+            edges = np.concatenate([[times_s[0] - self.window_s], times_s])
+            tx_e, bore_e, sep_e = self._geometry_at(edges, ps)
+            g, lb = face_budgets(tx_e, bore_e, sep_e, self.model)
+            start, end = slice(0, 4 * m_rows), slice(4 * n, 4 * n + 4 * m_rows)
+            m = measure_from_budgets(take_rows(g, start), take_rows(lb, start), take_rows(g, end),
+                                     take_rows(lb, end), self.model, rng)
+            tx0, tx1, sep = tx_e[:m_rows], tx_e[n:], sep_e[:m_rows]
+        else:
+            tx1, bore1, sep = self._geometry_at(times_s, ps)
+            tx0, bore0, _ = self._geometry_at(times_s - self.window_s, ps)
+            m = measure_face_pairs(tx0, bore0, tx1, bore1, sep, self.model, rng)
         m = _apply_occlusion(m, self.occluded(times_s, present_idx, ps, e_pos, g_pos, margin_m))
         pm = self._pair_measurements(times_s, rep, m, 0.5 * (tx0 + tx1), sep, n, rng)
         seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
