@@ -15,7 +15,7 @@ SCENARIOS = {
     "lane_change": "a target in the ending right lane passes into the ego's lane ahead of it",
     "merge_braking": "a vehicle merges from an on-ramp in front of the ego and brakes hard (ES5)",
     "platoon": "a leader and 4 CACC followers on a curved road; the leader slows from 30 to 20 m/s",
-    "highway": "3-lane highway with an on-ramp and background traffic (the default main job)",
+    "highway": "6 km 3-lane highway with two on-ramps, ~210 vehicles at demand scale 1 (the default main job)",
 }
 
 

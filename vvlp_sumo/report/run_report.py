@@ -48,7 +48,10 @@ def episodes(est: pd.DataFrame, period_s: float) -> pd.DataFrame:
     start = ok & (new_key | gap | ~ok.shift(fill_value=False))
     run_id = start.cumsum().where(ok)
     nxt_same = (key.shift(-1) == key) & ((d.time_s.shift(-1) - d.time_s) <= 1.5 * period_s)
-    end_reason = np.where(nxt_same, d.reason.shift(-1).fillna(0).astype(int).map(lambda r: Reason(r).name), "LEFT_VIEW")
+    names = np.array([Reason(i).name if i in Reason._value2member_map_ else str(i)
+                      for i in range(max(Reason) + 1)], dtype=object)
+    nxt_reason = d.reason.shift(-1).fillna(0).astype(int).to_numpy()
+    end_reason = np.where(nxt_same, names[np.clip(nxt_reason, 0, len(names) - 1)], "LEFT_VIEW")
     d = d.assign(run=run_id, end_reason=end_reason)
     g = d[ok].groupby("run")
     return pd.DataFrame({
@@ -73,9 +76,10 @@ def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
         return paths
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     for name, g in ok.groupby("method", sort=False, observed=True):
-        e = np.sort(g.max_error_m.dropna().to_numpy())
-        if e.size:
-            ax.semilogx(e, np.arange(1, e.size + 1) / e.size, label=name.replace("_", " "))
+        e = g.max_error_m.dropna().to_numpy()
+        if e.size:  # the CDF at 2001 quantiles (indistinguishable from all points, and fast)
+            q = np.linspace(0.0, 1.0, min(e.size, 2001))
+            ax.semilogx(np.quantile(e, q), q, label=name.replace("_", " "))
     ax.axvline(CM_LEVEL_M, color="orange", lw=1)
     ax.set(xlabel="paper's error: max over the following period [m]", ylabel="CDF", title="Error CDF per method")
     _finish(fig, ax, out / "error_cdf.png", paths)
