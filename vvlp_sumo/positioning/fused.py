@@ -54,8 +54,7 @@ def _model(p: np.ndarray, L: np.ndarray):
     8 measurements (4 bearings, then 4 ranges) with respect to (x, y, psi, W)."""
     x, y, psi, w = p.T
     c, s = np.cos(psi), np.sin(psi)
-    qx = np.stack([x, x, x + w * c, x + w * c], -1)   # TX x per (rx, tx) row: t0, t1 per rx
-    qx = qx[:, [0, 2, 1, 3]]                          # -> (r0 t0, r0 t1, r1 t0, r1 t1)
+    qx = np.stack([x, x + w * c, x, x + w * c], -1)   # TX x per (rx, tx) row: r0 t0, r0 t1, r1 t0, r1 t1
     rx_x = np.stack([np.zeros_like(L), np.zeros_like(L), L, L], -1)
     rel_x = qx - rx_x
     rel_y = np.stack([y, y - w * s, y, y - w * s], -1)
@@ -65,13 +64,13 @@ def _model(p: np.ndarray, L: np.ndarray):
     jac[:, :4, 0], jac[:, :4, 1] = rel_y / r2, -rel_x / r2          # d bearing / d (x, y)
     jac[:, 4:, 0], jac[:, 4:, 1] = rel_x / d, rel_y / d              # d range / d (x, y)
     # TX 2 rows also move with psi and W: d(qx, qy)/d psi = (-W s, -W c), d/d W = (c, -s)
-    t2 = [1, 3]
+    t2 = slice(1, 4, 2)                         # the TX 2 rows (r0 t1, r1 t1); as ranges: 5, 7
     ry, rx_, rr2, dd = rel_y[:, t2], rel_x[:, t2], r2[:, t2], d[:, t2]
     ws, wc = (w * s)[:, None], (w * c)[:, None]
     jac[:, t2, 2] = (-ry * ws + rx_ * wc) / rr2
     jac[:, t2, 3] = (ry * c[:, None] + rx_ * s[:, None]) / rr2
-    jac[:, [5, 7], 2] = (-rx_ * ws - ry * wc) / dd
-    jac[:, [5, 7], 3] = (rx_ * c[:, None] - ry * s[:, None]) / dd
+    jac[:, 5::2, 2] = (-rx_ * ws - ry * wc) / dd
+    jac[:, 5::2, 3] = (rx_ * c[:, None] - ry * s[:, None]) / dd
     return np.arctan2(rel_x, rel_y), d, jac
 
 
