@@ -277,3 +277,26 @@ def test_shared_window_edges_give_the_same_fixes():
         fixes.append(np.concatenate(got))
     assert fixes[0].size > 10
     np.testing.assert_allclose(fixes[0], fixes[1], rtol=0, atol=1e-12)
+
+
+def test_a_teleporting_vehicle_takes_no_part_in_that_step():
+    """A vehicle that jumps 1 km between two SUMO snapshots (a SUMO teleport) is in no pair for
+    that step, although its interpolated pose passes right next to the others, and it does not
+    widen the search margin of the real pairs (2 km would make every pair in range a candidate)."""
+    from vvlp_sumo.cosim.history import PoseHistory, Registry, Snapshot
+    from vvlp_sumo.cosim.plugin import VlpPlugin
+
+    reg = Registry()
+    idx = np.array([reg.add(v, 5.0, 1.8, 1.1, 0.15, True) for v in ("ego", "lead", "jumper")])
+    hist = PoseHistory(reg, keep=8)
+    for t, y_jump in ((0.0, -470.0), (0.1, 530.0)):  # ego and lead at 30 m/s, 20 m apart
+        hist.push(Snapshot(t, idx, np.array([0.0, 0.0, 3.5]), np.array([30 * t, 20 + 30 * t, y_jump]),
+                           np.zeros(3), np.array([30.0, 30.0, 0.0])))
+    plugin = VlpPlugin(preset("physics"), get_methods("hybrid"), hist, seed=0)
+    margins = []
+    search = plugin.candidate_pairs
+    plugin.candidate_pairs = lambda *a: (margins.append(a[-1]), search(*a))[1]
+    counts = plugin.estimate(np.array([0.05, 0.06, 0.07]), idx, np.ones(3, bool))
+    assert margins[0] < 2 * 30 * 0.08 + 1.5  # twice the real motion over the step + slack
+    assert counts == [2, 2, 2]  # ego front <-> lead rear, both ways; nothing with the jumper
+    assert not np.isin(idx[2], np.concatenate([plugin.current["pairs"].ego, plugin.current["pairs"].target]))

@@ -43,6 +43,10 @@ from .history import PoseHistory
 #: within the step can lie slightly off the chord between its ends (ours; 0.1 s at 30 m/s on a
 #: 100 m radius bends ~1 cm off the chord, so 1 m is generous).
 MOTION_SLACK_M = 1.0
+#: Fastest plausible vehicle [m/s] (360 km/h, above any road vehicle). A vehicle that moved
+#: faster over a step jumped (SUMO teleports a stuck vehicle, or a user moved it): it takes part
+#: in no pair during that step, and does not widen every other pair's search margin.
+MAX_PLAUSIBLE_SPEED_M_S = 100.0
 
 
 @dataclass
@@ -187,10 +191,12 @@ class VlpPlugin:
         k_n = times_s.size
         v_last = self.history.vehicles_at(times_s[-1], present_idx)
         v_first = self.history.vehicles_at(times_s[0] - self.window_s, present_idx)
-        ok = np.isfinite(v_last.x_m) & np.isfinite(v_first.x_m)
+        moved = np.hypot(v_last.x_m - v_first.x_m, v_last.y_m - v_first.y_m)
+        span_s = times_s[-1] - (times_s[0] - self.window_s)
+        with np.errstate(invalid="ignore"):
+            ok = np.isfinite(moved) & (moved <= MAX_PLAUSIBLE_SPEED_M_S * span_s + MOTION_SLACK_M)
         # two vehicles' distance changes over the step by at most the sum of their displacements
-        moved = np.hypot(v_last.x_m - v_first.x_m, v_last.y_m - v_first.y_m)[ok]
-        margin_m = 2.0 * float(moved.max(initial=0.0)) + MOTION_SLACK_M
+        margin_m = 2.0 * float(moved[ok].max(initial=0.0)) + MOTION_SLACK_M
         ps, e_pos, g_pos = self.candidate_pairs(v_last, present_idx, equipped_mask & ok, margin_m)
         n = len(ps.ego)
         self.current = {"time_s": float(times_s[-1]), "pairs": ps, "fixes": {}, "measurements": None}
