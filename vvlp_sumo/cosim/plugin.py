@@ -30,7 +30,7 @@ from scipy.spatial import cKDTree
 from .. import metrics
 from ..channel import ChannelModel
 from ..config import Config
-from ..face_pairs import FaceMeasurements, face_budgets, measure_face_pairs, measure_from_budgets
+from ..face_pairs import FaceMeasurements, face_budgets, measure_from_budgets
 from ..geometry import (FACE_NAMES, TX_ORDER, Vehicles, face_normals, segments_hit_boxes,
                         to_face_frame, unit_positions, unit_xy, vector_to_face_frame)
 from ..positioning import Estimator, PairMeasurements
@@ -84,10 +84,11 @@ class VlpPlugin:
         self.model = ChannelModel.from_config(cfg)
         self.period_s = 1.0 / cfg.timing.vlp_rate_hz
         self.window_s = cfg.timing.window_length_s()
-        #: windows back to back (the default: window = VLP period) and a channel that follows the
-        #: motion: a window's start budget is the previous window's end budget
-        self._windows_abut = (cfg.timing.channel_update == "continuous"
-                              and abs(self.window_s - self.period_s) < 1e-12)
+        #: windows back to back (the default: window = VLP period): a window's start budget is
+        #: the previous window's end budget
+        self._windows_abut = abs(self.window_s - self.period_s) < 1e-12
+        #: survey2023 (SURVEY_PRESET.md 1): the channel is frozen at the window's start
+        self._frozen_channel = cfg.timing.channel_update == "frozen_at_start"
         self.max_range_m = cfg.qrx.max_range_m
         self.seed_seq = np.random.SeedSequence(seed)
         self._prev: dict = {}
@@ -210,20 +211,19 @@ class VlpPlugin:
         # run (or any subset of steps) draws exactly what the uninterrupted run drew
         step_key = int(round(times_s[-1] / self.period_s))
         rng = np.random.default_rng(np.random.SeedSequence(self.seed_seq.entropy, spawn_key=(step_key,)))
+        # geometry and link budgets at the windows' edges; back-to-back windows (the default)
+        # share theirs: a window starts where the previous one ended (k + 1 edges, not 2 k)
         if self._windows_abut:
-            # each window starts where the previous one ended: geometry and link budgets at the
-            # k + 1 window edges, shared by neighbouring windows
-            edges = np.concatenate([[times_s[0] - self.window_s], times_s])
-            tx_e, bore_e, sep_e = self._geometry_at(edges, ps)
-            g, lb = face_budgets(tx_e, bore_e, sep_e, self.model)
-            start, end = slice(0, 4 * m_rows), slice(4 * n, 4 * n + 4 * m_rows)
-            m = measure_from_budgets(take_rows(g, start), take_rows(lb, start), take_rows(g, end),
-                                     take_rows(lb, end), self.model, rng)
-            tx0, tx1, sep = tx_e[:m_rows], tx_e[n:], sep_e[:m_rows]
+            edges, end0 = np.concatenate([[times_s[0] - self.window_s], times_s]), n
         else:
-            tx1, bore1, sep = self._geometry_at(times_s, ps)
-            tx0, bore0, _ = self._geometry_at(times_s - self.window_s, ps)
-            m = measure_face_pairs(tx0, bore0, tx1, bore1, sep, self.model, rng)
+            edges, end0 = np.concatenate([times_s - self.window_s, times_s]), m_rows
+        tx_e, bore_e, sep_e = self._geometry_at(edges, ps)
+        g, lb = face_budgets(tx_e, bore_e, sep_e, self.model)
+        tx0, tx1, sep = tx_e[:m_rows], tx_e[end0:end0 + m_rows], sep_e[:m_rows]
+        start = slice(0, 4 * m_rows)
+        end = start if self._frozen_channel else slice(4 * end0, 4 * (end0 + m_rows))
+        m = measure_from_budgets(take_rows(g, start), take_rows(lb, start), take_rows(g, end),
+                                 take_rows(lb, end), self.model, rng)
         m = _apply_occlusion(m, self.occluded(times_s, present_idx, ps, e_pos, g_pos, margin_m))
         pm = self._pair_measurements(times_s, rep, m, 0.5 * (tx0 + tx1), sep, n, rng)
         seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
