@@ -206,7 +206,7 @@ def _run_with_progress(run, total_s: float, name: str, quiet: bool, out) -> int:
     status = "complete"
     try:
         with run, tqdm(total=total_s, unit="sim-s", desc=name, disable=quiet,
-                       bar_format="{l_bar}{bar}| {n:.1f}/{total_fmt} sim-s [{elapsed}<{remaining}]") as bar:
+                       bar_format="{l_bar}{bar}| {n:.1f}/{total_fmt} sim-s [{elapsed}<{remaining}, {rate_fmt}]") as bar:
             run.run(progress=bar.update)
     except KeyboardInterrupt:
         status = "interrupted"
