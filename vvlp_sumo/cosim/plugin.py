@@ -163,7 +163,14 @@ class VlpPlugin:
         counts = np.fromiter((len(c) for c in cand), int, len(cand))
         pair_of = np.repeat(np.arange(n), counts)
         occ = known[np.concatenate(cand).astype(int)] if counts.sum() else np.zeros(0, int)
-        keep = (occ != e_pos[pair_of]) & (occ != g_pos[pair_of])
+        # a box can only cross a link if its centre is near the line between the two face centres
+        # (the links stay within half a face width of it; the margin covers the step's motion)
+        a, b = rx_l.mean(axis=1)[pair_of], tx_l.mean(axis=1)[pair_of]
+        ab, ac = b - a, centres[last + occ] - a
+        f = np.clip((ac[:, 0] * ab[:, 0] + ac[:, 1] * ab[:, 1]) / np.maximum(ab[:, 0] ** 2 + ab[:, 1] ** 2, 1e-12), 0, 1)
+        off = np.hypot(ac[:, 0] - f * ab[:, 0], ac[:, 1] - f * ab[:, 1])
+        near = off <= half_diag + 0.5 * float(np.max(v.width_m)) + margin_m
+        keep = near & (occ != e_pos[pair_of]) & (occ != g_pos[pair_of])
         pair_of, occ = pair_of[keep], occ[keep]
         # rows (instant i, candidate c, link l = 2 rx + tx), broadcast then flattened
         i = np.arange(k)[:, None, None] * m
