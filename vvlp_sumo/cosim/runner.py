@@ -130,6 +130,7 @@ class SumoRun:
         self._sumo = None
         self._pois: set[str] = set()
         self._lanes: dict[str, int] = {}  # lane id -> code (the lane columns are categorical)
+        self._min_gap_m: dict[str, float] = {}
         self._next_k = 0
         self.t_s = 0.0
         self.pairs_per_instant: list[int] = []
@@ -366,7 +367,9 @@ class SumoRun:
             found = ls.vehicle.getLeader(vid, self.cfg.qrx.max_range_m)
             if found and found[0] in self.registry.index:
                 leader[k] = self.registry.index[found[0]]
-                leader_gap[k] = found[1] + ls.vehicle.getMinGap(vid)
+                if vid not in self._min_gap_m:  # a vType constant: read once per vehicle
+                    self._min_gap_m[vid] = ls.vehicle.getMinGap(vid)
+                leader_gap[k] = found[1] + self._min_gap_m[vid]
         equipped = np.asarray(self.registry.equipped, bool)[idx]
         return idx, equipped, {"speed_m_s": speed, "lane": lane, "edge": edge,
                                "leader": leader, "leader_gap_m": leader_gap}
