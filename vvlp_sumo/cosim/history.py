@@ -63,6 +63,11 @@ class PoseHistory:
         self.snaps: deque[Snapshot] = deque(maxlen=max(2, keep))
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
 
+    def resize(self, keep: int) -> None:
+        """Hold the last ``keep`` snapshots (at least 2)."""
+        self.snaps = deque(self.snaps, maxlen=max(2, keep))
+        self._cache = None
+
     def push(self, snap: Snapshot) -> None:
         self.snaps.append(snap)
         self._cache = None

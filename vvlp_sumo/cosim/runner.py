@@ -208,6 +208,10 @@ class SumoRun:
         if sumo_errors:  # warnings while loading: pass them on
             print("\n".join(sumo_errors), file=sys.stderr)
         self._sumo = api
+        # poses are needed from a window before the earliest pending estimate to one period after
+        # it; three more snapshots cover the estimates waiting for their follow period
+        step_s = api.simulation.getDeltaT()
+        self.history.resize(math.ceil((self.plugin.window_s + self.period_s) / step_s) + 3)
         self.sumo_version = api.getVersion()[1]
         if self.recorder:
             self.recorder.manifest["sumo_version"] = self.sumo_version
