@@ -130,6 +130,8 @@ class SumoRun:
         self._sumo = None
         self._pois: set[str] = set()
         self._lanes: dict[str, int] = {}  # lane id -> code (the lane columns are categorical)
+        self._edges: dict[str, int] = {}  # edge id -> code
+        self._lane_edge: list[int] = []   # edge code of each lane code
         self._min_gap_m: dict[str, float] = {}
         self._next_k = 0
         self.t_s = 0.0
@@ -337,6 +339,15 @@ class SumoRun:
         u = np.random.default_rng([self.seed, zlib.crc32(vid.encode())]).random()
         return bool(u < self.penetration)
 
+    def _lane_code(self, lane_id: str) -> int:
+        """Code of a lane id (and of its edge: SUMO lane ids are "<edge id>_<lane index>",
+        internal lanes too), registered on first sight."""
+        if lane_id not in self._lanes:
+            self._lanes[lane_id] = len(self._lanes)
+            edge_id = lane_id.rsplit("_", 1)[0]
+            self._lane_edge.append(self._edges.setdefault(edge_id, len(self._edges)))
+        return self._lanes[lane_id]
+
     def _snapshot(self):
         ls = self._sumo
         ids = ls.vehicle.getIDList()
@@ -358,12 +369,10 @@ class SumoRun:
         speed = np.full(n, np.nan)
         speed[idx] = state[:, 3]
         lane_codes = np.full(n, -1)
-        lane_codes[idx] = [self._lanes.setdefault(ls.vehicle.getLaneID(v), len(self._lanes)) for v in ids]
-        lanes = list(self._lanes)
-        lane = pd.Categorical.from_codes(lane_codes, categories=lanes)
-        # SUMO lane ids are "<edge id>_<lane index>" (internal lanes too)
-        edge = pd.Categorical([ln.rsplit("_", 1)[0] for ln in lanes])
-        edge = pd.Categorical.from_codes(np.where(lane_codes >= 0, edge.codes[lane_codes], -1), dtype=edge.dtype)
+        lane_codes[idx] = [self._lane_code(ls.vehicle.getLaneID(v)) for v in ids]
+        lane = pd.Categorical.from_codes(lane_codes, categories=list(self._lanes))
+        edge_of_lane = np.asarray(self._lane_edge + [-1])  # index -1 (no lane) -> -1 (no edge)
+        edge = pd.Categorical.from_codes(edge_of_lane[lane_codes], categories=list(self._edges))
         # SUMO's leader on the lane ahead and the bumper-to-bumper gap to it (getLeader's distance
         # excludes the follower's minGap: SUMO's TraCI vehicle reference)
         leader, leader_gap = np.full(n, -1), np.full(n, np.nan)

@@ -69,10 +69,9 @@ class QrxResponse:
         return np.abs(theta_rad) <= self.usable_fov_rad
 
     @cached_property
-    def _usable_span(self) -> tuple[int, int]:
-        """Table indices of the first and last knot inside the usable FoV."""
-        keep = np.flatnonzero(np.abs(self.angle_rad) <= self.usable_fov_rad + 1e-12)
-        return int(keep[0]), int(keep[-1])
+    def _usable_first(self) -> int:
+        """Table index of the first knot inside the usable FoV (where ``_usable`` starts)."""
+        return int(np.flatnonzero(np.abs(self.angle_rad) <= self.usable_fov_rad + 1e-12)[0])
 
     def angle_of(self, imbalance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """theta_h = f^-1(phi_h) inside the usable FoV; NaN with OUT_OF_FOV outside.
@@ -88,7 +87,7 @@ class QrxResponse:
         if self.interpolation != "pchip":
             theta = np.interp(np.where(ok, phi, 0.0), f, a)
         else:
-            i0, i1 = self._usable_span
+            i0 = self._usable_first
             p = np.where(ok, phi, f[0])
             j = np.clip(np.searchsorted(f, p, side="right") - 1, 0, len(f) - 2)   # usable interval
             x0, h = a[j], a[j + 1] - a[j]
