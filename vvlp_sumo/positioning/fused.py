@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..containers import take_rows
+from ..jit import kernel
 from ..reasons import Reason
 from .base import Estimator, Fix, PairMeasurements
 from .classical_direct import DirectBearing, DirectRange, Hybrid
@@ -50,49 +50,146 @@ def _first_fix(m: PairMeasurements) -> Fix:
     return fix
 
 
-def _model(p: np.ndarray, L: np.ndarray):
-    """Predicted bearings and ranges (n, 4) in (rx, tx) order and the Jacobian (n, 8, 4) of the
-    8 measurements (4 bearings, then 4 ranges) with respect to (x, y, psi, W)."""
-    x, y, psi, w = p.T
+@kernel
+def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residual):
+    """Fill ``info`` (4, 4) = J^T W J + priors and ``grad`` (4,) = J^T W res + priors of pair i
+    at p = (x, y, psi, W), from its 4 bearings ``b[i]`` and 4 ranges ``r[i]`` in (rx, tx) order
+    (r0 t0, r0 t1, r1 t0, r1 t1; NaN where missing: weight 0) with predicted stds ``bs``, ``rs``.
+
+    Model: TX 1 at (x, y), TX 2 at (x + W cos psi, y - W sin psi), RX 1 at (0, 0), RX 2 at
+    (L, 0); bearing = atan2(rel_x, rel_y) (from the face normal toward +x), range = |rel|.
+    TX 1 rows depend on (x, y) only; TX 2 rows also on psi and W."""
     c, s = np.cos(psi), np.sin(psi)
-    qx = np.stack([x, x + w * c, x, x + w * c], -1)   # TX x per (rx, tx) row: r0 t0, r0 t1, r1 t0, r1 t1
-    rx_x = np.stack([np.zeros_like(L), np.zeros_like(L), L, L], -1)
-    rel_x = qx - rx_x
-    rel_y = np.stack([y, y - w * s, y, y - w * s], -1)
-    r2 = rel_x**2 + rel_y**2
-    d = np.sqrt(r2)
-    jac = np.zeros((p.shape[0], 8, 4))
-    jac[:, :4, 0], jac[:, :4, 1] = rel_y / r2, -rel_x / r2          # d bearing / d (x, y)
-    jac[:, 4:, 0], jac[:, 4:, 1] = rel_x / d, rel_y / d              # d range / d (x, y)
-    # TX 2 rows also move with psi and W: d(qx, qy)/d psi = (-W s, -W c), d/d W = (c, -s)
-    t2 = slice(1, 4, 2)                         # the TX 2 rows (r0 t1, r1 t1); as ranges: 5, 7
-    ry, rx_, rr2, dd = rel_y[:, t2], rel_x[:, t2], r2[:, t2], d[:, t2]
-    ws, wc = (w * s)[:, None], (w * c)[:, None]
-    jac[:, t2, 2] = (-ry * ws + rx_ * wc) / rr2
-    jac[:, t2, 3] = (ry * c[:, None] + rx_ * s[:, None]) / rr2
-    jac[:, 5::2, 2] = (-rx_ * ws - ry * wc) / dd
-    jac[:, 5::2, 3] = (rx_ * c[:, None] - ry * s[:, None]) / dd
-    return np.arctan2(rel_x, rel_y), d, jac
+    i00 = i01 = i02 = i03 = i11 = i12 = i13 = i22 = i23 = i33 = 0.0
+    g0 = g1 = g2 = g3 = 0.0
+    for j in range(4):
+        tx2, rx2 = j % 2 == 1, j >= 2
+        rel_x = x + (w * c if tx2 else 0.0) - (L if rx2 else 0.0)
+        rel_y = y - (w * s if tx2 else 0.0)
+        r2 = rel_x * rel_x + rel_y * rel_y
+        d = np.sqrt(r2)
+        for kind in range(2):  # 0: bearing, 1: range
+            if kind == 0:
+                meas, std = b[i, j], bs[i, j]
+            else:
+                meas, std = r[i, j], rs[i, j]
+            if not np.isfinite(meas):
+                continue
+            wt = 1.0 / (std * std)
+            if kind == 0:  # d bearing / d (x, y, psi, W)
+                j0, j1 = rel_y / r2, -rel_x / r2
+                j2 = (-rel_y * w * s + rel_x * w * c) / r2 if tx2 else 0.0
+                j3 = (rel_y * c + rel_x * s) / r2 if tx2 else 0.0
+                res = (meas - np.arctan2(rel_x, rel_y) + np.pi) % (2 * np.pi) - np.pi if with_residual else 0.0
+            else:
+                j0, j1 = rel_x / d, rel_y / d
+                j2 = (-rel_x * w * s - rel_y * w * c) / d if tx2 else 0.0
+                j3 = (rel_x * c - rel_y * s) / d if tx2 else 0.0
+                res = meas - d
+            w0, w1, w2, w3 = wt * j0, wt * j1, wt * j2, wt * j3
+            i00 += w0 * j0
+            i01 += w0 * j1
+            i11 += w1 * j1
+            if tx2:
+                i02 += w0 * j2
+                i03 += w0 * j3
+                i12 += w1 * j2
+                i13 += w1 * j3
+                i22 += w2 * j2
+                i23 += w2 * j3
+                i33 += w3 * j3
+            g0 += w0 * res
+            g1 += w1 * res
+            g2 += w2 * res
+            g3 += w3 * res
+    i22 += 1.0 / PRIOR_HEADING_STD_RAD**2
+    i33 += 1.0 / PRIOR_SEPARATION_STD_M**2
+    info[0, 0], info[0, 1], info[0, 2], info[0, 3] = i00, i01, i02, i03
+    info[1, 0], info[1, 1], info[1, 2], info[1, 3] = i01, i11, i12, i13
+    info[2, 0], info[2, 1], info[2, 2], info[2, 3] = i02, i12, i22, i23
+    info[3, 0], info[3, 1], info[3, 2], info[3, 3] = i03, i13, i23, i33
+    grad[0], grad[1] = g0, g1
+    grad[2] = g2 + (0.0 - psi) / PRIOR_HEADING_STD_RAD**2
+    grad[3] = g3 + (PRIOR_SEPARATION_M - w) / PRIOR_SEPARATION_STD_M**2
 
 
-def _normal_equations(p, m: PairMeasurements, with_residual: bool = True):
-    bearing, rng, jac = _model(p, m.rx_separation_m)
-    n = p.shape[0]
-    wb = np.where(np.isfinite(m.bearing_rad), 1.0 / m.bearing_std_rad**2, 0.0).reshape(n, 4)
-    wr = np.where(np.isfinite(m.range_m), 1.0 / m.range_std_m**2, 0.0).reshape(n, 4)
-    w = np.concatenate([wb, wr], axis=1)
-    info = (jac * w[..., None]).transpose(0, 2, 1) @ jac  # J^T W J (matmul: ~5x einsum)
-    info[:, 2, 2] += 1.0 / PRIOR_HEADING_STD_RAD**2
-    info[:, 3, 3] += 1.0 / PRIOR_SEPARATION_STD_M**2
-    if not with_residual:
-        return info, None
-    res_b = np.mod(np.nan_to_num(m.bearing_rad).reshape(n, 4) - bearing + np.pi, 2 * np.pi) - np.pi  # wrapped
-    res_r = np.nan_to_num(m.range_m).reshape(n, 4) - rng
-    res = np.concatenate([res_b, res_r], axis=1)
-    grad = ((w * res)[:, None, :] @ jac)[:, 0]  # J^T W r
-    grad[:, 2] += (0.0 - p[:, 2]) / PRIOR_HEADING_STD_RAD**2
-    grad[:, 3] += (PRIOR_SEPARATION_M - p[:, 3]) / PRIOR_SEPARATION_STD_M**2
-    return info, grad
+@kernel
+def _solve4(a_in, rhs, out, a):
+    """out = a_in^-1 rhs for a 4 x 4 system (Gaussian elimination with partial pivoting; ``a``
+    (4, 5): scratch)."""
+    for i in range(4):
+        for j in range(4):
+            a[i, j] = a_in[i, j]
+        a[i, 4] = rhs[i]
+    for col in range(4):
+        piv = col
+        for i in range(col + 1, 4):
+            if abs(a[i, col]) > abs(a[piv, col]):
+                piv = i
+        if piv != col:
+            for j in range(5):
+                a[col, j], a[piv, j] = a[piv, j], a[col, j]
+        for i in range(col + 1, 4):
+            f = a[i, col] / a[col, col]
+            for j in range(col, 5):
+                a[i, j] -= f * a[col, j]
+    for i in range(3, -1, -1):
+        acc = a[i, 4]
+        for j in range(i + 1, 4):
+            acc -= a[i, j] * out[j]
+        out[i] = acc / a[i, i]
+
+
+@kernel
+def _gauss_newton(p, ok, b, bs, r, rs, L, iterations, stop_sigma2):
+    """Gauss-Newton in place on the rows of p (n, 4) where ``ok``: at most ``iterations`` steps,
+    a row stopping once its Newton decrement step . grad (its step's size in standard deviations
+    squared) is at most ``stop_sigma2``."""
+    info, grad, step, work = np.empty((4, 4)), np.empty(4), np.empty(4), np.empty((4, 5))
+    for i in range(p.shape[0]):
+        if not ok[i]:
+            continue
+        for _ in range(iterations):
+            _normal_equations(p[i, 0], p[i, 1], p[i, 2], p[i, 3], L[i], b, bs, r, rs, i, info, grad, True)
+            _solve4(info, grad, step, work)
+            decrement = 0.0
+            for a in range(4):
+                p[i, a] += step[a]
+                decrement += step[a] * grad[a]
+            if not decrement > stop_sigma2:  # NaN stops too
+                break
+
+
+@kernel
+def _crlb_xy(p, b, bs, r, rs, L, out_x, out_y):
+    """(x, y) block of the inverse Fisher information (with the priors) at p (n, 4), by the
+    Schur complement S = A - B D^-1 B^T of the (psi, W) block D (never singular: it holds the
+    priors). NaN where the measurements do not determine TX 1: det(I) = det(D) det(S) must stand
+    out of round-off against the product of I's diagonal."""
+    info, grad = np.empty((4, 4)), np.empty(4)
+    for i in range(p.shape[0]):
+        _normal_equations(p[i, 0], p[i, 1], p[i, 2], p[i, 3], L[i], b, bs, r, rs, i, info, grad, False)
+        det_d = info[2, 2] * info[3, 3] - info[2, 3] * info[3, 2]
+        # D^-1 = [[d11, -d01], [-d10, d00]] / det_d;  S = A - B D^-1 B^T
+        di00, di01 = info[3, 3] / det_d, -info[2, 3] / det_d
+        di10, di11 = -info[3, 2] / det_d, info[2, 2] / det_d
+        b00, b01, b10, b11 = info[0, 2], info[0, 3], info[1, 2], info[1, 3]
+        s00 = info[0, 0] - (b00 * (di00 * b00 + di01 * b01) + b01 * (di10 * b00 + di11 * b01))
+        s01 = info[0, 1] - (b00 * (di00 * b10 + di01 * b11) + b01 * (di10 * b10 + di11 * b11))
+        s11 = info[1, 1] - (b10 * (di00 * b10 + di01 * b11) + b11 * (di10 * b10 + di11 * b11))
+        det_s = s00 * s11 - s01 * s01
+        scale = abs(info[0, 0] * info[1, 1] * info[2, 2] * info[3, 3])
+        if np.isfinite(det_s) and det_d * det_s > 1e-12 * scale:
+            out_x[i], out_y[i] = s11 / det_s, s00 / det_s
+        else:
+            out_x[i], out_y[i] = np.nan, np.nan
+
+
+def _links(m: PairMeasurements):
+    """The kernels' (n, 4) link arrays in (rx, tx) order and L (n,)."""
+    f = lambda a: np.ascontiguousarray(np.asarray(a, float).reshape(-1, 4))  # noqa: E731
+    return (f(m.bearing_rad), f(m.bearing_std_rad), f(m.range_m), f(m.range_std_m),
+            np.ascontiguousarray(np.broadcast_to(np.asarray(m.rx_separation_m, float), (len(m.bearing_rad),))))
 
 
 class Fused(Estimator):
@@ -109,19 +206,7 @@ class Fused(Estimator):
         p = np.stack([f1.x_m, f1.y_m, psi0, w0], -1)
         ok = np.isfinite(f1.x_m)
         p[~ok] = [0.0, 5.0, 0.0, PRIOR_SEPARATION_M]  # placeholder start for rows reported as NaN
-        active = np.flatnonzero(ok)
-        sub = take_rows(m, active)  # the measurements of the active rows, shrunk as rows stop
-        for _ in range(GN_ITERATIONS):  # Gauss-Newton; a row stops once its step is negligible
-            if active.size == 0:
-                break
-            info, grad = _normal_equations(p[active], sub)
-            step = np.linalg.solve(info, grad[..., None])[..., 0]
-            p[active] += step
-            # Newton decrement step^T I step = step . grad: the step's size in standard deviations
-            # squared; below STEP_SIGMA2 the next step cannot move the fix by a visible amount
-            going = np.sum(step * grad, axis=1) > STEP_SIGMA2
-            if not going.all():
-                active, sub = active[going], take_rows(sub, np.flatnonzero(going))
+        _gauss_newton(p, ok, *_links(m), GN_ITERATIONS, STEP_SIGMA2)
         fix = Fix.from_xy(p[:, 0], p[:, 1], ~ok, np.zeros(len(p), bool))
         fix = Fix(fix.x_m, fix.y_m, np.where(ok, fix.reason, f1.reason).astype(np.int8))
         good = fix.reason == Reason.OK
@@ -136,19 +221,6 @@ class Fused(Estimator):
             tx2_xy = tx1_xy + [PRIOR_SEPARATION_M, 0.0]
         d = tx2_xy - tx1_xy
         p = np.column_stack([tx1_xy, np.arctan2(-d[:, 1], d[:, 0]), np.hypot(d[:, 0], d[:, 1])])
-        info, _ = _normal_equations(p, m, with_residual=False)
-        # (x, y) block of the inverse by the Schur complement S = A - B D^-1 B^T of the (psi, W)
-        # block D (never singular: it holds the priors), written out for 2 x 2 blocks
-        a, b, dd = info[:, :2, :2], info[:, :2, 2:], info[:, 2:, 2:]
-        det_d = dd[:, 0, 0] * dd[:, 1, 1] - dd[:, 0, 1] * dd[:, 1, 0]
-        d_inv = np.stack([np.stack([dd[:, 1, 1], -dd[:, 0, 1]], -1),
-                          np.stack([-dd[:, 1, 0], dd[:, 0, 0]], -1)], 1) / det_d[:, None, None]
-        s = a - b @ d_inv @ b.transpose(0, 2, 1)
-        det_s = s[:, 0, 0] * s[:, 1, 1] - s[:, 0, 1] * s[:, 1, 0]
-        # rows whose measurements do not determine TX 1 have no bound (NaN): det(I) = det(D) det(S)
-        # must stand out of round-off against the product of I's diagonal
-        scale = np.abs(info[:, 0, 0] * info[:, 1, 1] * info[:, 2, 2] * info[:, 3, 3])
-        with np.errstate(invalid="ignore"):
-            usable = np.isfinite(det_s) & (det_d * det_s > 1e-12 * scale)
-        safe = np.where(usable, det_s, 1.0)
-        return np.where(usable, s[:, 1, 1] / safe, np.nan), np.where(usable, s[:, 0, 0] / safe, np.nan)
+        out_x, out_y = np.empty(len(p)), np.empty(len(p))
+        _crlb_xy(np.ascontiguousarray(p, dtype=float), *_links(m), out_x, out_y)
+        return out_x, out_y
