@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .jit import kernel
+
 FRONT, REAR = 0, 1
 FACE_NAMES = ("front", "rear")
 #: Units of a face in TX order (TX 1, TX 2) for a viewer in front of the face.
@@ -102,24 +104,67 @@ def _dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
 
 
+@kernel
+def _segment_hits_box(p0x, p0y, p1x, p1y, cx, cy, ux, uy, half_len, half_wid):
+    """Whether the 2-D segment p0 -> p1 crosses the rectangle centred at c with unit long axis u
+    and half sizes (half_len, half_wid): Liang-Barsky clipping in the box frame. False where any
+    input is NaN (an unknown pose occludes nothing)."""
+    dx0, dy0, dx, dy = p0x - cx, p0y - cy, p1x - p0x, p1y - p0y
+    t_lo, t_hi = 0.0, 1.0
+    for k in range(2):
+        if k == 0:  # box frame: along u, then along v = (-u_y, u_x)
+            a0, da, half = dx0 * ux + dy0 * uy, dx * ux + dy * uy, half_len
+        else:
+            a0, da, half = -dx0 * uy + dy0 * ux, -dx * uy + dy * ux, half_wid
+        if not (np.isfinite(a0) and np.isfinite(da) and np.isfinite(half)):
+            return False
+        if da == 0.0:
+            if abs(a0) > half:
+                return False
+            continue
+        t1, t2 = (-half - a0) / da, (half - a0) / da
+        t_lo, t_hi = max(t_lo, min(t1, t2)), min(t_hi, max(t1, t2))
+    return t_lo <= t_hi
+
+
+@kernel
+def _hits_rows(p0, p1, centre, axis_u, half_len, half_wid, out):
+    for i in range(p0.shape[0]):
+        out[i] = _segment_hits_box(p0[i, 0], p0[i, 1], p1[i, 0], p1[i, 1], centre[i, 0], centre[i, 1],
+                                   axis_u[i, 0], axis_u[i, 1], half_len[i], half_wid[i])
+
+
 def segments_hit_boxes(p0: np.ndarray, p1: np.ndarray, centre: np.ndarray, axis_u: np.ndarray,
                        half_len: np.ndarray, half_wid: np.ndarray) -> np.ndarray:
     """Whether 2-D segments p0->p1 (m, 2) cross oriented rectangles (m rows, one box each):
     centre (m, 2), unit long axis (m, 2), half sizes (m,). Liang-Barsky clipping in box frame."""
-    axis_v = np.stack([-axis_u[:, 1], axis_u[:, 0]], -1)
-    d0, d = p0 - centre, p1 - p0
-    a0 = np.stack([_dot2(d0, axis_u), _dot2(d0, axis_v)], -1)
-    da = np.stack([_dot2(d, axis_u), _dot2(d, axis_v)], -1)
-    half = np.stack([half_len, half_wid], -1)
-    t_lo, t_hi = np.zeros(len(p0)), np.ones(len(p0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for k in range(2):
-            inv = 1.0 / da[:, k]
-            t1, t2 = (-half[:, k] - a0[:, k]) * inv, (half[:, k] - a0[:, k]) * inv
-            lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
-            parallel = da[:, k] == 0
-            inside = np.abs(a0[:, k]) <= half[:, k]
-            lo = np.where(parallel, np.where(inside, -np.inf, np.inf), lo)
-            hi = np.where(parallel, np.where(inside, np.inf, -np.inf), hi)
-            t_lo, t_hi = np.maximum(t_lo, lo), np.minimum(t_hi, hi)
-    return t_lo <= t_hi
+    out = np.empty(len(p0), bool)
+    f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
+    _hits_rows(f(p0), f(p1), f(centre), f(axis_u), f(half_len), f(half_wid), out)
+    return out
+
+
+@kernel
+def blocked_face_links(units_xy, centre, axis_u, half_len, half_wid, k, m, e_pos, g_pos, ego_face,
+                       target_face, pair_of, occluder, tx_units, out):
+    """Mark out[(i n + p) 4 + 2 rx + tx] where occluder box ``occluder[c]`` crosses link (rx, tx)
+    of face pair p = ``pair_of[c]`` at instant i < k.
+
+    Vehicles are rows i m + (position) of ``units_xy`` (k m, face, unit, 2), ``centre``,
+    ``axis_u`` (unit heading) and the half sizes; the ego and target of pair p are at positions
+    ``e_pos[p]``, ``g_pos[p]``; link (rx, tx) runs from the ego face's unit rx to the target
+    face's unit ``tx_units[tx]``."""
+    n = e_pos.shape[0]
+    for i in range(k):
+        base = i * m
+        for c in range(pair_of.shape[0]):
+            p, o = pair_of[c], base + occluder[c]
+            e, g = base + e_pos[p], base + g_pos[p]
+            for link in range(4):
+                row = (i * n + p) * 4 + link
+                if out[row]:
+                    continue
+                rx, tx = units_xy[e, ego_face[p], link // 2], units_xy[g, target_face[p], tx_units[link % 2]]
+                if _segment_hits_box(rx[0], rx[1], tx[0], tx[1], centre[o, 0], centre[o, 1], axis_u[o, 0],
+                                     axis_u[o, 1], half_len[o], half_wid[o]):
+                    out[row] = True

@@ -31,7 +31,7 @@ from .. import metrics
 from ..channel import ChannelModel
 from ..config import Config
 from ..face_pairs import FaceMeasurements, face_budgets, measure_from_budgets
-from ..geometry import (FACE_NAMES, TX_ORDER, Vehicles, face_normals, segments_hit_boxes,
+from ..geometry import (FACE_NAMES, TX_ORDER, Vehicles, blocked_face_links, face_normals,
                         to_face_frame, unit_positions, unit_xy, vector_to_face_frame)
 from ..positioning import Estimator, PairMeasurements
 from ..containers import take_rows
@@ -91,7 +91,8 @@ class VlpPlugin:
         self._frozen_channel = cfg.timing.channel_update == "frozen_at_start"
         self.max_range_m = cfg.qrx.max_range_m
         self.seed_seq = np.random.SeedSequence(seed)
-        self._prev: dict = {}
+        #: the previous step's last-instant rows per pair (running fixes), see _pair_measurements
+        self._prev: dict | None = None
         self.pending: list[dict] = []
         #: with keep_links, per-link measurement rows of the latest step (see take_links)
         self.keep_links = keep_links
@@ -172,19 +173,10 @@ class VlpPlugin:
         near = off <= half_diag + 0.5 * float(np.max(v.width_m)) + margin_m
         keep = near & (occ != e_pos[pair_of]) & (occ != g_pos[pair_of])
         pair_of, occ = pair_of[keep], occ[keep]
-        # rows (instant i, candidate c, link l = 2 rx + tx), broadcast then flattened
-        i = np.arange(k)[:, None, None] * m
-        rx_u, tx_u = (np.arange(4) // 2)[None, None, :], np.asarray(TX_ORDER)[np.arange(4) % 2][None, None, :]
-        pc, oc = pair_of[None, :, None], occ[None, :, None]
-        shape = (k, len(pair_of), 4)
-        p0 = units[i + e_pos[pc], ps.ego_face[pc], rx_u]
-        p1 = units[i + g_pos[pc], ps.target_face[pc], tx_u]
-        box = np.broadcast_to(i + oc, shape).ravel()
-        hit = segments_hit_boxes(p0.reshape(-1, 2), p1.reshape(-1, 2), centres[box], heading[box],
-                                 v.length_m[box] / 2, v.width_m[box] / 2)
-        out_row = np.broadcast_to((np.arange(k)[:, None, None] * n + pc) * 4 + np.arange(4), shape).ravel()
         blocked = np.zeros(k * n * 4, bool)
-        blocked[out_row[hit]] = True
+        f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
+        blocked_face_links(f(units), f(centres), f(heading), f(v.length_m / 2), f(v.width_m / 2), k, m,
+                           e_pos, g_pos, ps.ego_face, ps.target_face, pair_of, occ, np.asarray(TX_ORDER), blocked)
         return blocked.reshape(-1, 2, 2)
 
     # ----------------------------------------------------------------- a step's instants
@@ -261,14 +253,17 @@ class VlpPlugin:
         prev_r = np.full((rows, 2, 2), np.nan)
         prev_p = np.full((rows, 2), np.nan)
         prev_b[n:], prev_r[n:], prev_p[n:] = m.bearing_rad[:-n], m.range_m[:-n], tx_mid[:-n, 0, :2]
-        keys = list(zip(rep.ego[:n].tolist(), rep.target[:n].tolist(), rep.ego_face[:n].tolist(),
-                        rep.target_face[:n].tolist()))
-        for i, key in enumerate(keys):
-            old = self._prev.get(key)
-            if old is not None and abs(old[0] - (times_s[0] - self.period_s)) < 1e-9:
-                prev_b[i], prev_r[i], prev_p[i] = old[1], old[2], old[3]
-        self._prev = {key: (times_s[-1], m.bearing_rad[rows - n + i], m.range_m[rows - n + i],
-                            tx_mid[rows - n + i, 0, :2]) for i, key in enumerate(keys)}
+        # the pair's last row of the previous step, matched by pair key (sorted keys of that step)
+        keys = _pair_keys(rep.ego[:n], rep.target[:n], rep.ego_face[:n], rep.target_face[:n])
+        old = self._prev
+        if old is not None and abs(old["time_s"] - (times_s[0] - self.period_s)) < 1e-9 and old["keys"].size:
+            j = np.minimum(np.searchsorted(old["keys"], keys), old["keys"].size - 1)
+            hit = np.flatnonzero(old["keys"][j] == keys)
+            prev_b[hit], prev_r[hit], prev_p[hit] = old["bearing"][j[hit]], old["range"][j[hit]], old["pos"][j[hit]]
+        order = np.argsort(keys)
+        last = rows - n + order
+        self._prev = {"time_s": float(times_s[-1]), "keys": keys[order], "bearing": m.bearing_rad[last],
+                      "range": m.range_m[last], "pos": tx_mid[last, 0, :2]}
         disp = tx_mid[:, 0, :2] - prev_p
         pos = self.cfg.positioning
         d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * rng.standard_normal(rows)
@@ -356,6 +351,12 @@ class VlpPlugin:
             "distance_m": tile(p["distance_m"])}
         cols.update({key: tile(val) for key, val in p["ctx"].items()})
         return cols | _names(cols, registry_ids)
+
+
+def _pair_keys(ego: np.ndarray, target: np.ndarray, ego_face: np.ndarray, target_face: np.ndarray) -> np.ndarray:
+    """One int64 per (ego, target, ego face, target face): registry indices below 2^30."""
+    return ((ego.astype(np.int64) << 32) | (target.astype(np.int64) << 2) | (ego_face.astype(np.int64) << 1)
+            | target_face.astype(np.int64))
 
 
 def _row_context(context: dict, ps: PairSet) -> dict:

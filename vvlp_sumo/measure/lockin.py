@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import hilbert
 
+from ..jit import kernel
 from .signals import LinkSignals
 
 #: Largest number of (link x channel x sample) values synthesised at once [values] (~80 MB).
@@ -32,15 +33,32 @@ def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: 
     that carries the whole link amplitude (the survey's ES1 set-up).
     """
     n = sig.amplitude_a.shape[0]
-    rot = np.exp(-1j * sig.phase_mid_rad)
-    sd = np.sqrt(sig.lockin_var_per_component_a2)
-    noise = (rng.standard_normal((n, 4)) + 1j * rng.standard_normal((n, 4))) * sd
-    zq = sig.amplitude_mid_a * rot[:, None] + noise
+    noise_re, noise_im = rng.standard_normal((n, 4)), rng.standard_normal((n, 4))
+    zq, zr = np.empty((n, 4), complex), np.empty(n, complex)
+    _draw_quadrants(sig.amplitude_mid_a, sig.phase_mid_rad, sig.lockin_var_per_component_a2,
+                    noise_re, noise_im, zq, zr)
     if not single_channel:
-        return zq, zq.sum(axis=-1)
+        return zq, zr
+    a = sig.amplitude_mid_a
     sd1 = np.sqrt(sig.single_lockin_var_per_component_a2)
-    z1 = sig.amplitude_mid_a.sum(-1) * rot + (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * sd1
+    z1 = (a[:, 0] + a[:, 1] + a[:, 2] + a[:, 3]) * np.exp(-1j * sig.phase_mid_rad) \
+        + (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * sd1
     return zq, z1
+
+
+@kernel
+def _draw_quadrants(amp_a, phase_rad, var_a2, noise_re, noise_im, zq, zr):
+    """zq[i, q] = amp[i, q] exp(-j phase[i]) + sqrt(var[i, q]) (noise_re + j noise_im)[i, q];
+    zr[i] = sum_q zq[i, q] (the summed range signal)."""
+    for i in range(amp_a.shape[0]):
+        rot = complex(np.cos(phase_rad[i]), -np.sin(phase_rad[i]))
+        total = 0j
+        for q in range(4):
+            sd = np.sqrt(var_a2[i, q])
+            z = amp_a[i, q] * rot + complex(noise_re[i, q] * sd, noise_im[i, q] * sd)
+            zq[i, q] = z
+            total += z
+        zr[i] = total
 
 
 def waveform_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: bool,

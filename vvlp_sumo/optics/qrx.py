@@ -21,6 +21,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from ..errors import VvlpError
+from ..jit import kernel
 from ..reasons import Reason
 
 SHIPPED_TABLES = {"plano_convex_survey2023": "qrx_plano_convex_survey2023.csv"}
@@ -69,9 +70,10 @@ class QrxResponse:
         return np.abs(theta_rad) <= self.usable_fov_rad
 
     @cached_property
-    def _usable_first(self) -> int:
-        """Table index of the first knot inside the usable FoV (where ``_usable`` starts)."""
-        return int(np.flatnonzero(np.abs(self.angle_rad) <= self.usable_fov_rad + 1e-12)[0])
+    def _usable_cubics(self) -> np.ndarray:
+        """(4, m - 1) PCHIP coefficients of the intervals inside the usable FoV (``_usable``)."""
+        first = int(np.flatnonzero(np.abs(self.angle_rad) <= self.usable_fov_rad + 1e-12)[0])
+        return np.ascontiguousarray(self._pchip.c[:, first:])
 
     def angle_of(self, imbalance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """theta_h = f^-1(phi_h) inside the usable FoV; NaN with OUT_OF_FOV outside.
@@ -87,15 +89,9 @@ class QrxResponse:
         if self.interpolation != "pchip":
             theta = np.interp(np.where(ok, phi, 0.0), f, a)
         else:
-            i0 = self._usable_first
-            p = np.where(ok, phi, f[0])
-            j = np.clip(np.searchsorted(f, p, side="right") - 1, 0, len(f) - 2)   # usable interval
-            x0, h = a[j], a[j + 1] - a[j]
-            c0, c1, c2, c3 = self._pchip.c[:, i0 + j]                            # cubic in (theta - x0)
-            dx = (p - f[j]) / (f[j + 1] - f[j]) * h
-            for _ in range(6):
-                dx = np.clip(dx - (((c0 * dx + c1) * dx + c2) * dx + c3 - p) / ((3 * c0 * dx + 2 * c1) * dx + c2), 0.0, h)
-            theta = x0 + dx
+            theta = np.empty_like(phi, dtype=float)
+            _pchip_inverse(np.ascontiguousarray(phi, float).ravel(), ok.ravel(), f, a, self._usable_cubics,
+                           theta.reshape(-1))
         reason = np.where(ok, Reason.OK, Reason.OUT_OF_FOV).astype(np.int8)
         return np.where(ok, theta, np.nan), reason
 
@@ -105,6 +101,31 @@ class QrxResponse:
         left = (1.0 - phi) / 4.0
         right = (1.0 + phi) / 4.0
         return np.stack([left, left, right, right], axis=-1)
+
+
+@kernel
+def _pchip_inverse(phi, ok, f, a, c, out):
+    """theta = f^-1(phi) where ``ok``: the interval j of the table (a, f) holding phi (f strictly
+    increasing), then Newton steps on that interval's cubic c[:, j] in (theta - a[j]) from the
+    linear start, kept inside the interval, until a step moves theta by at most 1e-15 of the
+    interval (at most 6; monotone and smooth: 3-4 steps)."""
+    m = len(f)
+    for k in range(phi.size):
+        if not ok[k]:
+            out[k] = np.nan
+            continue
+        p = phi[k]
+        j = min(max(np.searchsorted(f, p, side="right") - 1, 0), m - 2)
+        h = a[j + 1] - a[j]
+        c0, c1, c2, c3 = c[0, j], c[1, j], c[2, j], c[3, j]
+        dx = (p - f[j]) / (f[j + 1] - f[j]) * h
+        for _ in range(6):
+            new = min(max(dx - (((c0 * dx + c1) * dx + c2) * dx + c3 - p) / ((3 * c0 * dx + 2 * c1) * dx + c2), 0.0), h)
+            converged = abs(new - dx) <= 1e-15 * h
+            dx = new
+            if converged:
+                break
+        out[k] = a[j] + dx
 
 
 def read_response_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:

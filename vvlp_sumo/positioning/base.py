@@ -68,11 +68,14 @@ class Estimator:
         raise NotImplementedError
 
 
-def fisher_crlb(jac: np.ndarray, var: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """CRLB diag for (x, y) from measurement Jacobians jac (n, k, 2) and variances var (n, k)
-    of k independent Gaussian measurements: diag((J^T W J)^-1), W = diag(1/var)."""
-    w = 1.0 / var
-    info = (jac * w[..., None]).transpose(0, 2, 1) @ jac  # J^T W J (matmul: ~5x einsum)
-    det = info[:, 0, 0] * info[:, 1, 1] - info[:, 0, 1] ** 2
+def fisher_crlb(row_1, row_2, var_1: np.ndarray, var_2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CRLB diag for (x, y) from two independent Gaussian measurements with gradients
+    ``row_k`` = (d/dx, d/dy) (each a pair of (n,) arrays) and variances ``var_k`` (n,):
+    diag((J^T W J)^-1), W = diag(1/var), written out for the 2 x 2 case."""
+    (a, b), (c, d) = row_1, row_2
+    i00 = a * a / var_1 + c * c / var_2
+    i01 = a * b / var_1 + c * d / var_2
+    i11 = b * b / var_1 + d * d / var_2
+    det = i00 * i11 - i01 * i01
     with np.errstate(divide="ignore", invalid="ignore"):
-        return info[:, 1, 1] / det, info[:, 0, 0] / det
+        return i11 / det, i00 / det

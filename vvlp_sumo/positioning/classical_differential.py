@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Estimator, Fix, PairMeasurements, fisher_crlb
-from .classical_direct import _bearing_rows, _range_rows
+from .classical_direct import _bearing_rows, _minus, _range_rows
 
 
 def _missing(a: np.ndarray) -> np.ndarray:
@@ -40,10 +40,9 @@ class DifferentialBearing(Estimator):
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.bearing_std_rad
-        jac = np.stack([_bearing_rows(x, y, 0.0) - _bearing_rows(x, y, L),
-                        _bearing_rows(x + L, y, 0.0) - _bearing_rows(x + L, y, L)], axis=1)
-        var = np.stack([s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2, s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2], -1)
-        return fisher_crlb(jac, var)
+        return fisher_crlb(_minus(_bearing_rows(x, y, 0.0), _bearing_rows(x, y, L)),
+                           _minus(_bearing_rows(x + L, y, 0.0), _bearing_rows(x + L, y, L)),
+                           s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2, s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2)
 
 
 class DifferentialRange(Estimator):
@@ -64,7 +63,6 @@ class DifferentialRange(Estimator):
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.range_std_m
-        jac = np.stack([_range_rows(x, y, 0.0) - _range_rows(x, y, L),
-                        _range_rows(x + L, y, 0.0) - _range_rows(x + L, y, L)], axis=1)
-        var = np.stack([s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2, s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2], -1)
-        return fisher_crlb(jac, var)
+        return fisher_crlb(_minus(_range_rows(x, y, 0.0), _range_rows(x, y, L)),
+                           _minus(_range_rows(x + L, y, 0.0), _range_rows(x + L, y, L)),
+                           s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2, s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2)

@@ -16,14 +16,20 @@ from .base import Estimator, Fix, PairMeasurements, fisher_crlb
 
 
 def _bearing_rows(x, y, rx_x):
-    """d theta / d(x, y) for a TX at (x, y) seen from an RX at (rx_x, 0)."""
+    """d theta / d(x, y) for a TX at (x, y) seen from an RX at (rx_x, 0), as a pair of arrays."""
     r2 = (x - rx_x) ** 2 + y**2
-    return np.stack([y / r2, -(x - rx_x) / r2], axis=-1)
+    return y / r2, -(x - rx_x) / r2
 
 
 def _range_rows(x, y, rx_x):
+    """d range / d(x, y) for a TX at (x, y) seen from an RX at (rx_x, 0), as a pair of arrays."""
     d = np.hypot(x - rx_x, y)
-    return np.stack([(x - rx_x) / d, y / d], axis=-1)
+    return (x - rx_x) / d, y / d
+
+
+def _minus(row_a, row_b):
+    """The gradient of the difference of two measurements (pairs of arrays)."""
+    return row_a[0] - row_b[0], row_a[1] - row_b[1]
 
 
 def triangulate(theta_1: np.ndarray, theta_2: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -55,8 +61,8 @@ class DirectBearing(Estimator):
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
-        jac = np.stack([_bearing_rows(x, y, 0.0), _bearing_rows(x, y, L)], axis=1)
-        return fisher_crlb(jac, np.stack([m.bearing_std_rad[:, 0, 0], m.bearing_std_rad[:, 1, 0]], -1) ** 2)
+        s = m.bearing_std_rad
+        return fisher_crlb(_bearing_rows(x, y, 0.0), _bearing_rows(x, y, L), s[:, 0, 0] ** 2, s[:, 1, 0] ** 2)
 
 
 class DirectRange(Estimator):
@@ -71,8 +77,8 @@ class DirectRange(Estimator):
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
-        jac = np.stack([_range_rows(x, y, 0.0), _range_rows(x, y, L)], axis=1)
-        return fisher_crlb(jac, np.stack([m.range_std_m[:, 0, 0], m.range_std_m[:, 1, 0]], -1) ** 2)
+        s = m.range_std_m
+        return fisher_crlb(_range_rows(x, y, 0.0), _range_rows(x, y, L), s[:, 0, 0] ** 2, s[:, 1, 0] ** 2)
 
 
 class Hybrid(Estimator):
@@ -81,8 +87,13 @@ class Hybrid(Estimator):
     needs = "bearing and range of TX 1 at both RXs"
 
     def estimate(self, m: PairMeasurements) -> Fix:
-        fb, fr = DirectBearing().estimate(m), DirectRange().estimate(m)
-        missing = (~np.isfinite(m.bearing_rad[:, :, 0]).all(-1)) | (~np.isfinite(m.range_m[:, :, 0]).all(-1))
+        return self.combine(DirectBearing().estimate(m), DirectRange().estimate(m), m)
+
+    @staticmethod
+    def combine(fb: Fix, fr: Fix, m: PairMeasurements) -> Fix:
+        """The hybrid fix from the direct-bearing and direct-range fixes of the same pairs."""
+        b, r = m.bearing_rad, m.range_m
+        missing = ~(np.isfinite(b[:, 0, 0]) & np.isfinite(b[:, 1, 0]) & np.isfinite(r[:, 0, 0]) & np.isfinite(r[:, 1, 0]))
         return Fix.from_xy(fb.x_m, fr.y_m, missing, (fb.reason != 0) | (fr.reason != 0))
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):

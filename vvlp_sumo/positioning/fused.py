@@ -42,11 +42,11 @@ def _swap_tx(m: PairMeasurements) -> PairMeasurements:
 
 def _first_fix(m: PairMeasurements) -> Fix:
     """Hybrid where it exists, else direct bearing, else direct range."""
-    fix = Hybrid().estimate(m)
-    for alt in (DirectBearing(), DirectRange()):
-        f2 = alt.estimate(m)
-        use = ~np.isfinite(fix.x_m) & np.isfinite(f2.x_m)
-        fix = Fix(np.where(use, f2.x_m, fix.x_m), np.where(use, f2.y_m, fix.y_m), np.where(use, f2.reason, fix.reason))
+    fb, fr = DirectBearing().estimate(m), DirectRange().estimate(m)
+    fix = Hybrid.combine(fb, fr, m)
+    for alt in (fb, fr):
+        use = ~np.isfinite(fix.x_m) & np.isfinite(alt.x_m)
+        fix = Fix(np.where(use, alt.x_m, fix.x_m), np.where(use, alt.y_m, fix.y_m), np.where(use, alt.reason, fix.reason))
     return fix
 
 
@@ -66,8 +66,11 @@ def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residua
         tx2, rx2 = j % 2 == 1, j >= 2
         rel_x = x + (w * c if tx2 else 0.0) - (L if rx2 else 0.0)
         rel_y = y - (w * s if tx2 else 0.0)
-        r2 = rel_x * rel_x + rel_y * rel_y
-        d = np.sqrt(r2)
+        inv_r2 = 1.0 / (rel_x * rel_x + rel_y * rel_y)
+        d = np.sqrt(rel_x * rel_x + rel_y * rel_y)
+        inv_d = 1.0 / d
+        # d rel / d psi = (-W s, -W c), d rel / d W = (c, -s) for TX 2 rows (0 for TX 1 rows)
+        dpx, dpy, dwx, dwy = (-w * s, -w * c, c, -s) if tx2 else (0.0, 0.0, 0.0, 0.0)
         for kind in range(2):  # 0: bearing, 1: range
             if kind == 0:
                 meas, std = b[i, j], bs[i, j]
@@ -76,16 +79,17 @@ def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residua
             if not np.isfinite(meas):
                 continue
             wt = 1.0 / (std * std)
-            if kind == 0:  # d bearing / d (x, y, psi, W)
-                j0, j1 = rel_y / r2, -rel_x / r2
-                j2 = (-rel_y * w * s + rel_x * w * c) / r2 if tx2 else 0.0
-                j3 = (rel_y * c + rel_x * s) / r2 if tx2 else 0.0
-                res = (meas - np.arctan2(rel_x, rel_y) + np.pi) % (2 * np.pi) - np.pi if with_residual else 0.0
-            else:
-                j0, j1 = rel_x / d, rel_y / d
-                j2 = (-rel_x * w * s - rel_y * w * c) / d if tx2 else 0.0
-                j3 = (rel_x * c - rel_y * s) / d if tx2 else 0.0
+            if kind == 0:  # bearing = atan2(rel_x, rel_y): gradient (rel_y, -rel_x) / |rel|^2
+                gx, gy = rel_y * inv_r2, -rel_x * inv_r2
+                res = meas - np.arctan2(rel_x, rel_y) if with_residual else 0.0
+                if res > np.pi:  # wrapped into [-pi, pi] (both angles lie in (-pi, pi])
+                    res -= 2 * np.pi
+                elif res < -np.pi:
+                    res += 2 * np.pi
+            else:  # range = |rel|: gradient rel / |rel|
+                gx, gy = rel_x * inv_d, rel_y * inv_d
                 res = meas - d
+            j0, j1, j2, j3 = gx, gy, gx * dpx + gy * dpy, gx * dwx + gy * dwy
             w0, w1, w2, w3 = wt * j0, wt * j1, wt * j2, wt * j3
             i00 += w0 * j0
             i01 += w0 * j1

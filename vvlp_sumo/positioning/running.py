@@ -44,11 +44,11 @@ class RunningBearing(Estimator):
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y = tx1_xy[:, 0], tx1_xy[:, 1]
         dx, dy = _displacement(m)
-        jac = np.stack([_bearing_rows(x - dx, y - dy, 0.0), _bearing_rows(x, y, 0.0)], axis=1)
+        rows = _bearing_rows(x - dx, y - dy, 0.0), _bearing_rows(x, y, 0.0)
         # the previous measurement's std is taken equal to the current one's (same geometry to
         # first order over one 10 ms period)
         s = m.bearing_std_rad[:, 0, 0]
-        return fisher_crlb(jac, np.stack([s, s], -1) ** 2)
+        return fisher_crlb(*rows, s**2, s**2)
 
 
 class RunningRange(Estimator):
@@ -75,6 +75,6 @@ class RunningRange(Estimator):
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y = tx1_xy[:, 0], tx1_xy[:, 1]
         dx, dy = _displacement(m)
-        jac = np.stack([_range_rows(x - dx, y - dy, 0.0), _range_rows(x, y, 0.0)], axis=1)
+        rows = _range_rows(x - dx, y - dy, 0.0), _range_rows(x, y, 0.0)
         s = m.range_std_m[:, 0, 0]
-        return fisher_crlb(jac, np.stack([s, s], -1) ** 2)
+        return fisher_crlb(*rows, s**2, s**2)
