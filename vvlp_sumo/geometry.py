@@ -59,14 +59,17 @@ def face_normals(v: Vehicles) -> np.ndarray:
 
 def unit_positions(v: Vehicles) -> np.ndarray:
     """(n, 2 faces, 2 units, 3) world positions of the VLC units in receiver order."""
-    h, l = v.heading, v.left
-    front = np.stack([v.x_m, v.y_m], -1)
-    rear = front - h * v.length_m[:, None]
-    off = (v.width_m / 2 - v.light_inset_m)[:, None] * l
+    s, c = np.sin(v.angle_rad), np.cos(v.angle_rad)          # heading h = (s, c), left l = (-c, s)
+    half = v.width_m / 2 - v.light_inset_m
+    off_x, off_y = -c * half, s * half                          # half * l
+    out = np.empty((len(s), 2, 2, 3))
     # front face looks along h: its left is +l.  rear face looks along -h: its left is -l.
-    xy = np.stack([np.stack([front + off, front - off], 1), np.stack([rear - off, rear + off], 1)], 1)
-    z = np.broadcast_to(v.light_height_m[:, None, None, None], xy.shape[:-1] + (1,))
-    return np.concatenate([xy, z], axis=-1)
+    for face, (bx, by) in enumerate(((v.x_m, v.y_m), (v.x_m - s * v.length_m, v.y_m - c * v.length_m))):
+        sign = 1.0 if face == FRONT else -1.0
+        out[:, face, 0, 0], out[:, face, 0, 1] = bx + sign * off_x, by + sign * off_y
+        out[:, face, 1, 0], out[:, face, 1, 1] = bx - sign * off_x, by - sign * off_y
+    out[..., 2] = v.light_height_m[:, None, None]
+    return out
 
 
 def unit_xy(v: Vehicles, face: np.ndarray, unit: np.ndarray) -> np.ndarray:

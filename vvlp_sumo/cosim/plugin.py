@@ -73,7 +73,8 @@ def _face_geometry(v: Vehicles, pairs_ego_pos: np.ndarray, pairs_tgt_pos: np.nda
     tx_world = units[g, ps.target_face][:, list(TX_ORDER)]
     tx = to_face_frame(tx_world, origin, n_e)
     bore = vector_to_face_frame(normals[g, ps.target_face], n_e)
-    sep = np.linalg.norm(units[e, ps.ego_face, 1, :2] - units[e, ps.ego_face, 0, :2], axis=-1)
+    gap = units[e, ps.ego_face, 1, :2] - units[e, ps.ego_face, 0, :2]
+    sep = np.hypot(gap[:, 0], gap[:, 1])
     return tx, bore, sep
 
 
@@ -123,10 +124,11 @@ class VlpPlugin:
         fe, fg = np.tile(faces[:, 0], len(ordered)), np.tile(faces[:, 1], len(ordered))
         units = unit_positions(v)
         normals = face_normals(v)
-        e_mid = units[e_pos, fe].mean(axis=1)[:, :2]
-        g_mid = units[g_pos, fg].mean(axis=1)[:, :2]
+        e_mid = 0.5 * (units[e_pos, fe, 0, :2] + units[e_pos, fe, 1, :2])
+        g_mid = 0.5 * (units[g_pos, fg, 0, :2] + units[g_pos, fg, 1, :2])
         d = g_mid - e_mid
-        facing = (np.sum(d * normals[e_pos, fe], -1) > 0) & (np.sum(-d * normals[g_pos, fg], -1) > 0)
+        n_e, n_g = normals[e_pos, fe], normals[g_pos, fg]
+        facing = (d[:, 0] * n_e[:, 0] + d[:, 1] * n_e[:, 1] > 0) & (d[:, 0] * n_g[:, 0] + d[:, 1] * n_g[:, 1] < 0)
         close = np.hypot(d[:, 0], d[:, 1]) <= self.max_range_m + margin_m
         keep = facing & close
         ps = PairSet(present[e_pos[keep]], present[g_pos[keep]], fe[keep], fg[keep])
@@ -155,7 +157,8 @@ class VlpPlugin:
         centres, heading = v.centre_xy(), v.heading
         last = (k - 1) * m
         rx_l, tx_l = units[last + e_pos, ps.ego_face], units[last + g_pos, ps.target_face]
-        mid = 0.5 * (rx_l.mean(axis=1) + tx_l.mean(axis=1))
+        rx_mid, tx_mid = 0.5 * (rx_l[:, 0] + rx_l[:, 1]), 0.5 * (tx_l[:, 0] + tx_l[:, 1])
+        mid = 0.5 * (rx_mid + tx_mid)
         seg = tx_l[:, None, :, :] - rx_l[:, :, None, :]
         half_diag = 0.5 * float(np.max(np.hypot(v.length_m, v.width_m)))
         radius = 0.5 * np.hypot(seg[..., 0], seg[..., 1]).reshape(n, 4).max(axis=1) + half_diag + margin_m
@@ -166,7 +169,7 @@ class VlpPlugin:
         occ = known[np.concatenate(cand).astype(int)] if counts.sum() else np.zeros(0, int)
         # a box can only cross a link if its centre is near the line between the two face centres
         # (the links stay within half a face width of it; the margin covers the step's motion)
-        a, b = rx_l.mean(axis=1)[pair_of], tx_l.mean(axis=1)[pair_of]
+        a, b = rx_mid[pair_of], tx_mid[pair_of]
         ab, ac = b - a, centres[last + occ] - a
         f = np.clip((ac[:, 0] * ab[:, 0] + ac[:, 1] * ab[:, 1]) / np.maximum(ab[:, 0] ** 2 + ab[:, 1] ** 2, 1e-12), 0, 1)
         off = np.hypot(ac[:, 0] - f * ab[:, 0], ac[:, 1] - f * ab[:, 1])

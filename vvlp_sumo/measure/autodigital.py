@@ -123,7 +123,7 @@ def predicted_std_m(sig: LinkSignals, cfg: Config) -> np.ndarray:
     the edge jitter (sigma r / (2 pi a))^2 plus 1/12 for its quantisation. N RX edges per gate.
     """
     p = AutoDigitalParams.from_config(cfg)
-    a = sig.amplitude_mid_a.sum(-1)
+    a = sig.amplitude_total_a
     sigma = _noise_sigma_a(sig, cfg)
     with np.errstate(divide="ignore", invalid="ignore"):
         s = sigma * p.r / (2 * np.pi * a)  # edge jitter in samples (small-noise)
@@ -169,7 +169,7 @@ def _simulate(sig: LinkSignals, cfg: Config, p: AutoDigitalParams,
     tx_phase = 2 * np.pi * (k % p.r) / p.r + p.sampling_phase_rad
     tx_bit = np.sin(tx_phase) >= 0
     ticks = np.diff(np.floor(np.arange(k_total + 1) * (p.clock_hz / p.flipflop_hz)))
-    a = sig.amplitude_mid_a.sum(-1)
+    a = sig.amplitude_total_a
     sigma = _noise_sigma_a(sig, cfg)
     w = 2 * np.pi * p.tone_frequency_hz
     out = np.empty(n_links)

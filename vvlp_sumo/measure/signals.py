@@ -20,6 +20,7 @@ from functools import cached_property
 import numpy as np
 
 from ..channel import ChannelModel, LinkBudget, LinkGeometry, link_budget, per_sample_noise_variance_a2
+from ..containers import row_sum
 from ..reasons import combine
 
 
@@ -49,16 +50,26 @@ class LinkSignals:
         """(n, 4) window-average quadrant amplitude (exact for a linear ramp)."""
         return 0.5 * (self.amplitude_a[:, 0] + self.amplitude_a[:, 1])
 
-    @property
+    @cached_property
+    def amplitude_total_a(self) -> np.ndarray:
+        """(n,) window-average tone amplitude of the summed quadrants."""
+        return row_sum(self.amplitude_mid_a)
+
+    @cached_property
     def phase_mid_rad(self) -> np.ndarray:
         """(n,) window-average round-trip phase 4 pi f_e tau."""
-        return 4 * np.pi * self.tone_frequency_hz * self.delay_s.mean(axis=1)
+        return 2 * np.pi * self.tone_frequency_hz * (self.delay_s[:, 0] + self.delay_s[:, 1])
 
-    @property
+    @cached_property
     def lockin_var_per_component_a2(self) -> np.ndarray:
         """(n, 4) variance of each I/Q component of a quadrant's lock-in amplitude estimate:
         2 sigma_s^2 / N (= N0 / T for sigma_s^2 = N0 f_s / 2, PHYSICS.md 4)."""
         return 2 * self.noise_var_per_sample_a2 / self.n_samples
+
+    @cached_property
+    def range_lockin_var_per_component_a2(self) -> np.ndarray:
+        """(n,) the same for the summed quadrants (independent noise: variances add)."""
+        return row_sum(self.lockin_var_per_component_a2)
 
     @property
     def single_lockin_var_per_component_a2(self) -> np.ndarray:
@@ -95,20 +106,22 @@ def signals_from_budgets(lb0: LinkBudget, lb1: LinkBudget, geom_start: LinkGeome
     """:func:`link_signals` from the two budgets of :func:`window_budgets`."""
     cfg = model.cfg
     gamma = cfg.qrx.responsivity_a_per_w
-    amp = np.stack([lb0.quadrant_power_w, lb1.quadrant_power_w], axis=1) * gamma / 2
+    ok = lb0.reason == 0
+    amp = np.zeros((len(ok), 2, 4))
+    np.multiply(lb0.quadrant_power_w, gamma / 2, out=amp[:, 0], where=ok[:, None])
+    np.multiply(lb1.quadrant_power_w, gamma / 2, out=amp[:, 1], where=ok[:, None])
     q_power_mid = 0.5 * (lb0.quadrant_power_w + lb1.quadrant_power_w)
     if other_quadrant_power_w is not None:
         q_power_mid = q_power_mid + other_quadrant_power_w
     bg = cfg.daylight.background_a(daylight)
-    ok = lb0.reason == 0
     mid_xyz = 0.5 * (geom_start.tx_xyz_m + geom_end.tx_xyz_m)
     return LinkSignals(
-        amplitude_a=np.where(ok[:, None, None], amp, 0.0),
+        amplitude_a=amp,
         delay_s=np.stack([lb0.delay_s, lb1.delay_s], axis=1),
         noise_var_per_sample_a2=per_sample_noise_variance_a2(q_power_mid, bg, cfg),
-        single_noise_var_per_sample_a2=per_sample_noise_variance_a2(q_power_mid.sum(-1), bg, cfg),
+        single_noise_var_per_sample_a2=per_sample_noise_variance_a2(row_sum(q_power_mid), bg, cfg),
         bearing_true_rad=np.arctan2(mid_xyz[:, 0], mid_xyz[:, 1]),
-        distance_true_m=np.linalg.norm(mid_xyz, axis=-1),
+        distance_true_m=np.sqrt(mid_xyz[:, 0] ** 2 + mid_xyz[:, 1] ** 2 + mid_xyz[:, 2] ** 2),
         reason=combine(lb0.reason, lb1.reason),
         window_s=cfg.timing.window_length_s(),
         tone_frequency_hz=cfg.tx.tone_frequency_hz,

@@ -51,7 +51,7 @@ def range_per_rad_m(sig: LinkSignals) -> float:
 
 def range_component_var_a2(sig: LinkSignals, single_channel: bool) -> np.ndarray:
     """(n,) noise variance per I/Q component of the range signal's lock-in amplitude."""
-    return sig.single_lockin_var_per_component_a2 if single_channel else sig.lockin_var_per_component_a2.sum(-1)
+    return sig.single_lockin_var_per_component_a2 if single_channel else sig.range_lockin_var_per_component_a2
 
 
 def predicted_stds(sig: LinkSignals, model: ChannelModel, single_channel: bool = False
@@ -59,7 +59,7 @@ def predicted_stds(sig: LinkSignals, model: ChannelModel, single_channel: bool =
     """(bearing_std_rad, range_std_m) to first order in noise, from the true amplitudes."""
     a = sig.amplitude_mid_a
     var_c = sig.lockin_var_per_component_a2
-    total = a.sum(-1)
+    total = sig.amplitude_total_a
     var_range = range_component_var_a2(sig, single_channel)
     with np.errstate(divide="ignore", invalid="ignore"):
         range_std = range_per_rad_m(sig) * np.sqrt(var_range) / total
@@ -92,7 +92,8 @@ def measure_links(sig: LinkSignals, model: ChannelModel, rng: np.random.Generato
                                             Reason.BELOW_THRESHOLD))
 
     ref_phase = sig.phase_mid_rad if m.bearing_reference == "genie" else phase
-    amp = np.real(zq * np.exp(1j * ref_phase)[:, None])
+    c, s = np.cos(ref_phase)[:, None], np.sin(ref_phase)[:, None]
+    amp = zq.real * c - zq.imag * s                      # Re(zq exp(j ref_phase))
     if m.bearing_reference == "genie":
         amp = np.abs(amp)  # SURVEY_PRESET.md 8: |mean(v sin(...))|
     left, right = amp[:, 0] + amp[:, 1], amp[:, 2] + amp[:, 3]

@@ -46,15 +46,16 @@ class QrxResponse:
         return PchipInterpolator(self.angle_rad, self.imbalance, extrapolate=False)
 
     @cached_property
-    def _pchip_derivative(self) -> PchipInterpolator:
-        return self._pchip.derivative()
+    def _cubics(self) -> np.ndarray:
+        """(4, m - 1) PCHIP coefficients of every table interval (in theta - angle_rad[j])."""
+        return np.ascontiguousarray(self._pchip.c)
 
     def imbalance_of(self, theta_rad: np.ndarray) -> np.ndarray:
         """phi_h = f(theta_h); clamped to the table's end values outside the table."""
         theta = np.clip(np.asarray(theta_rad, float), self.angle_rad[0], self.angle_rad[-1])
         if self.interpolation == "linear":
             return np.interp(theta, self.angle_rad, self.imbalance)
-        return self._pchip(theta)
+        return _eval_cubics(theta, self.angle_rad, self._cubics, 0)
 
     def slope_per_rad(self, theta_rad: np.ndarray) -> np.ndarray:
         """d phi_h / d theta_h [1/rad] (for error propagation to the bearing)."""
@@ -63,7 +64,7 @@ class QrxResponse:
             idx = np.clip(np.searchsorted(self.angle_rad, theta) - 1, 0, self.angle_rad.size - 2)
             return (self.imbalance[idx + 1] - self.imbalance[idx]) / (
                 self.angle_rad[idx + 1] - self.angle_rad[idx])
-        return self._pchip_derivative(theta)
+        return _eval_cubics(theta, self.angle_rad, self._cubics, 1)
 
     def in_fov(self, theta_rad: np.ndarray) -> np.ndarray:
         """True where |theta_h| is inside the usable FoV."""
@@ -98,9 +99,43 @@ class QrxResponse:
     def quadrant_shares(self, theta_rad: np.ndarray) -> np.ndarray:
         """Shares of the link power on quadrants (A, B, C, D), shape (..., 4), summing to 1."""
         phi = self.imbalance_of(theta_rad)
-        left = (1.0 - phi) / 4.0
-        right = (1.0 + phi) / 4.0
-        return np.stack([left, left, right, right], axis=-1)
+        out = np.empty(np.shape(phi) + (4,))
+        out[..., 0] = out[..., 1] = (1.0 - phi) / 4.0
+        out[..., 2] = out[..., 3] = (1.0 + phi) / 4.0
+        return out
+
+
+def _eval_cubics(x: np.ndarray, breaks: np.ndarray, c: np.ndarray, derivative: int) -> np.ndarray:
+    """The piecewise cubic (breaks, c) or its first derivative at x (inside [breaks[0],
+    breaks[-1]]), same shape as x."""
+    x = np.asarray(x, float)
+    out = np.empty(x.shape)
+    _eval_cubics_kernel(np.ascontiguousarray(x).reshape(-1), breaks, c, derivative, out.reshape(-1))
+    return out if out.ndim else out[()]
+
+
+@kernel
+def _eval_cubics_kernel(x, breaks, c, derivative, out):
+    """Interval j with breaks[j] <= x < breaks[j + 1] (the last interval holds its right end),
+    found from a uniform-spacing guess moved to the right interval (one step on a uniform table,
+    any increasing table works), then Horner on c[:, j] in (x - breaks[j])."""
+    m = breaks.size - 1
+    x0, step = breaks[0], (breaks[m] - breaks[0]) / m
+    for k in range(x.size):
+        v = x[k]
+        if not np.isfinite(v):
+            out[k] = np.nan
+            continue
+        j = min(max(int((v - x0) / step), 0), m - 1)
+        while j > 0 and v < breaks[j]:
+            j -= 1
+        while j < m - 1 and v >= breaks[j + 1]:
+            j += 1
+        t = v - breaks[j]
+        if derivative == 0:
+            out[k] = ((c[0, j] * t + c[1, j]) * t + c[2, j]) * t + c[3, j]
+        else:
+            out[k] = (3.0 * c[0, j] * t + 2.0 * c[1, j]) * t + c[2, j]
 
 
 @kernel
