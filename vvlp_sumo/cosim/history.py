@@ -104,7 +104,7 @@ class PoseHistory:
         outside = (t_s < times[0] - 1e-9) | (t_s > times[-1] + 1e-9)
         a, b = dense[k, idx], dense[k + 1, idx]
         out = a + (b - a) * f[:, None]
-        d_ang = np.angle(np.exp(1j * (b[:, 2] - a[:, 2])))
+        d_ang = np.mod(b[:, 2] - a[:, 2] + np.pi, 2 * np.pi) - np.pi   # shortest turn
         out[:, 2] = a[:, 2] + d_ang * f
         out[outside] = np.nan
         return out

@@ -63,10 +63,10 @@ class PairSet:
         return PairSet(*(np.tile(a, k) for a in (self.ego, self.target, self.ego_face, self.target_face)))
 
 
-def _face_geometry(v: Vehicles, pairs_ego_pos: np.ndarray, pairs_tgt_pos: np.ndarray, ps: PairSet):
-    """TX positions (n, 2, 3) and target boresight (n, 2) in the ego face frames, rx separation."""
-    units = unit_positions(v)                         # (m, face, unit, 3)
-    normals = face_normals(v)
+def _face_geometry(units: np.ndarray, normals: np.ndarray, pairs_ego_pos: np.ndarray,
+                   pairs_tgt_pos: np.ndarray, ps: PairSet):
+    """TX positions (n, 2, 3) and target boresight (n, 2) in the ego face frames, rx separation,
+    from the vehicles' unit positions (m, face, unit, 3) and face normals (m, face, 2)."""
     e, g = pairs_ego_pos, pairs_tgt_pos
     origin = units[e, ps.ego_face, 0]
     n_e = normals[e, ps.ego_face]
@@ -134,26 +134,19 @@ class VlpPlugin:
         ps = PairSet(present[e_pos[keep]], present[g_pos[keep]], fe[keep], fg[keep])
         return ps, e_pos[keep], g_pos[keep]
 
-    def _geometry_at(self, times_s: np.ndarray, ps: PairSet):
-        """Face geometry of the pairs at each time (rows instant-major): TX positions (k n, 2, 3),
-        target boresights (k n, 2), receiver separations (k n,)."""
-        k, n = len(times_s), len(ps.ego)
-        rep = ps.tile(k)
-        t = np.repeat(times_s, n)
-        v = self.history.vehicles_at(np.concatenate([t, t]), np.concatenate([rep.ego, rep.target]))
-        return _face_geometry(v, np.arange(k * n), k * n + np.arange(k * n), rep)
-
-    def occluded(self, times_s: np.ndarray, present_idx: np.ndarray, ps: PairSet, e_pos: np.ndarray,
+    def occluded(self, v: Vehicles, units_xyz: np.ndarray, k: int, ps: PairSet, e_pos: np.ndarray,
                  g_pos: np.ndarray, margin_m: float) -> np.ndarray:
         """(k n, 2, 2) [rx, tx] per instant (instant-major): True where another vehicle's footprint
         crosses the line of sight at that instant.
 
-        Occluder candidates of each pair come from one neighbour query at the step's last instant
-        (its four links lie within the hull of the two faces; radius widened by ``margin_m`` for
-        the step's motion); each instant then tests its own segments against its own boxes."""
-        k, m, n = len(times_s), len(present_idx), len(ps.ego)
-        v = self.history.vehicles_at(np.repeat(times_s, m), np.tile(present_idx, k))  # instant-major
-        units = unit_positions(v)[..., :2]                                  # (k m, face, unit, 2)
+        ``v`` holds the present vehicles at the step's k instants (k m rows, instant-major; pair
+        vehicles at positions ``e_pos``, ``g_pos`` of each instant's block), ``units_xyz`` their
+        unit positions. Occluder candidates of each pair come from one neighbour query at the
+        step's last instant (its four links lie within the hull of the two faces; radius widened
+        by ``margin_m`` for the step's motion); each instant then tests its own segments against
+        its own boxes."""
+        m, n = len(v.x_m) // k, len(ps.ego)
+        units = units_xyz[..., :2]                                          # (k m, face, unit, 2)
         centres, heading = v.centre_xy(), v.heading
         last = (k - 1) * m
         rx_l, tx_l = units[last + e_pos, ps.ego_face], units[last + g_pos, ps.target_face]
@@ -219,14 +212,23 @@ class VlpPlugin:
             edges, end0 = np.concatenate([[times_s[0] - self.window_s], times_s]), n
         else:
             edges, end0 = np.concatenate([times_s - self.window_s, times_s]), m_rows
-        tx_e, bore_e, sep_e = self._geometry_at(edges, ps)
+        # the present vehicles at every edge (edge-major rows), then the pairs' geometry from them
+        n_veh, n_edges = len(present_idx), len(edges)
+        v_e = self.history.vehicles_at(np.repeat(edges, n_veh), np.tile(present_idx, n_edges))
+        units_e = unit_positions(v_e)
+        block = np.arange(n_edges)[:, None] * n_veh
+        tx_e, bore_e, sep_e = _face_geometry(units_e, face_normals(v_e), (block + e_pos).ravel(),
+                                             (block + g_pos).ravel(), ps.tile(n_edges))
         g, lb = face_budgets(tx_e, bore_e, sep_e, self.model)
         tx0, tx1, sep = tx_e[:m_rows], tx_e[end0:end0 + m_rows], sep_e[:m_rows]
         start = slice(0, 4 * m_rows)
         end = start if self._frozen_channel else slice(4 * end0, 4 * (end0 + m_rows))
         m = measure_from_budgets(take_rows(g, start), take_rows(lb, start), take_rows(g, end),
                                  take_rows(lb, end), self.model, rng)
-        m = _apply_occlusion(m, self.occluded(times_s, present_idx, ps, e_pos, g_pos, margin_m))
+        # the instants themselves are the last k edges (window ends)
+        at_times = slice((n_edges - k_n) * n_veh, None)
+        m = _apply_occlusion(m, self.occluded(take_rows(v_e, at_times), units_e[at_times], k_n, ps,
+                                              e_pos, g_pos, margin_m))
         pm = self._pair_measurements(times_s, rep, m, 0.5 * (tx0 + tx1), sep, n, rng)
         seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
         sel = np.flatnonzero(seen)
