@@ -4,8 +4,9 @@ range of both TXs at both RXs (up to 8 measurements), weighted by their predicte
 Unknowns: TX 1 position (x, y), the target's relative heading psi and its TX separation W (not
 known to the ego): TX 2 = TX 1 + W (cos psi, -sin psi) (the survey's trajectory convention,
 heading from +y toward +x). Gauss-Newton (weighted least squares, the ML estimate for Gaussian
-measurement errors) from the closed-form hybrid fix of each TX, at most 6 iterations (a row stops
-once its step is below 10 % of a standard deviation).
+measurement errors) from the closed-form hybrid fix of each TX, at most 20 iterations (a row stops
+once its step is below 10 % of a standard deviation; longer steps are backtracked until the
+likelihood improves, so far targets converge instead of oscillating).
 
 Weak priors keep the problem well posed when only TX 1 is seen (ours): psi ~ N(0, (30 deg)^2)
 and W ~ N(1.6 m, (0.3 m)^2) (passenger-car light separations; paper Table: 1.5-1.6 m). With both
@@ -25,7 +26,11 @@ from .classical_direct import DirectBearing, DirectRange, Hybrid
 PRIOR_HEADING_STD_RAD = np.radians(30.0)
 PRIOR_SEPARATION_M = 1.6
 PRIOR_SEPARATION_STD_M = 0.3
-GN_ITERATIONS = 6
+GN_ITERATIONS = 20
+#: Backtracking of the Gauss-Newton step (ours): a step is halved at most this often, and kept
+#: once it lowers the negative log-likelihood by ARMIJO times its first-order prediction.
+MAX_HALVINGS = 8
+ARMIJO = 1e-4
 #: Gauss-Newton stops for a row when its step is below 10 % of a standard deviation (Newton
 #: decrement 1e-2; ours). Measured on 20 000 noisy face pairs at 3-40 m: the fix then lies within
 #: 2e-4 standard deviations of the fully converged ML estimate (its RMS error equal to 1e-7).
@@ -54,7 +59,9 @@ def _first_fix(m: PairMeasurements) -> Fix:
 def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residual):
     """Fill ``info`` (4, 4) = J^T W J + priors and ``grad`` (4,) = J^T W res + priors of pair i
     at p = (x, y, psi, W), from its 4 bearings ``b[i]`` and 4 ranges ``r[i]`` in (rx, tx) order
-    (r0 t0, r0 t1, r1 t0, r1 t1; NaN where missing: weight 0) with predicted stds ``bs``, ``rs``.
+    (r0 t0, r0 t1, r1 t0, r1 t1; NaN where missing: weight 0) with predicted stds ``bs``, ``rs``;
+    return half the chi-square res^T W res + priors (the negative log-likelihood up to a
+    constant; meaningful with ``with_residual``).
 
     Model: TX 1 at (x, y), TX 2 at (x + W cos psi, y - W sin psi), RX 1 at (0, 0), RX 2 at
     (L, 0); bearing = atan2(rel_x, rel_y) (from the face normal toward +x), range = |rel|.
@@ -62,6 +69,7 @@ def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residua
     c, s = np.cos(psi), np.sin(psi)
     i00 = i01 = i02 = i03 = i11 = i12 = i13 = i22 = i23 = i33 = 0.0
     g0 = g1 = g2 = g3 = 0.0
+    chi2 = 0.0
     for j in range(4):
         tx2, rx2 = j % 2 == 1, j >= 2
         rel_x = x + (w * c if tx2 else 0.0) - (L if rx2 else 0.0)
@@ -102,6 +110,7 @@ def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residua
                 i22 += w2 * j2
                 i23 += w2 * j3
                 i33 += w3 * j3
+            chi2 += wt * res * res
             g0 += w0 * res
             g1 += w1 * res
             g2 += w2 * res
@@ -115,6 +124,7 @@ def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residua
     grad[0], grad[1] = g0, g1
     grad[2] = g2 + (0.0 - psi) / PRIOR_HEADING_STD_RAD**2
     grad[3] = g3 + (PRIOR_SEPARATION_M - w) / PRIOR_SEPARATION_STD_M**2
+    return 0.5 * (chi2 + (psi / PRIOR_HEADING_STD_RAD) ** 2 + ((w - PRIOR_SEPARATION_M) / PRIOR_SEPARATION_STD_M) ** 2)
 
 
 @kernel
@@ -146,22 +156,44 @@ def _solve4(a_in, rhs, out, a):
 
 @kernel
 def _gauss_newton(p, ok, b, bs, r, rs, L, iterations, stop_sigma2):
-    """Gauss-Newton in place on the rows of p (n, 4) where ``ok``: at most ``iterations`` steps,
-    a row stopping once its Newton decrement step . grad (its step's size in standard deviations
-    squared) is at most ``stop_sigma2``."""
+    """Gauss-Newton in place on the rows of p (n, 4) where ``ok``, at most ``iterations`` steps.
+
+    A row stops after a step whose Newton decrement step . grad (its size in standard deviations
+    squared) is at most ``stop_sigma2``. Larger steps are backtracked (halved until the
+    likelihood improves by the Armijo rule, at most ``MAX_HALVINGS`` times): far targets, whose
+    heading and light separation the measurements barely fix, otherwise oscillate."""
     info, grad, step, work = np.empty((4, 4)), np.empty(4), np.empty(4), np.empty((4, 5))
+    info_t, grad_t, trial = np.empty((4, 4)), np.empty(4), np.empty(4)
     for i in range(p.shape[0]):
         if not ok[i]:
             continue
+        cost = _normal_equations(p[i, 0], p[i, 1], p[i, 2], p[i, 3], L[i], b, bs, r, rs, i, info, grad, True)
         for _ in range(iterations):
-            _normal_equations(p[i, 0], p[i, 1], p[i, 2], p[i, 3], L[i], b, bs, r, rs, i, info, grad, True)
             _solve4(info, grad, step, work)
             decrement = 0.0
             for a in range(4):
-                p[i, a] += step[a]
                 decrement += step[a] * grad[a]
-            if not decrement > stop_sigma2:  # NaN stops too
+            if not decrement > stop_sigma2:  # a negligible step (or NaN): take it and stop
+                for a in range(4):
+                    p[i, a] += step[a]
                 break
+            t, accepted = 1.0, False
+            for _h in range(MAX_HALVINGS + 1):
+                for a in range(4):
+                    trial[a] = p[i, a] + t * step[a]
+                cost_t = _normal_equations(trial[0], trial[1], trial[2], trial[3], L[i], b, bs, r, rs, i,
+                                           info_t, grad_t, True)
+                if cost_t <= cost - ARMIJO * t * decrement:
+                    accepted = True
+                    break
+                t *= 0.5
+            if not accepted:  # no step improves the likelihood: p is the optimum to round-off
+                break
+            for a in range(4):
+                p[i, a] = trial[a]
+            cost = cost_t
+            info, info_t = info_t, info
+            grad, grad_t = grad_t, grad
 
 
 @kernel
