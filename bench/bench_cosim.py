@@ -2,8 +2,9 @@
 
 For each vehicle count: the highway scenario lengthened to hold that many vehicles at the
 shipped highway's density (bench/long_highway.py), SUMO alone over [begin, begin + duration]
-after the same warm-up, then the same with the VLP plugin (analytic fidelity, 100 Hz, all
-methods, no output files). Prints wall times, their ratio, vehicles and pairs per instant, the
+after the same warm-up, then the same span with the VLP plugin (analytic fidelity, 100 Hz, all
+methods, no output files; VLP starts one SUMO step earlier, untimed, to load the compiled
+kernels). Prints wall times, their ratio, vehicles and pairs per instant, the
 plugin's cost per face-pair instant and the real-time factor.
 
     python bench/bench_cosim.py [--vehicles 100,1000,3000] [--begin 20] [--duration 2]
@@ -40,6 +41,14 @@ def sumo_alone_s(cfg_path, begin: float, duration: float) -> float:
     return wall
 
 
+def step_length_s(cfg_path) -> float:
+    """The scenario's SUMO step length [s]."""
+    libsumo.start(["sumo", "-c", str(cfg_path), "--no-step-log", "true", "--duration-log.disable", "true"])
+    dt = libsumo.simulation.getDeltaT()
+    libsumo.close()
+    return dt
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--vehicles", default="100,1000,3000")
@@ -52,15 +61,21 @@ def main() -> None:
         for target in (int(s) for s in a.vehicles.split(",")):
             path = write_scenario(target, Path(tmp) / str(target))
             alone = sumo_alone_s(path, a.begin, a.duration)
-            run = SumoRun(path, preset("physics"), get_methods("all"), seed=0, duration_s=a.duration,
-                          begin_s=a.begin)
+            # one SUMO step with VLP before the timed span loads the compiled kernels (numba's
+            # cache; a first run on a machine also compiles them, a few seconds)
+            dt = step_length_s(path)
+            run = SumoRun(path, preset("physics"), get_methods("all"), seed=0, duration_s=a.duration + dt,
+                          begin_s=a.begin - dt)
             run.start()
+            run.step()
+            untimed = len(run.pairs_per_instant)
             vehicles = len(libsumo.vehicle.getIDList())
             t0 = time.perf_counter()
             run.run()
             wall = time.perf_counter() - t0
-            pairs = sum(run.pairs_per_instant) / max(1, len(run.pairs_per_instant))
-            per_pair_us = (wall - alone) / max(1, sum(run.pairs_per_instant)) * 1e6
+            timed = run.pairs_per_instant[untimed:]
+            pairs = sum(timed) / max(1, len(timed))
+            per_pair_us = (wall - alone) / max(1, sum(timed)) * 1e6
             run.close()
             print(f"{target:7d} {vehicles:9d} {pairs:14.1f} {alone:15.3f} {wall:16.2f} {wall / alone:7.3g} "
                   f"{per_pair_us:16.1f} {a.duration / wall:17.3g}", flush=True)
