@@ -111,3 +111,64 @@ def test_registry_and_unknown_names():
     assert len(METHODS) == 8 and [e.name for e in get_methods("hybrid,direct_range")] == ["hybrid", "direct_range"]
     with pytest.raises(VvlpError, match="triangulation"):
         get_methods("triangulation")
+
+
+def noisy(m: PairMeasurements, std_bearing_rad: float, std_range_m: float, rng) -> PairMeasurements:
+    """Gaussian noise of the given stds on exact measurements (stds reported as such)."""
+    s = m.bearing_rad.shape
+    return PairMeasurements(m.bearing_rad + std_bearing_rad * rng.standard_normal(s), np.full(s, std_bearing_rad),
+                            m.range_m + std_range_m * rng.standard_normal(s), np.full(s, std_range_m),
+                            m.rx_separation_m, m.prev_bearing_rad, m.prev_range_m, m.displacement_m,
+                            m.displacement_angle_rad)
+
+
+def test_fused_recovers_position_heading_and_separation_from_exact_measurements():
+    h, w = np.radians([12.0, -8.0, 0.0, 25.0]), np.array([1.5, 1.4, 1.7, 1.6])
+    # stds of 1 um / 1 urad: the weak heading and separation priors pull by ~1e-11 m
+    m = exact_measurements(TX1, TX1 + w[:, None] * np.column_stack([np.cos(h), -np.sin(h)]), std=1e-6)
+    fix, psi, sep = METHODS["fused"].estimate_full(m)
+    np.testing.assert_allclose(np.column_stack([fix.x_m, fix.y_m]), TX1, atol=1e-7)
+    np.testing.assert_allclose(psi, h, atol=1e-7)
+    np.testing.assert_allclose(sep, w, atol=1e-7)
+
+
+def test_fused_gradient_is_the_derivative_of_its_likelihood():
+    """The kernel's J^T W r (with priors) equals minus the numerical gradient of the negative
+    log-likelihood it returns, in all four unknowns (checks the hand-written Jacobian)."""
+    from vvlp_sumo.positioning.fused import _links, _normal_equations
+    rng = np.random.default_rng(5)
+    m = noisy(exact_measurements(TX1, TX1 + [1.5, 0.2]), 1e-2, 0.05, rng)
+    b, bs, r, rs, sep = _links(m)
+    info, grad = np.empty((4, 4)), np.empty(4)
+    for i, p in enumerate(np.column_stack([TX1 + 0.03, np.full(4, 0.1), np.full(4, 1.45)])):
+        _normal_equations(*p, sep[i], b, bs, r, rs, i, info, grad, True)
+        numeric = np.empty(4)
+        for k in range(4):
+            dp = np.zeros(4)
+            dp[k] = 1e-6
+            f = lambda q: _normal_equations(*q, sep[i], b, bs, r, rs, i, np.empty((4, 4)), np.empty(4), True)  # noqa: E731
+            numeric[k] = (f(p + dp) - f(p - dp)) / 2e-6
+        np.testing.assert_allclose(grad, -numeric, rtol=1e-5, atol=1e-6 * np.abs(numeric).max())
+        assert np.all(np.linalg.eigvalsh(info) > 0)  # information of 8 links plus priors
+
+
+def test_fused_reaches_the_ml_fix_for_far_targets():
+    """At 38-47 m the links barely fix the target's heading and light separation; plain
+    Gauss-Newton (6 steps, no backtracking) left 13 of these 4000 rows up to 2.9 sigma from the
+    ML fix. Every row must end within the stopping rule's own scale (a last step below 0.1 sigma)
+    of the fully converged optimum (500 steps, no stopping rule, from the returned fix)."""
+    from vvlp_sumo.positioning.fused import _crlb_xy, _gauss_newton, _links
+    rng = np.random.default_rng(7)
+    n = 4000
+    tx1 = np.column_stack([rng.uniform(-6, 6, n), rng.uniform(38, 47, n)])
+    h = rng.normal(0, np.radians(3), n)
+    m = noisy(exact_measurements(tx1, tx1 + 1.5 * np.column_stack([np.cos(h), -np.sin(h)])), 2e-3, 0.1, rng)
+    fix, psi, sep = METHODS["fused"].estimate_full(m)
+    p = np.column_stack([fix.x_m, fix.y_m, psi, sep])
+    assert np.isfinite(p).all()
+    ml = p.copy()
+    _gauss_newton(ml, np.ones(n, bool), *_links(m), 500, -1.0)
+    cx, cy = np.empty(n), np.empty(n)
+    _crlb_xy(ml, *_links(m), cx, cy)
+    off_sigma = np.hypot((p[:, 0] - ml[:, 0]) / np.sqrt(cx), (p[:, 1] - ml[:, 1]) / np.sqrt(cy))
+    assert off_sigma.max() < 0.1

@@ -49,3 +49,22 @@ def test_user_table_must_be_monotone_inside_fov(tmp_path):
     p.write_text("angle,phi\n0,0\n")
     with pytest.raises(VvlpError, match="header"):
         make_qrx_response(QrxConfig(response_table=str(p)))
+
+
+def test_non_uniform_user_table_is_interpolated_and_inverted_like_scipy_pchip(tmp_path):
+    """A user table with uneven angle steps: response, slope and inverse agree with scipy's
+    PCHIP (the kernels find the interval from a uniform-spacing guess, then move to it)."""
+    from scipy.interpolate import PchipInterpolator
+    angle = np.array([-70.0, -55.0, -50.0, -30.0, -29.0, -10.0, 0.0, 3.0, 20.0, 45.0, 52.0, 55.0, 80.0])
+    phi = np.tanh(angle / 35.0)
+    p = tmp_path / "uneven.csv"
+    p.write_text("angle_deg,imbalance\n" + "".join(f"{a},{f}\n" for a, f in zip(angle, phi)))
+    qrx = make_qrx_response(QrxConfig(response_table=str(p)))
+    ref = PchipInterpolator(np.radians(angle), phi)
+    theta = np.radians(np.concatenate([np.linspace(-70.0, 80.0, 3001), angle]))
+    np.testing.assert_allclose(qrx.imbalance_of(theta), ref(theta), atol=1e-14)
+    np.testing.assert_allclose(qrx.slope_per_rad(theta), ref.derivative()(theta), atol=1e-12)
+    inside = (theta >= np.radians(-50.0)) & (theta <= np.radians(52.0))  # knots inside the +-53 deg FoV
+    back, reason = qrx.angle_of(ref(theta[inside]))
+    assert np.all(reason == Reason.OK)
+    np.testing.assert_allclose(back, theta[inside], atol=1e-12)
