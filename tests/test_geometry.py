@@ -92,7 +92,7 @@ def test_follow_period_maximum_is_exact_across_a_sumo_step():
     v = hist.vehicles_at(np.concatenate([dense_t, dense_t]), np.repeat(idx, dense_t.size))
     m = dense_t.size
     rep = PairSet(*(np.repeat(a, m) for a in (ps.ego, ps.target, ps.ego_face, ps.target_face)))
-    tx, _, _ = _face_geometry(v, np.arange(m), m + np.arange(m), rep)
+    tx, _, _ = _face_geometry(unit_positions(v), face_normals(v), np.arange(m), m + np.arange(m), rep)
     dense = np.max(np.hypot(*(tx[:, 0, :2] - est).T))
     assert follow.shape[1] == 3  # both ends and the snapshot at 0.1 s
     np.testing.assert_allclose(sampled, dense, rtol=1e-12)
