@@ -172,3 +172,15 @@ def test_fused_reaches_the_ml_fix_for_far_targets():
     _crlb_xy(ml, *_links(m), cx, cy)
     off_sigma = np.hypot((p[:, 0] - ml[:, 0]) / np.sqrt(cx), (p[:, 1] - ml[:, 1]) / np.sqrt(cy))
     assert off_sigma.max() < 0.1
+    assert np.all(sep > 0)
+
+
+def test_fused_leaves_the_mirrored_parameterisation():
+    """(psi + pi, -W) places TX 2 where (psi, W) does; from a start in that mirrored half-space
+    (as a far target's hybrid start can be) the fix ends at the physical W > 0, psi ~ 0."""
+    from vvlp_sumo.positioning.fused import _gauss_newton, _links
+    tx1 = np.array([[1.0, 45.0]])
+    m = noisy(exact_measurements(tx1, tx1 + [1.5, 0.0]), 2e-3, 0.1, np.random.default_rng(2))
+    p = np.array([[1.0, 45.0, np.pi - 0.05, -1.5]])
+    _gauss_newton(p, np.ones(1, bool), *_links(m), 20, 1e-2)
+    assert p[0, 3] > 0 and abs(p[0, 2]) < np.radians(30)

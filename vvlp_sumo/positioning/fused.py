@@ -161,9 +161,12 @@ def _gauss_newton(p, ok, b, bs, r, rs, L, iterations, stop_sigma2):
     A row stops after a step whose Newton decrement step . grad (its size in standard deviations
     squared) is at most ``stop_sigma2``. Larger steps are backtracked (halved until the
     likelihood improves by the Armijo rule, at most ``MAX_HALVINGS`` times): far targets, whose
-    heading and light separation the measurements barely fix, otherwise oscillate."""
+    heading and light separation the measurements barely fix, otherwise oscillate. A step that
+    ends at W < 0 is mirrored to (psi + pi, -W), the same two TX positions, where that lowers the
+    priors' penalty (else the iteration can settle in the mirrored, improbable half-space)."""
     info, grad, step, work = np.empty((4, 4)), np.empty(4), np.empty(4), np.empty((4, 5))
     info_t, grad_t, trial = np.empty((4, 4)), np.empty(4), np.empty(4)
+    info_m, grad_m = np.empty((4, 4)), np.empty(4)
     for i in range(p.shape[0]):
         if not ok[i]:
             continue
@@ -189,6 +192,14 @@ def _gauss_newton(p, ok, b, bs, r, rs, L, iterations, stop_sigma2):
                 t *= 0.5
             if not accepted:  # no step improves the likelihood: p is the optimum to round-off
                 break
+            if trial[3] < 0.0:
+                psi_m = trial[2] + np.pi if trial[2] <= 0.0 else trial[2] - np.pi
+                cost_m = _normal_equations(trial[0], trial[1], psi_m, -trial[3], L[i], b, bs, r, rs, i,
+                                           info_m, grad_m, True)
+                if cost_m < cost_t:
+                    trial[2], trial[3], cost_t = psi_m, -trial[3], cost_m
+                    info_t, info_m = info_m, info_t
+                    grad_t, grad_m = grad_m, grad_t
             for a in range(4):
                 p[i, a] = trial[a]
             cost = cost_t
