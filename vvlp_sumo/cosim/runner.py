@@ -350,38 +350,40 @@ class SumoRun:
 
     def _snapshot(self):
         ls = self._sumo
-        ids = ls.vehicle.getIDList()
-        idx = np.empty(len(ids), int)
-        state = np.empty((len(ids), 4))
-        for k, vid in enumerate(ids):
-            if vid not in self.registry.index:
+        veh = ls.vehicle
+        ids = veh.getIDList()
+        index = self.registry.index
+        for vid in ids:
+            if vid not in index:
                 type_id = ls.vehicle.getTypeID(vid)
                 self.registry.add(
                     vid, ls.vehicle.getLength(vid), ls.vehicle.getWidth(vid),
                     _float_param(_param(ls, vid, type_id, "vlp.lightHeight"), DEFAULT_LIGHT_HEIGHT_M, "vlp.lightHeight", vid),
                     _float_param(_param(ls, vid, type_id, "vlp.lightInset"), DEFAULT_LIGHT_INSET_M, "vlp.lightInset", vid),
                     self._equipped(vid, type_id))
-            idx[k] = self.registry.index[vid]
-            x, y = ls.vehicle.getPosition(vid)
-            state[k] = (x, y, math.radians(ls.vehicle.getAngle(vid)), ls.vehicle.getSpeed(vid))
+        idx = np.fromiter((index[vid] for vid in ids), int, len(ids))
+        xy = np.array([veh.getPosition(vid) for vid in ids], float).reshape(-1, 2)
+        angle = np.radians(np.fromiter((veh.getAngle(vid) for vid in ids), float, len(ids)))
+        state = np.column_stack([xy, angle, np.fromiter((veh.getSpeed(vid) for vid in ids), float, len(ids))])
         self.history.push(Snapshot(self.t_s, idx, *state.T))
         n = len(self.registry.ids)
         speed = np.full(n, np.nan)
         speed[idx] = state[:, 3]
         lane_codes = np.full(n, -1)
-        lane_codes[idx] = [self._lane_code(ls.vehicle.getLaneID(v)) for v in ids]
+        lane_codes[idx] = [self._lane_code(veh.getLaneID(v)) for v in ids]
         lane = pd.Categorical.from_codes(lane_codes, categories=list(self._lanes))
         edge_of_lane = np.asarray(self._lane_edge + [-1])  # index -1 (no lane) -> -1 (no edge)
         edge = pd.Categorical.from_codes(edge_of_lane[lane_codes], categories=list(self._edges))
         # SUMO's leader on the lane ahead and the bumper-to-bumper gap to it (getLeader's distance
         # excludes the follower's minGap: SUMO's TraCI vehicle reference)
         leader, leader_gap = np.full(n, -1), np.full(n, np.nan)
-        for vid, k in zip(ids, idx):
-            found = ls.vehicle.getLeader(vid, self.cfg.qrx.max_range_m)
-            if found and found[0] in self.registry.index:
-                leader[k] = self.registry.index[found[0]]
+        reach_m = self.cfg.qrx.max_range_m
+        for vid, k in zip(ids, idx.tolist()):
+            found = veh.getLeader(vid, reach_m)
+            if found and found[0] in index:
+                leader[k] = index[found[0]]
                 if vid not in self._min_gap_m:  # a vType constant: read once per vehicle
-                    self._min_gap_m[vid] = ls.vehicle.getMinGap(vid)
+                    self._min_gap_m[vid] = veh.getMinGap(vid)
                 leader_gap[k] = found[1] + self._min_gap_m[vid]
         equipped = np.asarray(self.registry.equipped, bool)[idx]
         return idx, equipped, {"speed_m_s": speed, "lane": lane, "edge": edge,
