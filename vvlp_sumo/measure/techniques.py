@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..channel import ChannelModel
+from ..jit import kernel
 from ..reasons import Reason, combine
 from .lockin import analytic_lockin, waveform_lockin
 from .signals import LinkSignals
@@ -91,9 +92,12 @@ def measure_links(sig: LinkSignals, model: ChannelModel, rng: np.random.Generato
     detected = combine(sig.reason, np.where(snr_db >= m.detection_snr_db, Reason.OK,
                                             Reason.BELOW_THRESHOLD))
 
-    ref_phase = sig.phase_mid_rad if m.bearing_reference == "genie" else phase
-    c, s = np.cos(ref_phase)[:, None], np.sin(ref_phase)[:, None]
-    amp = zq.real * c - zq.imag * s                      # Re(zq exp(j ref_phase))
+    # coherent amplitudes Re(zq exp(j ref)): the reference is the true mid-window phase (genie)
+    # or the measured one, exp(-j angle(zr)) = conj(zr) / |zr|
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ref = np.exp(1j * sig.phase_mid_rad) if m.bearing_reference == "genie" else np.conj(zr) / np.abs(zr)
+    amp = np.empty(zq.shape)
+    _project(zq, ref, amp)
     if m.bearing_reference == "genie":
         amp = np.abs(amp)  # SURVEY_PRESET.md 8: |mean(v sin(...))|
     left, right = amp[:, 0] + amp[:, 1], amp[:, 2] + amp[:, 3]
@@ -112,6 +116,14 @@ def measure_links(sig: LinkSignals, model: ChannelModel, rng: np.random.Generato
         range_reason=detected,
         snr_window_db=np.where(sig.reason == Reason.OK, snr_db, np.nan),
     )
+
+
+@kernel
+def _project(zq, ref, out):
+    """out[i, q] = Re(zq[i, q] ref[i]) (the quadrant amplitudes on a unit reference phasor)."""
+    for i in range(zq.shape[0]):
+        for q in range(zq.shape[1]):
+            out[i, q] = zq[i, q].real * ref[i].real - zq[i, q].imag * ref[i].imag
 
 
 @dataclass(frozen=True)
