@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from vvlp_sumo.geometry import (FRONT, REAR, Vehicles, face_normals, segments_hit_boxes, to_face_frame,
+from vvlp_sumo.geometry import (FRONT, REAR, Vehicles, face_normals, segment_hits_box, to_face_frame,
                                 unit_positions, unit_xy, vector_to_face_frame)
 
 
@@ -48,13 +48,15 @@ def test_curved_road_pose_and_face_frame():
 
 
 def test_segment_box_intersection():
-    centre, axis = np.array([[0.0, 5.0]]), np.array([[0.0, 1.0]])
-    hl, hw = np.array([2.5]), np.array([0.9])
-    hit = lambda p0, p1: segments_hit_boxes(np.array([p0], float), np.array([p1], float), centre, axis, hl, hw)[0]  # noqa: E731
+    # a box centred at (0, 5), long axis along +y, 5 m x 1.8 m
+    hit = lambda p0, p1: segment_hits_box(*p0, *p1, 0.0, 5.0, 0.0, 1.0, 2.5, 0.9)  # noqa: E731
     assert hit((0, 0), (0, 10))          # straight through
     assert not hit((2, 0), (2, 10))      # beside it
     assert not hit((0, 0), (0, 2.0))     # stops short of it
     assert hit((-3, 0), (3, 10))         # diagonal through the middle
+    assert hit((0.5, 4.0), (0.5, 6.0))   # inside it
+    assert not hit((-5, 5), (-1, 5))     # along its short axis, stops short
+    assert not hit((np.nan, 0), (0, 10))  # unknown pose: no occlusion
 
 
 def test_single_unit_positions_match_all_units():

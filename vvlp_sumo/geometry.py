@@ -108,7 +108,7 @@ def _dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def _segment_hits_box(p0x, p0y, p1x, p1y, cx, cy, ux, uy, half_len, half_wid):
+def segment_hits_box(p0x, p0y, p1x, p1y, cx, cy, ux, uy, half_len, half_wid):
     """Whether the 2-D segment p0 -> p1 crosses the rectangle centred at c with unit long axis u
     and half sizes (half_len, half_wid): Liang-Barsky clipping in the box frame. False where any
     input is NaN (an unknown pose occludes nothing)."""
@@ -128,23 +128,6 @@ def _segment_hits_box(p0x, p0y, p1x, p1y, cx, cy, ux, uy, half_len, half_wid):
         t1, t2 = (-half - a0) / da, (half - a0) / da
         t_lo, t_hi = max(t_lo, min(t1, t2)), min(t_hi, max(t1, t2))
     return t_lo <= t_hi
-
-
-@kernel
-def _hits_rows(p0, p1, centre, axis_u, half_len, half_wid, out):
-    for i in range(p0.shape[0]):
-        out[i] = _segment_hits_box(p0[i, 0], p0[i, 1], p1[i, 0], p1[i, 1], centre[i, 0], centre[i, 1],
-                                   axis_u[i, 0], axis_u[i, 1], half_len[i], half_wid[i])
-
-
-def segments_hit_boxes(p0: np.ndarray, p1: np.ndarray, centre: np.ndarray, axis_u: np.ndarray,
-                       half_len: np.ndarray, half_wid: np.ndarray) -> np.ndarray:
-    """Whether 2-D segments p0->p1 (m, 2) cross oriented rectangles (m rows, one box each):
-    centre (m, 2), unit long axis (m, 2), half sizes (m,). Liang-Barsky clipping in box frame."""
-    out = np.empty(len(p0), bool)
-    f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
-    _hits_rows(f(p0), f(p1), f(centre), f(axis_u), f(half_len), f(half_wid), out)
-    return out
 
 
 @kernel
@@ -168,6 +151,6 @@ def blocked_face_links(units_xy, centre, axis_u, half_len, half_wid, k, m, e_pos
                 if out[row]:
                     continue
                 rx, tx = units_xy[e, ego_face[p], link // 2], units_xy[g, target_face[p], tx_units[link % 2]]
-                if _segment_hits_box(rx[0], rx[1], tx[0], tx[1], centre[o, 0], centre[o, 1], axis_u[o, 0],
+                if segment_hits_box(rx[0], rx[1], tx[0], tx[1], centre[o, 0], centre[o, 1], axis_u[o, 0],
                                      axis_u[o, 1], half_len[o], half_wid[o]):
                     out[row] = True
