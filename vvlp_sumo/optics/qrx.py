@@ -81,8 +81,7 @@ class QrxResponse:
 
         Linear interpolation is inverted exactly by swapping the axes. PCHIP: the table interval
         holding phi (f is strictly increasing there), then Newton steps on that interval's cubic
-        from the linear start, kept inside the interval (monotone and smooth: converged to
-        ~1e-15 rad within the 6 steps taken).
+        from the linear start, kept inside the interval, until converged (``_pchip_inverse``).
         """
         phi = np.asarray(imbalance, float)
         a, f = self._usable
