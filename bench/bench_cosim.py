@@ -7,7 +7,7 @@ methods, no output files; VLP starts one SUMO step earlier, untimed, to load the
 kernels). Prints wall times, their ratio, vehicles and pairs per instant, the
 plugin's cost per face-pair instant and the real-time factor.
 
-    python bench/bench_cosim.py [--vehicles 100,1000,3000] [--begin 20] [--duration 2]
+    python bench/bench_cosim.py [--vehicles 100,1000,3000] [--begin 20] [--duration 2] [--methods all]
 """
 
 from __future__ import annotations
@@ -54,6 +54,7 @@ def main() -> None:
     ap.add_argument("--vehicles", default="100,1000,3000")
     ap.add_argument("--begin", type=float, default=20.0)
     ap.add_argument("--duration", type=float, default=2.0)
+    ap.add_argument("--methods", default="all", help="estimators to run (comma-separated names or all)")
     a = ap.parse_args()
     print(f"{'target':>7s} {'vehicles':>9s} {'pairs/instant':>14s} {'SUMO alone [s]':>15s} "
           f"{'with plugin [s]':>16s} {'ratio':>7s} {'us/pair-instant':>16s} {'sim s per wall s':>17s}")
@@ -64,7 +65,7 @@ def main() -> None:
             # one SUMO step with VLP before the timed span loads the compiled kernels (numba's
             # cache; a first run on a machine also compiles them, a few seconds)
             dt = step_length_s(path)
-            run = SumoRun(path, preset("physics"), get_methods("all"), seed=0, duration_s=a.duration + dt,
+            run = SumoRun(path, preset("physics"), get_methods(a.methods), seed=0, duration_s=a.duration + dt,
                           begin_s=a.begin - dt)
             run.start()
             run.step()
