@@ -355,9 +355,9 @@ class SumoRun:
         index = self.registry.index
         for vid in ids:
             if vid not in index:
-                type_id = ls.vehicle.getTypeID(vid)
+                type_id = veh.getTypeID(vid)
                 self.registry.add(
-                    vid, ls.vehicle.getLength(vid), ls.vehicle.getWidth(vid),
+                    vid, veh.getLength(vid), veh.getWidth(vid),
                     _float_param(_param(ls, vid, type_id, "vlp.lightHeight"), DEFAULT_LIGHT_HEIGHT_M, "vlp.lightHeight", vid),
                     _float_param(_param(ls, vid, type_id, "vlp.lightInset"), DEFAULT_LIGHT_INSET_M, "vlp.lightInset", vid),
                     self._equipped(vid, type_id))

@@ -39,9 +39,8 @@ def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: 
                     noise_re, noise_im, zq, zr)
     if not single_channel:
         return zq, zr
-    a = sig.amplitude_mid_a
     sd1 = np.sqrt(sig.single_lockin_var_per_component_a2)
-    z1 = (a[:, 0] + a[:, 1] + a[:, 2] + a[:, 3]) * np.exp(-1j * sig.phase_mid_rad) \
+    z1 = sig.amplitude_total_a * np.exp(-1j * sig.phase_mid_rad) \
         + (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * sd1
     return zq, z1
 
