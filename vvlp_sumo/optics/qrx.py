@@ -73,8 +73,8 @@ class QrxResponse:
     @cached_property
     def _usable_cubics(self) -> np.ndarray:
         """(4, m - 1) PCHIP coefficients of the intervals inside the usable FoV (``_usable``)."""
-        first = int(np.flatnonzero(np.abs(self.angle_rad) <= self.usable_fov_rad + 1e-12)[0])
-        return np.ascontiguousarray(self._pchip.c[:, first:])
+        first = int(np.searchsorted(self.angle_rad, self._usable[0][0]))
+        return np.ascontiguousarray(self._cubics[:, first:])
 
     def angle_of(self, imbalance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """theta_h = f^-1(phi_h) inside the usable FoV; NaN with OUT_OF_FOV outside.
