@@ -29,7 +29,7 @@ def test_on_axis_lambertian_power_closed_form():
 
 def test_inverse_square_law():
     p, _ = received_power_w(facing_geometry([[0.3, 4.0, 0.2], [0.6, 8.0, 0.4]]), PHYS)
-    assert p[1] / p[0] == pytest.approx(0.25, rel=1e-12)
+    assert p[1] / p[0] == pytest.approx(0.25, rel=1e-12, abs=0)
 
 
 def test_incidence_cosine_off_axis():
@@ -63,9 +63,10 @@ def test_weather_attenuation_factor(weather, a_db_per_m):
 
 def test_delay_uses_3d_distance_and_survey_uses_horizontal():
     geom = facing_geometry([[1.0, 10.0, 0.6]])
+    # delays are ~3e-8 s: approx's default abs=1e-12 would hide a 3e-5 relative error, so abs=0
     assert propagation_delay_s(geom, PHYS.cfg)[0] == pytest.approx(
-        np.sqrt(1 + 100 + 0.36) / SPEED_OF_LIGHT_VACUUM_M_PER_S, rel=1e-14)
-    assert propagation_delay_s(geom, SURVEY.cfg)[0] == pytest.approx(np.sqrt(101) / 299_702_547.0, rel=1e-14)
+        np.sqrt(1 + 100 + 0.36) / SPEED_OF_LIGHT_VACUUM_M_PER_S, rel=1e-14, abs=0)
+    assert propagation_delay_s(geom, SURVEY.cfg)[0] == pytest.approx(np.sqrt(101) / 299_702_547.0, rel=1e-14, abs=0)
 
 
 def test_eq5_noise_and_psd_conventions():
@@ -75,23 +76,24 @@ def test_eq5_noise_and_psd_conventions():
     q, k = ELEMENTARY_CHARGE_C, BOLTZMANN_J_PER_K
     expected = (2 * q * 0.5 * p_q * b + 2 * q * i_bg * 0.562 * b
                 + 4 * k * 298 * (0.562 * b / 2840 + (2 * np.pi * 45e-12) ** 2 * 1.5 * 0.0868 * b**3 / 30e-3))
-    assert quadrant_noise_variance_a2(p_q, i_bg, cfg) == pytest.approx(expected, rel=1e-12)
+    # the values are ~1e-17 A^2 and ~1e-22 A^2/Hz: abs=0, else approx's default abs=1e-12 passes 0
+    assert quadrant_noise_variance_a2(p_q, i_bg, cfg) == pytest.approx(expected, rel=1e-12, abs=0)
     n0 = noise_psd_a2_per_hz(p_q, i_bg, cfg)
-    assert n0 == pytest.approx(expected / b, rel=1e-12)
-    assert per_sample_noise_variance_a2(p_q, i_bg, cfg) == pytest.approx(n0 * n.adc_rate_hz / 2, rel=1e-12)
+    assert n0 == pytest.approx(expected / b, rel=1e-12, abs=0)
+    assert per_sample_noise_variance_a2(p_q, i_bg, cfg) == pytest.approx(n0 * n.adc_rate_hz / 2, rel=1e-12, abs=0)
 
 
 @pytest.mark.parametrize("d_m,expected_uw", [(5.0, 5.89), (10.0, 1.47), (20.0, 0.368)])
 def test_survey_on_axis_power(d_m, expected_uw):
     p, _ = received_power_w(facing_geometry([[0.0, d_m, 0.0]]), SURVEY)
-    assert p[0] * 1e6 == pytest.approx(expected_uw, rel=0.01)
+    assert p[0] * 1e6 == pytest.approx(expected_uw, rel=0.01, abs=0)
 
 
 @pytest.mark.parametrize("daylight,sigma_na", [("night", 1.115), ("indirect_sun", 3.691),
                                                ("direct_sun", 9.594)])
 def test_survey_per_sample_noise_sigma_without_signal(daylight, sigma_na):
     var = per_sample_noise_variance_a2(0.0, SURVEY.cfg.daylight.background_a(daylight), SURVEY.cfg)
-    assert np.sqrt(var) * 1e9 == pytest.approx(sigma_na, rel=0.01)
+    assert np.sqrt(var) * 1e9 == pytest.approx(sigma_na, rel=0.01, abs=0)
 
 
 def test_link_budget_fov_mask_and_snr_falls_with_distance():
@@ -99,3 +101,53 @@ def test_link_budget_fov_mask_and_snr_falls_with_distance():
     assert list(lb.reason) == [Reason.OK, Reason.OK, Reason.OUT_OF_FOV]
     assert lb.snr_band_db[0] > lb.snr_band_db[1] and np.isnan(lb.snr_band_db[2])
     np.testing.assert_allclose(lb.quadrant_power_w.sum(axis=-1), lb.power_w, rtol=1e-12)
+
+
+def test_physics_noise_level_anchored_to_hand_derived_numbers():
+    """The physics preset's absolute noise level at one reference link, derived by hand from
+    PHYSICS.md 2-4 with the parameter table's values (every literal below was computed from these
+    formulas alone, not from the package):
+
+    Link: a 2 W, 20 deg Lambertian tail light 10 m straight ahead on the receiver axis, facing it
+    (boresight -y, phi = psi = 0, theta_h = 0), clear weather (no attenuation), indirect sun
+    (I_bg = 750 uA), one TX alone, 10 ms window (the 100 Hz VLP period), 10 MSPS.
+
+    1. m = -ln 2 / ln cos 20 deg = 11.143405279234123;
+       I(0) = P_tx (m + 1) / (2 pi) = 3.865365952316657 W/sr.
+    2. P_r = I(0) A_rx cos(psi) / d^2 = 3.865... * 31.2e-6 / 100 = 1.2059941771227968e-06 W;
+       at theta_h = 0 the QRX imbalance is 0 (table value 0.0000), so each quadrant gets
+       P_q = P_r / 4 = 3.014985442806992e-07 W.
+    3. Eq. (5) per quadrant in B = B_eff = 100 kHz (q, k exact SI, T = 298 K, gamma = 0.5 A/W):
+       signal shot 2 q gamma P_q B = 4.8305e-21, background shot 2 q I_bg I_B2 B = 1.35063e-17,
+       thermal R 4 k T I_B2 B / R = 3.2567e-19, thermal C 4 k T (2 pi C)^2 Gamma I_B3 B^3 / g =
+       5.71e-24; sigma^2 = 1.3836855093432283e-17 A^2.
+    4. N0 = sigma^2 / B_eff = 1.3836855093432282e-22 A^2/Hz (one-sided, PHYSICS.md 4).
+    5. Lock-in variance per I/Q component of one quadrant over T = 10 ms: N0 / T =
+       1.383685509343228e-20 A^2 (= 2 sigma_s^2 / N with sigma_s^2 = N0 f_s / 2, N = 1e5).
+    6. Summed-quadrant tone amplitude A = gamma P_r / 2 = 3.014985442806992e-07 A. Range: the
+       summed signal's per-component variance is 4 N0 / T, its phase std sqrt(4 N0 / T) / A,
+       d = c phi / (4 pi f_e): sigma_d = c / (4 pi 1 MHz) * 2 sqrt(N0 / T) / A = 0.018615483103792196 m.
+    7. Bearing: phi_h = ((C + D) - (A + B)) / sum; with equal quadrant amplitudes A / 4 its
+       first-order variance is 4 (N0 / T) / A^2; the PCHIP slope of the table at 0 is the
+       harmonic mean of the neighbouring secants (0.0142 and 0.0140 per deg) = 0.8078298558298416
+       per rad; sigma_theta = 2 sqrt(N0 / T) / A / slope = 0.0009659253693769529 rad (0.0553 deg).
+    """
+    from vvlp_sumo.measure import link_signals
+    from vvlp_sumo.measure.techniques import predicted_stds
+
+    model = ChannelModel.from_config(preset("physics").replace({"daylight.condition": "indirect_sun"}))
+    geom = facing_geometry([[0.0, 10.0, 0.0]])
+    lb = link_budget(geom, model)
+    sig = link_signals(geom, None, model)
+    bearing_std, range_std = predicted_stds(sig, model)
+    got = {"P_r": lb.power_w[0], "P_q": lb.quadrant_power_w[0, 0],
+           "N0": lb.noise_psd_a2_per_hz[0, 0], "lockin": sig.lockin_var_per_component_a2[0, 0],
+           "A": sig.amplitude_total_a[0], "slope": model.qrx.slope_per_rad(0.0),
+           "range_std": range_std[0], "bearing_std": bearing_std[0]}
+    expected = {"P_r": 1.2059941771227968e-06, "P_q": 3.014985442806992e-07,
+                "N0": 1.3836855093432282e-22, "lockin": 1.383685509343228e-20,
+                "A": 3.014985442806992e-07, "slope": 0.8078298558298416,
+                "range_std": 0.018615483103792196, "bearing_std": 0.0009659253693769529}
+    for key, value in expected.items():
+        assert got[key] == pytest.approx(value, rel=1e-6, abs=0), key
+    np.testing.assert_allclose(lb.quadrant_power_w[0], lb.power_w[0] / 4, rtol=1e-12)
