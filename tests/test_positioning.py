@@ -184,3 +184,55 @@ def test_fused_leaves_the_mirrored_parameterisation():
     p = np.array([[1.0, 45.0, np.pi - 0.05, -1.5]])
     _gauss_newton(p, np.ones(1, bool), *_links(m), 20, 1e-2)
     assert p[0, 3] > 0 and abs(p[0, 2]) < np.radians(30)
+
+
+#: Subsets of TX 1's links (rx, kind) that determine TX 1 on their own; every other link (TX 2's
+#: included) is missing. kind: "b" bearing, "r" range.
+TX1_SUBSETS = {
+    "bearings at both RXs": (("0", "b"), ("1", "b")),
+    "ranges at both RXs": (("0", "r"), ("1", "r")),
+    "bearing and range at RX 1 only": (("0", "b"), ("0", "r")),
+    "bearing and range at RX 2 only": (("1", "b"), ("1", "r")),
+    "bearing at RX 1, range at RX 2": (("0", "b"), ("1", "r")),
+    "bearing at RX 2, range at RX 1": (("1", "b"), ("0", "r")),
+}
+
+
+def only_links(m: PairMeasurements, keep) -> PairMeasurements:
+    """``m`` with every measurement missing except TX 1's links in ``keep`` ((rx, kind) pairs)."""
+    b, bs = np.full_like(m.bearing_rad, np.nan), np.full_like(m.bearing_rad, np.nan)
+    r, rs = np.full_like(m.range_m, np.nan), np.full_like(m.range_m, np.nan)
+    for rx, kind in keep:
+        i = int(rx)
+        if kind == "b":
+            b[:, i, 0], bs[:, i, 0] = m.bearing_rad[:, i, 0], m.bearing_std_rad[:, i, 0]
+        else:
+            r[:, i, 0], rs[:, i, 0] = m.range_m[:, i, 0], m.range_std_m[:, i, 0]
+    return PairMeasurements(b, bs, r, rs, m.rx_separation_m, m.prev_bearing_rad, m.prev_range_m,
+                            m.displacement_m, m.displacement_angle_rad)
+
+
+@pytest.mark.parametrize("subset", list(TX1_SUBSETS))
+def test_fused_fixes_tx1_from_any_subset_that_determines_it(subset):
+    """docs/positioning.md: any links that fix TX 1 give a fused fix, a single RX's bearing and
+    range included; exact measurements give TX 1 exactly, and its bound is finite."""
+    m = only_links(exact_measurements(TX1, TX1 + [1.5, 0.0], std=1e-4), TX1_SUBSETS[subset])
+    fix = METHODS["fused"].estimate(m)
+    assert np.all(fix.reason == Reason.OK), (subset, fix.reason)
+    np.testing.assert_allclose(np.column_stack([fix.x_m, fix.y_m]), TX1, atol=1e-7)
+    cx, cy = METHODS["fused"].crlb_xy_m2(TX1, m, TX1 + [1.5, 0.0])
+    assert np.all(np.isfinite(cx) & np.isfinite(cy) & (cx > 0) & (cy > 0)), subset
+
+
+def test_fused_without_a_determining_subset_has_no_fix():
+    """One bearing of TX 1 alone (with all of TX 2's links) does not determine TX 1 (the priors on
+    heading and separation are weak): NaN with NO_SECOND_LINK, not a prior-driven guess."""
+    m = exact_measurements(TX1, TX1 + [1.5, 0.0], std=1e-4)
+    b = m.bearing_rad.copy()
+    b[:, 1, 0] = np.nan
+    r = m.range_m.copy()
+    r[:, :, 0] = np.nan
+    fix = METHODS["fused"].estimate(PairMeasurements(b, m.bearing_std_rad, r, m.range_std_m, m.rx_separation_m,
+                                                     m.prev_bearing_rad, m.prev_range_m, m.displacement_m,
+                                                     m.displacement_angle_rad))
+    assert np.all(fix.reason == Reason.NO_SECOND_LINK) and np.all(np.isnan(fix.x_m))

@@ -11,7 +11,8 @@ likelihood improves, so far targets converge instead of oscillating).
 Weak priors keep the problem well posed when only TX 1 is seen (ours): psi ~ N(0, (30 deg)^2)
 and W ~ N(1.6 m, (0.3 m)^2) (passenger-car light separations; paper Table: 1.5-1.6 m). With both
 TXs in view the measurements outweigh them by orders of magnitude. It degrades gracefully: any
-subset of links that determines TX 1 gives a fix; with fewer, NaN with NO_SECOND_LINK.
+subset of links that determines TX 1 gives a fix (two bearings, two ranges, or one bearing and one
+range of TX 1, from one RX or from both); with fewer, NaN with NO_SECOND_LINK.
 """
 
 from __future__ import annotations
@@ -45,13 +46,42 @@ def _swap_tx(m: PairMeasurements) -> PairMeasurements:
                             m.displacement_m, m.displacement_angle_rad)
 
 
+def bearing_range_fix(m: PairMeasurements, rx_bearing: int, rx_range: int) -> Fix:
+    """TX 1 from its bearing at one RX and its range at one RX (the same or the other): the
+    point on the bearing's ray from RX ``rx_bearing`` at distance d from RX ``rx_range``.
+
+    With the ray p = (x_b + t sin theta, t cos theta) and delta = x_b - x_r, |p - RX_r| = d gives
+    t = -delta sin theta + sqrt(d^2 - delta^2 cos^2 theta) (the far root: the only one ahead of
+    RX_b whenever d > |delta|, i.e. a target farther than the RX separation); t = d for one RX."""
+    L = np.asarray(m.rx_separation_m, float)
+    theta, d = m.bearing_rad[:, rx_bearing, 0], m.range_m[:, rx_range, 0]
+    x_b = L * rx_bearing
+    delta = x_b - L * rx_range
+    s, c = np.sin(theta), np.cos(theta)
+    disc = d**2 - (delta * c) ** 2
+    with np.errstate(invalid="ignore"):
+        t = -delta * s + np.sqrt(np.where(disc >= 0, disc, np.nan))
+    missing = ~np.isfinite(theta) | ~np.isfinite(d)
+    return Fix.from_xy(x_b + t * s, t * c, missing, ~(disc >= 0) | ~(t > 0))
+
+
+#: Single-link-pair starting fixes, tried in this order where the closed forms have none:
+#: (RX of the bearing, RX of the range); the same RX first (no root to choose).
+_BEARING_RANGE_PAIRS = ((0, 0), (1, 1), (0, 1), (1, 0))
+
+
 def _first_fix(m: PairMeasurements) -> Fix:
-    """Hybrid where it exists, else direct bearing, else direct range."""
+    """Hybrid where it exists, else direct bearing, else direct range, else one bearing and one
+    range of TX 1 (:func:`bearing_range_fix`): a start from any subset of TX 1's links that
+    determines it."""
     fb, fr = DirectBearing().estimate(m), DirectRange().estimate(m)
     fix = Hybrid.combine(fb, fr, m)
-    for alt in (fb, fr):
+    alternatives = [fb, fr] + [bearing_range_fix(m, i, j) for i, j in _BEARING_RANGE_PAIRS]
+    for alt in alternatives:
         use = ~np.isfinite(fix.x_m) & np.isfinite(alt.x_m)
-        fix = Fix(np.where(use, alt.x_m, fix.x_m), np.where(use, alt.y_m, fix.y_m), np.where(use, alt.reason, fix.reason))
+        if use.any():
+            fix = Fix(np.where(use, alt.x_m, fix.x_m), np.where(use, alt.y_m, fix.y_m),
+                      np.where(use, alt.reason, fix.reason))
     return fix
 
 
