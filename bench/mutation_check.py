@@ -89,7 +89,9 @@ MUTATIONS = (
 
 
 def copy_tree(dst: Path) -> None:
-    files = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=True).stdout
+    # tracked files and new ones not yet committed (but not ignored ones: .venv, outputs)
+    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+                           cwd=REPO, capture_output=True, check=True).stdout
     for rel in filter(None, files.decode().split("\0")):
         src = REPO / rel
         if src.is_file():
@@ -97,13 +99,13 @@ def copy_tree(dst: Path) -> None:
             shutil.copy2(src, dst / rel)
 
 
-def run_suite(tree: Path, timeout_s: float) -> tuple[str, float, str]:
+def run_suite(tree: Path, timeout_s: float, tests: list[str]) -> tuple[str, float, str]:
     """('pass' | 'fail' | 'timeout', wall seconds, the first failing test's id)."""
     env = dict(os.environ, PYTHONPATH=str(tree))
     t0 = time.perf_counter()
     try:
         r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-                            "-o", "addopts=", "tests"], cwd=tree, env=env, capture_output=True,
+                            "-o", "addopts=", *tests], cwd=tree, env=env, capture_output=True,
                            text=True, timeout=timeout_s)
     except subprocess.TimeoutExpired:
         return "timeout", time.perf_counter() - t0, ""
@@ -129,6 +131,8 @@ def main() -> int:
     ap.add_argument("--only", help="comma-separated mutation names")
     ap.add_argument("--list", action="store_true", help="list the mutations and exit")
     ap.add_argument("--timeout", type=float, default=1200.0, help="per suite run [s]")
+    ap.add_argument("--tests", nargs="+", default=["tests"],
+                    help="test paths or node ids to run instead of the whole suite (while writing a test)")
     args = ap.parse_args()
     if args.list:
         for m in MUTATIONS:
@@ -144,7 +148,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="vvlp-mutation-") as tmp:
         tree = Path(tmp)
         copy_tree(tree)
-        status, wall, first = run_suite(tree, args.timeout)
+        status, wall, first = run_suite(tree, args.timeout, args.tests)
         print(f"baseline (no mutation): {status} in {wall:.0f} s {first}", file=sys.stderr, flush=True)
         if status != "pass":
             print("the unmutated suite must pass first", file=sys.stderr)
@@ -153,7 +157,7 @@ def main() -> int:
         for mut in chosen:
             originals = apply(tree, mut)
             try:
-                status, wall, first = run_suite(tree, args.timeout)
+                status, wall, first = run_suite(tree, args.timeout, args.tests)
             finally:
                 for path, text in originals.items():
                     path.write_text(text)

@@ -86,17 +86,24 @@ def test_platoon_followers_fix_their_leaders_continuously(platoon):
         assert np.abs(h.gap_m - h.distance_m).max() < 0.5
 
 
-def test_occlusion_hides_the_vehicle_behind_the_next(platoon):
-    """On the straight start of the single-lane platoon p1 blocks p2's view of p0."""
-    hidden = pair(platoon, "p2", "p0", "direct_bearing")
-    assert hidden.empty or (hidden.reason != Reason.OK).all()
-
-
-def test_no_link_beyond_the_receiver_fov(lane_change, platoon):
-    for est in (lane_change, platoon):
-        b = est[(est.method == "direct_bearing") & (est.reason == Reason.OK)]
-        bearing = np.degrees(np.arctan2(b.x_true_m, b.y_true_m))  # TX 1 at RX 1
-        assert (np.abs(bearing) <= 53.0 + 0.5).all()  # + the truth's motion within a window
+def test_occlusion_hides_the_vehicle_behind_the_next(tmp_path, platoon):
+    """In the single-lane platoon p1 blocks p2's view of p0. With the receivers' range raised to
+    120 m, p0's tail lights are in range of p2 (two gaps and a car length, ~57 m) and bright
+    enough at night to be measured, so only the occlusion can hide them: p2 has fixes of p1 and
+    none of p0, while p0, the leader, has none of p2 either (p1's body is in the way both ways).
+    (The receivers' FoV edge is tested on synthetic poses in test_plugin_geometry.py.)"""
+    cfg = preset("physics").replace({"daylight.condition": "night", "qrx.max_range_m": 120.0})
+    out = tmp_path / "occ"
+    with SumoRun(resolve_scenario("platoon"), cfg, get_methods("direct_range"), duration_s=2.0, out_dir=out) as run:
+        run.run()
+    est = read_table(out, "estimates")
+    near = pair(est, "p2", "p1", "direct_range")
+    assert (near.reason == Reason.OK).mean() > 0.99
+    # the distance p2 -> p0 is p2 -> p1 plus p1's length and p1 -> p0 (same lane): in range
+    p1p0 = pair(platoon, "p1", "p0", "hybrid").distance_m.median()
+    assert near.distance_m.median() + 5.0 + p1p0 < 100.0
+    assert pair(est, "p2", "p0", "direct_range").empty
+    assert pair(est, "p0", "p2", "direct_range", "rear", "front").empty
 
 
 def test_same_seed_same_tables_other_seed_other_noise(tmp_path, lane_change):

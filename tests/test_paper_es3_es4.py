@@ -7,7 +7,7 @@ import pytest
 from vvlp_sumo.cli import main
 from vvlp_sumo.config import preset
 from vvlp_sumo.optics.qrx import make_qrx_response
-from vvlp_sumo.paper.es3 import es3_points, run_es3
+from vvlp_sumo.paper.es3 import ELLIPSE, es3_points, run_es3
 from vvlp_sumo.paper.es4 import EGO_RX_SEPARATION_M, run_es4
 
 
@@ -30,11 +30,24 @@ def test_es3_differential_range_is_biased_and_above_its_bound(es3_survey):
 
 
 def test_es3_points_pass_through_the_quoted_locations():
+    """The survey quotes (0, 7) m (point 0, the bottom) and (-3, 10) m on its track. The 20
+    points lie on the track (the ellipse of ELLIPSE), which passes through both quoted points; the
+    points run clockwise from the bottom (to the left first) at equal parameter steps."""
     pts = es3_points()
+    (cx, cy), ax, ay = ELLIPSE["centre_m"], ELLIPSE["semi_x_m"], ELLIPSE["semi_y_m"]
+
+    def on_track(xy):
+        return ((xy[..., 0] - cx) / ax) ** 2 + ((xy[..., 1] - cy) / ay) ** 2
+
+    np.testing.assert_allclose(on_track(pts), 1.0, rtol=0, atol=1e-12)
     np.testing.assert_allclose(pts[0], [0.0, 7.0], atol=1e-12)
-    # (-3, 10) lies on the track: the ellipse equation holds there
-    assert ((-3.0 / 3.098) ** 2 + ((10.0 - 11.0) / 4.0) ** 2) == pytest.approx(1.0, abs=1e-3)
-    assert pts[1, 0] < 0  # clockwise from the bottom: to the left first
+    assert on_track(np.array([-3.0, 10.0])) == pytest.approx(1.0, abs=1e-3)
+    # the track's left half (x < 0) between the bottom and the top holds (-3, 10): the points
+    # on either side of it bracket it along the ellipse
+    phi = np.unwrap(np.arctan2((pts[:, 1] - cy) / ay, (pts[:, 0] - cx) / ax))
+    assert np.all(np.diff(phi) < 0) and pts[1, 0] < 0  # clockwise: to the left first
+    phi_q = np.arctan2((10.0 - cy) / ay, (-3.0 - cx) / ax)  # in (-pi, -pi / 2): lower left
+    assert phi[0] > phi_q > phi[10]
 
 
 @pytest.fixture(scope="module")

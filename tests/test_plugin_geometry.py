@@ -1,0 +1,126 @@
+"""The per-instant pipeline (:class:`vvlp_sumo.cosim.plugin.VlpPlugin`) on synthetic poses: where
+occlusion, the receiver's FoV and the pair search decide, on geometry built so that they do.
+
+Poses are SUMO's (front-bumper centre, angle clockwise from north); vehicles 5 m x 1.8 m with
+lights 0.15 m inside the sides, i.e. 0.75 m either side of the centre line.
+"""
+
+import numpy as np
+import pytest
+
+from vvlp_sumo.config import preset
+from vvlp_sumo.cosim.history import PoseHistory, Registry, Snapshot
+from vvlp_sumo.cosim.plugin import VlpPlugin
+from vvlp_sumo.positioning import get_methods
+from vvlp_sumo.reasons import Reason
+
+LENGTH_M, WIDTH_M, INSET_M, HEIGHT_M = 5.0, 1.8, 0.15, 1.1
+HALF_LIGHTS_M = WIDTH_M / 2 - INSET_M
+FOV_DEG = preset("physics").qrx.usable_fov_deg
+MAX_RANGE_M = preset("physics").qrx.max_range_m
+
+
+def pipeline(vehicles, step_s=0.1, methods="direct_bearing"):
+    """A plugin over vehicles given as (id, x, y, vx, vy) at t = 0 [m, m/s], all heading north
+    (angle 0) and moving at constant velocity over one SUMO step; returns (plugin, registry
+    indices, VLP instants of the step)."""
+    reg = Registry()
+    idx = np.array([reg.add(v[0], LENGTH_M, WIDTH_M, HEIGHT_M, INSET_M, True) for v in vehicles])
+    hist = PoseHistory(reg, keep=8)
+    xy0 = np.array([v[1:3] for v in vehicles], float)
+    vel = np.array([v[3:5] for v in vehicles], float)
+    for t in (0.0, step_s):
+        xy = xy0 + vel * t
+        hist.push(Snapshot(t, idx, xy[:, 0], xy[:, 1], np.zeros(len(idx)), np.hypot(vel[:, 0], vel[:, 1])))
+    cfg = preset("physics").replace({"daylight.condition": "night"})
+    plugin = VlpPlugin(cfg, get_methods(methods), hist, seed=0)
+    period = plugin.period_s
+    times = np.arange(1, int(round(step_s / period)) + 1) * period
+    return plugin, idx, times
+
+
+def seen_pairs(plugin, reg_idx, ids):
+    """(ego id, target id) pairs with a measured link at the latest instant."""
+    ps = plugin.current["pairs"]
+    return {(ids[list(reg_idx).index(e)], ids[list(reg_idx).index(g)]) for e, g in zip(ps.ego, ps.target)}
+
+
+@pytest.mark.parametrize("occluder_x_m,blocked", [(0.0, True), (3.5, False), (None, False)])
+def test_a_vehicle_between_two_in_range_blocks_their_links(occluder_x_m, blocked):
+    """Ego and target 20 m apart bumper to bumper in one lane, well within range: a third
+    (unequipped) vehicle between them blocks all their links; in the next lane, or absent, it
+    does not, and both see each other (follower front RX <- tail lights, leader rear RX <-
+    head lights)."""
+    cars = [("ego", 0.0, 0.0, 0.0, 0.0), ("target", 0.0, 25.0, 0.0, 0.0)]
+    if occluder_x_m is not None:
+        cars.append(("occluder", occluder_x_m, 15.0, 0.0, 0.0))  # spans y = 10..15 m
+    plugin, idx, times = pipeline(cars)
+    counts = plugin.estimate(times, idx, np.array([c[0] != "occluder" for c in cars]))
+    ids = [c[0] for c in cars]
+    if blocked:
+        assert counts == [0] * len(times)  # in range, facing: only the occluder hides them
+    else:
+        assert counts == [2] * len(times)
+        assert seen_pairs(plugin, idx, ids) == {("ego", "target"), ("target", "ego")}
+        m = plugin.current["measurements"]
+        assert (m.bearing_reason == Reason.OK).all() and (m.range_reason == Reason.OK).all()
+
+
+def test_links_exist_just_inside_the_fov_edge_and_not_just_outside():
+    """Targets in the next lane (3.5 m to the right) just ahead of each ego, at gaps that put
+    each of the four links on either side of the usable FoV edge (53 deg): every link within
+    0.3 deg inside the edge has a bearing and a range, every link beyond 0.3 deg outside has
+    neither (OUT_OF_FOV). Pairs sit 300 m apart so that they do not see one another."""
+    gaps = np.linspace(1.2, 4.4, 33)
+    cars = []
+    for k, gap in enumerate(gaps):
+        x0 = 300.0 * k
+        cars += [(f"ego{k}", x0, 0.0, 0.0, 0.0), (f"tgt{k}", x0 + 3.5, gap + LENGTH_M, 0.0, 0.0)]
+    plugin, idx, times = pipeline(cars)
+    plugin.estimate(times, idx, np.ones(len(idx), bool))
+    ids = [c[0] for c in cars]
+    ps, m = plugin.current["pairs"], plugin.current["measurements"]
+    inside = outside = 0
+    for row, (e, g) in enumerate(zip(ps.ego, ps.target)):
+        ego, tgt = ids[list(idx).index(e)], ids[list(idx).index(g)]
+        if not (ego.startswith("ego") and tgt.startswith("tgt") and ps.ego_face[row] == 0):
+            continue
+        gap = gaps[int(ego[3:])]
+        # face frame of the ego's front: RX 1 on its left (x = -0.75), x to the right; the
+        # target's TX 1 is its left tail light as seen from behind (x = 3.5 - 0.75)
+        for rx, rx_x in enumerate((-HALF_LIGHTS_M, HALF_LIGHTS_M)):
+            for tx, tx_x in enumerate((3.5 - HALF_LIGHTS_M, 3.5 + HALF_LIGHTS_M)):
+                theta_deg = np.degrees(np.arctan2(tx_x - rx_x, gap))
+                if theta_deg < FOV_DEG - 0.3:
+                    inside += 1
+                    assert np.isfinite(m.bearing_rad[row, rx, tx]) and np.isfinite(m.range_m[row, rx, tx]), theta_deg
+                elif theta_deg > FOV_DEG + 0.3:
+                    outside += 1
+                    assert m.range_reason[row, rx, tx] == Reason.OUT_OF_FOV, theta_deg
+                    assert np.isnan(m.bearing_rad[row, rx, tx]) and np.isnan(m.range_m[row, rx, tx])
+    assert inside >= 20 and outside >= 20  # both sides of the edge are exercised
+
+
+def test_pair_search_reaches_lights_in_range_behind_long_vehicles():
+    """The k-d tree works on vehicle centres, which lie half a length behind the lights: a target
+    whose tail lights are 48 m ahead of the ego's head lights (in range) has its centre 53 m from
+    the ego's; it is found."""
+    gap = MAX_RANGE_M - 2.0
+    plugin, idx, times = pipeline([("ego", 0.0, 0.0, 0.0, 0.0), ("target", 0.0, gap + LENGTH_M, 0.0, 0.0)])
+    counts = plugin.estimate(times, idx, np.ones(2, bool))
+    assert counts == [2] * len(times)
+
+
+def test_pair_search_covers_the_motion_within_a_sumo_step():
+    """The pairs are searched once per SUMO step at its last instant; a target pulling away at
+    60 m/s relative speed leaves the range during the step (in range at its first 10 ms instants,
+    out at its last). The search margin covers the motion, so the early instants have the pair."""
+    gap0 = MAX_RANGE_M - 1.5  # 48.5 m at t = 0; +0.6 m per 10 ms
+    plugin, idx, times = pipeline([("ego", 0.0, 0.0, 0.0, 0.0), ("target", 0.0, gap0 + LENGTH_M, 0.0, 60.0)])
+    counts = plugin.estimate(times, idx, np.ones(2, bool))
+    gaps = gap0 + 60.0 * times
+    in_range = gaps < MAX_RANGE_M - 0.7  # a window's motion (0.6 m) away from the edge
+    out_range = gaps > MAX_RANGE_M + 0.7
+    assert in_range.any() and out_range.any()
+    assert all(c == 2 for c, ok in zip(counts, in_range) if ok)
+    assert all(c == 0 for c, out in zip(counts, out_range) if out)
