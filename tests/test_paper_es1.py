@@ -14,19 +14,44 @@ def survey_es1():
     return run_es1(preset("survey2023"), iterations=100, seed=0)
 
 
-def test_es1_dft_matches_published_within_1_25(survey_es1):
-    cmp = compare_with_published(survey_es1)
-    dft = cmp[cmp.technique == "dft"]
-    assert len(dft) == 8
-    bad = dft[(dft.ratio > 1.25) | (dft.ratio < 1 / 1.25)]
-    assert bad.empty, bad
+#: Largest |ln(sampled std / predicted std)| averaged over 60 seeds, either technique: the
+#: first-order predictions' own accuracy (measured: 0.031 DFT, 0.025 auto-digital).
+MODEL_LOG_BIAS = 0.04
 
 
-def test_es1_autodigital_matches_published_within_1_5(survey_es1):
-    cmp = compare_with_published(survey_es1)
-    ad = cmp[cmp.technique == "autodigital"]
-    assert len(ad) == 8
-    bad = ad[(ad.ratio > 1.5) | (ad.ratio < 1 / 1.5)]
+def test_es1_predicted_stds_match_published(survey_es1):
+    """The published ES1 stds are themselves 100-sample estimates (sampling std ~7 %), so ours are
+    compared through the predicted std (no sampling noise): DFT within x1.25, auto-digital
+    within x1.5 at each of the survey's 16 cells (measured: DFT 0.90-1.08, auto-digital
+    0.93-1.22). Doubling the noise PSD moves every DFT cell past x1.25."""
+    cmp = compare_with_published(survey_es1.assign(std_m=survey_es1.predicted_std_m))
+    for tech, factor in (("dft", 1.25), ("autodigital", 1.5)):
+        sel = cmp[cmp.technique == tech]
+        assert len(sel) == 8
+        bad = sel[(sel.ratio > factor) | (sel.ratio < 1 / factor)]
+        assert bad.empty, bad
+
+
+def test_es1_sampled_stds_meet_their_prediction(survey_es1):
+    """Sampled std over n = 100 iterations against the predicted std, at every track point.
+
+    Statistic: ln(s / sigma) ~ N(0, 1 / (2 (n - 1))) (normal theory; measured over 60 seeds the
+    spread is that within its own sampling error for DFT and for auto-digital points whose
+    predicted std spans at least one lattice step, 7.5 mm; below that the output takes two or
+    three lattice values and the std hinges on rare flips: those points are checked by the
+    quiet-night test). Family: every checked cell; z from Bonferroni for a false alarm below
+    1e-3, plus the predictions' own accuracy ``MODEL_LOG_BIAS``."""
+    from scipy.stats import norm
+
+    lattice = AutoDigitalParams.from_config(es1_config(preset("survey2023"))).sample_lattice_m
+    t = survey_es1
+    checked = t[(t.technique == "dft") | (t.predicted_std_m >= lattice)]
+    assert len(checked) > 80 and (checked.valid == checked.iterations).all()
+    n = checked.iterations.to_numpy()
+    z = norm.isf(1e-3 / (2 * len(checked)))
+    tol = z / np.sqrt(2 * (n - 1)) + MODEL_LOG_BIAS
+    log_ratio = np.log(checked.std_m / checked.predicted_std_m)
+    bad = checked[np.abs(log_ratio) > tol]
     assert bad.empty, bad
 
 
