@@ -11,9 +11,20 @@ from vvlp_sumo.paper.es3 import ELLIPSE, es3_points, run_es3
 from vvlp_sumo.paper.es4 import EGO_RX_SEPARATION_M, run_es4
 
 
+#: ES3 iterations in the tests (the survey and `vvlp-sumo paper es3`: 1000). The check is the
+#: survey's claim, sampled std / sqrt(CRLB) in [0.85, 1.2] at each of 20 points x 2 axes x 3
+#: methods (120 comparisons). The true ratio nearest a bound is differential bearing's y at the
+#: top of the track (point 10, 15 m): 1.168 (mean of 20 seeds at 20 000 iterations), where its
+#: fixes are heavier-tailed than normal. A std ratio's sampling sd is sqrt((kappa - 1) / (4 n)):
+#: 0.0050 for normal errors at n = 20 000, measured 0.0062 there. The margin 0.032 is then 5.1 sd
+#: (one-sided p ~ 2e-7), every other comparison has more: family-wise false alarm << 1e-3.
+#: At 1000 iterations (sd 0.033 there) the same check failed for 17 % of seeds.
+ES3_TEST_ITERATIONS = 20_000
+
+
 @pytest.fixture(scope="module")
 def es3_survey():
-    return run_es3(preset("survey2023"), iterations=1000, seed=0)
+    return run_es3(preset("survey2023"), iterations=ES3_TEST_ITERATIONS, seed=0)
 
 
 @pytest.mark.parametrize("method", ["direct_bearing", "direct_range", "differential_bearing"])
@@ -57,16 +68,23 @@ def es4_physics():
 
 @pytest.mark.parametrize("method", ["direct_bearing", "direct_range", "hybrid", "fused"])
 def test_es4_mask_matches_the_receivers_fov(es4_physics, method):
-    """No fix where a receiver cannot see TX 1; bearings exist wherever both can (with a 3 deg
+    """No fix where a receiver cannot see TX 1 (fused: where neither can); bearings exist wherever both can (with a 3 deg
     margin for noise at the FoV edge). Ranges may still fail near the edge at short range, where
     the parallel tail light points 40-50 deg away and trilateration turns degenerate."""
     qrx = make_qrx_response(preset("physics").qrx)
     g = es4_physics[es4_physics.method == method]
     th1 = np.arctan2(g.x_m, g.y_m)
     th2 = np.arctan2(g.x_m - EGO_RX_SEPARATION_M, g.y_m)
-    outside = ~qrx.in_fov(th1) | ~qrx.in_fov(th2)
-    assert outside.any()
+    one_rx = qrx.in_fov(th1) ^ qrx.in_fov(th2)
+    # the closed forms need TX 1 at both receivers; fused fixes it from one (bearing + range)
+    outside = ~(qrx.in_fov(th1) | qrx.in_fov(th2)) if method == "fused" else ~qrx.in_fov(th1) | ~qrx.in_fov(th2)
+    assert outside.any() and one_rx.any()
     assert (g.valid_share[outside] == 0).all() and g.std_m[outside].isna().all()
+    if method == "fused":  # away from the FoV edge (3 deg for noise), one receiver is enough
+        margin = np.radians(3.0)
+        clear_one = one_rx & (np.minimum(np.abs(np.abs(th1) - qrx.usable_fov_rad),
+                                         np.abs(np.abs(th2) - qrx.usable_fov_rad)) > margin)
+        assert clear_one.any() and (g.valid_share[clear_one] > 0.9).all()
     if method == "direct_bearing":
         well_inside = (np.abs(th1) < np.radians(50)) & (np.abs(th2) < np.radians(50))
         assert (g.valid_share[well_inside] > 0.9).all()
