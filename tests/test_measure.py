@@ -1,14 +1,15 @@
 """Measurement techniques at both fidelities (PHYSICS.md 4, SURVEY_PRESET.md 'Per link').
 
-Tolerances are Monte-Carlo ones. For n draws per fidelity of a measurement with std s, the
-difference of sample means has std s sqrt(2/n), and the log of a ratio of two sample stds has
-std ~ sqrt(2/(n-1)) ~ sqrt(2/n) (normal theory). The equivalence test makes 4 comparisons per
-grid cell over 45 cells, so it uses z = 4.0 (Bonferroni: family-wise false-alarm ~1 % for 180
-two-sided comparisons at 0.0063 % each).
+Tolerances are Monte-Carlo ones, sized for a false alarm below 1e-3 per test. For n draws per
+fidelity of a measurement with std s, the difference of sample means has std s sqrt(2/n), and
+the log of a ratio of two sample stds has std ~ sqrt(2/(n-1)) ~ sqrt(2/n) (normal theory). The
+equivalence test makes 4 comparisons per grid cell over 45 cells: z from Bonferroni over 180
+two-sided comparisons (4.54). Single comparisons use z = 4 (two-sided 6.3e-5 each).
 """
 
 import numpy as np
 import pytest
+from scipy.stats import norm
 
 from vvlp_sumo.channel import ChannelModel, LinkGeometry, facing_geometry, link_budget
 from vvlp_sumo.config import DAYLIGHTS, preset
@@ -16,7 +17,7 @@ from vvlp_sumo.measure import (differential_bearing, differential_range, link_si
                                measure_links)
 from vvlp_sumo.reasons import Reason
 
-Z_FAMILY = 4.0
+Z_FAMILY = norm.isf(1e-3 / (2 * 180))
 
 
 def aimed_geometry(distance_m, bearing_deg, n):
@@ -53,7 +54,8 @@ def test_waveform_and_analytic_agree_statistically(daylight):
 
 
 def per_link_stds(daylight, fidelity, n):
-    """TX L on the axis of RX L; TX R 1.5 m to its right adds its shot noise (own band, A4)."""
+    """TX L on the axis of RX L; TX R 1.5 m to its right adds its shot noise (own band, A4).
+    Rows y = 5, 10, 20 m; columns sampled range std [m], bearing std [deg], and their predictions."""
     cfg = preset("survey2023").replace({"daylight.condition": daylight})
     model = ChannelModel.from_config(cfg)
     out = []
@@ -62,19 +64,34 @@ def per_link_stds(daylight, fidelity, n):
         sig = link_signals(facing_geometry(np.tile([0.0, y, 0.0], (n, 1))), None, model,
                            other_quadrant_power_w=tx_r.quadrant_power_w)
         m = measure_links(sig, model, np.random.default_rng(11), fidelity)
-        out.append((np.std(m.range_m), np.degrees(np.std(m.bearing_rad))))
+        out.append((np.std(m.range_m, ddof=1), np.degrees(np.std(m.bearing_rad, ddof=1)),
+                    m.range_std_m[0], np.degrees(m.bearing_std_rad[0])))
     return np.array(out)
 
 
+PER_LINK_CASES = [("indirect_sun", (1.86, 6.98, 27.1), (0.0054, 0.0216, 0.0796)),
+                  ("night", (1.05, 2.74, 8.40), (0.0030, 0.0083, 0.0263))]
+
+
+@pytest.mark.parametrize("daylight,range_mm,bearing_deg", PER_LINK_CASES)
+def test_survey_per_link_predicted_stds_match_published(daylight, range_mm, bearing_deg):
+    """The survey's per-link stds (survey2023) against our predicted ones, within x1.2
+    (measured 0.96-1.08): a comparison without our sampling noise."""
+    got = per_link_stds(daylight, "analytic", 2)
+    np.testing.assert_array_less(np.abs(np.log(got[:, 2] * 1e3 / np.array(range_mm))), np.log(1.2))
+    np.testing.assert_array_less(np.abs(np.log(got[:, 3] / np.array(bearing_deg))), np.log(1.2))
+
+
 @pytest.mark.parametrize("fidelity,n", [("analytic", 4000), ("waveform", 300)])
-@pytest.mark.parametrize("daylight,range_mm,bearing_deg", [
-    ("indirect_sun", (1.86, 6.98, 27.1), (0.0054, 0.0216, 0.0796)),
-    ("night", (1.05, 2.74, 8.40), (0.0030, 0.0083, 0.0263)),
-])
-def test_survey_per_link_static_stds(daylight, range_mm, bearing_deg, fidelity, n):
+@pytest.mark.parametrize("daylight", [c[0] for c in PER_LINK_CASES])
+def test_survey_per_link_sampled_stds_meet_the_prediction(daylight, fidelity, n):
+    """Sampled stds of n draws against the predicted ones: ln(s / sigma) ~ N(0, 1 / (2 (n - 1)));
+    24 comparisons (2 daylights x 2 fidelities x 3 ranges x 2 kinds), Bonferroni z for a
+    family-wise false alarm below 1e-3."""
     got = per_link_stds(daylight, fidelity, n)
-    np.testing.assert_array_less(np.abs(np.log(got[:, 0] * 1e3 / np.array(range_mm))), np.log(1.2))
-    np.testing.assert_array_less(np.abs(np.log(got[:, 1] / np.array(bearing_deg))), np.log(1.2))
+    tol = norm.isf(1e-3 / (2 * 24)) / np.sqrt(2 * (n - 1))
+    np.testing.assert_array_less(np.abs(np.log(got[:, 0] / got[:, 2])), tol)
+    np.testing.assert_array_less(np.abs(np.log(got[:, 1] / got[:, 3])), tol)
 
 
 def test_predicted_std_matches_sampled_std():
