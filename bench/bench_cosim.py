@@ -18,17 +18,17 @@ import time
 from pathlib import Path
 
 import libsumo
+from long_highway import write_scenario
 
 from vvlp_sumo.config import preset
 from vvlp_sumo.cosim.runner import SumoRun
 from vvlp_sumo.positioning import get_methods
 
-from long_highway import write_scenario
-
 
 def sumo_alone_s(cfg_path, begin: float, duration: float) -> float:
-    libsumo.start(["sumo", "-c", str(cfg_path), "--no-step-log", "true",
-                   "--duration-log.disable", "true", "--seed", "0"])
+    libsumo.start(
+        ["sumo", "-c", str(cfg_path), "--no-step-log", "true", "--duration-log.disable", "true", "--seed", "0"]
+    )
     while libsumo.simulation.getTime() < begin - 1e-9:
         libsumo.simulationStep()
     t0 = time.perf_counter()
@@ -56,8 +56,10 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=2.0)
     ap.add_argument("--methods", default="all", help="estimators to run (comma-separated names or all)")
     a = ap.parse_args()
-    print(f"{'target':>7s} {'vehicles':>9s} {'pairs/instant':>14s} {'SUMO alone [s]':>15s} "
-          f"{'with plugin [s]':>16s} {'ratio':>7s} {'us/pair-instant':>16s} {'sim s per wall s':>17s}")
+    print(
+        f"{'target':>7s} {'vehicles':>9s} {'pairs/instant':>14s} {'SUMO alone [s]':>15s} "
+        f"{'with plugin [s]':>16s} {'ratio':>7s} {'us/pair-instant':>16s} {'sim s per wall s':>17s}"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         for target in (int(s) for s in a.vehicles.split(",")):
             path = write_scenario(target, Path(tmp) / str(target))
@@ -65,8 +67,14 @@ def main() -> None:
             # one SUMO step with VLP before the timed span loads the compiled kernels (numba's
             # cache; a first run on a machine also compiles them, a few seconds)
             dt = step_length_s(path)
-            run = SumoRun(path, preset("physics"), get_methods(a.methods), seed=0, duration_s=a.duration + dt,
-                          begin_s=a.begin - dt)
+            run = SumoRun(
+                path,
+                preset("physics"),
+                get_methods(a.methods),
+                seed=0,
+                duration_s=a.duration + dt,
+                begin_s=a.begin - dt,
+            )
             run.start()
             run.step()
             untimed = len(run.pairs_per_instant)
@@ -78,8 +86,11 @@ def main() -> None:
             pairs = sum(timed) / max(1, len(timed))
             per_pair_us = (wall - alone) / max(1, sum(timed)) * 1e6
             run.close()
-            print(f"{target:7d} {vehicles:9d} {pairs:14.1f} {alone:15.3f} {wall:16.2f} {wall / alone:7.3g} "
-                  f"{per_pair_us:16.1f} {a.duration / wall:17.3g}", flush=True)
+            print(
+                f"{target:7d} {vehicles:9d} {pairs:14.1f} {alone:15.3f} {wall:16.2f} {wall / alone:7.3g} "
+                f"{per_pair_us:16.1f} {a.duration / wall:17.3g}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

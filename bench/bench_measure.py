@@ -9,6 +9,7 @@ ends) for the same batch. Ratios say how many times the baseline's cost each fid
 from __future__ import annotations
 
 import argparse
+
 import numpy as np
 from _timing import cpu_seconds
 
@@ -26,7 +27,6 @@ def random_links(n: int, rng: np.random.Generator) -> tuple[LinkGeometry, LinkGe
     return LinkGeometry(tx, bore), LinkGeometry(tx + [0.0, 0.1, 0.0], bore)
 
 
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--links", type=int, default=10_000)
@@ -37,17 +37,25 @@ def main() -> None:
     rows = []
     for label, cfg, fidelity, n_links in (
         ("analytic, 10 ms window (physics)", preset("physics"), "analytic", n),
-        ("waveform, 1 ms window (survey2023 timing)", preset("physics").replace(
-            {"timing.window_mode": "fixed", "timing.window_s": 1e-3}), "waveform", n),
+        (
+            "waveform, 1 ms window (survey2023 timing)",
+            preset("physics").replace({"timing.window_mode": "fixed", "timing.window_s": 1e-3}),
+            "waveform",
+            n,
+        ),
         ("waveform, 10 ms window (physics)", preset("physics"), "waveform", max(1, n // 10)),
     ):
         model = ChannelModel.from_config(cfg)
-        s0, s1 = LinkGeometry(g0.tx_xyz_m[:n_links], g0.tx_boresight_xy[:n_links]), \
-            LinkGeometry(g1.tx_xyz_m[:n_links], g1.tx_boresight_xy[:n_links])
+        s0, s1 = (
+            LinkGeometry(g0.tx_xyz_m[:n_links], g0.tx_boresight_xy[:n_links]),
+            LinkGeometry(g1.tx_xyz_m[:n_links], g1.tx_boresight_xy[:n_links]),
+        )
         base = cpu_seconds(lambda: link_signals(s0, s1, model))
         sig = link_signals(s0, s1, model)
-        cost = cpu_seconds(lambda: measure_links(sig, model, np.random.default_rng(1), fidelity),
-                           repeat=3 if fidelity == "analytic" else 1)
+        cost = cpu_seconds(
+            lambda: measure_links(sig, model, np.random.default_rng(1), fidelity),
+            repeat=3 if fidelity == "analytic" else 1,
+        )
         rows.append((label, n_links, n_links / cost, cost / base))
     print(f"{'fidelity':45s} {'links':>7s} {'meas/CPU-s':>12s} {'x channel baseline':>19s}")
     for label, n_links, rate, ratio in rows:

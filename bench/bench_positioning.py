@@ -11,13 +11,13 @@ estimator costs relative to it.
 from __future__ import annotations
 
 import argparse
+
 import numpy as np
 from _timing import cpu_seconds
 
 from vvlp_sumo.config import preset
 from vvlp_sumo.positioning import METHODS, PairMeasurements
 from vvlp_sumo.relative import static_pair_measurements
-
 
 
 def main() -> None:
@@ -32,8 +32,17 @@ def main() -> None:
     base = cpu_seconds(measure, 3)
     m = measure()
     prev = static_pair_measurements(tx - [0.04, 0.0, 0.0], np.zeros(n), 1.6, cfg, 1, seed=2)
-    pm = PairMeasurements(m.bearing_rad, m.bearing_std_rad, m.range_m, m.range_std_m, m.rx_separation_m,
-                          prev.bearing_rad, prev.range_m, np.full(n, 0.04), np.zeros(n))
+    pm = PairMeasurements(
+        m.bearing_rad,
+        m.bearing_std_rad,
+        m.range_m,
+        m.range_std_m,
+        m.rx_separation_m,
+        prev.bearing_rad,
+        prev.range_m,
+        np.full(n, 0.04),
+        np.zeros(n),
+    )
     print(f"baseline: analytic measurements of {n} pairs (4 links each): {n / base:.4g} pairs/CPU-s")
     print(f"{'method':22s} {'pair-estimates/CPU-s':>21s} {'x measurement baseline':>23s}")
     for name, est in METHODS.items():

@@ -66,15 +66,36 @@ def write_scenario(vehicles: int, out_dir: str | Path) -> Path:
     for k in range(math.ceil((length_km - shipped_km) * 1000 / EXTENSION_EDGE_M)):
         x += EXTENSION_EDGE_M
         ET.SubElement(nodes, "node", id=f"e{k}", x=f"{x:g}", y=f"{y:g}")
-        ET.SubElement(edges, "edge", id=f"x{k}", attrib={"from": prev, "to": f"e{k}"},
-                      numLanes=last.get("numLanes"), speed=last.get("speed"))
+        ET.SubElement(
+            edges,
+            "edge",
+            id=f"x{k}",
+            attrib={"from": prev, "to": f"e{k}"},
+            numLanes=last.get("numLanes"),
+            speed=last.get("speed"),
+        )
         length_m[f"x{k}"], prev = EXTENSION_EDGE_M, f"e{k}"
         added.append(f"x{k}")
     ET.ElementTree(nodes).write(out / "hw.nod.xml")
     ET.ElementTree(edges).write(out / "hw.edg.xml")
-    subprocess.run([_netconvert(), "--node-files", "hw.nod.xml", "--edge-files", "hw.edg.xml",
-                    "--output-file", "hw.net.xml", "--no-turnarounds", "true",
-                    "--output.street-names", "false"], cwd=out, check=True, capture_output=True)
+    subprocess.run(
+        [
+            _netconvert(),
+            "--node-files",
+            "hw.nod.xml",
+            "--edge-files",
+            "hw.edg.xml",
+            "--output-file",
+            "hw.net.xml",
+            "--no-turnarounds",
+            "true",
+            "--output.street-names",
+            "false",
+        ],
+        cwd=out,
+        check=True,
+        capture_output=True,
+    )
 
     for route in routes.iter("route"):
         route.set("edges", " ".join(route.get("edges").split() + added))
@@ -94,9 +115,19 @@ def write_scenario(vehicles: int, out_dir: str | Path) -> Path:
         for vtype, rate in per_type.items():
             count = round(total * rate / sum(per_type.values()))
             if count:
-                ET.SubElement(routes, "flow", id=f"fill_{edge}_{vtype}", type=vtype, route=f"from_{edge}",
-                              begin="0", end="1", number=str(count), departPos="random_free",
-                              departLane="random", departSpeed="max")
+                ET.SubElement(
+                    routes,
+                    "flow",
+                    id=f"fill_{edge}_{vtype}",
+                    type=vtype,
+                    route=f"from_{edge}",
+                    begin="0",
+                    end="1",
+                    number=str(count),
+                    departPos="random_free",
+                    departLane="random",
+                    departSpeed="max",
+                )
     ET.ElementTree(routes).write(out / "hw.rou.xml")
 
     cfg = ET.parse(SHIPPED / "routes" / "highway.sumocfg").getroot()

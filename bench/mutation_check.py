@@ -37,61 +37,152 @@ class Mutation:
 
 
 MUTATIONS = (
-    Mutation("bearing_sign_flipped", "measured bearing sign flipped (QRX imbalance (L - R) / sum)",
-             (("vvlp_sumo/measure/techniques.py", "imbalance = (right - left) / (right + left)",
-               "imbalance = (left - right) / (right + left)"),)),
-    Mutation("physics_psd_x2", "physics-preset noise PSD x2 (channel.noise_psd_a2_per_hz)",
-             (("vvlp_sumo/channel.py",
-               "return quadrant_noise_variance_a2(quadrant_power_w, background_a, cfg) / cfg.noise.effective_bandwidth_hz",
-               "return 2 * quadrant_noise_variance_a2(quadrant_power_w, background_a, cfg) / cfg.noise.effective_bandwidth_hz"),)),
-    Mutation("per_sample_noise_x2", "per-sample noise variance x2, both presets",
-             (("vvlp_sumo/channel.py",
-               "return SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale * np.asarray(quadrant_power_w) + k0",
-               "return 2 * (SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale * np.asarray(quadrant_power_w) + k0)"),
-              ("vvlp_sumo/channel.py",
-               "return noise_psd_a2_per_hz(quadrant_power_w, background_a, cfg) * cfg.noise.adc_rate_hz / 2",
-               "return noise_psd_a2_per_hz(quadrant_power_w, background_a, cfg) * cfg.noise.adc_rate_hz"))),
-    Mutation("incidence_cosine_dropped", "incidence cosine dropped from the received power (Eq. 3)",
-             (("vvlp_sumo/channel.py", "np.clip(geom.incidence_cos, 0.0, None)", "1.0"),)),
-    Mutation("occlusion_disabled", "occlusion disabled entirely (no link is ever OCCLUDED)",
-             (("vvlp_sumo/cosim/plugin.py", "    occ = np.int8(Reason.OCCLUDED)\n",
-               "    return m\n    occ = np.int8(Reason.OCCLUDED)\n"),)),
-    Mutation("fov_mask_removed", "FoV mask removed in the link budget",
-             (("vvlp_sumo/channel.py", "np.where(qrx.in_fov(theta), Reason.OK, Reason.OUT_OF_FOV)", "Reason.OK"),)),
-    Mutation("window_length_ignored", "configured window length ignored (window = VLP period)",
-             (("vvlp_sumo/config.py",
-               'return 1.0 / self.vlp_rate_hz if self.window_mode == "period" else self.window_s',
-               "return 1.0 / self.vlp_rate_hz"),)),
-    Mutation("weather_attenuation_dropped", "weather attenuation dropped from the link budget",
-             (("vvlp_sumo/channel.py",
-               "power = raw_power * attenuation_factor(d, cfg.weather.attenuation_db_per_m(weather))",
-               "power = raw_power"),)),
-    Mutation("lambertian_order_plus_one", "TX pattern order wrong: cos^(m+1) in the Lambertian",
-             (("vvlp_sumo/optics/tx_patterns.py", "cos_phi ** self.order", "cos_phi ** (self.order + 1.0)"),)),
-    Mutation("lambertian_order_truncated", "TX pattern order wrong: physics preset truncates m (11 for 20 deg)",
-             (("vvlp_sumo/optics/tx_patterns.py", "np.radians(tx_cfg.half_power_angle_deg), tx_cfg.lambertian_order_rounding)",
-               'np.radians(tx_cfg.half_power_angle_deg), "truncate")'),)),
-    Mutation("tx_order_swapped", "TX order of a face swapped (TX 1 taken as the viewer's right light)",
-             (("vvlp_sumo/geometry.py", "TX_ORDER = (1, 0)", "TX_ORDER = (0, 1)"),)),
-    Mutation("running_displacement_sign", "running-fix displacement sign flipped",
-             (("vvlp_sumo/positioning/running.py",
-               "return m.displacement_m * np.cos(m.displacement_angle_rad), m.displacement_m * np.sin(m.displacement_angle_rad)",
-               "return -m.displacement_m * np.cos(m.displacement_angle_rad), -m.displacement_m * np.sin(m.displacement_angle_rad)"),)),
-    Mutation("kdtree_reach_no_margin", "k-d tree pair search radius without margin (range only)",
-             (("vvlp_sumo/cosim/plugin.py",
-               "reach = self.max_range_m + float(np.max(v.length_m[pos_eq])) + margin_m",
-               "reach = self.max_range_m"),)),
-    Mutation("motion_margin_zero", "motion margin of the step's pair search zero",
-             (("vvlp_sumo/cosim/plugin.py",
-               "margin_m = 2.0 * float(moved[ok].max(initial=0.0)) + MOTION_SLACK_M",
-               "margin_m = 0.0"),)),
+    Mutation(
+        "bearing_sign_flipped",
+        "measured bearing sign flipped (QRX imbalance (L - R) / sum)",
+        (
+            (
+                "vvlp_sumo/measure/techniques.py",
+                "imbalance = (right - left) / (right + left)",
+                "imbalance = (left - right) / (right + left)",
+            ),
+        ),
+    ),
+    Mutation(
+        "physics_psd_x2",
+        "physics-preset noise PSD x2 (channel.noise_psd_a2_per_hz)",
+        (
+            (
+                "vvlp_sumo/channel.py",
+                "    return quadrant_noise_variance_a2(quadrant_power_w, background_a, cfg) / cfg.noise.effe",
+                "    return 2 * quadrant_noise_variance_a2(quadrant_power_w, background_a, cfg) / cfg.noise.effe",
+            ),
+        ),
+    ),
+    Mutation(
+        "per_sample_noise_x2",
+        "per-sample noise variance x2, both presets",
+        (
+            (
+                "vvlp_sumo/channel.py",
+                "return SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale * np.asarray(quadrant_power_w) + k0",
+                "return 2 * (SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale * np.asarray(quadrant_power_w) + k0)",
+            ),
+            (
+                "vvlp_sumo/channel.py",
+                "return noise_psd_a2_per_hz(quadrant_power_w, background_a, cfg) * cfg.noise.adc_rate_hz / 2",
+                "return noise_psd_a2_per_hz(quadrant_power_w, background_a, cfg) * cfg.noise.adc_rate_hz",
+            ),
+        ),
+    ),
+    Mutation(
+        "incidence_cosine_dropped",
+        "incidence cosine dropped from the received power (Eq. 3)",
+        (("vvlp_sumo/channel.py", "np.clip(geom.incidence_cos, 0.0, None)", "1.0"),),
+    ),
+    Mutation(
+        "occlusion_disabled",
+        "occlusion disabled entirely (no link is ever OCCLUDED)",
+        (
+            (
+                "vvlp_sumo/cosim/plugin.py",
+                "    occ = np.int8(Reason.OCCLUDED)\n",
+                "    return m\n    occ = np.int8(Reason.OCCLUDED)\n",
+            ),
+        ),
+    ),
+    Mutation(
+        "fov_mask_removed",
+        "FoV mask removed in the link budget",
+        (("vvlp_sumo/channel.py", "np.where(qrx.in_fov(theta), Reason.OK, Reason.OUT_OF_FOV)", "Reason.OK"),),
+    ),
+    Mutation(
+        "window_length_ignored",
+        "configured window length ignored (window = VLP period)",
+        (
+            (
+                "vvlp_sumo/config.py",
+                'return 1.0 / self.vlp_rate_hz if self.window_mode == "period" else self.window_s',
+                "return 1.0 / self.vlp_rate_hz",
+            ),
+        ),
+    ),
+    Mutation(
+        "weather_attenuation_dropped",
+        "weather attenuation dropped from the link budget",
+        (
+            (
+                "vvlp_sumo/channel.py",
+                "power = raw_power * attenuation_factor(d, cfg.weather.attenuation_db_per_m(weather))",
+                "power = raw_power",
+            ),
+        ),
+    ),
+    Mutation(
+        "lambertian_order_plus_one",
+        "TX pattern order wrong: cos^(m+1) in the Lambertian",
+        (("vvlp_sumo/optics/tx_patterns.py", "cos_phi**self.order", "cos_phi ** (self.order + 1.0)"),),
+    ),
+    Mutation(
+        "lambertian_order_truncated",
+        "TX pattern order wrong: physics preset truncates m (11 for 20 deg)",
+        (
+            (
+                "vvlp_sumo/optics/tx_patterns.py",
+                "np.radians(tx_cfg.half_power_angle_deg), tx_cfg.lambertian_order_rounding)",
+                'np.radians(tx_cfg.half_power_angle_deg), "truncate")',
+            ),
+        ),
+    ),
+    Mutation(
+        "tx_order_swapped",
+        "TX order of a face swapped (TX 1 taken as the viewer's right light)",
+        (("vvlp_sumo/geometry.py", "TX_ORDER = (1, 0)", "TX_ORDER = (0, 1)"),),
+    ),
+    Mutation(
+        "running_displacement_sign",
+        "running-fix displacement sign flipped",
+        (
+            (
+                "vvlp_sumo/positioning/running.py",
+                "    return m.displacement_m * np.cos(m.displacement_angle_rad), m.displacement_m * np.sin(",
+                "    return -m.displacement_m * np.cos(m.displacement_angle_rad), -m.displacement_m * np.sin(",
+            ),
+        ),
+    ),
+    Mutation(
+        "kdtree_reach_no_margin",
+        "k-d tree pair search radius without margin (range only)",
+        (
+            (
+                "vvlp_sumo/cosim/plugin.py",
+                "reach = self.max_range_m + float(np.max(v.length_m[pos_eq])) + margin_m",
+                "reach = self.max_range_m",
+            ),
+        ),
+    ),
+    Mutation(
+        "motion_margin_zero",
+        "motion margin of the step's pair search zero",
+        (
+            (
+                "vvlp_sumo/cosim/plugin.py",
+                "margin_m = 2.0 * float(moved[ok].max(initial=0.0)) + MOTION_SLACK_M",
+                "margin_m = 0.0",
+            ),
+        ),
+    ),
 )
 
 
 def copy_tree(dst: Path) -> None:
     # tracked files and new ones not yet committed (but not ignored ones: .venv, outputs)
-    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
-                           cwd=REPO, capture_output=True, check=True).stdout
+    files = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=REPO,
+        capture_output=True,
+        check=True,
+    ).stdout
     for rel in filter(None, files.decode().split("\0")):
         src = REPO / rel
         if src.is_file():
@@ -104,9 +195,14 @@ def run_suite(tree: Path, timeout_s: float, tests: list[str]) -> tuple[str, floa
     env = dict(os.environ, PYTHONPATH=str(tree))
     t0 = time.perf_counter()
     try:
-        r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-                            "-o", "addopts=", *tests], cwd=tree, env=env, capture_output=True,
-                           text=True, timeout=timeout_s)
+        r = subprocess.run(
+            [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-o", "addopts=", *tests],
+            cwd=tree,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+        )
     except subprocess.TimeoutExpired:
         return "timeout", time.perf_counter() - t0, ""
     wall = time.perf_counter() - t0
@@ -131,8 +227,12 @@ def main() -> int:
     ap.add_argument("--only", help="comma-separated mutation names")
     ap.add_argument("--list", action="store_true", help="list the mutations and exit")
     ap.add_argument("--timeout", type=float, default=1200.0, help="per suite run [s]")
-    ap.add_argument("--tests", nargs="+", default=["tests"],
-                    help="test paths or node ids to run instead of the whole suite (while writing a test)")
+    ap.add_argument(
+        "--tests",
+        nargs="+",
+        default=["tests"],
+        help="test paths or node ids to run instead of the whole suite (while writing a test)",
+    )
     args = ap.parse_args()
     if args.list:
         for m in MUTATIONS:

@@ -4,9 +4,17 @@ import numpy as np
 import pytest
 
 from vvlp_sumo.channel import (
-    ChannelModel, LinkGeometry, attenuation_factor, facing_geometry, link_budget,
-    noise_psd_a2_per_hz, per_sample_noise_variance_a2, propagation_delay_s,
-    quadrant_noise_variance_a2, received_power_w)
+    ChannelModel,
+    LinkGeometry,
+    attenuation_factor,
+    facing_geometry,
+    link_budget,
+    noise_psd_a2_per_hz,
+    per_sample_noise_variance_a2,
+    propagation_delay_s,
+    quadrant_noise_variance_a2,
+    received_power_w,
+)
 from vvlp_sumo.config import preset
 from vvlp_sumo.constants import BOLTZMANN_J_PER_K, ELEMENTARY_CHARGE_C, SPEED_OF_LIGHT_VACUUM_M_PER_S
 from vvlp_sumo.reasons import Reason
@@ -65,7 +73,8 @@ def test_delay_uses_3d_distance_and_survey_uses_horizontal():
     geom = facing_geometry([[1.0, 10.0, 0.6]])
     # delays are ~3e-8 s: approx's default abs=1e-12 would hide a 3e-5 relative error, so abs=0
     assert propagation_delay_s(geom, PHYS.cfg)[0] == pytest.approx(
-        np.sqrt(1 + 100 + 0.36) / SPEED_OF_LIGHT_VACUUM_M_PER_S, rel=1e-14, abs=0)
+        np.sqrt(1 + 100 + 0.36) / SPEED_OF_LIGHT_VACUUM_M_PER_S, rel=1e-14, abs=0
+    )
     assert propagation_delay_s(geom, SURVEY.cfg)[0] == pytest.approx(np.sqrt(101) / 299_702_547.0, rel=1e-14, abs=0)
 
 
@@ -74,8 +83,11 @@ def test_eq5_noise_and_psd_conventions():
     n = cfg.noise
     p_q, i_bg, b = 1e-6, 750e-6, 100e3
     q, k = ELEMENTARY_CHARGE_C, BOLTZMANN_J_PER_K
-    expected = (2 * q * 0.5 * p_q * b + 2 * q * i_bg * 0.562 * b
-                + 4 * k * 298 * (0.562 * b / 2840 + (2 * np.pi * 45e-12) ** 2 * 1.5 * 0.0868 * b**3 / 30e-3))
+    expected = (
+        2 * q * 0.5 * p_q * b
+        + 2 * q * i_bg * 0.562 * b
+        + 4 * k * 298 * (0.562 * b / 2840 + (2 * np.pi * 45e-12) ** 2 * 1.5 * 0.0868 * b**3 / 30e-3)
+    )
     # the values are ~1e-17 A^2 and ~1e-22 A^2/Hz: abs=0, else approx's default abs=1e-12 passes 0
     assert quadrant_noise_variance_a2(p_q, i_bg, cfg) == pytest.approx(expected, rel=1e-12, abs=0)
     n0 = noise_psd_a2_per_hz(p_q, i_bg, cfg)
@@ -89,8 +101,7 @@ def test_survey_on_axis_power(d_m, expected_uw):
     assert p[0] * 1e6 == pytest.approx(expected_uw, rel=0.01, abs=0)
 
 
-@pytest.mark.parametrize("daylight,sigma_na", [("night", 1.115), ("indirect_sun", 3.691),
-                                               ("direct_sun", 9.594)])
+@pytest.mark.parametrize("daylight,sigma_na", [("night", 1.115), ("indirect_sun", 3.691), ("direct_sun", 9.594)])
 def test_survey_per_sample_noise_sigma_without_signal(daylight, sigma_na):
     var = per_sample_noise_variance_a2(0.0, SURVEY.cfg.daylight.background_a(daylight), SURVEY.cfg)
     assert np.sqrt(var) * 1e9 == pytest.approx(sigma_na, rel=0.01, abs=0)
@@ -140,14 +151,26 @@ def test_physics_noise_level_anchored_to_hand_derived_numbers():
     lb = link_budget(geom, model)
     sig = link_signals(geom, None, model)
     bearing_std, range_std = predicted_stds(sig, model)
-    got = {"P_r": lb.power_w[0], "P_q": lb.quadrant_power_w[0, 0],
-           "N0": lb.noise_psd_a2_per_hz[0, 0], "lockin": sig.lockin_var_per_component_a2[0, 0],
-           "A": sig.amplitude_total_a[0], "slope": model.qrx.slope_per_rad(0.0),
-           "range_std": range_std[0], "bearing_std": bearing_std[0]}
-    expected = {"P_r": 1.2059941771227968e-06, "P_q": 3.014985442806992e-07,
-                "N0": 1.3836855093432282e-22, "lockin": 1.383685509343228e-20,
-                "A": 3.014985442806992e-07, "slope": 0.8078298558298416,
-                "range_std": 0.018615483103792196, "bearing_std": 0.0009659253693769529}
+    got = {
+        "P_r": lb.power_w[0],
+        "P_q": lb.quadrant_power_w[0, 0],
+        "N0": lb.noise_psd_a2_per_hz[0, 0],
+        "lockin": sig.lockin_var_per_component_a2[0, 0],
+        "A": sig.amplitude_total_a[0],
+        "slope": model.qrx.slope_per_rad(0.0),
+        "range_std": range_std[0],
+        "bearing_std": bearing_std[0],
+    }
+    expected = {
+        "P_r": 1.2059941771227968e-06,
+        "P_q": 3.014985442806992e-07,
+        "N0": 1.3836855093432282e-22,
+        "lockin": 1.383685509343228e-20,
+        "A": 3.014985442806992e-07,
+        "slope": 0.8078298558298416,
+        "range_std": 0.018615483103792196,
+        "bearing_std": 0.0009659253693769529,
+    }
     for key, value in expected.items():
         assert got[key] == pytest.approx(value, rel=1e-6, abs=0), key
     np.testing.assert_allclose(lb.quadrant_power_w[0], lb.power_w[0] / 4, rtol=1e-12)

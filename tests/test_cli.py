@@ -24,8 +24,7 @@ def test_help_and_version():
 
 def test_channel_sweep_table_csv_and_plot(tmp_path, capsys):
     csv, png = tmp_path / "lb.csv", tmp_path / "lb.png"
-    assert main(["channel", "--range", "5:20:5", "--preset", "survey2023", "--csv", str(csv),
-                 "--plot", str(png)]) == 0
+    assert main(["channel", "--range", "5:20:5", "--preset", "survey2023", "--csv", str(csv), "--plot", str(png)]) == 0
     table = pd.read_csv(csv)
     assert len(table) == 4 * 3 * 3  # distances x weathers x daylights
     clear_night = table[(table.weather == "clear") & (table.daylight == "night")]
@@ -40,14 +39,17 @@ def test_channel_single_point_off_axis(capsys):
     assert "fog" in out and "OK" in out
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["channel", "--weather", "snow"], "snow"),
-    (["channel", "--daylight", "dusk"], "dusk"),
-    (["channel", "--preset", "fast"], "fast"),
-    (["channel", "--range", "5:1:1"], "--range"),
-    (["channel", "--set", "tx.power_w=-2"], "tx.power_w"),
-    (["channel", "--bogus"], "--bogus"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["channel", "--weather", "snow"], "snow"),
+        (["channel", "--daylight", "dusk"], "dusk"),
+        (["channel", "--preset", "fast"], "fast"),
+        (["channel", "--range", "5:1:1"], "--range"),
+        (["channel", "--set", "tx.power_w=-2"], "tx.power_w"),
+        (["channel", "--bogus"], "--bogus"),
+    ],
+)
 def test_bad_input_is_one_line_without_traceback(args, needle):
     out = run(*args)
     assert out.returncode != 0

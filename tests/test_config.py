@@ -31,15 +31,18 @@ def test_shown_config_loads_back_identically(tmp_path):
         assert load_toml(p) == preset(name)
 
 
-@pytest.mark.parametrize("body,needle", [
-    ("[tx]\npowr_w = 2.0\n", "tx.powr_w"),
-    ("[txx]\npower_w = 2.0\n", "txx"),
-    ("[tx]\npower_w = 'two'\n", "tx.power_w"),
-    ("[tx]\npower_w = -1.0\n", "tx.power_w = -1.0 is out of range; expected (0, inf]"),
-    ("[weather]\ncondition = 'snow'\n", "clear, rain, fog"),
-    ("preset = 'nope'\n", "preset"),
-    ("[tx\n", "not valid TOML"),
-])
+@pytest.mark.parametrize(
+    "body,needle",
+    [
+        ("[tx]\npowr_w = 2.0\n", "tx.powr_w"),
+        ("[txx]\npower_w = 2.0\n", "txx"),
+        ("[tx]\npower_w = 'two'\n", "tx.power_w"),
+        ("[tx]\npower_w = -1.0\n", "tx.power_w = -1.0 is out of range; expected (0, inf]"),
+        ("[weather]\ncondition = 'snow'\n", "clear, rain, fog"),
+        ("preset = 'nope'\n", "preset"),
+        ("[tx\n", "not valid TOML"),
+    ],
+)
 def test_bad_toml_names_the_key_and_range(tmp_path, body, needle):
     p = tmp_path / "bad.toml"
     p.write_text(body)

@@ -29,8 +29,9 @@ MEDIAN_ERROR_OVER_SQRT_CRLB = 1.5
 
 def run_scenario(tmp_path, name, duration, methods="direct_bearing,direct_range,hybrid,fused", seed=0, **kw):
     out = tmp_path / f"{name}-{seed}"
-    with SumoRun(resolve_scenario(name), CFG, get_methods(methods), seed=seed, duration_s=duration,
-                 out_dir=out, **kw) as run:
+    with SumoRun(
+        resolve_scenario(name), CFG, get_methods(methods), seed=seed, duration_s=duration, out_dir=out, **kw
+    ) as run:
         run.run()
     return read_table(out, "estimates"), out
 
@@ -46,8 +47,13 @@ def platoon(tmp_path_factory):
 
 
 def pair(est, ego, target, method, ego_face="front", target_face="rear"):
-    return est[(est.ego == ego) & (est.target == target) & (est.method == method)
-               & (est.ego_face == ego_face) & (est.target_face == target_face)]
+    return est[
+        (est.ego == ego)
+        & (est.target == target)
+        & (est.method == method)
+        & (est.ego_face == ego_face)
+        & (est.target_face == target_face)
+    ]
 
 
 def test_lane_change_hybrid_fixes_meet_the_physics(lane_change):
@@ -130,8 +136,9 @@ def cli(*args, **kw):
 
 def test_cli_run_report_and_scenarios(tmp_path):
     out = tmp_path / "run"
-    r = cli("run", "platoon", "--duration", "2", "--methods", "hybrid,fused", "--out", str(out), "--quiet",
-            "--measurements")
+    r = cli(
+        "run", "platoon", "--duration", "2", "--methods", "hybrid,fused", "--out", str(out), "--quiet", "--measurements"
+    )
     assert r.returncode == 0, r.stderr
     links = read_table(out, "links")
     est = read_table(out, "estimates")
@@ -148,15 +155,18 @@ def test_cli_run_report_and_scenarios(tmp_path):
     assert all(name in r.stdout for name in SCENARIOS)
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["run", "nowhere", "--out", "{tmp}/a"], "unknown scenario 'nowhere'"),
-    (["run", "{tmp}/missing.sumocfg", "--out", "{tmp}/b"], "missing.sumocfg"),
-    (["run", "{tmp}/broken.sumocfg", "--out", "{tmp}/c"], "SUMO failed to start"),
-    (["run", "platoon", "--methods", "magic", "--out", "{tmp}/d"], "magic"),
-    (["run", "platoon", "--vlp-rate", "-5", "--out", "{tmp}/e"], "--vlp-rate"),
-    (["run", "platoon", "--weather", "snow", "--out", "{tmp}/f"], "snow"),
-    (["report", "{tmp}"], "not a vvlp-sumo run folder"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["run", "nowhere", "--out", "{tmp}/a"], "unknown scenario 'nowhere'"),
+        (["run", "{tmp}/missing.sumocfg", "--out", "{tmp}/b"], "missing.sumocfg"),
+        (["run", "{tmp}/broken.sumocfg", "--out", "{tmp}/c"], "SUMO failed to start"),
+        (["run", "platoon", "--methods", "magic", "--out", "{tmp}/d"], "magic"),
+        (["run", "platoon", "--vlp-rate", "-5", "--out", "{tmp}/e"], "--vlp-rate"),
+        (["run", "platoon", "--weather", "snow", "--out", "{tmp}/f"], "snow"),
+        (["report", "{tmp}"], "not a vvlp-sumo run folder"),
+    ],
+)
 def test_bad_input_gives_one_line_errors(tmp_path, args, needle):
     (tmp_path / "broken.sumocfg").write_text("<configuration><input><net-file value='x.net.xml'/></input")
     r = cli(*[a.format(tmp=tmp_path) for a in args])
@@ -167,9 +177,28 @@ def test_bad_input_gives_one_line_errors(tmp_path, args, needle):
 
 def test_killed_run_keeps_finished_chunks(tmp_path):
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "vvlp_sumo", "run", "highway", "--begin", "60",
-                             "--duration", "60", "--methods", "hybrid", "--chunk-rows", "2000",
-                             "--out", str(out), "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "vvlp_sumo",
+            "run",
+            "highway",
+            "--begin",
+            "60",
+            "--duration",
+            "60",
+            "--methods",
+            "hybrid",
+            "--chunk-rows",
+            "2000",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "estimates").glob("part-*.parquet"))) < 2:
         time.sleep(0.2)
@@ -193,12 +222,25 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
     """Kill a run (SIGKILL) after some parts are written, resume it: both tables are identical,
     row for row, to the same run done in one go (noise depends only on seed and step; the last
     written step is recomputed to restore the running fixes' state)."""
-    args = ["run", "platoon", "--duration", "3", "--methods", "all", "--chunk-rows", "2000",
-            "--measurements", "--quiet"]
+    args = [
+        "run",
+        "platoon",
+        "--duration",
+        "3",
+        "--methods",
+        "all",
+        "--chunk-rows",
+        "2000",
+        "--measurements",
+        "--quiet",
+    ]
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     assert cli(*args, "--out", str(whole)).returncode == 0
-    proc = subprocess.Popen([sys.executable, "-m", "vvlp_sumo", *args, "--out", str(killed)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "vvlp_sumo", *args, "--out", str(killed)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 120
     while time.time() < deadline and len(list((killed / "estimates").glob("part-*.parquet"))) < 2:
         time.sleep(0.05)
@@ -253,9 +295,28 @@ print("POI", len(pois), float(np.hypot(x - tx1[0], y - tx1[1])), flush=True)
     assert int(n) == 1
     assert float(dist) < 0.2  # the fused fix at ~10 m: cm-level, far below the 1.5 m light separation
     out = tmp_path / "gui_run"
-    r = subprocess.run(["xvfb-run", "-a", sys.executable, "-m", "vvlp_sumo", "run", "lane_change", "--gui",
-                        "--duration", "1", "--methods", "hybrid", "--quiet", "--out", str(out)],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [
+            "xvfb-run",
+            "-a",
+            sys.executable,
+            "-m",
+            "vvlp_sumo",
+            "run",
+            "lane_change",
+            "--gui",
+            "--duration",
+            "1",
+            "--methods",
+            "hybrid",
+            "--quiet",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     assert json.loads((out / "manifest.json").read_text())["status"] == "complete"
 
@@ -297,8 +358,16 @@ def test_a_teleporting_vehicle_takes_no_part_in_that_step():
     idx = np.array([reg.add(v, 5.0, 1.8, 1.1, 0.15, True) for v in ("ego", "lead", "jumper")])
     hist = PoseHistory(reg, keep=8)
     for t, y_jump in ((0.0, -470.0), (0.1, 530.0)):  # ego and lead at 30 m/s, 20 m apart
-        hist.push(Snapshot(t, idx, np.array([0.0, 0.0, 3.5]), np.array([30 * t, 20 + 30 * t, y_jump]),
-                           np.zeros(3), np.array([30.0, 30.0, 0.0])))
+        hist.push(
+            Snapshot(
+                t,
+                idx,
+                np.array([0.0, 0.0, 3.5]),
+                np.array([30 * t, 20 + 30 * t, y_jump]),
+                np.zeros(3),
+                np.array([30.0, 30.0, 0.0]),
+            )
+        )
     plugin = VlpPlugin(preset("physics"), get_methods("hybrid"), hist, seed=0)
     margins = []
     search = plugin.candidate_pairs

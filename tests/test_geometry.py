@@ -3,8 +3,17 @@
 import numpy as np
 import pytest
 
-from vvlp_sumo.geometry import (FRONT, REAR, Vehicles, face_normals, segment_hits_box, to_face_frame,
-                                unit_positions, unit_xy, vector_to_face_frame)
+from vvlp_sumo.geometry import (
+    FRONT,
+    REAR,
+    Vehicles,
+    face_normals,
+    segment_hits_box,
+    to_face_frame,
+    unit_positions,
+    unit_xy,
+    vector_to_face_frame,
+)
 
 
 def car(x, y, angle_deg, length=5.0, width=1.8, inset=0.15, height=1.1):
@@ -12,21 +21,24 @@ def car(x, y, angle_deg, length=5.0, width=1.8, inset=0.15, height=1.1):
     return Vehicles(one(x), one(y), np.radians(one(angle_deg)), one(length), one(width), one(height), one(inset))
 
 
-@pytest.mark.parametrize("angle,front_left,front_right,rear_right,rear_left", [
-    # heading north: front at y=0, left = west (-x)
-    (0.0, (-0.75, 0.0), (0.75, 0.0), (0.75, -5.0), (-0.75, -5.0)),
-    # heading east: left = north
-    (90.0, (0.0, 0.75), (0.0, -0.75), (-5.0, -0.75), (-5.0, 0.75)),
-    # heading south: left = east
-    (180.0, (0.75, 0.0), (-0.75, 0.0), (-0.75, 5.0), (0.75, 5.0)),
-    # heading west: left = south
-    (270.0, (0.0, -0.75), (0.0, 0.75), (5.0, 0.75), (5.0, -0.75)),
-])
+@pytest.mark.parametrize(
+    "angle,front_left,front_right,rear_right,rear_left",
+    [
+        # heading north: front at y=0, left = west (-x)
+        (0.0, (-0.75, 0.0), (0.75, 0.0), (0.75, -5.0), (-0.75, -5.0)),
+        # heading east: left = north
+        (90.0, (0.0, 0.75), (0.0, -0.75), (-5.0, -0.75), (-5.0, 0.75)),
+        # heading south: left = east
+        (180.0, (0.75, 0.0), (-0.75, 0.0), (-0.75, 5.0), (0.75, 5.0)),
+        # heading west: left = south
+        (270.0, (0.0, -0.75), (0.0, 0.75), (5.0, 0.75), (5.0, -0.75)),
+    ],
+)
 def test_light_positions_for_the_four_headings(angle, front_left, front_right, rear_right, rear_left):
     u = unit_positions(car(0, 0, angle))[0]
-    np.testing.assert_allclose(u[FRONT, 0, :2], front_left, atol=1e-12)   # RX 1 of the front face
+    np.testing.assert_allclose(u[FRONT, 0, :2], front_left, atol=1e-12)  # RX 1 of the front face
     np.testing.assert_allclose(u[FRONT, 1, :2], front_right, atol=1e-12)
-    np.testing.assert_allclose(u[REAR, 0, :2], rear_right, atol=1e-12)    # RX 1 of the rear face
+    np.testing.assert_allclose(u[REAR, 0, :2], rear_right, atol=1e-12)  # RX 1 of the rear face
     np.testing.assert_allclose(u[REAR, 1, :2], rear_left, atol=1e-12)
     assert np.all(u[..., 2] == 1.1)
 
@@ -34,28 +46,29 @@ def test_light_positions_for_the_four_headings(angle, front_left, front_right, r
 def test_curved_road_pose_and_face_frame():
     """30 deg clockwise from north (a curve): hand-computed with h = (sin, cos), l = (-cos, sin)."""
     a = np.radians(30.0)
-    h, l = np.array([np.sin(a), np.cos(a)]), np.array([-np.cos(a), np.sin(a)])
+    h, left = np.array([np.sin(a), np.cos(a)]), np.array([-np.cos(a), np.sin(a)])
     u = unit_positions(car(10.0, 20.0, 30.0))[0]
-    np.testing.assert_allclose(u[FRONT, 0, :2], [10, 20] + 0.75 * l, atol=1e-12)
-    np.testing.assert_allclose(u[REAR, 1, :2], [10, 20] - 5 * h + 0.75 * l, atol=1e-12)
+    np.testing.assert_allclose(u[FRONT, 0, :2], [10, 20] + 0.75 * left, atol=1e-12)
+    np.testing.assert_allclose(u[REAR, 1, :2], [10, 20] - 5 * h + 0.75 * left, atol=1e-12)
     n = face_normals(car(10.0, 20.0, 30.0))[0, FRONT]
     np.testing.assert_allclose(n, h)
     # a point 8 m ahead of RX 1 and 1.5 m toward RX 2 is at (1.5, 8) in the face frame
-    p = u[FRONT, 0] + np.r_[8 * h - 1.5 * l, 0.4]
-    np.testing.assert_allclose(to_face_frame(p[None, None], u[FRONT, 0][None], n[None])[0, 0],
-                               [1.5, 8.0, 0.4], atol=1e-12)
+    p = u[FRONT, 0] + np.r_[8 * h - 1.5 * left, 0.4]
+    np.testing.assert_allclose(
+        to_face_frame(p[None, None], u[FRONT, 0][None], n[None])[0, 0], [1.5, 8.0, 0.4], atol=1e-12
+    )
     np.testing.assert_allclose(vector_to_face_frame(-h[None], n[None])[0], [0, -1], atol=1e-12)
 
 
 def test_segment_box_intersection():
     # a box centred at (0, 5), long axis along +y, 5 m x 1.8 m
     hit = lambda p0, p1: segment_hits_box(*p0, *p1, 0.0, 5.0, 0.0, 1.0, 2.5, 0.9)  # noqa: E731
-    assert hit((0, 0), (0, 10))          # straight through
-    assert not hit((2, 0), (2, 10))      # beside it
-    assert not hit((0, 0), (0, 2.0))     # stops short of it
-    assert hit((-3, 0), (3, 10))         # diagonal through the middle
-    assert hit((0.5, 4.0), (0.5, 6.0))   # inside it
-    assert not hit((-5, 5), (-1, 5))     # along its short axis, stops short
+    assert hit((0, 0), (0, 10))  # straight through
+    assert not hit((2, 0), (2, 10))  # beside it
+    assert not hit((0, 0), (0, 2.0))  # stops short of it
+    assert hit((-3, 0), (3, 10))  # diagonal through the middle
+    assert hit((0.5, 4.0), (0.5, 6.0))  # inside it
+    assert not hit((-5, 5), (-1, 5))  # along its short axis, stops short
     assert not hit((np.nan, 0), (0, 10))  # unknown pose: no occlusion
 
 
@@ -63,8 +76,15 @@ def test_single_unit_positions_match_all_units():
     """unit_xy (one light per vehicle) gives exactly the points unit_positions gives."""
     rng = np.random.default_rng(3)
     n = 40
-    v = Vehicles(rng.normal(0, 100, n), rng.normal(0, 100, n), rng.uniform(-7, 7, n), rng.uniform(4, 12, n),
-                 rng.uniform(1.6, 2.5, n), np.full(n, 1.1), rng.uniform(0.1, 0.3, n))
+    v = Vehicles(
+        rng.normal(0, 100, n),
+        rng.normal(0, 100, n),
+        rng.uniform(-7, 7, n),
+        rng.uniform(4, 12, n),
+        rng.uniform(1.6, 2.5, n),
+        np.full(n, 1.1),
+        rng.uniform(0.1, 0.3, n),
+    )
     every = unit_positions(v)
     face, unit = rng.integers(0, 2, n), rng.integers(0, 2, n)
     np.testing.assert_array_equal(unit_xy(v, face, unit), every[np.arange(n), face, unit, :2])
@@ -87,8 +107,8 @@ def test_follow_period_maximum_is_exact_across_a_sumo_step():
     plugin = VlpPlugin(preset("physics"), [], hist, seed=0)
     ps = PairSet(np.array([ego]), np.array([tgt]), np.array([FRONT]), np.array([REAR]))
     t0 = np.array([0.095])
-    follow = plugin._follow_truth({"pairs": ps, "time_s": t0})          # (1, k, 2)
-    est = np.array([0.3, 14.0])                                         # some fix of TX 1
+    follow = plugin._follow_truth({"pairs": ps, "time_s": t0})  # (1, k, 2)
+    est = np.array([0.3, 14.0])  # some fix of TX 1
     sampled = np.max(np.hypot(*(follow[0] - est).T))
     dense_t = np.linspace(t0[0], t0[0] + plugin.period_s, 2001)
     v = hist.vehicles_at(np.concatenate([dense_t, dense_t]), np.repeat(idx, dense_t.size))

@@ -13,8 +13,7 @@ from scipy.stats import norm
 
 from vvlp_sumo.channel import ChannelModel, LinkGeometry, facing_geometry, link_budget
 from vvlp_sumo.config import DAYLIGHTS, preset
-from vvlp_sumo.measure import (differential_bearing, differential_range, link_signals,
-                               measure_links)
+from vvlp_sumo.measure import differential_bearing, differential_range, link_signals, measure_links
 from vvlp_sumo.reasons import Reason
 
 Z_FAMILY = norm.isf(1e-3 / (2 * 180))
@@ -33,15 +32,18 @@ def aimed_geometry(distance_m, bearing_deg, n):
 @pytest.mark.parametrize("daylight", DAYLIGHTS)
 def test_waveform_and_analytic_agree_statistically(daylight):
     n = 200
-    cfg = preset("physics").replace({"timing.window_mode": "fixed", "timing.window_s": 1e-3,
-                                     "daylight.condition": daylight})
+    cfg = preset("physics").replace(
+        {"timing.window_mode": "fixed", "timing.window_s": 1e-3, "daylight.condition": daylight}
+    )
     model = ChannelModel.from_config(cfg)
     failures = []
     for d in (1.5, 4.0, 8.0, 14.0, 20.0):
         for bearing in (0.0, 20.0, 45.0):
             sig = link_signals(aimed_geometry(d, bearing, n), None, model)
-            out = {f: measure_links(sig, model, np.random.default_rng(7 + i), f)
-                   for i, f in enumerate(("analytic", "waveform"))}
+            out = {
+                f: measure_links(sig, model, np.random.default_rng(7 + i), f)
+                for i, f in enumerate(("analytic", "waveform"))
+            }
             for name, truth in (("bearing_rad", np.radians(bearing)), ("range_m", sig.distance_true_m[0])):
                 a, w = (getattr(out[f], name) for f in ("analytic", "waveform"))
                 assert np.all(np.isfinite(a)) and np.all(np.isfinite(w))
@@ -61,16 +63,25 @@ def per_link_stds(daylight, fidelity, n):
     out = []
     for y in (5.0, 10.0, 20.0):
         tx_r = link_budget(facing_geometry(np.tile([1.5, y, 0.0], (n, 1))), model)
-        sig = link_signals(facing_geometry(np.tile([0.0, y, 0.0], (n, 1))), None, model,
-                           other_quadrant_power_w=tx_r.quadrant_power_w)
+        sig = link_signals(
+            facing_geometry(np.tile([0.0, y, 0.0], (n, 1))), None, model, other_quadrant_power_w=tx_r.quadrant_power_w
+        )
         m = measure_links(sig, model, np.random.default_rng(11), fidelity)
-        out.append((np.std(m.range_m, ddof=1), np.degrees(np.std(m.bearing_rad, ddof=1)),
-                    m.range_std_m[0], np.degrees(m.bearing_std_rad[0])))
+        out.append(
+            (
+                np.std(m.range_m, ddof=1),
+                np.degrees(np.std(m.bearing_rad, ddof=1)),
+                m.range_std_m[0],
+                np.degrees(m.bearing_std_rad[0]),
+            )
+        )
     return np.array(out)
 
 
-PER_LINK_CASES = [("indirect_sun", (1.86, 6.98, 27.1), (0.0054, 0.0216, 0.0796)),
-                  ("night", (1.05, 2.74, 8.40), (0.0030, 0.0083, 0.0263))]
+PER_LINK_CASES = [
+    ("indirect_sun", (1.86, 6.98, 27.1), (0.0054, 0.0216, 0.0796)),
+    ("night", (1.05, 2.74, 8.40), (0.0030, 0.0083, 0.0263)),
+]
 
 
 @pytest.mark.parametrize("daylight,range_mm,bearing_deg", PER_LINK_CASES)
@@ -123,8 +134,9 @@ def test_stds_scale_as_inverse_sqrt_window():
     for field in ("range_m", "bearing_rad"):
         s = []
         for window in (1e-3, 4e-3):
-            cfg = preset("physics").replace({"timing.window_mode": "fixed", "timing.window_s": window,
-                                             "daylight.condition": "indirect_sun"})
+            cfg = preset("physics").replace(
+                {"timing.window_mode": "fixed", "timing.window_s": window, "daylight.condition": "indirect_sun"}
+            )
             model = ChannelModel.from_config(cfg)
             sig = link_signals(aimed_geometry(10.0, 15.0, n), None, model)
             s.append(np.std(getattr(measure_links(sig, model, np.random.default_rng(9)), field)))
@@ -133,8 +145,9 @@ def test_stds_scale_as_inverse_sqrt_window():
 
 
 def test_no_measurement_is_nan_with_reason():
-    model = ChannelModel.from_config(preset("physics").replace({"daylight.condition": "direct_sun",
-                                                                "weather.condition": "fog"}))
+    model = ChannelModel.from_config(
+        preset("physics").replace({"daylight.condition": "direct_sun", "weather.condition": "fog"})
+    )
     geom = facing_geometry([[30.0, 10.0, 0.0], [0.0, 49.0, 0.0], [0.0, 5.0, 0.0]])
     sig = link_signals(geom, None, model)
     m = measure_links(sig, model, np.random.default_rng(0))
@@ -161,15 +174,19 @@ def test_differential_measurements():
     assert 1 / tol < np.std(dr.value) / dr.std[0] < tol
     # a missing partner link is NO_SECOND_LINK
     far = link_signals(facing_geometry(np.tile([40.0, 8.0, 0.0], (n, 1))), None, model)
-    assert np.all(differential_bearing(m1, measure_links(far, model, np.random.default_rng(3))).reason
-                  == Reason.NO_SECOND_LINK)
+    assert np.all(
+        differential_bearing(m1, measure_links(far, model, np.random.default_rng(3))).reason == Reason.NO_SECOND_LINK
+    )
 
 
 def test_moving_target_waveform_tracks_mid_window_truth():
     """Amplitude and delay vary across the window: both fidelities measure the mid-window value."""
     n = 300
-    model = ChannelModel.from_config(preset("physics").replace(
-        {"timing.window_mode": "fixed", "timing.window_s": 2e-3, "daylight.condition": "night"}))
+    model = ChannelModel.from_config(
+        preset("physics").replace(
+            {"timing.window_mode": "fixed", "timing.window_s": 2e-3, "daylight.condition": "night"}
+        )
+    )
     g0 = facing_geometry(np.tile([0.5, 6.0, 0.0], (n, 1)))
     g1 = facing_geometry(np.tile([0.5, 6.06, 0.0], (n, 1)))  # 30 m/s relative speed
     sig = link_signals(g0, g1, model)

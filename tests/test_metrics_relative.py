@@ -20,8 +20,9 @@ def test_max_error_over_the_following_period():
     follow_xy = np.stack([np.zeros_like(follow_t), 6.0 + v * follow_t], -1)
     held = max_error_over(np.zeros((1, 1)), np.full((1, 1), 6.0), follow_xy)
     assert held[0, 0] == pytest.approx(v * 0.01, rel=1e-12)  # the mobility-induced error
-    moving = max_error_over(np.zeros((1, 1)), np.full((1, 1), 6.0), follow_xy, np.zeros((1, 1)),
-                            np.full((1, 1), v), np.zeros(1), follow_t)
+    moving = max_error_over(
+        np.zeros((1, 1)), np.full((1, 1), 6.0), follow_xy, np.zeros((1, 1)), np.full((1, 1), v), np.zeros(1), follow_t
+    )
     assert moving[0, 0] == pytest.approx(0.0, abs=1e-12)
 
 

@@ -9,6 +9,7 @@ from vvlp_sumo.config import preset
 from vvlp_sumo.measure.autodigital import AutoDigitalParams
 from vvlp_sumo.paper.es1 import compare_with_published, es1_config, run_es1
 
+
 @pytest.fixture(scope="module")
 def survey_es1():
     return run_es1(preset("survey2023"), iterations=100, seed=0)
@@ -92,12 +93,10 @@ def test_autodigital_outputs_lie_on_the_lattice():
     from vvlp_sumo.measure import link_signals
     from vvlp_sumo.measure.autodigital import autodigital_range
 
-    cfg = es1_config(preset("survey2023")).replace({"weather.condition": "rain",
-                                                    "daylight.condition": "direct_sun"})
+    cfg = es1_config(preset("survey2023")).replace({"weather.condition": "rain", "daylight.condition": "direct_sun"})
     p = AutoDigitalParams.from_config(cfg)
     assert p.sample_lattice_m == pytest.approx(7.49e-3, abs=0.01e-3)
-    sig = link_signals(facing_geometry(np.tile([0.0, 10.49, 0.0], (200, 1))), None,
-                       ChannelModel.from_config(cfg))
+    sig = link_signals(facing_geometry(np.tile([0.0, 10.49, 0.0], (200, 1))), None, ChannelModel.from_config(cfg))
     d, _, _ = autodigital_range(sig, cfg, np.random.default_rng(1), "waveform")
     steps = (d - d.min()) / p.sample_lattice_m
     assert np.unique(np.round(steps)).size > 3  # the noise moves it over several steps

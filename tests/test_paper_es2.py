@@ -109,7 +109,9 @@ def test_means_are_the_half_window_lag(physics, survey):
         half_window = 0.5 * preset(table.preset.iloc[0]).timing.window_length_s()
         for method in methods:
             g = table[table.method == method]
-            lag = np.linalg.norm(at(g.t_reference_s.to_numpy()) - at(g.t_window_start_s.to_numpy() + half_window), axis=1)
+            lag = np.linalg.norm(
+                at(g.t_reference_s.to_numpy()) - at(g.t_window_start_s.to_numpy() + half_window), axis=1
+            )
             assert lag.min() > 0.02 and lag.max() < 0.04
             tol = z * g.std_m / np.sqrt(g.iterations) + 0.005
             assert (np.abs(g.mean_m - lag) <= tol).all(), (table.preset.iloc[0], method)

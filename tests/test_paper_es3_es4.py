@@ -10,7 +10,6 @@ from vvlp_sumo.optics.qrx import make_qrx_response
 from vvlp_sumo.paper.es3 import ELLIPSE, es3_points, run_es3
 from vvlp_sumo.paper.es4 import EGO_RX_SEPARATION_M, run_es4
 
-
 #: ES3 iterations in the tests (the survey and `vvlp-sumo paper es3`: 1000). The check is the
 #: survey's claim, sampled std / sqrt(CRLB) in [0.85, 1.2] at each of 20 points x 2 axes x 3
 #: methods (120 comparisons). The true ratio nearest a bound is differential bearing's y at the
@@ -68,9 +67,10 @@ def es4_physics():
 
 @pytest.mark.parametrize("method", ["direct_bearing", "direct_range", "hybrid", "fused"])
 def test_es4_mask_matches_the_receivers_fov(es4_physics, method):
-    """No fix where a receiver cannot see TX 1 (fused: where neither can); bearings exist wherever both can (with a 3 deg
-    margin for noise at the FoV edge). Ranges may still fail near the edge at short range, where
-    the parallel tail light points 40-50 deg away and trilateration turns degenerate."""
+    """No fix where a receiver cannot see TX 1 (fused: where neither can); bearings exist
+    wherever both can (with a 3 deg margin for noise at the FoV edge). Ranges may still fail
+    near the edge at short range, where the parallel tail light points 40-50 deg away and
+    trilateration turns degenerate."""
     qrx = make_qrx_response(preset("physics").qrx)
     g = es4_physics[es4_physics.method == method]
     th1 = np.arctan2(g.x_m, g.y_m)
@@ -82,8 +82,9 @@ def test_es4_mask_matches_the_receivers_fov(es4_physics, method):
     assert (g.valid_share[outside] == 0).all() and g.std_m[outside].isna().all()
     if method == "fused":  # away from the FoV edge (3 deg for noise), one receiver is enough
         margin = np.radians(3.0)
-        clear_one = one_rx & (np.minimum(np.abs(np.abs(th1) - qrx.usable_fov_rad),
-                                         np.abs(np.abs(th2) - qrx.usable_fov_rad)) > margin)
+        clear_one = one_rx & (
+            np.minimum(np.abs(np.abs(th1) - qrx.usable_fov_rad), np.abs(np.abs(th2) - qrx.usable_fov_rad)) > margin
+        )
         assert clear_one.any() and (g.valid_share[clear_one] > 0.9).all()
     if method == "direct_bearing":
         well_inside = (np.abs(th1) < np.radians(50)) & (np.abs(th2) < np.radians(50))

@@ -12,9 +12,9 @@ L = 1.6
 
 def exact_measurements(tx1_xy, tx2_xy, prev_tx1_xy=None, std=1e-3):
     """Exact bearings/ranges of TX 1, TX 2 at RX 1 (0, 0) and RX 2 (L, 0); (n, 2, 2) [rx, tx]."""
-    tx = np.stack([tx1_xy, tx2_xy], axis=1)                     # (n, tx, 2)
+    tx = np.stack([tx1_xy, tx2_xy], axis=1)  # (n, tx, 2)
     rx = np.array([[0.0, 0.0], [L, 0.0]])
-    rel = tx[:, None, :, :] - rx[None, :, None, :]               # (n, rx, tx, 2)
+    rel = tx[:, None, :, :] - rx[None, :, None, :]  # (n, rx, tx, 2)
     bearing = np.arctan2(rel[..., 0], rel[..., 1])
     rng = np.hypot(rel[..., 0], rel[..., 1])
     n = tx.shape[0]
@@ -25,16 +25,25 @@ def exact_measurements(tx1_xy, tx2_xy, prev_tx1_xy=None, std=1e-3):
         prev = exact_measurements(prev_tx1_xy, tx2_xy)
         prev_b, prev_r = prev.bearing_rad, prev.range_m
         disp = tx1_xy - prev_tx1_xy
-    return PairMeasurements(bearing, np.full_like(bearing, std), rng, np.full_like(rng, std),
-                            np.full(n, L), prev_b, prev_r, np.hypot(disp[:, 0], disp[:, 1]),
-                            np.arctan2(disp[:, 1], disp[:, 0]))
+    return PairMeasurements(
+        bearing,
+        np.full_like(bearing, std),
+        rng,
+        np.full_like(rng, std),
+        np.full(n, L),
+        prev_b,
+        prev_r,
+        np.hypot(disp[:, 0], disp[:, 1]),
+        np.arctan2(disp[:, 1], disp[:, 0]),
+    )
 
 
 TX1 = np.array([[-1.0, 5.0], [0.3, 8.0], [2.5, 12.0], [-3.0, 10.0]])
 
 
-@pytest.mark.parametrize("name", ["direct_bearing", "direct_range", "hybrid",
-                                  "differential_bearing", "differential_range"])
+@pytest.mark.parametrize(
+    "name", ["direct_bearing", "direct_range", "hybrid", "differential_bearing", "differential_range"]
+)
 def test_classical_methods_are_exact_on_exact_parallel_measurements(name):
     m = exact_measurements(TX1, TX1 + [L, 0.0])  # parallel, TX separation = L
     fix = METHODS[name].estimate(m)
@@ -65,12 +74,21 @@ def test_direct_methods_do_not_need_parallel_vehicles():
 def test_missing_and_degenerate_inputs_give_nan_with_reason():
     m = exact_measurements(TX1, TX1 + [L, 0.0])
     b = m.bearing_rad.copy()
-    b[0, 1, 0] = np.nan                       # RX 2 does not see TX 1
-    b[1, 1, 0] = b[1, 0, 0]                   # parallel bearings
+    b[0, 1, 0] = np.nan  # RX 2 does not see TX 1
+    b[1, 1, 0] = b[1, 0, 0]  # parallel bearings
     r = m.range_m.copy()
-    r[2, 1, 0] = r[2, 0, 0] + 2 * L           # no circle intersection
-    bad = PairMeasurements(b, m.bearing_std_rad, r, m.range_std_m, m.rx_separation_m,
-                           m.prev_bearing_rad, m.prev_range_m, m.displacement_m, m.displacement_angle_rad)
+    r[2, 1, 0] = r[2, 0, 0] + 2 * L  # no circle intersection
+    bad = PairMeasurements(
+        b,
+        m.bearing_std_rad,
+        r,
+        m.range_std_m,
+        m.rx_separation_m,
+        m.prev_bearing_rad,
+        m.prev_range_m,
+        m.displacement_m,
+        m.displacement_angle_rad,
+    )
     fb, fr = METHODS["direct_bearing"].estimate(bad), METHODS["direct_range"].estimate(bad)
     assert fb.reason[0] == Reason.NO_SECOND_LINK and np.isnan(fb.x_m[0])
     assert fb.reason[1] == Reason.DEGENERATE_GEOMETRY and np.isnan(fb.y_m[1])
@@ -88,10 +106,17 @@ def test_crlb_matches_sampled_spread_of_linearised_estimators():
     n = 20000
     tx1 = np.tile([0.4, 7.0], (n, 1))
     base = exact_measurements(tx1, tx1 + [L, 0.0], std=2e-4)
-    noisy = PairMeasurements(base.bearing_rad + 2e-4 * rng.standard_normal(base.bearing_rad.shape),
-                             base.bearing_std_rad, base.range_m + 2e-4 * rng.standard_normal(base.range_m.shape),
-                             base.range_std_m, base.rx_separation_m, base.prev_bearing_rad,
-                             base.prev_range_m, base.displacement_m, base.displacement_angle_rad)
+    noisy = PairMeasurements(
+        base.bearing_rad + 2e-4 * rng.standard_normal(base.bearing_rad.shape),
+        base.bearing_std_rad,
+        base.range_m + 2e-4 * rng.standard_normal(base.range_m.shape),
+        base.range_std_m,
+        base.rx_separation_m,
+        base.prev_bearing_rad,
+        base.prev_range_m,
+        base.displacement_m,
+        base.displacement_angle_rad,
+    )
     tol = 4 * np.sqrt(1 / (2 * n))
     for name in ("direct_bearing", "direct_range", "hybrid", "differential_bearing", "differential_range"):
         est = METHODS[name]
@@ -116,10 +141,17 @@ def test_registry_and_unknown_names():
 def noisy(m: PairMeasurements, std_bearing_rad: float, std_range_m: float, rng) -> PairMeasurements:
     """Gaussian noise of the given stds on exact measurements (stds reported as such)."""
     s = m.bearing_rad.shape
-    return PairMeasurements(m.bearing_rad + std_bearing_rad * rng.standard_normal(s), np.full(s, std_bearing_rad),
-                            m.range_m + std_range_m * rng.standard_normal(s), np.full(s, std_range_m),
-                            m.rx_separation_m, m.prev_bearing_rad, m.prev_range_m, m.displacement_m,
-                            m.displacement_angle_rad)
+    return PairMeasurements(
+        m.bearing_rad + std_bearing_rad * rng.standard_normal(s),
+        np.full(s, std_bearing_rad),
+        m.range_m + std_range_m * rng.standard_normal(s),
+        np.full(s, std_range_m),
+        m.rx_separation_m,
+        m.prev_bearing_rad,
+        m.prev_range_m,
+        m.displacement_m,
+        m.displacement_angle_rad,
+    )
 
 
 def test_fused_recovers_position_heading_and_separation_from_exact_measurements():
@@ -136,6 +168,7 @@ def test_fused_gradient_is_the_derivative_of_its_likelihood():
     """The kernel's J^T W r (with priors) equals minus the numerical gradient of the negative
     log-likelihood it returns, in all four unknowns (checks the hand-written Jacobian)."""
     from vvlp_sumo.positioning.fused import _links, _normal_equations
+
     rng = np.random.default_rng(5)
     m = noisy(exact_measurements(TX1, TX1 + [1.5, 0.2]), 1e-2, 0.05, rng)
     b, bs, r, rs, sep = _links(m)
@@ -158,6 +191,7 @@ def test_fused_reaches_the_ml_fix_for_far_targets():
     ML fix. Every row must end within the stopping rule's own scale (a last step below 0.1 sigma)
     of the fully converged optimum (500 steps, no stopping rule, from the returned fix)."""
     from vvlp_sumo.positioning.fused import _crlb_xy, _gauss_newton, _links
+
     rng = np.random.default_rng(7)
     n = 4000
     tx1 = np.column_stack([rng.uniform(-6, 6, n), rng.uniform(38, 47, n)])
@@ -179,6 +213,7 @@ def test_fused_leaves_the_mirrored_parameterisation():
     """(psi + pi, -W) places TX 2 where (psi, W) does; from a start in that mirrored half-space
     (as a far target's hybrid start can be) the fix ends at the physical W > 0, psi ~ 0."""
     from vvlp_sumo.positioning.fused import _gauss_newton, _links
+
     tx1 = np.array([[1.0, 45.0]])
     m = noisy(exact_measurements(tx1, tx1 + [1.5, 0.0]), 2e-3, 0.1, np.random.default_rng(2))
     p = np.array([[1.0, 45.0, np.pi - 0.05, -1.5]])
@@ -208,8 +243,9 @@ def only_links(m: PairMeasurements, keep) -> PairMeasurements:
             b[:, i, 0], bs[:, i, 0] = m.bearing_rad[:, i, 0], m.bearing_std_rad[:, i, 0]
         else:
             r[:, i, 0], rs[:, i, 0] = m.range_m[:, i, 0], m.range_std_m[:, i, 0]
-    return PairMeasurements(b, bs, r, rs, m.rx_separation_m, m.prev_bearing_rad, m.prev_range_m,
-                            m.displacement_m, m.displacement_angle_rad)
+    return PairMeasurements(
+        b, bs, r, rs, m.rx_separation_m, m.prev_bearing_rad, m.prev_range_m, m.displacement_m, m.displacement_angle_rad
+    )
 
 
 @pytest.mark.parametrize("subset", list(TX1_SUBSETS))
@@ -232,7 +268,17 @@ def test_fused_without_a_determining_subset_has_no_fix():
     b[:, 1, 0] = np.nan
     r = m.range_m.copy()
     r[:, :, 0] = np.nan
-    fix = METHODS["fused"].estimate(PairMeasurements(b, m.bearing_std_rad, r, m.range_std_m, m.rx_separation_m,
-                                                     m.prev_bearing_rad, m.prev_range_m, m.displacement_m,
-                                                     m.displacement_angle_rad))
+    fix = METHODS["fused"].estimate(
+        PairMeasurements(
+            b,
+            m.bearing_std_rad,
+            r,
+            m.range_std_m,
+            m.rx_separation_m,
+            m.prev_bearing_rad,
+            m.prev_range_m,
+            m.displacement_m,
+            m.displacement_angle_rad,
+        )
+    )
     assert np.all(fix.reason == Reason.NO_SECOND_LINK) and np.all(np.isnan(fix.x_m))

@@ -55,6 +55,7 @@ def test_non_uniform_user_table_is_interpolated_and_inverted_like_scipy_pchip(tm
     """A user table with uneven angle steps: response, slope and inverse agree with scipy's
     PCHIP (the kernels find the interval from a uniform-spacing guess, then move to it)."""
     from scipy.interpolate import PchipInterpolator
+
     angle = np.array([-70.0, -55.0, -50.0, -30.0, -29.0, -10.0, 0.0, 3.0, 20.0, 45.0, 52.0, 55.0, 80.0])
     phi = np.tanh(angle / 35.0)
     p = tmp_path / "uneven.csv"

@@ -11,18 +11,19 @@ from vvlp_sumo.recorder import Recorder, concat_frames, read_table
 
 
 def frame(t0, n, ids):
-    return pd.DataFrame({"time_s": t0 + 0.01 * np.arange(n),
-                         "ego": pd.Categorical.from_codes(np.arange(n) % len(ids), categories=ids)})
+    return pd.DataFrame(
+        {"time_s": t0 + 0.01 * np.arange(n), "ego": pd.Categorical.from_codes(np.arange(n) % len(ids), categories=ids)}
+    )
 
 
 def test_reopen_cuts_rows_after_a_time_and_continues_numbering(tmp_path):
     rec = Recorder(tmp_path, {"seed": 1}, chunk_rows=10)
-    for k in range(3):                       # three parts of 10 rows: t = 0.0 .. 0.29
+    for k in range(3):  # three parts of 10 rows: t = 0.0 .. 0.29
         rec.add("estimates", frame(0.1 * k, 10, ["a", "b"]))
     (tmp_path / "estimates" / "part-00003.parquet.tmp").write_bytes(b"half a part")  # died mid-write
     again = Recorder.reopen(tmp_path)
     assert again.rows["estimates"] == 30 and again.last_time_s("estimates") == pytest.approx(0.29)
-    again.truncate_after("estimates", 0.145)   # keeps 0.00 .. 0.14: part 0 and half of part 1
+    again.truncate_after("estimates", 0.145)  # keeps 0.00 .. 0.14: part 0 and half of part 1
     assert again.rows["estimates"] == 15
     assert sorted(p.name for p in (tmp_path / "estimates").iterdir()) == ["part-00000.parquet", "part-00001.parquet"]
     again.add("estimates", frame(0.15, 10, ["c"]))

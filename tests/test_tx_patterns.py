@@ -6,8 +6,12 @@ from scipy import integrate
 
 from vvlp_sumo.errors import VvlpError
 from vvlp_sumo.optics.tx_patterns import (
-    LambertianPattern, asymmetric_example_pattern, lambertian_order, load_pattern_file,
-    tabulated_pattern)
+    LambertianPattern,
+    asymmetric_example_pattern,
+    lambertian_order,
+    load_pattern_file,
+    tabulated_pattern,
+)
 
 
 def sphere_integral(pattern, n_h: int = 2400, n_v: int = 1200) -> float:
@@ -83,8 +87,11 @@ def test_pattern_csv_and_npz_round_trip(tmp_path):
     v = np.array([-10.0, 0.0, 10.0])
     rel = np.array([[0.2, 0.5, 0.1], [0.4, 1.0, 0.3], [0.1, 0.3, 0.05]])
     csv = tmp_path / "lamp.csv"
-    csv.write_text("# test lamp\nv_deg\\h_deg,-30,0,30\n" + "\n".join(
-        f"{vv:g}," + ",".join(f"{x:g}" for x in row) for vv, row in zip(v, rel)) + "\n")
+    csv.write_text(
+        "# test lamp\nv_deg\\h_deg,-30,0,30\n"
+        + "\n".join(f"{vv:g}," + ",".join(f"{x:g}" for x in row) for vv, row in zip(v, rel))
+        + "\n"
+    )
     npz = tmp_path / "lamp.npz"
     np.savez(npz, horizontal_angle_deg=h, vertical_angle_deg=v, relative_intensity=rel)
     a, b = load_pattern_file(csv, 2.0), load_pattern_file(npz, 2.0)

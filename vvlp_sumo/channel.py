@@ -85,7 +85,7 @@ class LinkGeometry:
         to_rx = -self.tx_xyz_m / self.distance_m[..., None]
         b = self.tx_boresight_xy
         right = np.stack([b[..., 1], -b[..., 0]], axis=-1)  # b x z_up
-        fwd = to_rx[..., 0] * b[..., 0] + to_rx[..., 1] * b[..., 1]   # (sums over a length-2 axis
+        fwd = to_rx[..., 0] * b[..., 0] + to_rx[..., 1] * b[..., 1]  # (sums over a length-2 axis
         lat = to_rx[..., 0] * right[..., 0] + to_rx[..., 1] * right[..., 1]  # are slow in numpy)
         return np.arctan2(lat, fwd), np.arctan2(to_rx[..., 2], np.hypot(lat, fwd))
 
@@ -115,8 +115,7 @@ def _planar_norm_deg2(order: float) -> float:
     return float(2 * np.pi * np.trapezoid(r * np.cos(np.radians(r)) ** order, r))
 
 
-def _survey_planar_power_w(geom: LinkGeometry, power_w: float, order: float,
-                           side_m: float) -> np.ndarray:
+def _survey_planar_power_w(geom: LinkGeometry, power_w: float, order: float, side_m: float) -> np.ndarray:
     """SURVEY_PRESET.md 3: P = P_tx |a1-a2| |b1-b2| mean(cos^m(sqrt(a^2+b^2))) / N_norm."""
     x, y, z = (geom.tx_xyz_m[..., i] for i in range(3))
     hdg_deg = np.degrees(geom.tx_heading_from_y_rad)
@@ -146,8 +145,9 @@ def received_power_w(geom: LinkGeometry, model: ChannelModel) -> tuple[np.ndarra
         d = geom.distance_m
         power = intensity * cfg.qrx.aperture_area_m2 * np.clip(geom.incidence_cos, 0.0, None) / d**2
     power = np.where(front, power, 0.0)
-    reason = combine(np.where(front, Reason.OK, Reason.BEHIND_RECEIVER),
-                     np.where(power > 0.0, Reason.OK, Reason.PATTERN_ZERO))
+    reason = combine(
+        np.where(front, Reason.OK, Reason.BEHIND_RECEIVER), np.where(power > 0.0, Reason.OK, Reason.PATTERN_ZERO)
+    )
     return power, reason
 
 
@@ -162,8 +162,7 @@ def propagation_delay_s(geom: LinkGeometry, cfg: Config) -> np.ndarray:
     return d / cfg.timing.speed_of_light_m_per_s
 
 
-def quadrant_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float,
-                               cfg: Config) -> np.ndarray:
+def quadrant_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float, cfg: Config) -> np.ndarray:
     """Paper Eq. (5): noise variance of one quadrant's photocurrent in B = B_eff [A^2].
 
     sigma^2 = 2 q gamma P B + 2 q I_bg I_B2 B + 4 k T (I_B2 B / R + (2 pi C)^2 Gamma I_B3 B^3 / g)
@@ -171,25 +170,28 @@ def quadrant_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float
     n, gamma = cfg.noise, cfg.qrx.responsivity_a_per_w
     b = n.effective_bandwidth_hz
     q, k = ELEMENTARY_CHARGE_C, BOLTZMANN_J_PER_K
-    shot = (2 * q * gamma * n.signal_shot_scale * np.asarray(quadrant_power_w) * b
-            + 2 * q * background_a * n.i_b2 * b)
-    thermal = 4 * k * n.temperature_k * (
-        n.i_b2 * b / n.feedback_resistance_ohm
-        + (2 * np.pi * n.capacitance_f) ** 2 * n.channel_noise_factor * n.i_b3 * b**3
-        / n.transconductance_s)
+    shot = 2 * q * gamma * n.signal_shot_scale * np.asarray(quadrant_power_w) * b + 2 * q * background_a * n.i_b2 * b
+    thermal = (
+        4
+        * k
+        * n.temperature_k
+        * (
+            n.i_b2 * b / n.feedback_resistance_ohm
+            + (2 * np.pi * n.capacitance_f) ** 2 * n.channel_noise_factor * n.i_b3 * b**3 / n.transconductance_s
+        )
+    )
     return shot + thermal
 
 
 # Survey simulator's per-sample noise coefficients (SURVEY_PRESET.md 7), with its rounded
 # q = 1.6e-19 C and k = 1.38e-23 J/K and B = 10 MHz; the 0.01 factors scale 10 MHz -> 100 kHz.
-SURVEY_K_P_A2_PER_W = 1.6e-12            # 2 q gamma B_fe, not scaled to 100 kHz
-SURVEY_BG_COEF_A = 1.7984e-12            # 2 q I_B2 B_fe
-SURVEY_THERMAL_R_COEF_A2_PER_K = 1.092338e-19   # 4 k I_B2 B_fe / R
-SURVEY_THERMAL_C_COEF_A2_PER_K = 1.868668e-20   # 4 k (2 pi C)^2 Gamma I_B3 B_fe^3 / g
+SURVEY_K_P_A2_PER_W = 1.6e-12  # 2 q gamma B_fe, not scaled to 100 kHz
+SURVEY_BG_COEF_A = 1.7984e-12  # 2 q I_B2 B_fe
+SURVEY_THERMAL_R_COEF_A2_PER_K = 1.092338e-19  # 4 k I_B2 B_fe / R
+SURVEY_THERMAL_C_COEF_A2_PER_K = 1.868668e-20  # 4 k (2 pi C)^2 Gamma I_B3 B_fe^3 / g
 
 
-def per_sample_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float,
-                                 cfg: Config) -> np.ndarray:
+def per_sample_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float, cfg: Config) -> np.ndarray:
     """Variance of one ADC sample of one quadrant's noise [A^2].
 
     ``psd``: N0 f_s / 2 with N0 = sigma^2(Eq. 5) / B_eff (PHYSICS.md 4).
@@ -197,8 +199,9 @@ def per_sample_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: flo
     """
     if cfg.noise.model == "survey_per_sample":
         t = cfg.noise.temperature_k
-        k0 = (0.01 * SURVEY_BG_COEF_A * background_a
-              + t * (0.01 * SURVEY_THERMAL_R_COEF_A2_PER_K + 0.01**3 * SURVEY_THERMAL_C_COEF_A2_PER_K))
+        k0 = 0.01 * SURVEY_BG_COEF_A * background_a + t * (
+            0.01 * SURVEY_THERMAL_R_COEF_A2_PER_K + 0.01**3 * SURVEY_THERMAL_C_COEF_A2_PER_K
+        )
         return SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale * np.asarray(quadrant_power_w) + k0
     return noise_psd_a2_per_hz(quadrant_power_w, background_a, cfg) * cfg.noise.adc_rate_hz / 2
 
@@ -223,12 +226,12 @@ class LinkBudget:
 
     distance_m: np.ndarray
     bearing_rad: np.ndarray
-    power_w: np.ndarray                 # after weather attenuation, all four quadrants
-    quadrant_power_w: np.ndarray        # shape (n, 4): A, B, C, D
+    power_w: np.ndarray  # after weather attenuation, all four quadrants
+    quadrant_power_w: np.ndarray  # shape (n, 4): A, B, C, D
     delay_s: np.ndarray
     reason: np.ndarray
     cfg: Config = field(repr=False)
-    background_a: float = 0.0           # daylight background current of the budget [A]
+    background_a: float = 0.0  # daylight background current of the budget [A]
 
     @cached_property
     def noise_psd_a2_per_hz(self) -> np.ndarray:
@@ -256,8 +259,9 @@ class LinkBudget:
             return np.where(self.reason == Reason.OK, 10 * np.log10(snr), np.nan)
 
 
-def link_budget(geom: LinkGeometry, model: ChannelModel, weather: str | None = None,
-                daylight: str | None = None) -> LinkBudget:
+def link_budget(
+    geom: LinkGeometry, model: ChannelModel, weather: str | None = None, daylight: str | None = None
+) -> LinkBudget:
     """Everything the measurement stage needs about each link, for one weather x daylight
     (default: the configured conditions)."""
     cfg, qrx = model.cfg, model.qrx
@@ -265,9 +269,19 @@ def link_budget(geom: LinkGeometry, model: ChannelModel, weather: str | None = N
     d = geom.distance_m
     power = raw_power * attenuation_factor(d, cfg.weather.attenuation_db_per_m(weather))
     theta = geom.bearing_rad
-    reason = combine(np.where(d <= cfg.qrx.max_range_m, Reason.OK, Reason.OUT_OF_RANGE), reason,
-                     np.where(qrx.in_fov(theta), Reason.OK, Reason.OUT_OF_FOV))
+    reason = combine(
+        np.where(d <= cfg.qrx.max_range_m, Reason.OK, Reason.OUT_OF_RANGE),
+        reason,
+        np.where(qrx.in_fov(theta), Reason.OK, Reason.OUT_OF_FOV),
+    )
     q_power = power[..., None] * qrx.quadrant_shares(theta)
-    return LinkBudget(distance_m=d, bearing_rad=theta, power_w=power, quadrant_power_w=q_power,
-                      delay_s=propagation_delay_s(geom, cfg), reason=reason, cfg=cfg,
-                      background_a=cfg.daylight.background_a(daylight))
+    return LinkBudget(
+        distance_m=d,
+        bearing_rad=theta,
+        power_w=power,
+        quadrant_power_w=q_power,
+        delay_s=propagation_delay_s(geom, cfg),
+        reason=reason,
+        cfg=cfg,
+        background_a=cfg.daylight.background_a(daylight),
+    )

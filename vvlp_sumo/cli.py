@@ -40,12 +40,22 @@ def _parse_set(items: Sequence[str]) -> dict[str, Any]:
 
 
 def _add_config_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--preset", default=None, metavar="NAME",
-                   help=f"configuration preset: {', '.join(PRESETS)} (default physics)")
-    p.add_argument("--config", default=None, metavar="FILE.toml",
-                   help="TOML file overriding preset fields (see docs/configuration.md)")
-    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override one configuration field (repeatable)")
+    p.add_argument(
+        "--preset", default=None, metavar="NAME", help=f"configuration preset: {', '.join(PRESETS)} (default physics)"
+    )
+    p.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE.toml",
+        help="TOML file overriding preset fields (see docs/configuration.md)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override one configuration field (repeatable)",
+    )
 
 
 def _config_from(args: argparse.Namespace):
@@ -66,8 +76,9 @@ def _floats(text: str, n_min: int, n_max: int, what: str, sep: str = ",") -> lis
     except ValueError:
         values = []
     if not n_min <= len(values) <= n_max or not all(np.isfinite(values)):
-        raise VvlpError(f"{what} {text!r}: expected {n_min}{'-' + str(n_max) if n_max > n_min else ''} "
-                        f"numbers separated by '{sep}'")
+        raise VvlpError(
+            f"{what} {text!r}: expected {n_min}{'-' + str(n_max) if n_max > n_min else ''} numbers separated by '{sep}'"
+        )
     return values
 
 
@@ -89,10 +100,11 @@ def _cmd_channel(args: argparse.Namespace) -> int:
     table = link_budget_table(cfg, points, weathers, daylights)
     import pandas as pd
 
-    with pd.option_context("display.max_rows", None, "display.width", 200,
-                           "display.float_format", "{:.4g}".format):
-        print(f"# link budget, preset {cfg.preset}; TX in the receiver-face frame "
-              f"(x lateral, y along the face normal, z up), P in uW, sigma in nA")
+    with pd.option_context("display.max_rows", None, "display.width", 200, "display.float_format", "{:.4g}".format):
+        print(
+            f"# link budget, preset {cfg.preset}; TX in the receiver-face frame "
+            f"(x lateral, y along the face normal, z up), P in uW, sigma in nA"
+        )
         print(table.to_string(index=False))
     if args.csv:
         table.to_csv(args.csv, index=False)
@@ -132,8 +144,11 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         paths = write_es2(args.out, table)
         sel = table[np.isclose(table.t_window_start_s.values[:, None], PUBLISHED_TIMES_S).any(axis=1)]
         print(f"ES2 ({cfg.preset} preset, {args.iterations} iterations): std of positioning error [m]")
-        print(sel.pivot_table(index="t_window_start_s", columns="method", values="std_m")
-              .to_string(float_format="{:.3g}".format))
+        print(
+            sel.pivot_table(index="t_window_start_s", columns="method", values="std_m").to_string(
+                float_format="{:.3g}".format
+            )
+        )
     elif args.scenario == "es3":
         from .paper.es3 import run_es3, write_es3
 
@@ -141,16 +156,19 @@ def _cmd_paper(args: argparse.Namespace) -> int:
             table = run_es3(cfg, args.iterations, args.seed, progress=bar.update)
         paths = write_es3(args.out, table)
         print(f"ES3 ({cfg.preset} preset, {args.iterations} iterations): sampled std / sqrt(CRLB)")
-        print(table.groupby("method")[["ratio_x", "ratio_y"]].agg(["min", "max"])
-              .to_string(float_format="{:.3f}".format))
+        print(
+            table.groupby("method")[["ratio_x", "ratio_y"]].agg(["min", "max"]).to_string(float_format="{:.3f}".format)
+        )
     elif args.scenario == "es4":
         from .paper.es4 import run_es4, write_es4
 
         table = run_es4(cfg, args.iterations, args.seed)
         paths = write_es4(args.out, table)
         summary = table.groupby("method", sort=False).agg(
-            median_std_m=("std_m", "median"), cm_level_share=("std_m", lambda s: float((s < 0.1).mean())),
-            no_fix_share=("std_m", lambda s: float(s.isna().mean())))
+            median_std_m=("std_m", "median"),
+            cm_level_share=("std_m", lambda s: float((s < 0.1).mean())),
+            no_fix_share=("std_m", lambda s: float(s.isna().mean())),
+        )
         print(f"ES4 ({cfg.preset} preset, {args.iterations} iterations) over the 6 m x 14 m grid")
         print(summary.to_string(float_format="{:.3g}".format))
     for p in paths:
@@ -175,8 +193,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.vlp_rate is not None and not args.vlp_rate > 0:
         raise VvlpError(f"--vlp-rate {args.vlp_rate:g}: expected a positive rate in Hz")
     overrides = _parse_set(args.set)
-    for key, value in (("timing.vlp_rate_hz", args.vlp_rate), ("weather.condition", args.weather),
-                       ("daylight.condition", args.daylight), ("measure.fidelity", args.fidelity)):
+    for key, value in (
+        ("timing.vlp_rate_hz", args.vlp_rate),
+        ("weather.condition", args.weather),
+        ("daylight.condition", args.daylight),
+        ("measure.fidelity", args.fidelity),
+    ):
         if value is not None:
             overrides[key] = value
     if args.preset is not None:
@@ -190,10 +212,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         if not os.environ.get("DISPLAY"):
             raise VvlpError("--gui needs a display (DISPLAY is not set); run without --gui")
-    run = SumoRun(sumocfg, cfg, methods, seed=args.seed, penetration=args.penetration,
-                  duration_s=args.duration, out_dir=args.out, sumo_args=tuple(sumo_args), gui=args.gui,
-                  manifest_extra={"command": "run", "scenario": args.scenario}, begin_s=args.begin,
-                  overwrite=args.overwrite, chunk_rows=args.chunk_rows, measurements=args.measurements)
+    run = SumoRun(
+        sumocfg,
+        cfg,
+        methods,
+        seed=args.seed,
+        penetration=args.penetration,
+        duration_s=args.duration,
+        out_dir=args.out,
+        sumo_args=tuple(sumo_args),
+        gui=args.gui,
+        manifest_extra={"command": "run", "scenario": args.scenario},
+        begin_s=args.begin,
+        overwrite=args.overwrite,
+        chunk_rows=args.chunk_rows,
+        measurements=args.measurements,
+    )
     return _run_with_progress(run, args.duration, Path(sumocfg).stem, args.quiet, args.out)
 
 
@@ -205,8 +239,16 @@ def _run_with_progress(run, total_s: float, name: str, quiet: bool, out) -> int:
 
     status = "complete"
     try:
-        with run, tqdm(total=total_s, unit="sim-s", desc=name, disable=quiet,
-                       bar_format="{l_bar}{bar}| {n:.1f}/{total_fmt} sim-s [{elapsed}<{remaining}, {rate_fmt}]") as bar:
+        with (
+            run,
+            tqdm(
+                total=total_s,
+                unit="sim-s",
+                desc=name,
+                disable=quiet,
+                bar_format="{l_bar}{bar}| {n:.1f}/{total_fmt} sim-s [{elapsed}<{remaining}, {rate_fmt}]",
+            ) as bar,
+        ):
             run.run(progress=bar.update)
     except KeyboardInterrupt:
         status = "interrupted"
@@ -222,8 +264,12 @@ def _cmd_resume(args: argparse.Namespace) -> int:
     from .cosim.runner import SumoRun
 
     run = SumoRun.resume(args.dir)
-    print(f"resuming {args.dir} after t = {run.replay_until_s:.2f} s" if run.replay_until_s is not None
-          else f"resuming {args.dir} from the start (no estimates were written)", file=sys.stderr)
+    print(
+        f"resuming {args.dir} after t = {run.replay_until_s:.2f} s"
+        if run.replay_until_s is not None
+        else f"resuming {args.dir} from the start (no estimates were written)",
+        file=sys.stderr,
+    )
     return _run_with_progress(run, run.duration_s or 0.0, Path(run.sumocfg).stem, args.quiet, args.dir)
 
 
@@ -242,32 +288,44 @@ def _cmd_config_show(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="vvlp-sumo", description="Vehicular visible light positioning (VLP) "
-                     "co-simulation for Eclipse SUMO.")
+    parser = _Parser(
+        prog="vvlp-sumo", description="Vehicular visible light positioning (VLP) co-simulation for Eclipse SUMO."
+    )
     parser.add_argument("--version", action="version", version=f"vvlp-sumo {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    ch = sub.add_parser("channel", help="link budget (power per quadrant, noise, SNR, delay) "
-                        "for one TX position or a range sweep")
+    ch = sub.add_parser(
+        "channel", help="link budget (power per quadrant, noise, SNR, delay) for one TX position or a range sweep"
+    )
     ch.add_argument("--tx", metavar="X,Y[,Z]", help="TX position [m] in the receiver-face frame")
-    ch.add_argument("--range", default="1:20:1", metavar="START:STOP:STEP",
-                    help="on-axis range sweep [m] when --tx is not given (default 1:20:1)")
-    ch.add_argument("--weather", default="all", metavar="W[,W]",
-                    help=f"{', '.join(WEATHERS)} or all (default all)")
-    ch.add_argument("--daylight", default="all", metavar="D[,D]",
-                    help=f"{', '.join(DAYLIGHTS)} or all (default all)")
+    ch.add_argument(
+        "--range",
+        default="1:20:1",
+        metavar="START:STOP:STEP",
+        help="on-axis range sweep [m] when --tx is not given (default 1:20:1)",
+    )
+    ch.add_argument("--weather", default="all", metavar="W[,W]", help=f"{', '.join(WEATHERS)} or all (default all)")
+    ch.add_argument("--daylight", default="all", metavar="D[,D]", help=f"{', '.join(DAYLIGHTS)} or all (default all)")
     ch.add_argument("--plot", metavar="FILE.png", help="draw power and SNR versus distance")
     ch.add_argument("--csv", metavar="FILE.csv", help="also write the table as CSV")
     _add_config_args(ch)
     ch.set_defaults(func=_cmd_channel)
 
     pp = sub.add_parser("paper", help="reproduce one of the survey's evaluation scenarios")
-    pp.add_argument("scenario", choices=["es1", "es2", "es3", "es4"], metavar="SCENARIO",
-                    help="es1 (auto-digital vs DFT ranging), es2 (all methods, lane change), "
-                         "es3 (CRLB validation), es4 (operational range heat map)")
+    pp.add_argument(
+        "scenario",
+        choices=["es1", "es2", "es3", "es4"],
+        metavar="SCENARIO",
+        help="es1 (auto-digital vs DFT ranging), es2 (all methods, lane change), "
+        "es3 (CRLB validation), es4 (operational range heat map)",
+    )
     pp.add_argument("--out", required=True, metavar="DIR", help="output folder (CSV, PNG)")
-    pp.add_argument("--iterations", type=int, default=None,
-                    help="Monte-Carlo iterations (default: the survey's; es1 100, es2/es3 1000, es4 50)")
+    pp.add_argument(
+        "--iterations",
+        type=int,
+        default=None,
+        help="Monte-Carlo iterations (default: the survey's; es1 100, es2/es3 1000, es4 50)",
+    )
     pp.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_config_args(pp)
@@ -277,24 +335,42 @@ def build_parser() -> argparse.ArgumentParser:
     sc.set_defaults(func=_cmd_scenarios)
 
     rn = sub.add_parser("run", help="run a SUMO scenario with VLP for every pair of equipped vehicles in view")
-    rn.add_argument("scenario", metavar="SCENARIO|FILE.sumocfg", help="a shipped scenario (see 'scenarios') or a .sumocfg")
-    rn.add_argument("--out", required=True, metavar="DIR", help="output folder (parquet parts, manifest, summary, figures)")
+    rn.add_argument(
+        "scenario", metavar="SCENARIO|FILE.sumocfg", help="a shipped scenario (see 'scenarios') or a .sumocfg"
+    )
+    rn.add_argument(
+        "--out", required=True, metavar="DIR", help="output folder (parquet parts, manifest, summary, figures)"
+    )
     rn.add_argument("--duration", type=float, default=20.0, help="simulated seconds with VLP (default 20)")
-    rn.add_argument("--begin", type=float, default=0.0, metavar="S",
-                    help="run SUMO alone (warm-up) until S seconds, then start VLP (default 0)")
+    rn.add_argument(
+        "--begin",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="run SUMO alone (warm-up) until S seconds, then start VLP (default 0)",
+    )
     rn.add_argument("--overwrite", action="store_true", help="replace a previous run in --out")
     rn.add_argument("--chunk-rows", type=int, default=200_000, help="rows per parquet part (default 200000)")
-    rn.add_argument("--measurements", action="store_true",
-                    help="also write the per-link measurement table (links/: bearing, range, SNR)")
+    rn.add_argument(
+        "--measurements",
+        action="store_true",
+        help="also write the per-link measurement table (links/: bearing, range, SNR)",
+    )
     rn.add_argument("--vlp-rate", type=float, default=None, metavar="HZ", help="VLP estimation rate (default 100 Hz)")
     rn.add_argument("--weather", default=None, help="clear, rain or fog")
     rn.add_argument("--daylight", default=None, help="night, indirect_sun or direct_sun")
     rn.add_argument("--methods", default="all", help="comma-separated method names or all (default)")
     rn.add_argument("--fidelity", default=None, help="analytic (default) or waveform")
     rn.add_argument("--seed", type=int, default=0, help="random seed for SUMO and the noise (default 0)")
-    rn.add_argument("--penetration", type=float, default=1.0,
-                    help="share of vehicles without a vlp.equipped param that are equipped (default 1)")
-    rn.add_argument("--demand-scale", type=float, default=None, metavar="S", help="scale the traffic demand (SUMO --scale)")
+    rn.add_argument(
+        "--penetration",
+        type=float,
+        default=1.0,
+        help="share of vehicles without a vlp.equipped param that are equipped (default 1)",
+    )
+    rn.add_argument(
+        "--demand-scale", type=float, default=None, metavar="S", help="scale the traffic demand (SUMO --scale)"
+    )
     rn.add_argument("--gui", action="store_true", help="run in sumo-gui (needs a display)")
     rn.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_config_args(rn)

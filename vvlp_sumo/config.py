@@ -40,16 +40,20 @@ PRESETS = ("physics", "survey2023")
 _INF = math.inf
 
 
-def _num(default: float, lo: float = -_INF, hi: float = _INF, *, lo_open: bool = False,
-         unit: str = "", source: str = "") -> Any:
+def _num(
+    default: float, lo: float = -_INF, hi: float = _INF, *, lo_open: bool = False, unit: str = "", source: str = ""
+) -> Any:
     """A float field with a closed (or left-open) range [lo, hi]."""
-    return field(default=default, metadata={"kind": float, "lo": lo, "hi": hi, "lo_open": lo_open,
-                                            "unit": unit, "source": source})
+    return field(
+        default=default,
+        metadata={"kind": float, "lo": lo, "hi": hi, "lo_open": lo_open, "unit": unit, "source": source},
+    )
 
 
 def _int(default: int, lo: int, hi: int, *, source: str = "") -> Any:
-    return field(default=default, metadata={"kind": int, "lo": lo, "hi": hi, "lo_open": False,
-                                            "unit": "", "source": source})
+    return field(
+        default=default, metadata={"kind": int, "lo": lo, "hi": hi, "lo_open": False, "unit": "", "source": source}
+    )
 
 
 def _choice(default: str, choices: tuple[str, ...], *, source: str = "") -> Any:
@@ -64,49 +68,50 @@ def _text(default: str, *, source: str = "") -> Any:
 class TxConfig:
     """Transmitter (LED head/tail light)."""
 
-    power_w: float = _num(2.0, 0.0, lo_open=True, unit="W",
-                          source="paper Table 'Simulator Setup Parameters': tail light 2 W")
-    pattern: str = _choice("lambertian", ("lambertian", "tabulated", "asymmetric_example"),
-                           source="PHYSICS.md section 2")
-    half_power_angle_deg: float = _num(20.0, 0.0, 89.0, lo_open=True, unit="deg",
-                                       source="paper: 20 deg Lambertian tail light (also 35, 50)")
+    power_w: float = _num(
+        2.0, 0.0, lo_open=True, unit="W", source="paper Table 'Simulator Setup Parameters': tail light 2 W"
+    )
+    pattern: str = _choice(
+        "lambertian", ("lambertian", "tabulated", "asymmetric_example"), source="PHYSICS.md section 2"
+    )
+    half_power_angle_deg: float = _num(
+        20.0, 0.0, 89.0, lo_open=True, unit="deg", source="paper: 20 deg Lambertian tail light (also 35, 50)"
+    )
     #: How the Lambertian order m = -ln 2 / ln cos(Phi) is used: exactly ("exact", PHYSICS.md),
     #: or truncated to an integer as the survey's simulator did ("truncate", SURVEY_PRESET.md 3).
-    lambertian_order_rounding: str = _choice("exact", ("exact", "truncate"),
-                                             source="PHYSICS.md 2 / SURVEY_PRESET.md 3")
+    lambertian_order_rounding: str = _choice("exact", ("exact", "truncate"), source="PHYSICS.md 2 / SURVEY_PRESET.md 3")
     #: Tabulated pattern file (CSV or NPZ, docs/physics.md "Tabulated TX patterns"); used when
     #: pattern = "tabulated".
     pattern_file: str = _text("")
-    tone_frequency_hz: float = _num(1.0e6, 0.0, lo_open=True, unit="Hz",
-                                    source="paper Table: pure tone, 1 MHz")
+    tone_frequency_hz: float = _num(1.0e6, 0.0, lo_open=True, unit="Hz", source="paper Table: pure tone, 1 MHz")
 
 
 @dataclass(frozen=True)
 class QrxConfig:
     """Quadrant-photodiode receiver (QRX) behind a plano-convex lens."""
 
-    responsivity_a_per_w: float = _num(0.5, 0.0, lo_open=True, unit="A/W",
-                                       source="paper Table: gamma_i = 0.5 A/W")
-    aperture_area_m2: float = _num(31.2e-6, 0.0, lo_open=True, unit="m^2",
-                                   source="paper Table: 6.3 mm diameter aperture stop, 31.2 mm^2")
+    responsivity_a_per_w: float = _num(0.5, 0.0, lo_open=True, unit="A/W", source="paper Table: gamma_i = 0.5 A/W")
+    aperture_area_m2: float = _num(
+        31.2e-6, 0.0, lo_open=True, unit="m^2", source="paper Table: 6.3 mm diameter aperture stop, 31.2 mm^2"
+    )
     #: "solid_angle": P = I(phi) A cos(psi) / d^2 (PHYSICS.md 2); "survey_planar_corners": the
     #: survey simulator's planar-angle corner approximation without incidence cosine
     #: (SURVEY_PRESET.md 3).
-    power_model: str = _choice("solid_angle", ("solid_angle", "survey_planar_corners"),
-                               source="PHYSICS.md 2 / SURVEY_PRESET.md 3")
-    detector_side_m: float = _num(6.3e-3, 0.0, lo_open=True, unit="m",
-                                  source="paper Table: d_H = 6.3 mm (used by the planar model)")
+    power_model: str = _choice(
+        "solid_angle", ("solid_angle", "survey_planar_corners"), source="PHYSICS.md 2 / SURVEY_PRESET.md 3"
+    )
+    detector_side_m: float = _num(
+        6.3e-3, 0.0, lo_open=True, unit="m", source="paper Table: d_H = 6.3 mm (used by the planar model)"
+    )
     #: QRX response table: "plano_convex_survey2023" (shipped) or a path to a CSV file with
     #: columns angle_deg, imbalance.
-    response_table: str = _text("plano_convex_survey2023",
-                                source="SURVEY_PRESET.md: ray-traced table of the survey")
+    response_table: str = _text("plano_convex_survey2023", source="SURVEY_PRESET.md: ray-traced table of the survey")
     #: Interpolation of the response table: monotone cubic ("pchip") or linear (survey).
-    response_interpolation: str = _choice("pchip", ("pchip", "linear"),
-                                          source="PHYSICS.md 3 / SURVEY_PRESET.md 6")
-    usable_fov_deg: float = _num(53.0, 0.0, 89.0, lo_open=True, unit="deg",
-                                 source="PHYSICS.md 3: the table saturates at |theta| >= 54 deg")
-    max_range_m: float = _num(50.0, 0.0, lo_open=True, unit="m",
-                              source="ours: links beyond this are not evaluated")
+    response_interpolation: str = _choice("pchip", ("pchip", "linear"), source="PHYSICS.md 3 / SURVEY_PRESET.md 6")
+    usable_fov_deg: float = _num(
+        53.0, 0.0, 89.0, lo_open=True, unit="deg", source="PHYSICS.md 3: the table saturates at |theta| >= 54 deg"
+    )
+    max_range_m: float = _num(50.0, 0.0, lo_open=True, unit="m", source="ours: links beyond this are not evaluated")
 
 
 @dataclass(frozen=True)
@@ -117,23 +122,20 @@ class NoiseConfig:
     #: N0 = sigma^2 / B_eff, per-sample variance N0 f_s / 2 (PHYSICS.md 4).
     #: "survey_per_sample": the survey simulator's per-sample variance K_P P + K_0
     #: (SURVEY_PRESET.md 7).
-    model: str = _choice("psd", ("psd", "survey_per_sample"),
-                         source="PHYSICS.md 4 / SURVEY_PRESET.md 7")
-    effective_bandwidth_hz: float = _num(100.0e3, 0.0, lo_open=True, unit="Hz",
-                                         source="paper Table note b: 100 kHz band-pass")
-    transconductance_s: float = _num(30e-3, 0.0, lo_open=True, unit="S",
-                                     source="paper Table: g = 30 mS")
+    model: str = _choice("psd", ("psd", "survey_per_sample"), source="PHYSICS.md 4 / SURVEY_PRESET.md 7")
+    effective_bandwidth_hz: float = _num(
+        100.0e3, 0.0, lo_open=True, unit="Hz", source="paper Table note b: 100 kHz band-pass"
+    )
+    transconductance_s: float = _num(30e-3, 0.0, lo_open=True, unit="S", source="paper Table: g = 30 mS")
     #: Input capacitance of each quadrant's front end. We apply the full table value to each
     #: quadrant channel (conservative; the table gives one front end's C).
     capacitance_f: float = _num(45e-12, 0.0, unit="F", source="paper Table: C = 45 pF")
-    feedback_resistance_ohm: float = _num(2840.0, 0.0, lo_open=True, unit="Ohm",
-                                          source="paper Table: R = 2.84 kOhm")
+    feedback_resistance_ohm: float = _num(2840.0, 0.0, lo_open=True, unit="Ohm", source="paper Table: R = 2.84 kOhm")
     channel_noise_factor: float = _num(1.5, 0.0, unit="1", source="paper Table: Gamma = 1.5")
     i_b2: float = _num(0.562, 0.0, unit="1", source="paper Table: I_B2 = 0.562")
     i_b3: float = _num(0.0868, 0.0, unit="1", source="paper Table: I_B3 = 0.0868")
     temperature_k: float = _num(298.0, 0.0, lo_open=True, unit="K", source="paper Table: 298 K")
-    adc_rate_hz: float = _num(10.0e6, 0.0, lo_open=True, unit="Hz",
-                              source="paper Section IV: 10 MSPS ADCs")
+    adc_rate_hz: float = _num(10.0e6, 0.0, lo_open=True, unit="Hz", source="paper Section IV: 10 MSPS ADCs")
     #: Scale of the signal shot-noise term (1 = Eq. 5; the survey's ES1 DFT used 0.01).
     signal_shot_scale: float = _num(1.0, 0.0, 1.0, unit="1", source="SURVEY_PRESET.md, ES1 note")
 
@@ -144,10 +146,8 @@ class WeatherConfig:
 
     condition: str = _choice("clear", WEATHERS)
     clear_db_per_m: float = _num(0.0, 0.0, 10.0, unit="dB/m", source="paper Table: clear")
-    rain_db_per_m: float = _num(0.1, 0.0, 10.0, unit="dB/m",
-                                source="paper Table: heavy rain (~10 mm/h) 0.1 dB/m")
-    fog_db_per_m: float = _num(0.3, 0.0, 10.0, unit="dB/m",
-                               source="paper Table: dense fog (~200 m) 0.3 dB/m")
+    rain_db_per_m: float = _num(0.1, 0.0, 10.0, unit="dB/m", source="paper Table: heavy rain (~10 mm/h) 0.1 dB/m")
+    fog_db_per_m: float = _num(0.3, 0.0, 10.0, unit="dB/m", source="paper Table: dense fog (~200 m) 0.3 dB/m")
 
     def attenuation_db_per_m(self, condition: str | None = None) -> float:
         return float(getattr(self, f"{check_choice('weather', condition or self.condition, WEATHERS)}_db_per_m"))
@@ -158,12 +158,11 @@ class DaylightConfig:
     """Background (ambient light) photocurrent per receiver channel (paper Table, Moreira)."""
 
     condition: str = _choice("night", DAYLIGHTS)
-    night_background_a: float = _num(10e-6, 0.0, 1.0, unit="A",
-                                     source="paper Table: night-time 10 uA")
-    indirect_sun_background_a: float = _num(750e-6, 0.0, 1.0, unit="A",
-                                            source="paper Table: day, indirect sun 750 uA")
-    direct_sun_background_a: float = _num(5100e-6, 0.0, 1.0, unit="A",
-                                          source="paper text (ES5) via PHYSICS.md 4: 5100 uA")
+    night_background_a: float = _num(10e-6, 0.0, 1.0, unit="A", source="paper Table: night-time 10 uA")
+    indirect_sun_background_a: float = _num(750e-6, 0.0, 1.0, unit="A", source="paper Table: day, indirect sun 750 uA")
+    direct_sun_background_a: float = _num(
+        5100e-6, 0.0, 1.0, unit="A", source="paper text (ES5) via PHYSICS.md 4: 5100 uA"
+    )
 
     def background_a(self, condition: str | None = None) -> float:
         return float(getattr(self, f"{check_choice('daylight', condition or self.condition, DAYLIGHTS)}_background_a"))
@@ -173,24 +172,26 @@ class DaylightConfig:
 class TimingConfig:
     """Estimation rate, measurement window and propagation conventions."""
 
-    vlp_rate_hz: float = _num(100.0, 0.0, 10_000.0, lo_open=True, unit="Hz",
-                              source="paper Section IV: 100 Hz positioning rate")
+    vlp_rate_hz: float = _num(
+        100.0, 0.0, 10_000.0, lo_open=True, unit="Hz", source="paper Section IV: 100 Hz positioning rate"
+    )
     #: "period": the measurement window is the whole estimation period (PHYSICS.md 5);
     #: "fixed": a window of window_s seconds (survey: 1 ms, SURVEY_PRESET.md 1).
-    window_mode: str = _choice("period", ("period", "fixed"),
-                               source="PHYSICS.md 5 / SURVEY_PRESET.md 1")
-    window_s: float = _num(1e-3, 0.0, 1.0, lo_open=True, unit="s",
-                           source="SURVEY_PRESET.md 1: 10 000 samples at 10 MSPS")
+    window_mode: str = _choice("period", ("period", "fixed"), source="PHYSICS.md 5 / SURVEY_PRESET.md 1")
+    window_s: float = _num(
+        1e-3, 0.0, 1.0, lo_open=True, unit="s", source="SURVEY_PRESET.md 1: 10 000 samples at 10 MSPS"
+    )
     #: "continuous": amplitude and delay vary across the window; "frozen_at_start": the channel
     #: is frozen at the first sample of the interval (SURVEY_PRESET.md 1).
-    channel_update: str = _choice("continuous", ("continuous", "frozen_at_start"),
-                                  source="PHYSICS.md 4 / SURVEY_PRESET.md 1")
-    speed_of_light_m_per_s: float = _num(SPEED_OF_LIGHT_VACUUM_M_PER_S, 1e8, 4e8, unit="m/s",
-                                         source="SI exact value; survey used 299 702 547 (air)")
+    channel_update: str = _choice(
+        "continuous", ("continuous", "frozen_at_start"), source="PHYSICS.md 4 / SURVEY_PRESET.md 1"
+    )
+    speed_of_light_m_per_s: float = _num(
+        SPEED_OF_LIGHT_VACUUM_M_PER_S, 1e8, 4e8, unit="m/s", source="SI exact value; survey used 299 702 547 (air)"
+    )
     #: Delay from the 3-D distance ("3d", Eq. 4 with PHYSICS.md 2) or from the horizontal
     #: distance only ("horizontal", SURVEY_PRESET.md 5).
-    delay_geometry: str = _choice("3d", ("3d", "horizontal"),
-                                  source="PHYSICS.md 2 / SURVEY_PRESET.md 5")
+    delay_geometry: str = _choice("3d", ("3d", "horizontal"), source="PHYSICS.md 2 / SURVEY_PRESET.md 5")
 
     def window_length_s(self) -> float:
         """Measurement window length [s]."""
@@ -206,12 +207,10 @@ class MeasureConfig:
     fidelity: str = _choice("analytic", ("analytic", "waveform"), source="PHYSICS.md 4")
     #: Lock-in reference for the per-quadrant amplitudes: "estimated" (phase of the summed
     #: signal) or "genie" (the true delay; SURVEY_PRESET.md 8).
-    bearing_reference: str = _choice("estimated", ("estimated", "genie"),
-                                     source="PHYSICS.md 4 / SURVEY_PRESET.md 8")
+    bearing_reference: str = _choice("estimated", ("estimated", "genie"), source="PHYSICS.md 4 / SURVEY_PRESET.md 8")
     #: Phase of the DFT range: "ml" (angle of the averaged product) or "mean_of_angles"
     #: (mean of per-sample angles; SURVEY_PRESET.md 9).
-    phase_estimator: str = _choice("ml", ("ml", "mean_of_angles"),
-                                   source="PHYSICS.md 4 / SURVEY_PRESET.md 9")
+    phase_estimator: str = _choice("ml", ("ml", "mean_of_angles"), source="PHYSICS.md 4 / SURVEY_PRESET.md 9")
     #: Range input: the sum of the four quadrant signals, or one front-end channel carrying the
     #: whole link power (the survey's ES1 set-up, SURVEY_PRESET.md 10).
     range_input: str = _choice("quadrant_sum", ("quadrant_sum", "single_channel"))
@@ -220,18 +219,19 @@ class MeasureConfig:
     detection_snr_db: float = _num(13.0, -20.0, 60.0, unit="dB", source="ours (see docstring)")
     autodigital_r: int = _int(5000, 1, 10**7, source="paper ES1: r = 5000 (Bechadergue)")
     autodigital_n: int = _int(4, 1, 1000, source="paper ES1: N = 4")
-    autodigital_clock_hz: float = _num(100e6, 0.0, 1e12, lo_open=True, unit="Hz",
-                                       source="paper ES1: f_clock = 100 MHz")
+    autodigital_clock_hz: float = _num(100e6, 0.0, 1e12, lo_open=True, unit="Hz", source="paper ES1: f_clock = 100 MHz")
     #: Comparator-input noise of the auto-digital receiver at the flip-flop sampling instants:
     #: "bandlimited" (the band-pass output: correlated over ~1/B_eff) or "white_per_sample"
     #: (independent per sample with the per-sample variance; SURVEY_PRESET.md 10).
-    autodigital_noise: str = _choice("bandlimited", ("bandlimited", "white_per_sample"),
-                                     source="PHYSICS.md 4 / SURVEY_PRESET.md 10")
+    autodigital_noise: str = _choice(
+        "bandlimited", ("bandlimited", "white_per_sample"), source="PHYSICS.md 4 / SURVEY_PRESET.md 10"
+    )
     #: Master clock of a discrete-time simulation of the auto-digital circuit [Hz]; with one, the
     #: D flip-flop registers its input one master tick after each clock edge (an edge is seen at
     #: the first tick where the clock is high). 0: continuous time, samples on the edges.
-    autodigital_master_clock_hz: float = _num(0.0, 0.0, 1e15, unit="Hz",
-                                              source="ours / SURVEY_PRESET.md 10 (10 GHz; see docs/validation.md)")
+    autodigital_master_clock_hz: float = _num(
+        0.0, 0.0, 1e15, unit="Hz", source="ours / SURVEY_PRESET.md 10 (10 GHz; see docs/validation.md)"
+    )
 
 
 @dataclass(frozen=True)
@@ -241,23 +241,23 @@ class PositioningConfig:
     #: Truth an estimate is compared with: at the window's end, when the estimate becomes
     #: available ("window_end", PHYSICS.md 5), or at the middle of the estimation interval
     #: ("interval_middle", the survey's sample 10 i + 5, SURVEY_PRESET.md 1).
-    error_reference: str = _choice("window_end", ("window_end", "interval_middle"),
-                                   source="PHYSICS.md 5 / SURVEY_PRESET.md 1")
+    error_reference: str = _choice(
+        "window_end", ("window_end", "interval_middle"), source="PHYSICS.md 5 / SURVEY_PRESET.md 1"
+    )
     #: Running fixes: alpha_v measured from +x as the formulas expect ("from_x"), or the survey's
     #: angle from +y fed to them ("survey_from_y", SURVEY_PRESET.md 11).
-    running_fix_angle: str = _choice("from_x", ("from_x", "survey_from_y"),
-                                     source="PHYSICS.md 6 / SURVEY_PRESET.md 11")
+    running_fix_angle: str = _choice("from_x", ("from_x", "survey_from_y"), source="PHYSICS.md 6 / SURVEY_PRESET.md 11")
     #: Displacement between the actual measurement instants ("measurement_instants") or between
     #: the ends of the two intervals ("survey_interval_ends", SURVEY_PRESET.md 11).
     running_fix_displacement: str = _choice(
-        "measurement_instants", ("measurement_instants", "survey_interval_ends"),
-        source="PHYSICS.md 6 / SURVEY_PRESET.md 11")
+        "measurement_instants",
+        ("measurement_instants", "survey_interval_ends"),
+        source="PHYSICS.md 6 / SURVEY_PRESET.md 11",
+    )
     #: Running fixes at every estimate ("every") or on odd estimate indices only ("odd", survey).
     running_fix_every: str = _choice("every", ("every", "odd"), source="SURVEY_PRESET.md 11")
-    displacement_std_m: float = _num(0.000911, 0.0, 1.0, unit="m",
-                                     source="SURVEY_PRESET.md 11: N(0, 0.83 mm^2)")
-    heading_std_deg: float = _num(0.1414, 0.0, 90.0, unit="deg",
-                                  source="SURVEY_PRESET.md 11: N(0, 0.02 deg^2)")
+    displacement_std_m: float = _num(0.000911, 0.0, 1.0, unit="m", source="SURVEY_PRESET.md 11: N(0, 0.83 mm^2)")
+    heading_std_deg: float = _num(0.1414, 0.0, 90.0, unit="deg", source="SURVEY_PRESET.md 11: N(0, 0.02 deg^2)")
 
 
 SECTIONS: dict[str, type] = {
@@ -299,20 +299,19 @@ class Config:
             elif isinstance(value, Mapping):
                 nested.setdefault(key, {}).update(value)
             else:
-                raise ConfigError(f"{origin}: unknown key '{key}'; expected a section "
-                                  f"({', '.join(SECTIONS)}) or 'preset'")
+                raise ConfigError(
+                    f"{origin}: unknown key '{key}'; expected a section ({', '.join(SECTIONS)}) or 'preset'"
+                )
         new = {}
         for section, values in nested.items():
             if section not in SECTIONS:
-                raise ConfigError(f"{origin}: unknown section '{section}'; expected one of "
-                                  f"{', '.join(SECTIONS)}")
+                raise ConfigError(f"{origin}: unknown section '{section}'; expected one of {', '.join(SECTIONS)}")
             current = getattr(self, section)
             known = {f.name: f for f in fields(current)}
             changes = {}
             for name, value in values.items():
                 if name not in known:
-                    raise ConfigError(f"{origin}: unknown key '{section}.{name}'; expected one "
-                                      f"of {', '.join(known)}")
+                    raise ConfigError(f"{origin}: unknown key '{section}.{name}'; expected one of {', '.join(known)}")
                 changes[name] = _validate(f"{section}.{name}", known[name], value, origin)
             new[section] = dataclasses.replace(current, **changes)
         return dataclasses.replace(self, **new)
@@ -334,16 +333,18 @@ def _validate(key: str, f: dataclasses.Field, value: Any, origin: str) -> Any:
     where = f"{origin}: {key}"
     if kind is float or kind is int:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{where} = {value!r}: expected a number"
-                              f"{' in ' + meta.get('unit') if meta.get('unit') else ''}")
+            raise ConfigError(
+                f"{where} = {value!r}: expected a number{' in ' + meta.get('unit') if meta.get('unit') else ''}"
+            )
         if kind is int and not float(value).is_integer():
             raise ConfigError(f"{where} = {value!r}: expected a whole number")
         value = kind(value)
         lo, hi, lo_open = meta["lo"], meta["hi"], meta["lo_open"]
         if not math.isfinite(value) or value < lo or value > hi or (lo_open and value == lo):
             rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
-            raise ConfigError(f"{where} = {value!r} is out of range; expected {rng}"
-                              f"{' ' + meta['unit'] if meta.get('unit') else ''}")
+            raise ConfigError(
+                f"{where} = {value!r} is out of range; expected {rng}{' ' + meta['unit'] if meta.get('unit') else ''}"
+            )
         return value
     if kind is str:
         if not isinstance(value, str) or value not in meta["choices"]:
@@ -363,30 +364,33 @@ def preset(name: str = "physics") -> Config:
         return Config()
     # survey2023: every value below is a fact about the survey's published simulator,
     # documented item by item in shared/design/SURVEY_PRESET.md.
-    return Config(preset="survey2023").replace({
-        "tx.lambertian_order_rounding": "truncate",          # item 3: m = int(-ln2/ln cos)
-        "qrx.power_model": "survey_planar_corners",           # item 3
-        "qrx.response_interpolation": "linear",               # item 6
-        "noise.model": "survey_per_sample",                   # item 7
-        "weather.rain_db_per_m": 0.05,                        # item 4 (table says 0.1)
-        "weather.fog_db_per_m": 0.2,                          # item 4 (table says 0.3)
-        "daylight.night_background_a": 51e-6,                 # item 7 (table says 10 uA)
-        "daylight.indirect_sun_background_a": 739.5e-6,       # item 7 (table says 750 uA)
-        "daylight.direct_sun_background_a": 5100e-6,          # item 7
-        "timing.window_mode": "fixed",                        # item 1: 1 ms window
-        "timing.window_s": 1e-3,
-        "timing.channel_update": "frozen_at_start",           # item 1
-        "timing.speed_of_light_m_per_s": SPEED_OF_LIGHT_AIR_SURVEY_M_PER_S,  # item 5
-        "timing.delay_geometry": "horizontal",                # item 5
-        "measure.bearing_reference": "genie",                 # item 8
-        "measure.phase_estimator": "mean_of_angles",          # item 9
-        "measure.autodigital_noise": "white_per_sample",      # item 10
-        "measure.autodigital_master_clock_hz": 10e9,          # item 10 (the one-tick latency is ours)
-        "positioning.error_reference": "interval_middle",     # item 1
-        "positioning.running_fix_angle": "survey_from_y",     # item 11
-        "positioning.running_fix_displacement": "survey_interval_ends",  # item 11
-        "positioning.running_fix_every": "odd",               # item 11
-    }, origin="survey2023 preset")
+    return Config(preset="survey2023").replace(
+        {
+            "tx.lambertian_order_rounding": "truncate",  # item 3: m = int(-ln2/ln cos)
+            "qrx.power_model": "survey_planar_corners",  # item 3
+            "qrx.response_interpolation": "linear",  # item 6
+            "noise.model": "survey_per_sample",  # item 7
+            "weather.rain_db_per_m": 0.05,  # item 4 (table says 0.1)
+            "weather.fog_db_per_m": 0.2,  # item 4 (table says 0.3)
+            "daylight.night_background_a": 51e-6,  # item 7 (table says 10 uA)
+            "daylight.indirect_sun_background_a": 739.5e-6,  # item 7 (table says 750 uA)
+            "daylight.direct_sun_background_a": 5100e-6,  # item 7
+            "timing.window_mode": "fixed",  # item 1: 1 ms window
+            "timing.window_s": 1e-3,
+            "timing.channel_update": "frozen_at_start",  # item 1
+            "timing.speed_of_light_m_per_s": SPEED_OF_LIGHT_AIR_SURVEY_M_PER_S,  # item 5
+            "timing.delay_geometry": "horizontal",  # item 5
+            "measure.bearing_reference": "genie",  # item 8
+            "measure.phase_estimator": "mean_of_angles",  # item 9
+            "measure.autodigital_noise": "white_per_sample",  # item 10
+            "measure.autodigital_master_clock_hz": 10e9,  # item 10 (the one-tick latency is ours)
+            "positioning.error_reference": "interval_middle",  # item 1
+            "positioning.running_fix_angle": "survey_from_y",  # item 11
+            "positioning.running_fix_displacement": "survey_interval_ends",  # item 11
+            "positioning.running_fix_every": "odd",  # item 11
+        },
+        origin="survey2023 preset",
+    )
 
 
 def load_toml(path: str | Path, preset_name: str | None = None) -> Config:
@@ -412,8 +416,9 @@ def load_toml(path: str | Path, preset_name: str | None = None) -> Config:
     return preset(name).replace(data, origin=str(path))
 
 
-def resolve(preset_name: str | None = None, config_file: str | Path | None = None,
-            overrides: Mapping[str, Any] | None = None) -> Config:
+def resolve(
+    preset_name: str | None = None, config_file: str | Path | None = None, overrides: Mapping[str, Any] | None = None
+) -> Config:
     """Preset, then the TOML file, then explicit overrides (CLI flags), in that order."""
     cfg = load_toml(config_file, preset_name) if config_file else preset(preset_name or "physics")
     return cfg.replace(overrides, origin="command line") if overrides else cfg
@@ -434,7 +439,6 @@ def to_toml(cfg: Config) -> str:
             else:
                 text = repr(float(value))
             meta = f.metadata
-            note = " ".join(x for x in (f"[{meta['unit']}]" if meta.get("unit") else "",
-                                        meta.get("source", "")) if x)
+            note = " ".join(x for x in (f"[{meta['unit']}]" if meta.get("unit") else "", meta.get("source", "")) if x)
             lines.append(f"{f.name} = {text}" + (f"  # {note}" if note else ""))
     return "\n".join(lines) + "\n"

@@ -10,8 +10,13 @@ import numpy as np
 
 def take_rows(container, idx):
     """A copy of a dataclass of per-row arrays keeping rows ``idx`` (scalar fields as they are)."""
-    return type(container)(**{f.name: (v[idx] if np.ndim(v) else v)
-                              for f in dataclasses.fields(container) for v in [getattr(container, f.name)]})
+    return type(container)(
+        **{
+            f.name: (v[idx] if np.ndim(v) else v)
+            for f in dataclasses.fields(container)
+            for v in [getattr(container, f.name)]
+        }
+    )
 
 
 def row_sum(a: np.ndarray) -> np.ndarray:

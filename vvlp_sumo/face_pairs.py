@@ -20,7 +20,7 @@ from .measure.signals import signals_from_budgets, window_budgets
 
 @dataclass(frozen=True)
 class FaceMeasurements:
-    bearing_rad: np.ndarray      # (n, 2, 2) [rx, tx]
+    bearing_rad: np.ndarray  # (n, 2, 2) [rx, tx]
     bearing_std_rad: np.ndarray
     bearing_reason: np.ndarray
     range_m: np.ndarray
@@ -34,20 +34,25 @@ def heading_boresight(heading_rad: np.ndarray) -> np.ndarray:
     return np.stack([-np.sin(heading_rad), -np.cos(heading_rad)], -1)
 
 
-def face_link_geometry(tx_xyz_m: np.ndarray, boresight_xy: np.ndarray,
-                       rx_separation_m: np.ndarray) -> LinkGeometry:
+def face_link_geometry(tx_xyz_m: np.ndarray, boresight_xy: np.ndarray, rx_separation_m: np.ndarray) -> LinkGeometry:
     """The 4 links (rx, tx) of n face pairs, flattened in (pair, rx, tx) order."""
     n = tx_xyz_m.shape[0]
     rx = np.zeros((n, 2, 3))
     rx[:, 1, 0] = rx_separation_m
-    rel = tx_xyz_m[:, None, :, :] - rx[:, :, None, :]                   # (n, rx, tx, 3)
+    rel = tx_xyz_m[:, None, :, :] - rx[:, :, None, :]  # (n, rx, tx, 3)
     bore = np.broadcast_to(boresight_xy[:, None, None, :], (n, 2, 2, 2))
     return LinkGeometry(rel.reshape(-1, 3), bore.reshape(-1, 2))
 
 
-def measure_face_pairs(tx_start: np.ndarray, bore_start: np.ndarray, tx_end: np.ndarray | None,
-                       bore_end: np.ndarray | None, rx_separation_m: np.ndarray, model: ChannelModel,
-                       rng: np.random.Generator) -> FaceMeasurements:
+def measure_face_pairs(
+    tx_start: np.ndarray,
+    bore_start: np.ndarray,
+    tx_end: np.ndarray | None,
+    bore_end: np.ndarray | None,
+    rx_separation_m: np.ndarray,
+    model: ChannelModel,
+    rng: np.random.Generator,
+) -> FaceMeasurements:
     """Measurements of n face pairs over their window (start and end geometry)."""
     n = tx_start.shape[0]
     L = np.broadcast_to(np.asarray(rx_separation_m, float), (n,))
@@ -57,8 +62,9 @@ def measure_face_pairs(tx_start: np.ndarray, bore_start: np.ndarray, tx_end: np.
     return measure_from_budgets(g0, lb0, g1, lb1, model, rng)
 
 
-def face_budgets(tx_xyz_m: np.ndarray, boresight_xy: np.ndarray, rx_separation_m: np.ndarray,
-                 model: ChannelModel) -> tuple[LinkGeometry, LinkBudget]:
+def face_budgets(
+    tx_xyz_m: np.ndarray, boresight_xy: np.ndarray, rx_separation_m: np.ndarray, model: ChannelModel
+) -> tuple[LinkGeometry, LinkBudget]:
     """The 4 links of n face pairs at one instant each and their link budgets (for callers that
     share one instant's budget between two windows, one's end and the next one's start)."""
     n = tx_xyz_m.shape[0]
@@ -66,8 +72,9 @@ def face_budgets(tx_xyz_m: np.ndarray, boresight_xy: np.ndarray, rx_separation_m
     return g, link_budget(g, model)
 
 
-def measure_from_budgets(g0: LinkGeometry, lb0: LinkBudget, g1: LinkGeometry, lb1: LinkBudget,
-                         model: ChannelModel, rng: np.random.Generator) -> FaceMeasurements:
+def measure_from_budgets(
+    g0: LinkGeometry, lb0: LinkBudget, g1: LinkGeometry, lb1: LinkBudget, model: ChannelModel, rng: np.random.Generator
+) -> FaceMeasurements:
     """Measurements of n face pairs from their links' geometry and budgets at the window's start
     and end (4 n links in (pair, rx, tx) order)."""
     n = lb0.power_w.shape[0] // 4
@@ -77,6 +84,12 @@ def measure_from_budgets(g0: LinkGeometry, lb0: LinkBudget, g1: LinkGeometry, lb
     sig = signals_from_budgets(lb0, lb1, g0, g1, model, other_quadrant_power_w=other.reshape(-1, 4))
     m = measure_links(sig, model, rng)
     s = (n, 2, 2)
-    return FaceMeasurements(m.bearing_rad.reshape(s), m.bearing_std_rad.reshape(s), m.bearing_reason.reshape(s),
-                            m.range_m.reshape(s), m.range_std_m.reshape(s), m.range_reason.reshape(s),
-                            m.snr_window_db.reshape(s))
+    return FaceMeasurements(
+        m.bearing_rad.reshape(s),
+        m.bearing_std_rad.reshape(s),
+        m.bearing_reason.reshape(s),
+        m.range_m.reshape(s),
+        m.range_std_m.reshape(s),
+        m.range_reason.reshape(s),
+        m.snr_window_db.reshape(s),
+    )

@@ -33,7 +33,7 @@ class Vehicles:
 
     x_m: np.ndarray
     y_m: np.ndarray
-    angle_rad: np.ndarray       # clockwise from north (SUMO)
+    angle_rad: np.ndarray  # clockwise from north (SUMO)
     length_m: np.ndarray
     width_m: np.ndarray
     light_height_m: np.ndarray
@@ -59,9 +59,9 @@ def face_normals(v: Vehicles) -> np.ndarray:
 
 def unit_positions(v: Vehicles) -> np.ndarray:
     """(n, 2 faces, 2 units, 3) world positions of the VLC units in receiver order."""
-    s, c = np.sin(v.angle_rad), np.cos(v.angle_rad)          # heading h = (s, c), left l = (-c, s)
+    s, c = np.sin(v.angle_rad), np.cos(v.angle_rad)  # heading h = (s, c), left l = (-c, s)
     half = v.width_m / 2 - v.light_inset_m
-    off_x, off_y = -c * half, s * half                          # half * l
+    off_x, off_y = -c * half, s * half  # half * l
     out = np.empty((len(s), 2, 2, 3))
     # front face looks along h: its left is +l.  rear face looks along -h: its left is -l.
     for face, (bx, by) in enumerate(((v.x_m, v.y_m), (v.x_m - s * v.length_m, v.y_m - c * v.length_m))):
@@ -77,12 +77,12 @@ def unit_xy(v: Vehicles, face: np.ndarray, unit: np.ndarray) -> np.ndarray:
     points as :func:`unit_positions` without computing the other seven."""
     a = v.angle_rad
     h = np.stack([np.sin(a), np.cos(a)], -1)
-    l = np.stack([-np.cos(a), np.sin(a)], -1)
+    left = np.stack([-np.cos(a), np.sin(a)], -1)
     rear = face == REAR
     base = np.stack([v.x_m, v.y_m], -1) - h * np.where(rear, v.length_m, 0.0)[:, None]
     # front face: unit 0 at +l; rear face: unit 0 at -l (each face's unit 0 is on its left)
     side = np.where(rear, -1.0, 1.0) * np.where(unit == 0, 1.0, -1.0)
-    return base + (side * (v.width_m / 2 - v.light_inset_m))[:, None] * l
+    return base + (side * (v.width_m / 2 - v.light_inset_m))[:, None] * left
 
 
 def to_face_frame(points_xyz: np.ndarray, origin_xyz: np.ndarray, normal_xy: np.ndarray) -> np.ndarray:
@@ -131,8 +131,23 @@ def segment_hits_box(p0x, p0y, p1x, p1y, cx, cy, ux, uy, half_len, half_wid):
 
 
 @kernel
-def blocked_face_links(units_xy, centre, axis_u, half_len, half_wid, k, m, e_pos, g_pos, ego_face,
-                       target_face, pair_of, occluder, tx_units, out):
+def blocked_face_links(
+    units_xy,
+    centre,
+    axis_u,
+    half_len,
+    half_wid,
+    k,
+    m,
+    e_pos,
+    g_pos,
+    ego_face,
+    target_face,
+    pair_of,
+    occluder,
+    tx_units,
+    out,
+):
     """Mark out[(i n + p) 4 + 2 rx + tx] where occluder box ``occluder[c]`` crosses link (rx, tx)
     of face pair p = ``pair_of[c]`` at instant i < k.
 
@@ -151,6 +166,16 @@ def blocked_face_links(units_xy, centre, axis_u, half_len, half_wid, k, m, e_pos
                 if out[row]:
                     continue
                 rx, tx = units_xy[e, ego_face[p], link // 2], units_xy[g, target_face[p], tx_units[link % 2]]
-                if segment_hits_box(rx[0], rx[1], tx[0], tx[1], centre[o, 0], centre[o, 1], axis_u[o, 0],
-                                     axis_u[o, 1], half_len[o], half_wid[o]):
+                if segment_hits_box(
+                    rx[0],
+                    rx[1],
+                    tx[0],
+                    tx[1],
+                    centre[o, 0],
+                    centre[o, 1],
+                    axis_u[o, 0],
+                    axis_u[o, 1],
+                    half_len[o],
+                    half_wid[o],
+                ):
                     out[row] = True

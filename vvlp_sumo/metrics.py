@@ -24,9 +24,15 @@ def euclidean_error_m(x, y, truth_x, truth_y) -> np.ndarray:
     return np.hypot(np.asarray(x) - truth_x, np.asarray(y) - truth_y)
 
 
-def max_error_over(x: np.ndarray, y: np.ndarray, follow_xy: np.ndarray, vx: np.ndarray | None = None,
-                   vy: np.ndarray | None = None, t_fix: np.ndarray | None = None,
-                   follow_t: np.ndarray | None = None) -> np.ndarray:
+def max_error_over(
+    x: np.ndarray,
+    y: np.ndarray,
+    follow_xy: np.ndarray,
+    vx: np.ndarray | None = None,
+    vy: np.ndarray | None = None,
+    t_fix: np.ndarray | None = None,
+    follow_t: np.ndarray | None = None,
+) -> np.ndarray:
     """The paper's error: max over the following period's instants of Eq. (1).
 
     x, y (n_iter, n_est); follow_xy (n_est, n_follow, 2) truth at those instants. A held fix is

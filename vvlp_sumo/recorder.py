@@ -18,8 +18,8 @@ import time
 from pathlib import Path
 
 import pandas as pd
-from pandas.api.types import union_categoricals
 import pyarrow.parquet as pq
+from pandas.api.types import union_categoricals
 
 from .errors import VvlpError
 
@@ -33,13 +33,14 @@ def _atomic_write_text(path: Path, text: str) -> None:
 
 
 class Recorder:
-    def __init__(self, out_dir: str | Path, manifest: dict, chunk_rows: int = 200_000,
-                 overwrite: bool = False):
+    def __init__(self, out_dir: str | Path, manifest: dict, chunk_rows: int = 200_000, overwrite: bool = False):
         self.out = Path(out_dir)
         if (self.out / "manifest.json").exists():
             if not overwrite:
-                raise VvlpError(f"{self.out}: already holds a run (manifest.json); choose another --out "
-                                f"or pass --overwrite to replace it")
+                raise VvlpError(
+                    f"{self.out}: already holds a run (manifest.json); choose another --out "
+                    f"or pass --overwrite to replace it"
+                )
             for old in self.out.glob("*/part-*.parquet"):
                 old.unlink()
         self.out.mkdir(parents=True, exist_ok=True)
@@ -47,9 +48,14 @@ class Recorder:
         self.buffers: dict[str, list[pd.DataFrame]] = {}
         self.parts: dict[str, list[str]] = {}
         self.rows: dict[str, int] = {}
-        self.manifest = {"schema_version": SCHEMA_VERSION, "status": "running",
-                         "started_unix_s": time.time(), "python": platform.python_version(),
-                         "chunk_rows": chunk_rows, **manifest}
+        self.manifest = {
+            "schema_version": SCHEMA_VERSION,
+            "status": "running",
+            "started_unix_s": time.time(),
+            "python": platform.python_version(),
+            "chunk_rows": chunk_rows,
+            **manifest,
+        }
         self._write_manifest()
 
     @classmethod

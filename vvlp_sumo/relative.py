@@ -14,16 +14,15 @@ the truth and the bounds. Timing (PHYSICS.md 5): estimate k's window starts at k
 
 from __future__ import annotations
 
-
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import metrics
-from .containers import take_rows
 from .channel import ChannelModel
 from .config import Config
+from .containers import take_rows
 from .errors import VvlpError
 from .face_pairs import heading_boresight, measure_face_pairs
 from .positioning import Estimator, PairMeasurements
@@ -35,8 +34,8 @@ TRAJECTORY_KEYS = ("x_RL", "y_RL", "x_RR", "y_RR", "hdg")
 class RelativeTrajectory:
     """Target TX positions relative to the ego's RX 1, sampled at ``sample_rate_hz``."""
 
-    tx_xyz_m: np.ndarray        # (n_samples, 2, 3): [TX 1 (left), TX 2 (right)]
-    heading_rad: np.ndarray     # (n_samples,) target heading from +y toward +x
+    tx_xyz_m: np.ndarray  # (n_samples, 2, 3): [TX 1 (left), TX 2 (right)]
+    heading_rad: np.ndarray  # (n_samples,) target heading from +y toward +x
     sample_rate_hz: float
     rx_separation_m: float
 
@@ -54,8 +53,9 @@ class RelativeTrajectory:
         return xyz, h
 
     @classmethod
-    def from_npz(cls, path: str | Path, rx_separation_m: float = 1.6, sample_rate_hz: float = 1000.0,
-                 tx_height_m: float = 0.0) -> "RelativeTrajectory":
+    def from_npz(
+        cls, path: str | Path, rx_separation_m: float = 1.6, sample_rate_hz: float = 1000.0, tx_height_m: float = 0.0
+    ) -> "RelativeTrajectory":
         """Load the survey's format (``x_RL, y_RL, x_RR, y_RR, hdg`` in m and deg)."""
         path = Path(path)
         try:
@@ -78,19 +78,20 @@ class RelativeTrajectory:
 class ReplayResult:
     """Fixes of every method at every estimate (n_iter, n_est) plus truth and bounds."""
 
-    t_window_start_s: np.ndarray      # (n_est,) start of each estimate's measurement window
-    t_estimate_s: np.ndarray          # (n_est,) time the estimate refers to (error reference)
-    t_measured_s: np.ndarray          # (n_est,) window middle: the instant a fix describes
-    truth_xy_m: np.ndarray            # (n_est, 2) TX 1 truth at the error reference
-    fixes: dict                       # method -> (x (n_iter, n_est), y, reason)
-    max_error_m: dict                 # method -> (n_iter, n_est) max error over the following period
-    crlb_xy_m2: dict                  # method -> (n_est, 2) CRLB of the x and y variances
-    follow_t_s: np.ndarray            # (n_est, n_follow) instants of the following period
-    follow_xy_m: np.ndarray           # (n_est, n_follow, 2) TX 1 truth at those instants
+    t_window_start_s: np.ndarray  # (n_est,) start of each estimate's measurement window
+    t_estimate_s: np.ndarray  # (n_est,) time the estimate refers to (error reference)
+    t_measured_s: np.ndarray  # (n_est,) window middle: the instant a fix describes
+    truth_xy_m: np.ndarray  # (n_est, 2) TX 1 truth at the error reference
+    fixes: dict  # method -> (x (n_iter, n_est), y, reason)
+    max_error_m: dict  # method -> (n_iter, n_est) max error over the following period
+    crlb_xy_m2: dict  # method -> (n_est, 2) CRLB of the x and y variances
+    follow_t_s: np.ndarray  # (n_est, n_follow) instants of the following period
+    follow_xy_m: np.ndarray  # (n_est, n_follow, 2) TX 1 truth at those instants
 
 
-def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iterations: int,
-           seed: int = 0) -> ReplayResult:
+def replay(
+    traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iterations: int, seed: int = 0
+) -> ReplayResult:
     """Run the pipeline over the trajectory for ``iterations`` noise realisations."""
     model = ChannelModel.from_config(cfg)
     period = 1.0 / cfg.timing.vlp_rate_hz
@@ -107,8 +108,9 @@ def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iter
     rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape).reshape((-1,) + a.shape[1:])  # noqa: E731
     xyz_mid, _ = traj.at(0.5 * (t0 + t1))
     rng_meas, rng_odo = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
-    meas = measure_face_pairs(rep(xyz0), rep(heading_boresight(h0)), rep(xyz1), rep(heading_boresight(h1)),
-                              L, model, rng_meas)
+    meas = measure_face_pairs(
+        rep(xyz0), rep(heading_boresight(h0)), rep(xyz1), rep(heading_boresight(h1)), L, model, rng_meas
+    )
     shape = (iterations, n_est, 2, 2)
 
     def field(a):
@@ -125,25 +127,31 @@ def replay(traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iter
         p_end, _ = traj.at(t0 + period - 1 / traj.sample_rate_hz)
         disp = p_end[:, 0, :2] - np.concatenate([np.full((1, 2), np.nan), p_end[:-1, 0, :2]])
     d_v = np.hypot(disp[:, 0], disp[:, 1]) + rng_odo.standard_normal((iterations, n_est)) * pos.displacement_std_m
-    angle = np.arctan2(disp[:, 1], disp[:, 0]) if pos.running_fix_angle == "from_x" \
-        else np.arctan2(disp[:, 0], disp[:, 1])
+    angle = (
+        np.arctan2(disp[:, 1], disp[:, 0]) if pos.running_fix_angle == "from_x" else np.arctan2(disp[:, 0], disp[:, 1])
+    )
     alpha = angle + np.radians(pos.heading_std_deg) * rng_odo.standard_normal((iterations, n_est))
     if pos.running_fix_every == "odd":
         d_v = np.where(np.arange(n_est) % 2 == 1, d_v, np.nan)
 
     pm = PairMeasurements(
-        bearing_rad=bearing.reshape(-1, 2, 2), bearing_std_rad=field(meas.bearing_std_rad).reshape(-1, 2, 2),
-        range_m=range_m.reshape(-1, 2, 2), range_std_m=field(meas.range_std_m).reshape(-1, 2, 2),
+        bearing_rad=bearing.reshape(-1, 2, 2),
+        bearing_std_rad=field(meas.bearing_std_rad).reshape(-1, 2, 2),
+        range_m=range_m.reshape(-1, 2, 2),
+        range_std_m=field(meas.range_std_m).reshape(-1, 2, 2),
         rx_separation_m=np.full(iterations * n_est, L),
-        prev_bearing_rad=prev(bearing).reshape(-1, 2, 2), prev_range_m=prev(range_m).reshape(-1, 2, 2),
-        displacement_m=d_v.reshape(-1), displacement_angle_rad=alpha.reshape(-1),
-        displacement_std_m=pos.displacement_std_m)
+        prev_bearing_rad=prev(bearing).reshape(-1, 2, 2),
+        prev_range_m=prev(range_m).reshape(-1, 2, 2),
+        displacement_m=d_v.reshape(-1),
+        displacement_angle_rad=alpha.reshape(-1),
+        displacement_std_m=pos.displacement_std_m,
+    )
     truth_ref, _ = traj.at(t_ref)
     truth_xy = truth_ref[:, 0, :2]
     # truth over the following period, at the trajectory's sample rate, for the max error
     n_follow = max(2, int(round(period * traj.sample_rate_hz)) + 1)
     follow_t = t_ref[:, None] + np.linspace(0.0, period, n_follow)[None, :]
-    follow_xy = traj.at(follow_t)[0][..., 0, :2]                          # (n_est, n_follow, 2)
+    follow_xy = traj.at(follow_t)[0][..., 0, :2]  # (n_est, n_follow, 2)
     # bounds depend on geometry only: evaluate them on the first iteration's rows (iteration-major)
     pm_first = take_rows(pm, np.arange(n_est))
     fixes, max_err, crlbs = {}, {}, {}
@@ -163,11 +171,11 @@ def tracked(result: ReplayResult, method: str, accel_std_m_s2: float | None = No
 
     x, y, _ = result.fixes[method]
     cov = result.crlb_xy_m2[method]
-    xf, yf, vx, vy = track_constant_velocity(result.t_measured_s, x, y, cov[:, 0], cov[:, 1],
-                                             accel_std_m_s2 or DEFAULT_ACCEL_STD_M_S2)
+    xf, yf, vx, vy = track_constant_velocity(
+        result.t_measured_s, x, y, cov[:, 0], cov[:, 1], accel_std_m_s2 or DEFAULT_ACCEL_STD_M_S2
+    )
     dt = result.t_estimate_s - result.t_measured_s
-    max_err = metrics.max_error_over(xf, yf, result.follow_xy_m, vx, vy, result.t_measured_s,
-                                     result.follow_t_s)
+    max_err = metrics.max_error_over(xf, yf, result.follow_xy_m, vx, vy, result.t_measured_s, result.follow_t_s)
     return xf + vx * dt, yf + vy * dt, max_err
 
 
@@ -179,8 +187,10 @@ def survey_metric(result: ReplayResult, method: str) -> tuple[np.ndarray, np.nda
     std, mean = metrics.survey_metric(ex, ey)
     return std, mean, np.isfinite(ex).mean(axis=0)
 
-def static_pair_measurements(tx_xyz_m: np.ndarray, heading_rad: np.ndarray, rx_separation_m: float,
-                             cfg: Config, iterations: int, seed: int = 0) -> PairMeasurements:
+
+def static_pair_measurements(
+    tx_xyz_m: np.ndarray, heading_rad: np.ndarray, rx_separation_m: float, cfg: Config, iterations: int, seed: int = 0
+) -> PairMeasurements:
     """Measurements of static targets (no previous estimate, no displacement).
 
     ``tx_xyz_m`` (n_points, 2, 3) in the RX 1 face frame; returns PairMeasurements over
@@ -188,9 +198,25 @@ def static_pair_measurements(tx_xyz_m: np.ndarray, heading_rad: np.ndarray, rx_s
     """
     model = ChannelModel.from_config(cfg)
     rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape).reshape((-1,) + a.shape[1:])  # noqa: E731
-    m = measure_face_pairs(rep(tx_xyz_m), rep(heading_boresight(heading_rad)), None, None,
-                           rx_separation_m, model, np.random.default_rng(seed))
+    m = measure_face_pairs(
+        rep(tx_xyz_m),
+        rep(heading_boresight(heading_rad)),
+        None,
+        None,
+        rx_separation_m,
+        model,
+        np.random.default_rng(seed),
+    )
     n = iterations * tx_xyz_m.shape[0]
     nan = np.full(n, np.nan)
-    return PairMeasurements(m.bearing_rad, m.bearing_std_rad, m.range_m, m.range_std_m, np.full(n, rx_separation_m),
-                            np.full((n, 2, 2), np.nan), np.full((n, 2, 2), np.nan), nan, nan)
+    return PairMeasurements(
+        m.bearing_rad,
+        m.bearing_std_rad,
+        m.range_m,
+        m.range_std_m,
+        np.full(n, rx_separation_m),
+        np.full((n, 2, 2), np.nan),
+        np.full((n, 2, 2), np.nan),
+        nan,
+        nan,
+    )

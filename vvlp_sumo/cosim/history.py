@@ -27,8 +27,7 @@ class Registry:
     light_inset_m: list = field(default_factory=list)
     equipped: list = field(default_factory=list)
 
-    def add(self, vid: str, length_m: float, width_m: float, height_m: float, inset_m: float,
-            equipped: bool) -> int:
+    def add(self, vid: str, length_m: float, width_m: float, height_m: float, inset_m: float, equipped: bool) -> int:
         if vid in self.index:
             return self.index[vid]
         self.index[vid] = len(self.ids)
@@ -41,14 +40,15 @@ class Registry:
         return self.index[vid]
 
     def arrays(self, idx: np.ndarray) -> tuple[np.ndarray, ...]:
-        return tuple(np.asarray(a, float)[idx] for a in
-                     (self.length_m, self.width_m, self.light_height_m, self.light_inset_m))
+        return tuple(
+            np.asarray(a, float)[idx] for a in (self.length_m, self.width_m, self.light_height_m, self.light_inset_m)
+        )
 
 
 @dataclass(frozen=True)
 class Snapshot:
     time_s: float
-    idx: np.ndarray          # registry indices present
+    idx: np.ndarray  # registry indices present
     x_m: np.ndarray
     y_m: np.ndarray
     angle_rad: np.ndarray
@@ -76,8 +76,7 @@ class PoseHistory:
         """(times (k,), states (k, n, 4)), rebuilt once after each push."""
         n = len(self.registry.ids)
         if self._cache is None or self._cache[1].shape[1] != n:
-            self._cache = (np.array([s.time_s for s in self.snaps]),
-                           np.stack([self._dense(s, n) for s in self.snaps]))
+            self._cache = (np.array([s.time_s for s in self.snaps]), np.stack([self._dense(s, n) for s in self.snaps]))
         return self._cache
 
     @property
@@ -96,7 +95,7 @@ class PoseHistory:
 
     def state_at(self, t_s: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """(m, 4) x, y, angle, speed of vehicles ``idx`` at times ``t_s`` (m,); NaN if unknown."""
-        times, dense = self._dense_all()                                # (k,), (k, n, 4)
+        times, dense = self._dense_all()  # (k,), (k, n, 4)
         t_s = np.broadcast_to(np.asarray(t_s, float), idx.shape)
         k = np.clip(np.searchsorted(times, t_s, side="right") - 1, 0, len(times) - 2)
         t0, t1 = times[k], times[k + 1]
@@ -104,7 +103,7 @@ class PoseHistory:
         outside = (t_s < times[0] - 1e-9) | (t_s > times[-1] + 1e-9)
         a, b = dense[k, idx], dense[k + 1, idx]
         out = a + (b - a) * f[:, None]
-        d_ang = np.mod(b[:, 2] - a[:, 2] + np.pi, 2 * np.pi) - np.pi   # shortest turn
+        d_ang = np.mod(b[:, 2] - a[:, 2] + np.pi, 2 * np.pi) - np.pi  # shortest turn
         out[:, 2] = a[:, 2] + d_ang * f
         out[outside] = np.nan
         return out

@@ -4,10 +4,11 @@ Pure numpy on poses (no SUMO here, so it is testable with synthetic poses); the 
 (:mod:`.runner`) feeds it SUMO's vehicles. At each VLP instant t (window [t - T_w, t]):
 
 1. equipped vehicles present over the window; neighbours within range by a k-d tree (no all-pairs
-   step, once per SUMO step for all its VLP instants); for each ordered (ego, target) pair and each (ego face, target face) combination, keep
-   those where the target face's lights are ahead of the ego face and the ego face is ahead of
-   the target face (followers see tail lights with front receivers, leaders see head lights with
-   rear receivers, oncoming traffic head light to front receiver);
+   step, once per SUMO step for all its VLP instants); for each ordered (ego, target) pair and
+   each (ego face, target face) combination, keep those where the target face's lights are ahead
+   of the ego face and the ego face is ahead of the target face (followers see tail lights with
+   front receivers, leaders see head lights with rear receivers, oncoming traffic head light to
+   front receiver);
 2. their four links in the ego face's receiver frame at the window's start and end; a link whose
    line of sight crosses another vehicle's footprint is OCCLUDED;
 3. measurements for all of them at once (:func:`vvlp_sumo.face_pairs.measure_face_pairs`);
@@ -30,11 +31,20 @@ from scipy.spatial import cKDTree
 from .. import metrics
 from ..channel import ChannelModel
 from ..config import Config
-from ..face_pairs import FaceMeasurements, face_budgets, measure_from_budgets
-from ..geometry import (FACE_NAMES, TX_ORDER, Vehicles, blocked_face_links, face_normals,
-                        to_face_frame, unit_positions, unit_xy, vector_to_face_frame)
-from ..positioning import Estimator, PairMeasurements
 from ..containers import take_rows
+from ..face_pairs import FaceMeasurements, face_budgets, measure_from_budgets
+from ..geometry import (
+    FACE_NAMES,
+    TX_ORDER,
+    Vehicles,
+    blocked_face_links,
+    face_normals,
+    to_face_frame,
+    unit_positions,
+    unit_xy,
+    vector_to_face_frame,
+)
+from ..positioning import Estimator, PairMeasurements
 from ..reasons import Reason
 from ..recorder import concat_frames
 from .history import PoseHistory
@@ -53,9 +63,9 @@ MAX_PLAUSIBLE_SPEED_M_S = 100.0
 class PairSet:
     """Face pairs of one instant (arrays over pairs)."""
 
-    ego: np.ndarray          # registry indices
+    ego: np.ndarray  # registry indices
     target: np.ndarray
-    ego_face: np.ndarray     # FRONT / REAR
+    ego_face: np.ndarray  # FRONT / REAR
     target_face: np.ndarray
 
     def tile(self, k: int) -> "PairSet":
@@ -63,8 +73,9 @@ class PairSet:
         return PairSet(*(np.tile(a, k) for a in (self.ego, self.target, self.ego_face, self.target_face)))
 
 
-def _face_geometry(units: np.ndarray, normals: np.ndarray, pairs_ego_pos: np.ndarray,
-                   pairs_tgt_pos: np.ndarray, ps: PairSet):
+def _face_geometry(
+    units: np.ndarray, normals: np.ndarray, pairs_ego_pos: np.ndarray, pairs_tgt_pos: np.ndarray, ps: PairSet
+):
     """TX positions (n, 2, 3) and target boresight (n, 2) in the ego face frames, rx separation,
     from the vehicles' unit positions (m, face, unit, 3) and face normals (m, face, 2)."""
     e, g = pairs_ego_pos, pairs_tgt_pos
@@ -79,8 +90,9 @@ def _face_geometry(units: np.ndarray, normals: np.ndarray, pairs_ego_pos: np.nda
 
 
 class VlpPlugin:
-    def __init__(self, cfg: Config, methods: list[Estimator], history: PoseHistory, seed: int,
-                 keep_links: bool = False):
+    def __init__(
+        self, cfg: Config, methods: list[Estimator], history: PoseHistory, seed: int, keep_links: bool = False
+    ):
         self.cfg, self.methods, self.history = cfg, methods, history
         self.model = ChannelModel.from_config(cfg)
         self.period_s = 1.0 / cfg.timing.vlp_rate_hz
@@ -102,8 +114,9 @@ class VlpPlugin:
         self.current: dict = {}
 
     # ----------------------------------------------------------------- pairs
-    def candidate_pairs(self, v: Vehicles, present: np.ndarray, equipped: np.ndarray,
-                        margin_m: float = 0.0) -> tuple[PairSet, np.ndarray, np.ndarray]:
+    def candidate_pairs(
+        self, v: Vehicles, present: np.ndarray, equipped: np.ndarray, margin_m: float = 0.0
+    ) -> tuple[PairSet, np.ndarray, np.ndarray]:
         """Pairs of equipped vehicles within range (plus ``margin_m`` for the motion over the
         step's instants), faces facing each other.
 
@@ -134,8 +147,16 @@ class VlpPlugin:
         ps = PairSet(present[e_pos[keep]], present[g_pos[keep]], fe[keep], fg[keep])
         return ps, e_pos[keep], g_pos[keep]
 
-    def occluded(self, v: Vehicles, units_xyz: np.ndarray, k: int, ps: PairSet, e_pos: np.ndarray,
-                 g_pos: np.ndarray, margin_m: float) -> np.ndarray:
+    def occluded(
+        self,
+        v: Vehicles,
+        units_xyz: np.ndarray,
+        k: int,
+        ps: PairSet,
+        e_pos: np.ndarray,
+        g_pos: np.ndarray,
+        margin_m: float,
+    ) -> np.ndarray:
         """(k n, 2, 2) [rx, tx] per instant (instant-major): True where another vehicle's footprint
         crosses the line of sight at that instant.
 
@@ -146,7 +167,7 @@ class VlpPlugin:
         by ``margin_m`` for the step's motion); each instant then tests its own segments against
         its own boxes."""
         m, n = len(v.x_m) // k, len(ps.ego)
-        units = units_xyz[..., :2]                                          # (k m, face, unit, 2)
+        units = units_xyz[..., :2]  # (k m, face, unit, 2)
         centres, heading = v.centre_xy(), v.heading
         last = (k - 1) * m
         rx_l, tx_l = units[last + e_pos, ps.ego_face], units[last + g_pos, ps.target_face]
@@ -164,20 +185,38 @@ class VlpPlugin:
         # (the links stay within half a face width of it; the margin covers the step's motion)
         a, b = rx_mid[pair_of], tx_mid[pair_of]
         ab, ac = b - a, centres[last + occ] - a
-        f = np.clip((ac[:, 0] * ab[:, 0] + ac[:, 1] * ab[:, 1]) / np.maximum(ab[:, 0] ** 2 + ab[:, 1] ** 2, 1e-12), 0, 1)
+        f = np.clip(
+            (ac[:, 0] * ab[:, 0] + ac[:, 1] * ab[:, 1]) / np.maximum(ab[:, 0] ** 2 + ab[:, 1] ** 2, 1e-12), 0, 1
+        )
         off = np.hypot(ac[:, 0] - f * ab[:, 0], ac[:, 1] - f * ab[:, 1])
         near = off <= half_diag + 0.5 * float(np.max(v.width_m)) + margin_m
         keep = near & (occ != e_pos[pair_of]) & (occ != g_pos[pair_of])
         pair_of, occ = pair_of[keep], occ[keep]
         blocked = np.zeros(k * n * 4, bool)
         f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
-        blocked_face_links(f(units), f(centres), f(heading), f(v.length_m / 2), f(v.width_m / 2), k, m,
-                           e_pos, g_pos, ps.ego_face, ps.target_face, pair_of, occ, np.asarray(TX_ORDER), blocked)
+        blocked_face_links(
+            f(units),
+            f(centres),
+            f(heading),
+            f(v.length_m / 2),
+            f(v.width_m / 2),
+            k,
+            m,
+            e_pos,
+            g_pos,
+            ps.ego_face,
+            ps.target_face,
+            pair_of,
+            occ,
+            np.asarray(TX_ORDER),
+            blocked,
+        )
         return blocked.reshape(-1, 2, 2)
 
     # ----------------------------------------------------------------- a step's instants
-    def estimate(self, times_s: np.ndarray, present_idx: np.ndarray, equipped_mask: np.ndarray,
-                 context: dict | None = None) -> list[int]:
+    def estimate(
+        self, times_s: np.ndarray, present_idx: np.ndarray, equipped_mask: np.ndarray, context: dict | None = None
+    ) -> list[int]:
         """Run the pipeline at the VLP instants ``times_s`` of one SUMO step, all at once.
 
         Candidate pairs come from the poses at the last instant (range with a margin for the
@@ -217,18 +256,21 @@ class VlpPlugin:
         v_e = self.history.vehicles_at(np.repeat(edges, n_veh), np.tile(present_idx, n_edges))
         units_e = unit_positions(v_e)
         block = np.arange(n_edges)[:, None] * n_veh
-        tx_e, bore_e, sep_e = _face_geometry(units_e, face_normals(v_e), (block + e_pos).ravel(),
-                                             (block + g_pos).ravel(), ps.tile(n_edges))
+        tx_e, bore_e, sep_e = _face_geometry(
+            units_e, face_normals(v_e), (block + e_pos).ravel(), (block + g_pos).ravel(), ps.tile(n_edges)
+        )
         g, lb = face_budgets(tx_e, bore_e, sep_e, self.model)
-        tx0, tx1, sep = tx_e[:m_rows], tx_e[end0:end0 + m_rows], sep_e[:m_rows]
+        tx0, tx1, sep = tx_e[:m_rows], tx_e[end0 : end0 + m_rows], sep_e[:m_rows]
         start = slice(0, 4 * m_rows)
         end = start if self._frozen_channel else slice(4 * end0, 4 * (end0 + m_rows))
-        m = measure_from_budgets(take_rows(g, start), take_rows(lb, start), take_rows(g, end),
-                                 take_rows(lb, end), self.model, rng)
+        m = measure_from_budgets(
+            take_rows(g, start), take_rows(lb, start), take_rows(g, end), take_rows(lb, end), self.model, rng
+        )
         # the instants themselves are the last k edges (window ends)
         at_times = slice((n_edges - k_n) * n_veh, None)
-        m = _apply_occlusion(m, self.occluded(take_rows(v_e, at_times), units_e[at_times], k_n, ps,
-                                              e_pos, g_pos, margin_m))
+        m = _apply_occlusion(
+            m, self.occluded(take_rows(v_e, at_times), units_e[at_times], k_n, ps, e_pos, g_pos, margin_m)
+        )
         pm = self._pair_measurements(times_s, rep, m, 0.5 * (tx0 + tx1), sep, n, rng)
         seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
         sel = np.flatnonzero(seen)
@@ -242,15 +284,34 @@ class VlpPlugin:
         fixes = {est.name: est.estimate(pm) for est in self.methods}
         crlb = {est.name: est.crlb_xy_m2(truth, pm, truth2) for est in self.methods}
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
-        self.current.update(pairs=take_rows(rows_ps, last), measurements=take_rows(m, last),
-                            fixes={k: take_rows(f, last) for k, f in fixes.items()})
-        self.pending.append({"time_s": t_rows[sel], "pairs": rows_ps, "truth": truth, "fixes": fixes,
-                             "crlb": crlb, "distance_m": np.hypot(truth[:, 0], truth[:, 1]),
-                             "ctx": _row_context(context or {}, rows_ps)})
+        self.current.update(
+            pairs=take_rows(rows_ps, last),
+            measurements=take_rows(m, last),
+            fixes={k: take_rows(f, last) for k, f in fixes.items()},
+        )
+        self.pending.append(
+            {
+                "time_s": t_rows[sel],
+                "pairs": rows_ps,
+                "truth": truth,
+                "fixes": fixes,
+                "crlb": crlb,
+                "distance_m": np.hypot(truth[:, 0], truth[:, 1]),
+                "ctx": _row_context(context or {}, rows_ps),
+            }
+        )
         return counts
 
-    def _pair_measurements(self, times_s, rep: PairSet, m: FaceMeasurements, tx_mid: np.ndarray,
-                           sep: np.ndarray, n: int, rng: np.random.Generator) -> PairMeasurements:
+    def _pair_measurements(
+        self,
+        times_s,
+        rep: PairSet,
+        m: FaceMeasurements,
+        tx_mid: np.ndarray,
+        sep: np.ndarray,
+        n: int,
+        rng: np.random.Generator,
+    ) -> PairMeasurements:
         """Running-fix inputs: the previous instant's row of the same pair (within the step), or
         the pair's last row of the previous step."""
         rows = len(rep.ego)
@@ -267,14 +328,29 @@ class VlpPlugin:
             prev_b[hit], prev_r[hit], prev_p[hit] = old["bearing"][j[hit]], old["range"][j[hit]], old["pos"][j[hit]]
         order = np.argsort(keys)
         last = rows - n + order
-        self._prev = {"time_s": float(times_s[-1]), "keys": keys[order], "bearing": m.bearing_rad[last],
-                      "range": m.range_m[last], "pos": tx_mid[last, 0, :2]}
+        self._prev = {
+            "time_s": float(times_s[-1]),
+            "keys": keys[order],
+            "bearing": m.bearing_rad[last],
+            "range": m.range_m[last],
+            "pos": tx_mid[last, 0, :2],
+        }
         disp = tx_mid[:, 0, :2] - prev_p
         pos = self.cfg.positioning
         d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * rng.standard_normal(rows)
         alpha = np.arctan2(disp[:, 1], disp[:, 0]) + np.radians(pos.heading_std_deg) * rng.standard_normal(rows)
-        return PairMeasurements(m.bearing_rad, m.bearing_std_rad, m.range_m, m.range_std_m, sep,
-                                prev_b, prev_r, d_v, alpha, pos.displacement_std_m)
+        return PairMeasurements(
+            m.bearing_rad,
+            m.bearing_std_rad,
+            m.range_m,
+            m.range_std_m,
+            sep,
+            prev_b,
+            prev_r,
+            d_v,
+            alpha,
+            pos.displacement_std_m,
+        )
 
     def take_links(self, registry_ids: list) -> pd.DataFrame | None:
         """The measurement table rows gathered since the last call: one row per link (pair x RX x
@@ -285,15 +361,22 @@ class VlpPlugin:
         for item in self._links:
             ps, m = item["pairs"], item["m"]
             rep = lambda a: np.repeat(a, 4)  # noqa: E731  (pair-major, then rx, tx)
-            fields = {"time_s": rep(item["time_s"]), "ego": rep(ps.ego), "target": rep(ps.target),
-                      "ego_face": rep(ps.ego_face), "target_face": rep(ps.target_face),
-                      "rx": np.tile([1, 1, 2, 2], len(ps.ego)).astype(np.int8),
-                      "tx": np.tile([1, 2, 1, 2], len(ps.ego)).astype(np.int8),
-                      "bearing_rad": m.bearing_rad.ravel(), "bearing_std_rad": m.bearing_std_rad.ravel(),
-                      "bearing_reason": m.bearing_reason.ravel().astype(np.int8),
-                      "range_m": m.range_m.ravel(), "range_std_m": m.range_std_m.ravel(),
-                      "range_reason": m.range_reason.ravel().astype(np.int8),
-                      "snr_window_db": m.snr_window_db.ravel()}
+            fields = {
+                "time_s": rep(item["time_s"]),
+                "ego": rep(ps.ego),
+                "target": rep(ps.target),
+                "ego_face": rep(ps.ego_face),
+                "target_face": rep(ps.target_face),
+                "rx": np.tile([1, 1, 2, 2], len(ps.ego)).astype(np.int8),
+                "tx": np.tile([1, 2, 1, 2], len(ps.ego)).astype(np.int8),
+                "bearing_rad": m.bearing_rad.ravel(),
+                "bearing_std_rad": m.bearing_std_rad.ravel(),
+                "bearing_reason": m.bearing_reason.ravel().astype(np.int8),
+                "range_m": m.range_m.ravel(),
+                "range_std_m": m.range_std_m.ravel(),
+                "range_reason": m.range_reason.ravel().astype(np.int8),
+                "snr_window_db": m.snr_window_db.ravel(),
+            }
             for k, v in fields.items():
                 cols.setdefault(k, []).append(v)
         self._links = []
@@ -307,7 +390,7 @@ class VlpPlugin:
         ready = [p for p in self.pending if force or p["time_s"].max() + self.period_s <= up_to_s + 1e-9]
         if not ready:
             return None
-        self.pending = self.pending[len(ready):] if not force else []
+        self.pending = self.pending[len(ready) :] if not force else []
         return concat_frames([pd.DataFrame(self._columns(p, registry_ids)) for p in ready])
 
     def _follow_truth(self, p: dict) -> np.ndarray:
@@ -325,10 +408,10 @@ class VlpPlugin:
         ve = self.history.vehicles_at(t, np.tile(ps.ego, k))
         vg = self.history.vehicles_at(t, np.tile(ps.target, k))
         ego_face = np.tile(ps.ego_face, k)
-        origin = unit_xy(ve, ego_face, np.zeros_like(ego_face))               # RX 1
+        origin = unit_xy(ve, ego_face, np.zeros_like(ego_face))  # RX 1
         normal = face_normals(ve)[np.arange(len(t)), ego_face]
         d = unit_xy(vg, np.tile(ps.target_face, k), np.full_like(ego_face, TX_ORDER[0])) - origin
-        x = d[:, 0] * normal[:, 1] - d[:, 1] * normal[:, 0]                    # along right = (n_y, -n_x)
+        x = d[:, 0] * normal[:, 1] - d[:, 1] * normal[:, 0]  # along right = (n_y, -n_x)
         y = d[:, 0] * normal[:, 0] + d[:, 1] * normal[:, 1]
         return np.stack([x, y], -1).reshape(k, len(t0), 2).transpose(1, 0, 2)
 
@@ -347,21 +430,34 @@ class VlpPlugin:
         # a bound can come out negative from round-off where the geometry barely fixes TX 1
         crlb = np.concatenate([np.sqrt(np.where(c[0] + c[1] >= 0, c[0] + c[1], np.nan)) for c in p["crlb"].values()])
         cols = {
-            "time_s": tile(p["time_s"]), "ego": tile(ps.ego), "target": tile(ps.target),
-            "ego_face": tile(ps.ego_face), "target_face": tile(ps.target_face),
+            "time_s": tile(p["time_s"]),
+            "ego": tile(ps.ego),
+            "target": tile(ps.target),
+            "ego_face": tile(ps.ego_face),
+            "target_face": tile(ps.target_face),
             "method": pd.Categorical.from_codes(np.repeat(np.arange(k), n), categories=list(p["fixes"])),
-            "x_true_m": tx, "y_true_m": ty, "x_est_m": x, "y_est_m": y, "error_m": err,
-            "max_error_m": np.where(np.isfinite(err), max_err, np.nan), "sqrt_crlb_m": crlb,
+            "x_true_m": tx,
+            "y_true_m": ty,
+            "x_est_m": x,
+            "y_est_m": y,
+            "error_m": err,
+            "max_error_m": np.where(np.isfinite(err), max_err, np.nan),
+            "sqrt_crlb_m": crlb,
             "reason": np.concatenate([f.reason for f in p["fixes"].values()]).astype(np.int8),
-            "distance_m": tile(p["distance_m"])}
+            "distance_m": tile(p["distance_m"]),
+        }
         cols.update({key: tile(val) for key, val in p["ctx"].items()})
         return cols | _names(cols, registry_ids)
 
 
 def _pair_keys(ego: np.ndarray, target: np.ndarray, ego_face: np.ndarray, target_face: np.ndarray) -> np.ndarray:
     """One int64 per (ego, target, ego face, target face): registry indices below 2^30."""
-    return ((ego.astype(np.int64) << 32) | (target.astype(np.int64) << 2) | (ego_face.astype(np.int64) << 1)
-            | target_face.astype(np.int64))
+    return (
+        (ego.astype(np.int64) << 32)
+        | (target.astype(np.int64) << 2)
+        | (ego_face.astype(np.int64) << 1)
+        | target_face.astype(np.int64)
+    )
 
 
 def _row_context(context: dict, ps: PairSet) -> dict:
@@ -388,16 +484,22 @@ def _names(cols: dict, registry_ids: list) -> dict:
     """Vehicle and face columns (registry / face indices) as dictionary-encoded strings."""
     vehicles = pd.CategoricalDtype(registry_ids)
     faces = pd.CategoricalDtype(list(FACE_NAMES))
-    return {"ego": pd.Categorical.from_codes(cols["ego"], dtype=vehicles),
-            "target": pd.Categorical.from_codes(cols["target"], dtype=vehicles),
-            "ego_face": pd.Categorical.from_codes(cols["ego_face"], dtype=faces),
-            "target_face": pd.Categorical.from_codes(cols["target_face"], dtype=faces)}
+    return {
+        "ego": pd.Categorical.from_codes(cols["ego"], dtype=vehicles),
+        "target": pd.Categorical.from_codes(cols["target"], dtype=vehicles),
+        "ego_face": pd.Categorical.from_codes(cols["ego_face"], dtype=faces),
+        "target_face": pd.Categorical.from_codes(cols["target_face"], dtype=faces),
+    }
 
 
 def _apply_occlusion(m: FaceMeasurements, blocked: np.ndarray) -> FaceMeasurements:
     occ = np.int8(Reason.OCCLUDED)
     return FaceMeasurements(
-        np.where(blocked, np.nan, m.bearing_rad), np.where(blocked, np.nan, m.bearing_std_rad),
-        np.where(blocked, occ, m.bearing_reason), np.where(blocked, np.nan, m.range_m),
-        np.where(blocked, np.nan, m.range_std_m), np.where(blocked, occ, m.range_reason),
-        np.where(blocked, np.nan, m.snr_window_db))
+        np.where(blocked, np.nan, m.bearing_rad),
+        np.where(blocked, np.nan, m.bearing_std_rad),
+        np.where(blocked, occ, m.bearing_reason),
+        np.where(blocked, np.nan, m.range_m),
+        np.where(blocked, np.nan, m.range_std_m),
+        np.where(blocked, occ, m.range_reason),
+        np.where(blocked, np.nan, m.snr_window_db),
+    )

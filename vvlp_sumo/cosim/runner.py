@@ -97,11 +97,23 @@ class SumoRun:
     (registry indices; names in ``registry.ids``), measurements and fixes per method.
     """
 
-    def __init__(self, sumocfg: str | Path, cfg: Config, methods: list[Estimator], seed: int = 0,
-                 penetration: float = 1.0, duration_s: float | None = None, out_dir: str | Path | None = None,
-                 sumo_args: tuple[str, ...] = (), gui: bool = False,
-                 manifest_extra: dict | None = None, begin_s: float = 0.0, overwrite: bool = False,
-                 chunk_rows: int = 200_000, measurements: bool = False):
+    def __init__(
+        self,
+        sumocfg: str | Path,
+        cfg: Config,
+        methods: list[Estimator],
+        seed: int = 0,
+        penetration: float = 1.0,
+        duration_s: float | None = None,
+        out_dir: str | Path | None = None,
+        sumo_args: tuple[str, ...] = (),
+        gui: bool = False,
+        manifest_extra: dict | None = None,
+        begin_s: float = 0.0,
+        overwrite: bool = False,
+        chunk_rows: int = 200_000,
+        measurements: bool = False,
+    ):
         self.sumocfg = Path(sumocfg)
         if not 0.0 <= penetration <= 1.0:
             raise VvlpError(f"--penetration {penetration:g}: expected a share in [0, 1]")
@@ -120,18 +132,31 @@ class SumoRun:
         self.period_s = period
         self.recorder = None
         if out_dir is not None:
-            self.recorder = Recorder(out_dir, {
-                "vvlp_sumo_version": __version__, "sumocfg": str(self.sumocfg), "seed": seed,
-                "penetration": penetration, "duration_s": duration_s, "methods": [m.name for m in methods],
-                "config": cfg.to_dict(), "numpy_version": np.__version__, "begin_s": begin_s,
-                "sumocfg_resolved": str(self.sumocfg.resolve()), "sumo_args": list(self.sumo_args),
-                "measurements": bool(measurements), **(manifest_extra or {})},
-                overwrite=overwrite, chunk_rows=max(1, chunk_rows))
+            self.recorder = Recorder(
+                out_dir,
+                {
+                    "vvlp_sumo_version": __version__,
+                    "sumocfg": str(self.sumocfg),
+                    "seed": seed,
+                    "penetration": penetration,
+                    "duration_s": duration_s,
+                    "methods": [m.name for m in methods],
+                    "config": cfg.to_dict(),
+                    "numpy_version": np.__version__,
+                    "begin_s": begin_s,
+                    "sumocfg_resolved": str(self.sumocfg.resolve()),
+                    "sumo_args": list(self.sumo_args),
+                    "measurements": bool(measurements),
+                    **(manifest_extra or {}),
+                },
+                overwrite=overwrite,
+                chunk_rows=max(1, chunk_rows),
+            )
         self._sumo = None
         self._pois: set[str] = set()
         self._lanes: dict[str, int] = {}  # lane id -> code (the lane columns are categorical)
         self._edges: dict[str, int] = {}  # edge id -> code
-        self._lane_edge: list[int] = []   # edge code of each lane code
+        self._lane_edge: list[int] = []  # edge code of each lane code
         self._min_gap_m: dict[str, float] = {}
         self._next_k = 0
         self.t_s = 0.0
@@ -156,10 +181,17 @@ class SumoRun:
         try:
             conf = dict(man["config"])
             cfg = make_preset(conf.pop("preset")).replace(conf, origin=where)
-            run = cls(man["sumocfg_resolved"], cfg, get_methods(",".join(man["methods"])), seed=int(man["seed"]),
-                      penetration=float(man["penetration"]), duration_s=man["duration_s"],
-                      sumo_args=tuple(man["sumo_args"]), begin_s=float(man["begin_s"]),
-                      measurements=bool(man["measurements"]))
+            run = cls(
+                man["sumocfg_resolved"],
+                cfg,
+                get_methods(",".join(man["methods"])),
+                seed=int(man["seed"]),
+                penetration=float(man["penetration"]),
+                duration_s=man["duration_s"],
+                sumo_args=tuple(man["sumo_args"]),
+                begin_s=float(man["begin_s"]),
+                measurements=bool(man["measurements"]),
+            )
         except KeyError as exc:
             raise VvlpError(f"{where}: no field {exc} (written by an older vvlp-sumo?); cannot resume") from None
         run.recorder = recorder
@@ -193,8 +225,18 @@ class SumoRun:
             import libsumo as api
 
             binary = "sumo"
-        args = [binary, "-c", str(self.sumocfg), "--seed", str(self.seed), "--no-step-log", "true",
-                "--duration-log.disable", "true", *self.sumo_args]
+        args = [
+            binary,
+            "-c",
+            str(self.sumocfg),
+            "--seed",
+            str(self.seed),
+            "--no-step-log",
+            "true",
+            "--duration-log.disable",
+            "true",
+            *self.sumo_args,
+        ]
         if self.gui:
             args += ["--start", "true", "--quit-on-end", "true"]
         with _captured_stderr() as captured:
@@ -236,8 +278,12 @@ class SumoRun:
             self._sumo.close()
             self._sumo = None
         if self.recorder:
-            self.recorder.close(status, sim_time_s=self.t_s, wall_s=self.wall_s,
-                                mean_pairs_per_instant=float(np.mean(self.pairs_per_instant)) if self.pairs_per_instant else 0.0)
+            self.recorder.close(
+                status,
+                sim_time_s=self.t_s,
+                wall_s=self.wall_s,
+                mean_pairs_per_instant=float(np.mean(self.pairs_per_instant)) if self.pairs_per_instant else 0.0,
+            )
 
     def __enter__(self) -> "SumoRun":
         self.start()
@@ -317,8 +363,10 @@ class SumoRun:
             world = origin + fix.x_m[:, None] * right + fix.y_m[:, None] * n
             poi = self._sumo.poi
             for i in np.flatnonzero(np.isfinite(world).all(-1)):
-                pid = (f"vlp:{self.registry.ids[ps.ego[i]]}>{self.registry.ids[ps.target[i]]}:"
-                       f"{ps.ego_face[i]}{ps.target_face[i]}")
+                pid = (
+                    f"vlp:{self.registry.ids[ps.ego[i]]}>{self.registry.ids[ps.target[i]]}:"
+                    f"{ps.ego_face[i]}{ps.target_face[i]}"
+                )
                 if pid in self._pois:
                     poi.setPosition(pid, float(world[i, 0]), float(world[i, 1]))
                 else:
@@ -357,10 +405,17 @@ class SumoRun:
             if vid not in index:
                 type_id = veh.getTypeID(vid)
                 self.registry.add(
-                    vid, veh.getLength(vid), veh.getWidth(vid),
-                    _float_param(_param(ls, vid, type_id, "vlp.lightHeight"), DEFAULT_LIGHT_HEIGHT_M, "vlp.lightHeight", vid),
-                    _float_param(_param(ls, vid, type_id, "vlp.lightInset"), DEFAULT_LIGHT_INSET_M, "vlp.lightInset", vid),
-                    self._equipped(vid, type_id))
+                    vid,
+                    veh.getLength(vid),
+                    veh.getWidth(vid),
+                    _float_param(
+                        _param(ls, vid, type_id, "vlp.lightHeight"), DEFAULT_LIGHT_HEIGHT_M, "vlp.lightHeight", vid
+                    ),
+                    _float_param(
+                        _param(ls, vid, type_id, "vlp.lightInset"), DEFAULT_LIGHT_INSET_M, "vlp.lightInset", vid
+                    ),
+                    self._equipped(vid, type_id),
+                )
         idx = np.fromiter((index[vid] for vid in ids), int, len(ids))
         xy = np.array([veh.getPosition(vid) for vid in ids], float).reshape(-1, 2)
         angle = np.radians(np.fromiter((veh.getAngle(vid) for vid in ids), float, len(ids)))
@@ -386,8 +441,11 @@ class SumoRun:
                     self._min_gap_m[vid] = veh.getMinGap(vid)
                 leader_gap[k] = found[1] + self._min_gap_m[vid]
         equipped = np.asarray(self.registry.equipped, bool)[idx]
-        return idx, equipped, {"speed_m_s": speed, "lane": lane, "edge": edge,
-                               "leader": leader, "leader_gap_m": leader_gap}
+        return (
+            idx,
+            equipped,
+            {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap},
+        )
 
     def run(self, progress=None) -> None:
         """Step to the end (or ``duration_s``); ``progress(sim_seconds)`` after each step."""

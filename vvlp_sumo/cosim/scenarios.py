@@ -35,5 +35,6 @@ def resolve_scenario(name_or_path: str) -> Path:
         if not path.is_file():
             raise VvlpError(f"{path}: no such SUMO configuration file")
         return path
-    raise VvlpError(f"unknown scenario '{name_or_path}'; expected one of {', '.join(SCENARIOS)} "
-                    f"or a path to a .sumocfg file")
+    raise VvlpError(
+        f"unknown scenario '{name_or_path}'; expected one of {', '.join(SCENARIOS)} or a path to a .sumocfg file"
+    )

@@ -9,8 +9,22 @@
 """
 
 from .signals import LinkSignals, link_signals
-from .techniques import (DifferentialMeasurement, LinkMeasurements, differential_bearing,
-                         differential_range, measure_links, predicted_stds)
+from .techniques import (
+    DifferentialMeasurement,
+    LinkMeasurements,
+    differential_bearing,
+    differential_range,
+    measure_links,
+    predicted_stds,
+)
 
-__all__ = ["LinkSignals", "link_signals", "LinkMeasurements", "DifferentialMeasurement",
-           "measure_links", "predicted_stds", "differential_range", "differential_bearing"]
+__all__ = [
+    "LinkSignals",
+    "link_signals",
+    "LinkMeasurements",
+    "DifferentialMeasurement",
+    "measure_links",
+    "predicted_stds",
+    "differential_range",
+    "differential_bearing",
+]

@@ -59,8 +59,14 @@ class AutoDigitalParams:
     @classmethod
     def from_config(cls, cfg: Config) -> "AutoDigitalParams":
         m = cfg.measure
-        return cls(cfg.tx.tone_frequency_hz, m.autodigital_r, m.autodigital_n,
-                   m.autodigital_clock_hz, cfg.timing.speed_of_light_m_per_s, m.autodigital_master_clock_hz)
+        return cls(
+            cfg.tx.tone_frequency_hz,
+            m.autodigital_r,
+            m.autodigital_n,
+            m.autodigital_clock_hz,
+            cfg.timing.speed_of_light_m_per_s,
+            m.autodigital_master_clock_hz,
+        )
 
     @property
     def sample_delay_s(self) -> float:
@@ -97,8 +103,12 @@ class AutoDigitalParams:
 
     def count_to_range_m(self, count: np.ndarray) -> np.ndarray:
         """d = c count f_i / (2 N f_clock f_e) (SURVEY_PRESET.md 10)."""
-        return (self.speed_of_light_m_per_s * count * self.intermediate_hz
-                / (2 * self.n_pulses * self.clock_hz * self.tone_frequency_hz))
+        return (
+            self.speed_of_light_m_per_s
+            * count
+            * self.intermediate_hz
+            / (2 * self.n_pulses * self.clock_hz * self.tone_frequency_hz)
+        )
 
 
 def _noise_sigma_a(sig: LinkSignals, cfg: Config) -> np.ndarray:
@@ -140,8 +150,9 @@ def predicted_std_m(sig: LinkSignals, cfg: Config) -> np.ndarray:
     return p.sample_lattice_m * np.sqrt(p.n_pulses * v)
 
 
-def autodigital_range(sig: LinkSignals, cfg: Config, rng: np.random.Generator,
-                      fidelity: str | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def autodigital_range(
+    sig: LinkSignals, cfg: Config, rng: np.random.Generator, fidelity: str | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(range_m, predicted_std_m, reason) of the auto-digital technique for every link."""
     fidelity = fidelity or cfg.measure.fidelity
     p = AutoDigitalParams.from_config(cfg)
@@ -159,8 +170,7 @@ def autodigital_range(sig: LinkSignals, cfg: Config, rng: np.random.Generator,
     return np.where(ok, d, np.nan), np.where(ok, std, np.nan), sig.reason.copy()
 
 
-def _simulate(sig: LinkSignals, cfg: Config, p: AutoDigitalParams,
-              rng: np.random.Generator) -> np.ndarray:
+def _simulate(sig: LinkSignals, cfg: Config, p: AutoDigitalParams, rng: np.random.Generator) -> np.ndarray:
     """Event-level simulation at the flip-flop instants: comparator, XOR, counter."""
     n_links, k_total = sig.amplitude_a.shape[0], p.n_samples
     k = np.arange(k_total)
@@ -185,8 +195,7 @@ def _simulate(sig: LinkSignals, cfg: Config, p: AutoDigitalParams,
         else:
             rho = np.exp(-2 * cfg.noise.effective_bandwidth_hz / p.flipflop_hz)
             drive = np.sqrt(1 - rho**2) * sigma[s, None]
-            nc, ns = (lfilter([1.0], [1.0, -rho], rng.standard_normal(shape), axis=-1) * drive
-                      for _ in range(2))
+            nc, ns = (lfilter([1.0], [1.0, -rho], rng.standard_normal(shape), axis=-1) * drive for _ in range(2))
             # start both in their stationary distribution
             nc += (rng.standard_normal((shape[0], 1)) * sigma[s, None]) * rho ** (k + 1)
             ns += (rng.standard_normal((shape[0], 1)) * sigma[s, None]) * rho ** (k + 1)

@@ -25,8 +25,7 @@ from .signals import LinkSignals
 _WAVEFORM_CHUNK_VALUES = 10_000_000
 
 
-def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: bool
-                    ) -> tuple[np.ndarray, np.ndarray]:
+def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: bool) -> tuple[np.ndarray, np.ndarray]:
     """Draw (zeta_quadrants (n, 4), zeta_range (n,)) from their sampling distribution.
 
     ``zeta_range`` is the sum over quadrants, or with ``single_channel`` an independent front end
@@ -35,13 +34,14 @@ def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: 
     n = sig.amplitude_a.shape[0]
     noise_re, noise_im = rng.standard_normal((n, 4)), rng.standard_normal((n, 4))
     zq, zr = np.empty((n, 4), complex), np.empty(n, complex)
-    _draw_quadrants(sig.amplitude_mid_a, sig.phase_mid_rad, sig.lockin_var_per_component_a2,
-                    noise_re, noise_im, zq, zr)
+    _draw_quadrants(sig.amplitude_mid_a, sig.phase_mid_rad, sig.lockin_var_per_component_a2, noise_re, noise_im, zq, zr)
     if not single_channel:
         return zq, zr
     sd1 = np.sqrt(sig.single_lockin_var_per_component_a2)
-    z1 = sig.amplitude_total_a * np.exp(-1j * sig.phase_mid_rad) \
+    z1 = (
+        sig.amplitude_total_a * np.exp(-1j * sig.phase_mid_rad)
         + (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * sd1
+    )
     return zq, z1
 
 
@@ -60,8 +60,9 @@ def _draw_quadrants(amp_a, phase_rad, var_a2, noise_re, noise_im, zq, zr):
         zr[i] = total
 
 
-def waveform_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: bool,
-                    mean_of_angles: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def waveform_lockin(
+    sig: LinkSignals, rng: np.random.Generator, single_channel: bool, mean_of_angles: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Synthesise the sampled currents and estimate (zeta_quadrants, zeta_range, phase_moa).
 
     ``phase_moa`` is the survey's range phase (SURVEY_PRESET.md 9): both the received range
@@ -81,11 +82,11 @@ def waveform_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: 
     moa = np.full(n_links, np.nan)
     for lo in range(0, n_links, chunk):
         s = slice(lo, min(lo + chunk, n_links))
-        a0, a1 = sig.amplitude_a[s, 0], sig.amplitude_a[s, 1]            # (m, 4)
-        tau0, tau1 = sig.delay_s[s, 0], sig.delay_s[s, 1]                 # (m,)
+        a0, a1 = sig.amplitude_a[s, 0], sig.amplitude_a[s, 1]  # (m, 4)
+        tau0, tau1 = sig.delay_s[s, 0], sig.delay_s[s, 1]  # (m,)
         phase = 2 * w * (tau0[:, None] + (tau1 - tau0)[:, None] * frac)  # (m, n) round trip
-        tone = np.sin(w * t - phase)                                      # (m, n)
-        amp = a0[:, :, None] + (a1 - a0)[:, :, None] * frac                # (m, 4, n)
+        tone = np.sin(w * t - phase)  # (m, n)
+        amp = a0[:, :, None] + (a1 - a0)[:, :, None] * frac  # (m, 4, n)
         sd = np.sqrt(sig.noise_var_per_sample_a2[s])[:, :, None]
         r = amp * tone[:, None, :] + rng.standard_normal(amp.shape) * sd
         zq[s] = 1j * (2.0 / n) * (r @ ref)

@@ -28,13 +28,13 @@ from ..reasons import combine
 class LinkSignals:
     """Per-link tone parameters over one window (arrays over n links)."""
 
-    amplitude_a: np.ndarray            # (n, 2, 4) quadrant tone amplitude at window start/end [A]
-    delay_s: np.ndarray                # (n, 2) one-way delay at window start/end [s]
+    amplitude_a: np.ndarray  # (n, 2, 4) quadrant tone amplitude at window start/end [A]
+    delay_s: np.ndarray  # (n, 2) one-way delay at window start/end [s]
     noise_var_per_sample_a2: np.ndarray  # (n, 4) per quadrant, per ADC sample [A^2]
     single_noise_var_per_sample_a2: np.ndarray  # (n,) one front end with the whole link power
-    bearing_true_rad: np.ndarray       # (n,) horizontal AoA at mid-window [rad]
-    distance_true_m: np.ndarray        # (n,) 3-D distance at mid-window [m]
-    reason: np.ndarray                 # (n,) channel reason (OK where a link exists)
+    bearing_true_rad: np.ndarray  # (n,) horizontal AoA at mid-window [rad]
+    distance_true_m: np.ndarray  # (n,) 3-D distance at mid-window [m]
+    reason: np.ndarray  # (n,) channel reason (OK where a link exists)
     window_s: float
     tone_frequency_hz: float
     adc_rate_hz: float
@@ -77,9 +77,14 @@ class LinkSignals:
         return 2 * self.single_noise_var_per_sample_a2 / self.n_samples
 
 
-def link_signals(geom_start: LinkGeometry, geom_end: LinkGeometry | None, model: ChannelModel,
-                 weather: str | None = None, daylight: str | None = None,
-                 other_quadrant_power_w: np.ndarray | None = None) -> LinkSignals:
+def link_signals(
+    geom_start: LinkGeometry,
+    geom_end: LinkGeometry | None,
+    model: ChannelModel,
+    weather: str | None = None,
+    daylight: str | None = None,
+    other_quadrant_power_w: np.ndarray | None = None,
+) -> LinkSignals:
     """Channel at both ends of the window, reduced to what the measurements need.
 
     ``other_quadrant_power_w`` (n, 4): optical power that other lights (e.g. the target's second
@@ -90,8 +95,13 @@ def link_signals(geom_start: LinkGeometry, geom_end: LinkGeometry | None, model:
     return signals_from_budgets(lb0, lb1, geom_start, geom_end, model, daylight, other_quadrant_power_w)
 
 
-def window_budgets(geom_start: LinkGeometry, geom_end: LinkGeometry | None, model: ChannelModel,
-                   weather: str | None = None, daylight: str | None = None):
+def window_budgets(
+    geom_start: LinkGeometry,
+    geom_end: LinkGeometry | None,
+    model: ChannelModel,
+    weather: str | None = None,
+    daylight: str | None = None,
+):
     """(budget at the window's start, at its end, the end geometry actually used)."""
     if geom_end is None or model.cfg.timing.channel_update == "frozen_at_start":
         geom_end = geom_start
@@ -100,9 +110,15 @@ def window_budgets(geom_start: LinkGeometry, geom_end: LinkGeometry | None, mode
     return lb0, lb1, geom_end
 
 
-def signals_from_budgets(lb0: LinkBudget, lb1: LinkBudget, geom_start: LinkGeometry,
-                         geom_end: LinkGeometry, model: ChannelModel, daylight: str | None = None,
-                         other_quadrant_power_w: np.ndarray | None = None) -> LinkSignals:
+def signals_from_budgets(
+    lb0: LinkBudget,
+    lb1: LinkBudget,
+    geom_start: LinkGeometry,
+    geom_end: LinkGeometry,
+    model: ChannelModel,
+    daylight: str | None = None,
+    other_quadrant_power_w: np.ndarray | None = None,
+) -> LinkSignals:
     """:func:`link_signals` from the two budgets of :func:`window_budgets`."""
     cfg = model.cfg
     gamma = cfg.qrx.responsivity_a_per_w

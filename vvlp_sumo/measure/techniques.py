@@ -37,12 +37,12 @@ class LinkMeasurements:
     """Direct measurements per link (arrays over n links)."""
 
     bearing_rad: np.ndarray
-    bearing_std_rad: np.ndarray      # predicted (analytic, first order)
+    bearing_std_rad: np.ndarray  # predicted (analytic, first order)
     bearing_reason: np.ndarray
     range_m: np.ndarray
-    range_std_m: np.ndarray          # predicted
+    range_std_m: np.ndarray  # predicted
     range_reason: np.ndarray
-    snr_window_db: np.ndarray        # measured post-integration SNR of the range signal
+    snr_window_db: np.ndarray  # measured post-integration SNR of the range signal
 
 
 def range_per_rad_m(sig: LinkSignals) -> float:
@@ -55,8 +55,9 @@ def range_component_var_a2(sig: LinkSignals, single_channel: bool) -> np.ndarray
     return sig.single_lockin_var_per_component_a2 if single_channel else sig.range_lockin_var_per_component_a2
 
 
-def predicted_stds(sig: LinkSignals, model: ChannelModel, single_channel: bool = False
-                   ) -> tuple[np.ndarray, np.ndarray]:
+def predicted_stds(
+    sig: LinkSignals, model: ChannelModel, single_channel: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """(bearing_std_rad, range_std_m) to first order in noise, from the true amplitudes."""
     a = sig.amplitude_mid_a
     var_c = sig.lockin_var_per_component_a2
@@ -65,14 +66,14 @@ def predicted_stds(sig: LinkSignals, model: ChannelModel, single_channel: bool =
     with np.errstate(divide="ignore", invalid="ignore"):
         range_std = range_per_rad_m(sig) * np.sqrt(var_range) / total
         left, right = a[:, 0] + a[:, 1], a[:, 2] + a[:, 3]
-        var_phi = 4 / total**4 * (left**2 * (var_c[:, 2] + var_c[:, 3])
-                                  + right**2 * (var_c[:, 0] + var_c[:, 1]))
+        var_phi = 4 / total**4 * (left**2 * (var_c[:, 2] + var_c[:, 3]) + right**2 * (var_c[:, 0] + var_c[:, 1]))
         bearing_std = np.sqrt(var_phi) / model.qrx.slope_per_rad(sig.bearing_true_rad)
     return bearing_std, range_std
 
 
-def measure_links(sig: LinkSignals, model: ChannelModel, rng: np.random.Generator,
-                  fidelity: str | None = None) -> LinkMeasurements:
+def measure_links(
+    sig: LinkSignals, model: ChannelModel, rng: np.random.Generator, fidelity: str | None = None
+) -> LinkMeasurements:
     """Direct bearing and DFT direct range of every link, at the configured fidelity."""
     m = model.cfg.measure
     fidelity = fidelity or m.fidelity
@@ -89,8 +90,7 @@ def measure_links(sig: LinkSignals, model: ChannelModel, rng: np.random.Generato
     var_range = range_component_var_a2(sig, single)
     with np.errstate(divide="ignore"):
         snr_db = 10 * np.log10(np.abs(zr) ** 2 / var_range)
-    detected = combine(sig.reason, np.where(snr_db >= m.detection_snr_db, Reason.OK,
-                                            Reason.BELOW_THRESHOLD))
+    detected = combine(sig.reason, np.where(snr_db >= m.detection_snr_db, Reason.OK, Reason.BELOW_THRESHOLD))
 
     # coherent amplitudes Re(zq exp(j ref)): the reference is the true mid-window phase (genie)
     # or the measured one, exp(-j angle(zr)) = conj(zr) / |zr|
@@ -128,8 +128,8 @@ def _project(zq, ref, out):
 
 @dataclass(frozen=True)
 class DifferentialMeasurement:
-    value: np.ndarray   # Delta = (RX i) - (RX l), [m] or [rad]
-    std: np.ndarray     # predicted
+    value: np.ndarray  # Delta = (RX i) - (RX l), [m] or [rad]
+    std: np.ndarray  # predicted
     reason: np.ndarray
 
 
@@ -138,18 +138,22 @@ def _difference(v_i, s_i, r_i, v_l, s_l, r_l) -> DifferentialMeasurement:
     ok = ok_i & ok_l
     # one link missing: NO_SECOND_LINK; both missing: the first one's own reason
     reason = np.where(ok, Reason.OK, np.where(ok_i | ok_l, Reason.NO_SECOND_LINK, r_i)).astype(np.int8)
-    return DifferentialMeasurement(np.where(ok, v_i - v_l, np.nan),
-                                   np.where(ok, np.hypot(s_i, s_l), np.nan), reason)
+    return DifferentialMeasurement(np.where(ok, v_i - v_l, np.nan), np.where(ok, np.hypot(s_i, s_l), np.nan), reason)
 
 
 def differential_range(m_i: LinkMeasurements, m_l: LinkMeasurements) -> DifferentialMeasurement:
     """DFT differential range Delta d_il/j = d_ij - d_lj (Eq. 6): the phase of
     zeta_i conj(zeta_l) equals the difference of the two round-trip phases."""
-    return _difference(m_i.range_m, m_i.range_std_m, m_i.range_reason,
-                       m_l.range_m, m_l.range_std_m, m_l.range_reason)
+    return _difference(m_i.range_m, m_i.range_std_m, m_i.range_reason, m_l.range_m, m_l.range_std_m, m_l.range_reason)
 
 
 def differential_bearing(m_i: LinkMeasurements, m_l: LinkMeasurements) -> DifferentialMeasurement:
     """Differential bearing Delta theta_il/j = theta_ij - theta_lj (Eq. 6)."""
-    return _difference(m_i.bearing_rad, m_i.bearing_std_rad, m_i.bearing_reason,
-                       m_l.bearing_rad, m_l.bearing_std_rad, m_l.bearing_reason)
+    return _difference(
+        m_i.bearing_rad,
+        m_i.bearing_std_rad,
+        m_i.bearing_reason,
+        m_l.bearing_rad,
+        m_l.bearing_std_rad,
+        m_l.bearing_reason,
+    )

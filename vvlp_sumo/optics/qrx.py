@@ -62,8 +62,7 @@ class QrxResponse:
         theta = np.clip(np.asarray(theta_rad, float), self.angle_rad[0], self.angle_rad[-1])
         if self.interpolation == "linear":
             idx = np.clip(np.searchsorted(self.angle_rad, theta) - 1, 0, self.angle_rad.size - 2)
-            return (self.imbalance[idx + 1] - self.imbalance[idx]) / (
-                self.angle_rad[idx + 1] - self.angle_rad[idx])
+            return (self.imbalance[idx + 1] - self.imbalance[idx]) / (self.angle_rad[idx + 1] - self.angle_rad[idx])
         return _eval_cubics(theta, self.angle_rad, self._cubics, 1)
 
     def in_fov(self, theta_rad: np.ndarray) -> np.ndarray:
@@ -90,8 +89,9 @@ class QrxResponse:
             theta = np.interp(np.where(ok, phi, 0.0), f, a)
         else:
             theta = np.empty_like(phi, dtype=float)
-            _pchip_inverse(np.ascontiguousarray(phi, float).ravel(), ok.ravel(), f, a, self._usable_cubics,
-                           theta.reshape(-1))
+            _pchip_inverse(
+                np.ascontiguousarray(phi, float).ravel(), ok.ravel(), f, a, self._usable_cubics, theta.reshape(-1)
+            )
         reason = np.where(ok, Reason.OK, Reason.OUT_OF_FOV).astype(np.int8)
         return np.where(ok, theta, np.nan), reason
 
@@ -195,9 +195,12 @@ def make_qrx_response(qrx_cfg) -> QrxResponse:
         raise VvlpError(f"{name}: angle_deg must be strictly increasing")
     inside = np.abs(angle) <= fov + 1e-12
     if angle[0] > -fov + 1e-12 or angle[-1] < fov - 1e-12:
-        raise VvlpError(f"{name}: table does not cover the usable FoV +-{qrx_cfg.usable_fov_deg:g} deg "
-                        f"(qrx.usable_fov_deg)")
+        raise VvlpError(
+            f"{name}: table does not cover the usable FoV +-{qrx_cfg.usable_fov_deg:g} deg (qrx.usable_fov_deg)"
+        )
     if not np.all(np.diff(phi[inside]) > 0):
-        raise VvlpError(f"{name}: imbalance is not strictly increasing inside the usable FoV "
-                        f"+-{qrx_cfg.usable_fov_deg:g} deg; lower qrx.usable_fov_deg")
+        raise VvlpError(
+            f"{name}: imbalance is not strictly increasing inside the usable FoV "
+            f"+-{qrx_cfg.usable_fov_deg:g} deg; lower qrx.usable_fov_deg"
+        )
     return QrxResponse(angle, phi, qrx_cfg.response_interpolation, fov)

@@ -44,7 +44,7 @@ class LambertianPattern:
         cos_phi = np.cos(h_rad) * np.cos(v_rad)
         # |h| > 90 deg (behind the lamp) makes cos h < 0; |v| <= 90 deg always.
         cos_phi = np.where((np.abs(h_rad) < np.pi / 2) & (cos_phi > 0.0), cos_phi, 0.0)
-        return self.power_w * (self.order + 1.0) / (2.0 * np.pi) * cos_phi ** self.order
+        return self.power_w * (self.order + 1.0) / (2.0 * np.pi) * cos_phi**self.order
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,8 +63,12 @@ class TabulatedPattern:
     @cached_property
     def _interpolator(self) -> RegularGridInterpolator:
         return RegularGridInterpolator(
-            (self.vertical_angle_rad, self.horizontal_angle_rad), self.intensity_table_w_per_sr,
-            method="linear", bounds_error=False, fill_value=0.0)
+            (self.vertical_angle_rad, self.horizontal_angle_rad),
+            self.intensity_table_w_per_sr,
+            method="linear",
+            bounds_error=False,
+            fill_value=0.0,
+        )
 
     def intensity_w_per_sr(self, h_rad: np.ndarray, v_rad: np.ndarray) -> np.ndarray:
         interp = self._interpolator
@@ -90,9 +94,13 @@ def _bilinear_sphere_weights(h_rad: np.ndarray, v_rad: np.ndarray) -> np.ndarray
     return np.outer(wv, wh)
 
 
-def tabulated_pattern(power_w: float, horizontal_angle_deg: np.ndarray,
-                      vertical_angle_deg: np.ndarray, relative_intensity: np.ndarray,
-                      source: str = "pattern table") -> TabulatedPattern:
+def tabulated_pattern(
+    power_w: float,
+    horizontal_angle_deg: np.ndarray,
+    vertical_angle_deg: np.ndarray,
+    relative_intensity: np.ndarray,
+    source: str = "pattern table",
+) -> TabulatedPattern:
     """Validate a relative-intensity table and normalise it to ``power_w`` on the sphere."""
     h = np.asarray(horizontal_angle_deg, dtype=float)
     v = np.asarray(vertical_angle_deg, dtype=float)
@@ -105,8 +113,10 @@ def tabulated_pattern(power_w: float, horizontal_angle_deg: np.ndarray,
         if axis[0] < -limit or axis[-1] > limit:
             raise VvlpError(f"{source}: {name} must lie within [-{limit:g}, {limit:g}] deg")
     if rel.shape != (v.size, h.size):
-        raise VvlpError(f"{source}: relative_intensity has shape {rel.shape}; expected "
-                        f"(n_vertical, n_horizontal) = ({v.size}, {h.size})")
+        raise VvlpError(
+            f"{source}: relative_intensity has shape {rel.shape}; expected "
+            f"(n_vertical, n_horizontal) = ({v.size}, {h.size})"
+        )
     if not np.all(np.isfinite(rel)) or np.any(rel < 0):
         raise VvlpError(f"{source}: relative_intensity must be finite and non-negative")
     hr, vr = np.radians(h), np.radians(v)
@@ -132,9 +142,9 @@ def load_pattern_file(path: str | Path, power_w: float) -> TabulatedPattern:
             missing = {"horizontal_angle_deg", "vertical_angle_deg", "relative_intensity"} - set(data)
             if missing:
                 raise VvlpError(f"{path}: missing array(s) {', '.join(sorted(missing))}")
-            return tabulated_pattern(power_w, data["horizontal_angle_deg"],
-                                     data["vertical_angle_deg"], data["relative_intensity"],
-                                     str(path))
+            return tabulated_pattern(
+                power_w, data["horizontal_angle_deg"], data["vertical_angle_deg"], data["relative_intensity"], str(path)
+            )
     if path.suffix.lower() != ".csv":
         raise VvlpError(f"{path}: unknown pattern file type; expected .csv or .npz")
     lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
@@ -166,16 +176,16 @@ def asymmetric_example_pattern(power_w: float) -> TabulatedPattern:
     h = np.arange(-90.0, 90.0 + 1e-9, 0.5)
     v = np.arange(-90.0, 90.0 + 1e-9, 0.5)
     hh, vv = np.meshgrid(h, v)
-    rel = (np.cos(np.radians(hh)) ** m_h
-           * np.clip(np.cos(np.radians(vv - p["tilt_v_deg"])), 0.0, None) ** m_v)
+    rel = np.cos(np.radians(hh)) ** m_h * np.clip(np.cos(np.radians(vv - p["tilt_v_deg"])), 0.0, None) ** m_v
     return tabulated_pattern(power_w, h, v, rel, "asymmetric example")
 
 
 def make_pattern(tx_cfg) -> LambertianPattern | TabulatedPattern:
     """The pattern a :class:`~vvlp_sumo.config.TxConfig` describes."""
     if tx_cfg.pattern == "lambertian":
-        return LambertianPattern(tx_cfg.power_w, lambertian_order(
-            np.radians(tx_cfg.half_power_angle_deg), tx_cfg.lambertian_order_rounding))
+        return LambertianPattern(
+            tx_cfg.power_w, lambertian_order(np.radians(tx_cfg.half_power_angle_deg), tx_cfg.lambertian_order_rounding)
+        )
     if tx_cfg.pattern == "asymmetric_example":
         return asymmetric_example_pattern(tx_cfg.power_w)
     if not tx_cfg.pattern_file:

@@ -14,8 +14,9 @@ from typing import Callable
 import pandas as pd
 
 
-def write_table_and_figure(out_dir, name: str, table: pd.DataFrame,
-                           plot: Callable[[pd.DataFrame, Path], None]) -> list[Path]:
+def write_table_and_figure(
+    out_dir, name: str, table: pd.DataFrame, plot: Callable[[pd.DataFrame, Path], None]
+) -> list[Path]:
     """``DIR/name.csv`` and ``DIR/name.png`` (creating DIR); returns both paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

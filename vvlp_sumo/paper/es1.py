@@ -24,9 +24,9 @@ import pandas as pd
 
 from ..channel import ChannelModel, facing_geometry
 from ..config import Config
-from . import write_table_and_figure
 from ..measure import link_signals, measure_links
 from ..measure.autodigital import AutoDigitalParams, autodigital_range
+from . import write_table_and_figure
 from .published import ES1_CONDITIONS, ES1_STD_M
 
 CONDITIONS = (("clear", "night"), ("rain", "direct_sun"))
@@ -36,9 +36,15 @@ def es1_config(cfg: Config) -> Config:
     """The configuration ES1 runs with (survey2023: plus the survey's ES1 set-up)."""
     if cfg.preset != "survey2023":
         return cfg
-    return cfg.replace({"noise.signal_shot_scale": 0.01, "measure.range_input": "single_channel",
-                        "timing.window_mode": "fixed", "timing.window_s": 10.5e-3},
-                       origin="ES1 set-up")
+    return cfg.replace(
+        {
+            "noise.signal_shot_scale": 0.01,
+            "measure.range_input": "single_channel",
+            "timing.window_mode": "fixed",
+            "timing.window_s": 10.5e-3,
+        },
+        origin="ES1 set-up",
+    )
 
 
 def es1_ranges_m(cfg: Config) -> np.ndarray:
@@ -65,12 +71,20 @@ def run_es1(cfg: Config, iterations: int = 100, seed: int = 0, progress=None) ->
             dft = measure_links(sig, model, rng_dft)
             for tech, est, pred in (("autodigital", ad, ad_std), ("dft", dft.range_m, dft.range_std_m)):
                 err = est - d
-                rows.append({"preset": cfg.preset, "technique": tech, "weather": weather,
-                             "daylight": daylight, "range_m": d, "iterations": iterations,
-                             "valid": int(np.isfinite(err).sum()),
-                             "std_m": float(np.nanstd(err, ddof=1)),
-                             "mean_error_m": float(np.nanmean(err)),
-                             "predicted_std_m": float(np.nanmean(pred))})
+                rows.append(
+                    {
+                        "preset": cfg.preset,
+                        "technique": tech,
+                        "weather": weather,
+                        "daylight": daylight,
+                        "range_m": d,
+                        "iterations": iterations,
+                        "valid": int(np.isfinite(err).sum()),
+                        "std_m": float(np.nanstd(err, ddof=1)),
+                        "mean_error_m": float(np.nanmean(err)),
+                        "predicted_std_m": float(np.nanmean(pred)),
+                    }
+                )
             if progress:
                 progress(1)
     return pd.DataFrame(rows)
@@ -81,12 +95,18 @@ def compare_with_published(table: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for d_pub, values in ES1_STD_M.items():
         for (tech, weather, daylight), pub in zip(ES1_CONDITIONS, values):
-            sel = table[(table.technique == tech) & (table.weather == weather)
-                        & (table.daylight == daylight)]
+            sel = table[(table.technique == tech) & (table.weather == weather) & (table.daylight == daylight)]
             ours = sel.iloc[int(np.argmin(np.abs(sel.range_m - d_pub)))]
-            rows.append({"range_m": d_pub, "technique": tech, "condition": f"{weather}, {daylight}",
-                         "published_std_m": pub, "ours_std_m": ours.std_m,
-                         "ratio": ours.std_m / pub})
+            rows.append(
+                {
+                    "range_m": d_pub,
+                    "technique": tech,
+                    "condition": f"{weather}, {daylight}",
+                    "published_std_m": pub,
+                    "ours_std_m": ours.std_m,
+                    "ratio": ours.std_m / pub,
+                }
+            )
     return pd.DataFrame(rows)
 
 

@@ -9,7 +9,6 @@ Table). Conditions: clear, day with indirect sun; 1000 iterations.
 
 from __future__ import annotations
 
-
 from pathlib import Path
 
 import numpy as np
@@ -17,9 +16,9 @@ import pandas as pd
 
 from .. import metrics
 from ..config import Config
-from . import write_table_and_figure
 from ..positioning import METHODS
 from ..relative import RelativeTrajectory, replay, survey_metric, tracked
+from . import write_table_and_figure
 
 #: Methods also run through our constant-velocity tracker (rows "<method>_tracked").
 TRACKED_METHODS = ("hybrid", "fused")
@@ -33,7 +32,7 @@ PUBLISHED_STD_M = {
     "hybrid": (5.7e-3, 3.1e-3, 1.2e-2),
 }
 PUBLISHED_TIMES_S = (0.1, 0.5, 0.9)
-EGO_RX_SEPARATION_M = 1.6   # paper Table: ego width L = 1.6 m
+EGO_RX_SEPARATION_M = 1.6  # paper Table: ego width L = 1.6 m
 TARGET_TX_SEPARATION_M = 1.5  # paper Table: target width 1.5 m
 
 
@@ -66,11 +65,23 @@ def run_es2(cfg: Config, iterations: int = 1000, seed: int = 0):
         crlb = np.sqrt(result.crlb_xy_m2[name].sum(-1))
         max_err = result.max_error_m[name]
         mean_max = metrics.nan_quiet(np.nanmean, max_err, axis=0)
-        rows.append(pd.DataFrame({
-            "preset": cfg.preset, "method": name, "estimate": np.arange(result.t_estimate_s.size),
-            "t_window_start_s": result.t_window_start_s, "t_reference_s": result.t_estimate_s,
-            "std_m": std, "mean_m": mean, "sqrt_crlb_m": crlb, "mean_max_error_m": mean_max,
-            "valid_share": valid, "iterations": iterations}))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "preset": cfg.preset,
+                    "method": name,
+                    "estimate": np.arange(result.t_estimate_s.size),
+                    "t_window_start_s": result.t_window_start_s,
+                    "t_reference_s": result.t_estimate_s,
+                    "std_m": std,
+                    "mean_m": mean,
+                    "sqrt_crlb_m": crlb,
+                    "mean_max_error_m": mean_max,
+                    "valid_share": valid,
+                    "iterations": iterations,
+                }
+            )
+        )
     return pd.concat(rows, ignore_index=True), result
 
 
@@ -80,8 +91,9 @@ def compare_with_published(table: pd.DataFrame) -> pd.DataFrame:
         sel = table[table.method == name]
         for t, pub in zip(PUBLISHED_TIMES_S, values):
             row = sel.iloc[int(np.argmin(np.abs(sel.t_window_start_s - t)))]
-            rows.append({"method": name, "t_s": t, "published_std_m": pub, "ours_std_m": row.std_m,
-                         "ratio": row.std_m / pub})
+            rows.append(
+                {"method": name, "t_s": t, "published_std_m": pub, "ours_std_m": row.std_m, "ratio": row.std_m / pub}
+            )
     return pd.DataFrame(rows)
 
 

@@ -18,9 +18,9 @@ import numpy as np
 import pandas as pd
 
 from ..config import Config
-from . import write_table_and_figure
 from ..positioning import METHODS
 from ..relative import RelativeTrajectory, replay
+from . import write_table_and_figure
 
 CLASSICAL = ("direct_bearing", "direct_range", "differential_bearing", "differential_range", "hybrid")
 EGO_RX_SEPARATION_M = 1.6
@@ -54,11 +54,23 @@ def run_es3(cfg: Config, iterations: int = 1000, seed: int = 0, progress=None) -
             x, y, reason = res.fixes[name]
             ex, ey = x[:, 0] - res.truth_xy_m[0, 0], y[:, 0] - res.truth_xy_m[0, 1]
             cx, cy = res.crlb_xy_m2[name][0]
-            rows.append({"preset": cfg.preset, "point": idx, "x_m": xy[0], "y_m": xy[1], "method": name,
-                         "std_x_m": np.nanstd(ex, ddof=1), "std_y_m": np.nanstd(ey, ddof=1),
-                         "bias_x_m": np.nanmean(ex), "bias_y_m": np.nanmean(ey),
-                         "sqrt_crlb_x_m": np.sqrt(cx), "sqrt_crlb_y_m": np.sqrt(cy),
-                         "valid_share": np.isfinite(ex).mean(), "iterations": iterations})
+            rows.append(
+                {
+                    "preset": cfg.preset,
+                    "point": idx,
+                    "x_m": xy[0],
+                    "y_m": xy[1],
+                    "method": name,
+                    "std_x_m": np.nanstd(ex, ddof=1),
+                    "std_y_m": np.nanstd(ey, ddof=1),
+                    "bias_x_m": np.nanmean(ex),
+                    "bias_y_m": np.nanmean(ey),
+                    "sqrt_crlb_x_m": np.sqrt(cx),
+                    "sqrt_crlb_y_m": np.sqrt(cy),
+                    "valid_share": np.isfinite(ex).mean(),
+                    "iterations": iterations,
+                }
+            )
         if progress:
             progress(1)
     table = pd.DataFrame(rows)

@@ -15,9 +15,9 @@ import pandas as pd
 
 from .. import metrics
 from ..config import Config
-from . import write_table_and_figure
 from ..positioning import get_methods
 from ..relative import static_pair_measurements
+from . import write_table_and_figure
 
 EGO_RX_SEPARATION_M = 1.6
 TARGET_TX_SEPARATION_M = 1.5
@@ -44,9 +44,20 @@ def run_es4(cfg: Config, iterations: int = 50, seed: int = 0, methods=ES4_METHOD
         ex = fix.x_m.reshape(iterations, -1) - tx1[:, 0]
         ey = fix.y_m.reshape(iterations, -1) - tx1[:, 1]
         std, _ = metrics.survey_metric(ex, ey)
-        rows.append(pd.DataFrame({"preset": cfg.preset, "method": est.name, "x_m": tx1[:, 0], "y_m": tx1[:, 1],
-                                  "std_m": std, "cm_level": metrics.is_cm_level(np.hypot(ex, ey)),
-                                  "valid_share": np.isfinite(ex).mean(axis=0), "iterations": iterations}))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "preset": cfg.preset,
+                    "method": est.name,
+                    "x_m": tx1[:, 0],
+                    "y_m": tx1[:, 1],
+                    "std_m": std,
+                    "cm_level": metrics.is_cm_level(np.hypot(ex, ey)),
+                    "valid_share": np.isfinite(ex).mean(axis=0),
+                    "iterations": iterations,
+                }
+            )
+        )
     return pd.concat(rows, ignore_index=True)
 
 

@@ -9,8 +9,12 @@ ES1_STD_M = {
     10.490: (1.9e-2, 4.7e-2, 3.29e-4, 3.62e-3),
     19.990: (3.7e-2, 1.08e-1, 1.20e-3, 1.51e-2),
 }
-ES1_CONDITIONS = (("autodigital", "clear", "night"), ("autodigital", "rain", "direct_sun"),
-                  ("dft", "clear", "night"), ("dft", "rain", "direct_sun"))
+ES1_CONDITIONS = (
+    ("autodigital", "clear", "night"),
+    ("autodigital", "rain", "direct_sun"),
+    ("dft", "clear", "night"),
+    ("dft", "rain", "direct_sun"),
+)
 
 #: Per link, static, on axis, 1 ms window, clear (TX L to RX L): y [m] -> (range std [m],
 #: bearing std [deg]) for day with indirect sun and for night.

@@ -28,12 +28,29 @@ from .classical_direct import DirectBearing, DirectRange, Hybrid
 from .fused import Fused
 from .running import RunningBearing, RunningRange
 
-METHODS: dict[str, Estimator] = {e.name: e for e in (
-    DirectBearing(), DirectRange(), DifferentialBearing(), DifferentialRange(),
-    RunningBearing(), RunningRange(), Hybrid(), Fused())}
+METHODS: dict[str, Estimator] = {
+    e.name: e
+    for e in (
+        DirectBearing(),
+        DirectRange(),
+        DifferentialBearing(),
+        DifferentialRange(),
+        RunningBearing(),
+        RunningRange(),
+        Hybrid(),
+        Fused(),
+    )
+}
 #: The survey's seven methods (Table III and Section III-C), in the survey's order.
-SURVEY_METHODS = ("direct_bearing", "direct_range", "differential_bearing", "differential_range",
-                  "running_bearing", "running_range", "hybrid")
+SURVEY_METHODS = (
+    "direct_bearing",
+    "direct_range",
+    "differential_bearing",
+    "differential_range",
+    "running_bearing",
+    "running_range",
+    "hybrid",
+)
 
 
 def get_methods(names) -> list[Estimator]:

@@ -18,18 +18,18 @@ from ..reasons import Reason
 class PairMeasurements:
     """Measurements of n (ego face, target face) pairs at one estimate instant each."""
 
-    bearing_rad: np.ndarray        # (n, 2, 2) [rx, tx]; NaN where missing
-    bearing_std_rad: np.ndarray    # (n, 2, 2) predicted
-    range_m: np.ndarray            # (n, 2, 2)
-    range_std_m: np.ndarray        # (n, 2, 2)
-    rx_separation_m: np.ndarray    # (n,) L, known to the ego
+    bearing_rad: np.ndarray  # (n, 2, 2) [rx, tx]; NaN where missing
+    bearing_std_rad: np.ndarray  # (n, 2, 2) predicted
+    range_m: np.ndarray  # (n, 2, 2)
+    range_std_m: np.ndarray  # (n, 2, 2)
+    rx_separation_m: np.ndarray  # (n,) L, known to the ego
     #: The previous estimate's measurements (running fixes); NaN where there is none.
-    prev_bearing_rad: np.ndarray   # (n, 2, 2)
-    prev_range_m: np.ndarray       # (n, 2, 2)
+    prev_bearing_rad: np.ndarray  # (n, 2, 2)
+    prev_range_m: np.ndarray  # (n, 2, 2)
     #: TX 1 displacement relative to the receiver between the previous and the current
     #: measurement, as the target reports it over VLC: length d_v [m] and angle alpha_v [rad]
     #: counter-clockwise from the face frame's +x axis (see config positioning.*).
-    displacement_m: np.ndarray     # (n,)
+    displacement_m: np.ndarray  # (n,)
     displacement_angle_rad: np.ndarray  # (n,)
     #: std of the reported d_v [m]; a displacement below 3 of it leaves the running fix without
     #: a baseline (DEGENERATE_GEOMETRY). 0 disables the test.
@@ -45,13 +45,13 @@ class Fix:
     reason: np.ndarray
 
     @classmethod
-    def from_xy(cls, x: np.ndarray, y: np.ndarray, missing: np.ndarray,
-                degenerate: np.ndarray) -> "Fix":
+    def from_xy(cls, x: np.ndarray, y: np.ndarray, missing: np.ndarray, degenerate: np.ndarray) -> "Fix":
         """NaN with NO_SECOND_LINK where inputs are missing, DEGENERATE_GEOMETRY where the
         formula has no solution (non-finite, or behind the face: y <= 0)."""
         bad = degenerate | ~np.isfinite(x) | ~np.isfinite(y) | (y <= 0)
-        reason = np.where(missing, Reason.NO_SECOND_LINK,
-                          np.where(bad, Reason.DEGENERATE_GEOMETRY, Reason.OK)).astype(np.int8)
+        reason = np.where(missing, Reason.NO_SECOND_LINK, np.where(bad, Reason.DEGENERATE_GEOMETRY, Reason.OK)).astype(
+            np.int8
+        )
         ok = reason == Reason.OK
         return cls(np.where(ok, x, np.nan), np.where(ok, y, np.nan), reason)
 

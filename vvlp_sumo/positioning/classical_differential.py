@@ -40,9 +40,12 @@ class DifferentialBearing(Estimator):
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.bearing_std_rad
-        return fisher_crlb(_minus(_bearing_rows(x, y, 0.0), _bearing_rows(x, y, L)),
-                           _minus(_bearing_rows(x + L, y, 0.0), _bearing_rows(x + L, y, L)),
-                           s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2, s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2)
+        return fisher_crlb(
+            _minus(_bearing_rows(x, y, 0.0), _bearing_rows(x, y, L)),
+            _minus(_bearing_rows(x + L, y, 0.0), _bearing_rows(x + L, y, L)),
+            s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2,
+            s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2,
+        )
 
 
 class DifferentialRange(Estimator):
@@ -63,6 +66,9 @@ class DifferentialRange(Estimator):
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.range_std_m
-        return fisher_crlb(_minus(_range_rows(x, y, 0.0), _range_rows(x, y, L)),
-                           _minus(_range_rows(x + L, y, 0.0), _range_rows(x + L, y, L)),
-                           s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2, s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2)
+        return fisher_crlb(
+            _minus(_range_rows(x, y, 0.0), _range_rows(x, y, L)),
+            _minus(_range_rows(x + L, y, 0.0), _range_rows(x + L, y, L)),
+            s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2,
+            s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2,
+        )

@@ -93,7 +93,9 @@ class Hybrid(Estimator):
     def combine(fb: Fix, fr: Fix, m: PairMeasurements) -> Fix:
         """The hybrid fix from the direct-bearing and direct-range fixes of the same pairs."""
         b, r = m.bearing_rad, m.range_m
-        missing = ~(np.isfinite(b[:, 0, 0]) & np.isfinite(b[:, 1, 0]) & np.isfinite(r[:, 0, 0]) & np.isfinite(r[:, 1, 0]))
+        missing = ~(
+            np.isfinite(b[:, 0, 0]) & np.isfinite(b[:, 1, 0]) & np.isfinite(r[:, 0, 0]) & np.isfinite(r[:, 1, 0])
+        )
         return Fix.from_xy(fb.x_m, fr.y_m, missing, (fb.reason != 0) | (fr.reason != 0))
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):

@@ -41,9 +41,17 @@ STEP_SIGMA2 = 1e-2
 def _swap_tx(m: PairMeasurements) -> PairMeasurements:
     """The same measurements with TX 1 and TX 2 exchanged (to fix TX 2 with the TX 1 methods)."""
     f = lambda a: a[:, :, ::-1]  # noqa: E731
-    return PairMeasurements(f(m.bearing_rad), f(m.bearing_std_rad), f(m.range_m), f(m.range_std_m),
-                            m.rx_separation_m, f(m.prev_bearing_rad), f(m.prev_range_m),
-                            m.displacement_m, m.displacement_angle_rad)
+    return PairMeasurements(
+        f(m.bearing_rad),
+        f(m.bearing_std_rad),
+        f(m.range_m),
+        f(m.range_std_m),
+        m.rx_separation_m,
+        f(m.prev_bearing_rad),
+        f(m.prev_range_m),
+        m.displacement_m,
+        m.displacement_angle_rad,
+    )
 
 
 def bearing_range_fix(m: PairMeasurements, rx_bearing: int, rx_range: int) -> Fix:
@@ -80,8 +88,9 @@ def _first_fix(m: PairMeasurements) -> Fix:
     for alt in alternatives:
         use = ~np.isfinite(fix.x_m) & np.isfinite(alt.x_m)
         if use.any():
-            fix = Fix(np.where(use, alt.x_m, fix.x_m), np.where(use, alt.y_m, fix.y_m),
-                      np.where(use, alt.reason, fix.reason))
+            fix = Fix(
+                np.where(use, alt.x_m, fix.x_m), np.where(use, alt.y_m, fix.y_m), np.where(use, alt.reason, fix.reason)
+            )
     return fix
 
 
@@ -214,8 +223,9 @@ def _gauss_newton(p, ok, b, bs, r, rs, L, iterations, stop_sigma2):
             for _h in range(MAX_HALVINGS + 1):
                 for a in range(4):
                     trial[a] = p[i, a] + t * step[a]
-                cost_t = _normal_equations(trial[0], trial[1], trial[2], trial[3], L[i], b, bs, r, rs, i,
-                                           info_t, grad_t, True)
+                cost_t = _normal_equations(
+                    trial[0], trial[1], trial[2], trial[3], L[i], b, bs, r, rs, i, info_t, grad_t, True
+                )
                 if cost_t <= cost - ARMIJO * t * decrement:
                     accepted = True
                     break
@@ -224,8 +234,9 @@ def _gauss_newton(p, ok, b, bs, r, rs, L, iterations, stop_sigma2):
                 break
             if trial[3] < 0.0:
                 psi_m = trial[2] + np.pi if trial[2] <= 0.0 else trial[2] - np.pi
-                cost_m = _normal_equations(trial[0], trial[1], psi_m, -trial[3], L[i], b, bs, r, rs, i,
-                                           info_m, grad_m, True)
+                cost_m = _normal_equations(
+                    trial[0], trial[1], psi_m, -trial[3], L[i], b, bs, r, rs, i, info_m, grad_m, True
+                )
                 if cost_m < cost_t:
                     trial[2], trial[3], cost_t = psi_m, -trial[3], cost_m
                     info_t, info_m = info_m, info_t
@@ -265,8 +276,13 @@ def _crlb_xy(p, b, bs, r, rs, L, out_x, out_y):
 def _links(m: PairMeasurements):
     """The kernels' (n, 4) link arrays in (rx, tx) order and L (n,)."""
     f = lambda a: np.ascontiguousarray(np.asarray(a, float).reshape(-1, 4))  # noqa: E731
-    return (f(m.bearing_rad), f(m.bearing_std_rad), f(m.range_m), f(m.range_std_m),
-            np.ascontiguousarray(np.broadcast_to(np.asarray(m.rx_separation_m, float), (len(m.bearing_rad),))))
+    return (
+        f(m.bearing_rad),
+        f(m.bearing_std_rad),
+        f(m.range_m),
+        f(m.range_std_m),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(m.rx_separation_m, float), (len(m.bearing_rad),))),
+    )
 
 
 class Fused(Estimator):

@@ -38,8 +38,9 @@ class RunningBearing(Estimator):
         with np.errstate(divide="ignore", invalid="ignore"):
             s1 = (-dx * np.cos(t0) + np.sin(t0) * dy) / det
         missing = ~np.isfinite(t0) | ~np.isfinite(t1) | ~np.isfinite(dx)
-        return Fix.from_xy(s1 * np.sin(t1), s1 * np.cos(t1), missing,
-                           (np.abs(det) < 1e-9) | ~(s1 > 0) | _no_baseline(m))
+        return Fix.from_xy(
+            s1 * np.sin(t1), s1 * np.cos(t1), missing, (np.abs(det) < 1e-9) | ~(s1 > 0) | _no_baseline(m)
+        )
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y = tx1_xy[:, 0], tx1_xy[:, 1]

@@ -21,9 +21,14 @@ DEFAULT_ACCEL_STD_M_S2 = 10.0
 INITIAL_SPEED_STD_M_S = 20.0
 
 
-def track_constant_velocity(t_s: np.ndarray, x_m: np.ndarray, y_m: np.ndarray, var_x_m2: np.ndarray,
-                            var_y_m2: np.ndarray, accel_std_m_s2: float = DEFAULT_ACCEL_STD_M_S2
-                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def track_constant_velocity(
+    t_s: np.ndarray,
+    x_m: np.ndarray,
+    y_m: np.ndarray,
+    var_x_m2: np.ndarray,
+    var_y_m2: np.ndarray,
+    accel_std_m_s2: float = DEFAULT_ACCEL_STD_M_S2,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Filtered (x, y, v_x, v_y) at the fix times ``t_s`` (n_est,) for fixes (n_pairs, n_est).
 
     The two axes are independent (diagonal measurement noise), so each is a 2-state filter.
@@ -44,8 +49,11 @@ def track_constant_velocity(t_s: np.ndarray, x_m: np.ndarray, y_m: np.ndarray, v
             if k:
                 dt = t_s[k] - t_s[k - 1]
                 pos = pos + dt * vel
-                p11, p12, p22 = (p11 + 2 * dt * p12 + dt**2 * p22 + q * dt**4 / 4,
-                                 p12 + dt * p22 + q * dt**3 / 2, p22 + q * dt**2)
+                p11, p12, p22 = (
+                    p11 + 2 * dt * p12 + dt**2 * p22 + q * dt**4 / 4,
+                    p12 + dt * p22 + q * dt**3 / 2,
+                    p22 + q * dt**2,
+                )
             have = np.isfinite(z[:, k])
             first = have & ~np.isfinite(pos)
             pos = np.where(first, z[:, k], pos)
@@ -55,8 +63,11 @@ def track_constant_velocity(t_s: np.ndarray, x_m: np.ndarray, y_m: np.ndarray, v
             k1, k2 = p11 / s, p12 / s
             innov = np.where(upd, z[:, k] - pos, 0.0)
             pos, vel = pos + np.where(upd, k1 * innov, 0.0), vel + np.where(upd, k2 * innov, 0.0)
-            p11, p12, p22 = (np.where(upd, (1 - k1) * p11, p11), np.where(upd, (1 - k1) * p12, p12),
-                             np.where(upd, p22 - k2 * p12, p22))
+            p11, p12, p22 = (
+                np.where(upd, (1 - k1) * p11, p11),
+                np.where(upd, (1 - k1) * p12, p12),
+                np.where(upd, p22 - k2 * p12, p22),
+            )
             pos_out[:, k], vel_out[:, k] = pos, np.where(np.isfinite(pos), vel, np.nan)
         out += [pos_out, vel_out]
     return out[0], out[2], out[1], out[3]

@@ -15,10 +15,15 @@ def plot_channel(table: pd.DataFrame, path: str, title: str = "Link budget") -> 
     styles = {"night": "-", "indirect_sun": "--", "direct_sun": ":"}
     for weather, g in table.groupby("weather", sort=False):
         first = g[g["daylight"] == g["daylight"].iloc[0]]
-        line, = ax_p.semilogy(first["distance_m"], first["power_uw"], marker=".", label=weather)
+        (line,) = ax_p.semilogy(first["distance_m"], first["power_uw"], marker=".", label=weather)
         for daylight, gd in g.groupby("daylight", sort=False):
-            ax_s.plot(gd["distance_m"], gd["snr_db"], styles.get(daylight, "-"),
-                      color=line.get_color(), label=f"{weather}, {daylight}")
+            ax_s.plot(
+                gd["distance_m"],
+                gd["snr_db"],
+                styles.get(daylight, "-"),
+                color=line.get_color(),
+                label=f"{weather}, {daylight}",
+            )
     ax_p.set(xlabel="distance [m]", ylabel="received power [uW]", title="Received optical power")
     ax_s.set(xlabel="distance [m]", ylabel="SNR in B_eff [dB]", title="Pass-band SNR")
     for ax in (ax_p, ax_s):

@@ -18,11 +18,15 @@ def plot_es1(table: pd.DataFrame, path, published: pd.DataFrame | None = None) -
         ax.semilogy(g.range_m, g.std_m, styles[daylight], marker="o", ms=3, color=colours[tech], label=label)
     if published is not None:
         for (tech, cond), g in published.groupby(["technique", "condition"], sort=False):
-            ax.semilogy(g.range_m, g.published_std_m, "x", color=colours[tech], ms=7,
-                        label=f"published: {tech}, {cond}")
-    ax.set(xlabel="true range [m]", ylabel="std of ranging error [m]",
-           title=f"ES1 - range measurement techniques ({table.preset.iloc[0]} preset, "
-                 f"{int(table.iterations.iloc[0])} iterations)")
+            ax.semilogy(
+                g.range_m, g.published_std_m, "x", color=colours[tech], ms=7, label=f"published: {tech}, {cond}"
+            )
+    ax.set(
+        xlabel="true range [m]",
+        ylabel="std of ranging error [m]",
+        title=f"ES1 - range measurement techniques ({table.preset.iloc[0]} preset, "
+        f"{int(table.iterations.iloc[0])} iterations)",
+    )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.savefig(path, dpi=120)

@@ -20,16 +20,23 @@ def plot_es2(table: pd.DataFrame, traj, path) -> None:
     for name, g in table.groupby("method", sort=False):
         g = g[g.std_m.notna()]  # running fixes every other estimate under survey2023
         style = "--" if name.endswith("_tracked") else "-"
-        line, = ax_s.semilogy(g.t_window_start_s, g.std_m, style, label=name.replace("_", " "))
+        (line,) = ax_s.semilogy(g.t_window_start_s, g.std_m, style, label=name.replace("_", " "))
         ax_m.semilogy(g.t_window_start_s, g.mean_m, style, color=line.get_color())
-    ax_s.semilogy(table.t_window_start_s[table.method == "hybrid"],
-                  table.sqrt_crlb_m[table.method == "hybrid"], "k:", lw=1, label="hybrid sqrt(CRLB)")
+    ax_s.semilogy(
+        table.t_window_start_s[table.method == "hybrid"],
+        table.sqrt_crlb_m[table.method == "hybrid"],
+        "k:",
+        lw=1,
+        label="hybrid sqrt(CRLB)",
+    )
     for ax, what in ((ax_s, "(b) std"), (ax_m, "(c) mean")):
         ax.axhline(0.1, color="orange", lw=1)
         ax.set(xlabel="t [s]", ylabel="positioning error [m]", title=f"{what} of positioning error")
         ax.grid(True, which="both", alpha=0.3)
     ax_s.legend(fontsize=7)
-    fig.suptitle(f"ES2 - lane change, clear, indirect sun ({table.preset.iloc[0]} preset, "
-                 f"{int(table.iterations.iloc[0])} iterations)")
+    fig.suptitle(
+        f"ES2 - lane change, clear, indirect sun ({table.preset.iloc[0]} preset, "
+        f"{int(table.iterations.iloc[0])} iterations)"
+    )
     fig.savefig(path, dpi=110)
     plt.close(fig)

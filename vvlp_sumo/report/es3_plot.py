@@ -19,11 +19,14 @@ def plot_es3(table: pd.DataFrame, path) -> None:
     ax_p.set(xlabel="x [m]", ylabel="y [m]", title="(a) test locations (TX 1)", aspect="equal")
     for name, g in table.groupby("method", sort=False):
         for ax, axis in ((ax_x, "x"), (ax_y, "y")):
-            line, = ax.semilogy(g.point, g[f"sqrt_crlb_{axis}_m"], "-", label=f"{name} sqrt(CRLB)")
+            (line,) = ax.semilogy(g.point, g[f"sqrt_crlb_{axis}_m"], "-", label=f"{name} sqrt(CRLB)")
             ax.semilogy(g.point, g[f"std_{axis}_m"], "o", color=line.get_color(), ms=3)
     for ax, axis in ((ax_x, "lateral x"), (ax_y, "longitudinal y")):
-        ax.set(xlabel="test location index", ylabel="std [m]", title=f"({'b' if 'x' in axis else 'c'}) {axis}: "
-               "CRLB (lines), simulated (dots)")
+        ax.set(
+            xlabel="test location index",
+            ylabel="std [m]",
+            title=f"({'b' if 'x' in axis else 'c'}) {axis}: CRLB (lines), simulated (dots)",
+        )
         ax.grid(True, which="both", alpha=0.3)
     ax_x.legend(fontsize=6)
     fig.suptitle(f"ES3 - fog, night ({table.preset.iloc[0]} preset, {int(table.iterations.iloc[0])} iterations)")

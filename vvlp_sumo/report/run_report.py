@@ -24,15 +24,21 @@ PAIR_KEYS = ["ego", "target", "ego_face", "target_face", "method"]
 def method_summary(est: pd.DataFrame) -> pd.DataFrame:
     """Per method: pair-instants in view, availability, error quantiles, cm-level share."""
     ok = est.reason == Reason.OK
-    g = est.assign(ok=ok, err=est.error_m.where(ok), max_err=est.max_error_m.where(ok)).groupby("method", sort=False, observed=True)
-    return pd.DataFrame({
-        "pair_instants": g.size(),
-        "availability": g.ok.mean(),
-        "median_error_m": g.err.median(),
-        "p95_error_m": g.err.quantile(0.95),
-        "median_max_error_m": g.max_err.median(),
-        "cm_level_share": g.max_err.apply(lambda s: float((s.dropna() < CM_LEVEL_M).mean()) if s.notna().any() else np.nan),
-    })
+    g = est.assign(ok=ok, err=est.error_m.where(ok), max_err=est.max_error_m.where(ok)).groupby(
+        "method", sort=False, observed=True
+    )
+    return pd.DataFrame(
+        {
+            "pair_instants": g.size(),
+            "availability": g.ok.mean(),
+            "median_error_m": g.err.median(),
+            "p95_error_m": g.err.quantile(0.95),
+            "median_max_error_m": g.max_err.median(),
+            "cm_level_share": g.max_err.apply(
+                lambda s: float((s.dropna() < CM_LEVEL_M).mean()) if s.notna().any() else np.nan
+            ),
+        }
+    )
 
 
 def episodes(est: pd.DataFrame, period_s: float) -> pd.DataFrame:
@@ -48,17 +54,24 @@ def episodes(est: pd.DataFrame, period_s: float) -> pd.DataFrame:
     start = ok & (new_key | gap | ~ok.shift(fill_value=False))
     run_id = start.cumsum().where(ok)
     nxt_same = (key.shift(-1) == key) & ((d.time_s.shift(-1) - d.time_s) <= 1.5 * period_s)
-    names = np.array([Reason(i).name if i in Reason._value2member_map_ else str(i)
-                      for i in range(max(Reason) + 1)], dtype=object)
+    names = np.array(
+        [Reason(i).name if i in Reason._value2member_map_ else str(i) for i in range(max(Reason) + 1)], dtype=object
+    )
     nxt_reason = d.reason.shift(-1).fillna(0).astype(int).to_numpy()
     end_reason = np.where(nxt_same, names[np.clip(nxt_reason, 0, len(names) - 1)], "LEFT_VIEW")
     d = d.assign(run=run_id, end_reason=end_reason)
     g = d[ok].groupby("run")
-    return pd.DataFrame({
-        **{k: g[k].first() for k in PAIR_KEYS},
-        "begin_s": g.time_s.min(), "end_s": g.time_s.max(), "n_fixes": g.size(),
-        "min_error_m": g.error_m.min(), "max_error_m": g.max_error_m.max(),
-        "end_reason": g.end_reason.last()}).reset_index(drop=True)
+    return pd.DataFrame(
+        {
+            **{k: g[k].first() for k in PAIR_KEYS},
+            "begin_s": g.time_s.min(),
+            "end_s": g.time_s.max(),
+            "n_fixes": g.size(),
+            "min_error_m": g.error_m.min(),
+            "max_error_m": g.max_error_m.max(),
+            "end_reason": g.end_reason.last(),
+        }
+    ).reset_index(drop=True)
 
 
 def _finish(fig, ax, path: Path, paths: list[Path]) -> None:
@@ -89,14 +102,19 @@ def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
     for name, g in ok.groupby("method", sort=False, observed=True):
         med = g.groupby(pd.cut(g.distance_m, bins), observed=True).error_m.median()
         ax.semilogy([iv.mid for iv in med.index], med.to_numpy(), marker=".", label=name.replace("_", " "))
-    ax.set(xlabel="distance to TX 1 [m]", ylabel="median error at the estimate instant [m]", title="Error versus distance")
+    ax.set(
+        xlabel="distance to TX 1 [m]", ylabel="median error at the estimate instant [m]", title="Error versus distance"
+    )
     _finish(fig, ax, out / "error_vs_distance.png", paths)
 
     counts = ok.groupby(["ego", "target", "ego_face", "target_face"], observed=True).size().sort_values(ascending=False)
-    fig, axes = plt.subplots(min(3, len(counts)), 1, figsize=(8, 2.6 * min(3, len(counts))),
-                             constrained_layout=True, squeeze=False)
+    fig, axes = plt.subplots(
+        min(3, len(counts)), 1, figsize=(8, 2.6 * min(3, len(counts))), constrained_layout=True, squeeze=False
+    )
     for ax, pair in zip(axes[:, 0], counts.index[:3]):
-        sel = est[(est.ego == pair[0]) & (est.target == pair[1]) & (est.ego_face == pair[2]) & (est.target_face == pair[3])]
+        sel = est[
+            (est.ego == pair[0]) & (est.target == pair[1]) & (est.ego_face == pair[2]) & (est.target_face == pair[3])
+        ]
         for name in ("direct_bearing", "direct_range", "hybrid", "fused"):
             g = sel[sel.method == name]
             if not g.empty:
@@ -131,19 +149,29 @@ def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
     conf = manifest.get("config", {})
     begin, end = manifest.get("begin_s", float("nan")), manifest.get("sim_time_s", float("nan"))
     wall = sum(manifest.get("wall_s", {}).values()) or float("nan")
-    lines = [f"# vvlp-sumo run: {manifest.get('sumocfg', '?')}", "",
-             f"status: {manifest.get('status')}; VLP from {begin:.1f} s to {end:.1f} s of SUMO time; "
-             f"preset {conf.get('preset')}, {conf.get('weather', {}).get('condition')} weather, "
-             f"{conf.get('daylight', {}).get('condition', '?').replace('_', ' ')}; seed {manifest.get('seed')}", "",
-             f"mean face pairs in view per VLP instant {manifest.get('mean_pairs_per_instant', float('nan')):.1f}; "
-             f"wall time {wall:.1f} s ({(end - begin) / wall:.2g} simulated s per wall s"
-             f"{', last session' if manifest.get('resumed_unix_s') else ''})", ""]
+    lines = [
+        f"# vvlp-sumo run: {manifest.get('sumocfg', '?')}",
+        "",
+        f"status: {manifest.get('status')}; VLP from {begin:.1f} s to {end:.1f} s of SUMO time; "
+        f"preset {conf.get('preset')}, {conf.get('weather', {}).get('condition')} weather, "
+        f"{conf.get('daylight', {}).get('condition', '?').replace('_', ' ')}; seed {manifest.get('seed')}",
+        "",
+        f"mean face pairs in view per VLP instant {manifest.get('mean_pairs_per_instant', float('nan')):.1f}; "
+        f"wall time {wall:.1f} s ({(end - begin) / wall:.2g} simulated s per wall s"
+        f"{', last session' if manifest.get('resumed_unix_s') else ''})",
+        "",
+    ]
     if summary.empty:
         lines.append("No pair of equipped vehicles was in view.")
     else:
-        lines += ["Per method (availability: share of pair-instants in view with a fix; errors of the fixes;",
-                  f"cm-level share: fixes whose max error over the following period is < {CM_LEVEL_M * 100:.0f} cm):", "",
-                  "```", summary.to_string(float_format="{:.3g}".format), "```"]
+        lines += [
+            "Per method (availability: share of pair-instants in view with a fix; errors of the fixes;",
+            f"cm-level share: fixes whose max error over the following period is < {CM_LEVEL_M * 100:.0f} cm):",
+            "",
+            "```",
+            summary.to_string(float_format="{:.3g}".format),
+            "```",
+        ]
     text = "\n".join(lines) + "\n"
     (out / "summary.md").write_text(text)
     paths.append(out / "summary.md")
