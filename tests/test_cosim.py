@@ -376,3 +376,42 @@ def test_a_teleporting_vehicle_takes_no_part_in_that_step():
     assert margins[0] < 2 * 30 * 0.08 + 1.5  # twice the real motion over the step + slack
     assert counts == [2, 2, 2]  # ego front <-> lead rear, both ways; nothing with the jumper
     assert not np.isin(idx[2], np.concatenate([plugin.current["pairs"].ego, plugin.current["pairs"].target]))
+
+
+def test_lane_change_under_survey2023_follows_the_survey_conventions(tmp_path):
+    """`run --preset survey2023` honours the survey's positioning settings as ES2 does (one pair
+    stage for both): running fixes only at odd interval indices, and every error taken against
+    the truth at the interval's middle, 4 ms after the instant (1 ms window, 10 ms period)
+    instead of at the window's end. The same run with the error reference set back to the
+    window's end gives the truth 4 ms earlier: along SUMO's piecewise-linear motion, 0.4 of the
+    way from one instant's truth to the next (exact within a SUMO step)."""
+    methods = "running_bearing,running_range,hybrid"
+
+    def run(overrides):
+        cfg = preset("survey2023").replace(overrides)
+        out = tmp_path / f"svy{len(overrides)}"
+        with SumoRun(resolve_scenario("lane_change"), cfg, get_methods(methods), duration_s=3.0, out_dir=out) as r:
+            r.run()
+        est = read_table(out, "estimates")
+        return est[(est.ego == "ego") & (est.target == "target")].sort_values(["method", "time_s"])
+
+    survey = run({})
+    running = survey[survey.method.isin(["running_bearing", "running_range"])]
+    interval = np.rint((running.time_s - 1e-3) * 100).astype(int)  # window [t - 1 ms, t]
+    assert (running.reason[interval % 2 == 0] == Reason.NO_SECOND_LINK).all()
+    assert (running.reason[interval % 2 == 1] == Reason.OK).sum() > 50  # 94 of 290 (others degenerate)
+
+    end = run({"positioning.error_reference": "window_end"})
+    hs, he = survey[survey.method == "hybrid"], end[end.method == "hybrid"]
+    np.testing.assert_array_equal(hs.time_s, he.time_s)
+    np.testing.assert_array_equal(hs.x_est_m, he.x_est_m)  # same fixes, other truth
+    t = he.time_s.to_numpy()
+    nxt = np.flatnonzero(np.isclose(np.diff(t), 0.01))  # instant followed by the next one
+    same_step = np.floor(t[nxt] * 10 + 1e-9) == np.floor((t[nxt] + 0.004) * 10 + 1e-9)
+    rows = nxt[same_step]
+    assert rows.size > 200
+    for axis in ("x_true_m", "y_true_m"):
+        a = he[axis].to_numpy()
+        expected = a[rows] + 0.4 * (a[rows + 1] - a[rows])
+        np.testing.assert_allclose(hs[axis].to_numpy()[rows], expected, rtol=0, atol=1e-4)
+    assert np.abs(hs.y_true_m.to_numpy()[rows] - he.y_true_m.to_numpy()[rows]).max() > 1e-3  # it moved

@@ -124,3 +124,39 @@ def test_pair_search_covers_the_motion_within_a_sumo_step():
     assert in_range.any() and out_range.any()
     assert all(c == 2 for c, ok in zip(counts, in_range) if ok)
     assert all(c == 0 for c, out in zip(counts, out_range) if out)
+
+
+def running_fix_run(overrides):
+    """One SUMO step (10 VLP instants) of a target 10 m ahead moving sideways at 20 m/s relative to
+    the ego (0.2 m per 10 ms: a baseline the running fixes can use), night, under the physics
+    preset with ``overrides``; the finalised estimates table."""
+    plugin, idx, times = pipeline(
+        [("ego", 0.0, 0.0, 0.0, 0.0), ("target", -1.0, 15.0, 20.0, 0.0)], methods="running_bearing,running_range"
+    )
+    plugin.cfg = plugin.cfg.replace(overrides)
+    plugin.estimate(times, idx, np.ones(2, bool))
+    est = plugin.finalize(times[-1], ["ego", "target"], force=True)
+    return est[(est.ego == "ego") & (est.target == "target")].sort_values(["method", "time_s"])
+
+
+def test_running_fixes_follow_the_configured_conventions():
+    """The plugin's running-fix inputs come from the pair stage with every positioning setting:
+    from +x (physics) the fixes are cm-level; the survey's angle from +y (fed to the same
+    formulas) turns a sideways displacement into a forward one and the fixes go metres off; the
+    survey's interval-end displacement equals the measurement-instant one for constant velocity
+    (the interval end of the step's last instant lies beyond the latest SUMO snapshot and is
+    extrapolated); 'odd' leaves running fixes at odd interval indices only."""
+    physics = running_fix_run({})
+    ok = physics[physics.reason == Reason.OK]
+    # 9 of 10 instants per method have a predecessor; errors at their bound (0.14-0.27 m here)
+    # plus the 10 cm the target moves in the half window between the fix's instant and the truth's
+    assert len(ok) >= 16 and ok.error_m.median() < 0.5
+    from_y = running_fix_run({"positioning.running_fix_angle": "survey_from_y"})
+    assert np.nanmedian(from_y.error_m) > 10 * ok.error_m.median()  # measured 9.5 and 14 m
+    ends = running_fix_run({"positioning.running_fix_displacement": "survey_interval_ends"})
+    np.testing.assert_allclose(ends.x_est_m, physics.x_est_m, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(ends.reason, physics.reason)
+    odd = running_fix_run({"positioning.running_fix_every": "odd"})
+    index = np.rint((odd.time_s - 0.01) * 100).astype(int)  # window [t - 10 ms, t]: interval t / T - 1
+    assert (odd.reason[index % 2 == 0] == Reason.NO_SECOND_LINK).all()
+    assert (odd.reason[index % 2 == 1] == Reason.OK).sum() >= 8

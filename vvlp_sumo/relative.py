@@ -19,10 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import metrics
+from . import metrics, pair_stage
 from .channel import ChannelModel
 from .config import Config
-from .containers import take_rows
 from .errors import VvlpError
 from .face_pairs import heading_boresight, measure_face_pairs
 from .positioning import Estimator, PairMeasurements
@@ -100,68 +99,54 @@ def replay(
     if n_est < 2:
         raise VvlpError(f"trajectory of {traj.duration_s:g} s is too short for {cfg.timing.vlp_rate_hz:g} Hz")
     t0 = np.arange(n_est) * period
-    t1 = t0 + window
-    t_ref = t1 if cfg.positioning.error_reference == "window_end" else t0 + period / 2
+    t1 = t0 + window  # the VLP instants (window ends)
     xyz0, h0 = traj.at(t0)
     xyz1, h1 = traj.at(t1)
     L = traj.rx_separation_m
     rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape).reshape((-1,) + a.shape[1:])  # noqa: E731
-    xyz_mid, _ = traj.at(0.5 * (t0 + t1))
+    xyz_mid, _ = traj.at(pair_stage.window_middle_s(cfg, t1))
     rng_meas, rng_odo = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     meas = measure_face_pairs(
         rep(xyz0), rep(heading_boresight(h0)), rep(xyz1), rep(heading_boresight(h1)), L, model, rng_meas
     )
+    # rows: iteration-major (iteration, estimate); a row's previous instant is the one before it
     shape = (iterations, n_est, 2, 2)
-
-    def field(a):
-        return a.reshape(shape)
-
-    bearing, range_m = field(meas.bearing_rad), field(meas.range_m)
     prev = lambda a: np.concatenate([np.full_like(a[:, :1], np.nan), a[:, :-1]], axis=1)  # noqa: E731
-
-    pos = cfg.positioning
-    if pos.running_fix_displacement == "measurement_instants":
-        p_meas = xyz_mid[:, 0, :2]
-        disp = p_meas - np.concatenate([np.full((1, 2), np.nan), p_meas[:-1]])
-    else:  # survey: p[10 i + 9] - p[10 i - 1], the ends of the two intervals
-        p_end, _ = traj.at(t0 + period - 1 / traj.sample_rate_hz)
-        disp = p_end[:, 0, :2] - np.concatenate([np.full((1, 2), np.nan), p_end[:-1, 0, :2]])
-    d_v = np.hypot(disp[:, 0], disp[:, 1]) + rng_odo.standard_normal((iterations, n_est)) * pos.displacement_std_m
-    angle = (
-        np.arctan2(disp[:, 1], disp[:, 0]) if pos.running_fix_angle == "from_x" else np.arctan2(disp[:, 0], disp[:, 1])
+    rows = lambda a: a.reshape((-1,) + a.shape[2:])  # noqa: E731
+    bearing, range_m = meas.bearing_rad.reshape(shape), meas.range_m.reshape(shape)
+    disp_xy = traj.at(pair_stage.displacement_instant_s(cfg, t1, 1 / traj.sample_rate_hz))[0][None, :, 0, :2]
+    disp_xy = np.broadcast_to(disp_xy, (iterations, n_est, 2))
+    pm = pair_stage.running_fix_inputs(
+        cfg,
+        meas.bearing_rad,
+        meas.bearing_std_rad,
+        meas.range_m,
+        meas.range_std_m,
+        np.full(iterations * n_est, L),
+        rows(prev(bearing)),
+        rows(prev(range_m)),
+        rows(disp_xy),
+        rows(prev(disp_xy)),
+        rep(pair_stage.instant_index(cfg, t1)),
+        rng_odo,
     )
-    alpha = angle + np.radians(pos.heading_std_deg) * rng_odo.standard_normal((iterations, n_est))
-    if pos.running_fix_every == "odd":
-        d_v = np.where(np.arange(n_est) % 2 == 1, d_v, np.nan)
-
-    pm = PairMeasurements(
-        bearing_rad=bearing.reshape(-1, 2, 2),
-        bearing_std_rad=field(meas.bearing_std_rad).reshape(-1, 2, 2),
-        range_m=range_m.reshape(-1, 2, 2),
-        range_std_m=field(meas.range_std_m).reshape(-1, 2, 2),
-        rx_separation_m=np.full(iterations * n_est, L),
-        prev_bearing_rad=prev(bearing).reshape(-1, 2, 2),
-        prev_range_m=prev(range_m).reshape(-1, 2, 2),
-        displacement_m=d_v.reshape(-1),
-        displacement_angle_rad=alpha.reshape(-1),
-        displacement_std_m=pos.displacement_std_m,
-    )
-    truth_ref, _ = traj.at(t_ref)
-    truth_xy = truth_ref[:, 0, :2]
+    t_ref = pair_stage.error_reference_s(cfg, t1)
+    truth_xy = traj.at(t_ref)[0][:, 0, :2]
     # truth over the following period, at the trajectory's sample rate, for the max error
     n_follow = max(2, int(round(period * traj.sample_rate_hz)) + 1)
     follow_t = t_ref[:, None] + np.linspace(0.0, period, n_follow)[None, :]
     follow_xy = traj.at(follow_t)[0][..., 0, :2]  # (n_est, n_follow, 2)
     # bounds depend on geometry only: evaluate them on the first iteration's rows (iteration-major)
-    pm_first = take_rows(pm, np.arange(n_est))
+    found, bounds = pair_stage.fixes_and_bounds(pm, methods, xyz_mid, bound_rows=np.arange(n_est))
     fixes, max_err, crlbs = {}, {}, {}
-    for est in methods:
-        f = est.estimate(pm)
+    for name, f in found.items():
         x, y = f.x_m.reshape(iterations, n_est), f.y_m.reshape(iterations, n_est)
-        fixes[est.name] = (x, y, f.reason.reshape(iterations, n_est))
-        max_err[est.name] = metrics.max_error_over(x, y, follow_xy)
-        crlbs[est.name] = np.stack(est.crlb_xy_m2(xyz_mid[:, 0, :2], pm_first, xyz_mid[:, 1, :2]), -1)
-    return ReplayResult(t0, t_ref, 0.5 * (t0 + t1), truth_xy, fixes, max_err, crlbs, follow_t, follow_xy)
+        fixes[name] = (x, y, f.reason.reshape(iterations, n_est))
+        max_err[name] = pair_stage.errors_m(x, y, truth_xy, follow_xy)[1]
+        crlbs[name] = np.stack(bounds[name], -1)
+    return ReplayResult(
+        t0, t_ref, pair_stage.window_middle_s(cfg, t1), truth_xy, fixes, max_err, crlbs, follow_t, follow_xy
+    )
 
 
 def tracked(result: ReplayResult, method: str, accel_std_m_s2: float | None = None):

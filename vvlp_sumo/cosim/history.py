@@ -93,14 +93,16 @@ class PoseHistory:
         out[snap.idx] = np.column_stack([snap.x_m, snap.y_m, snap.angle_rad, snap.speed_m_s])
         return out
 
-    def state_at(self, t_s: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        """(m, 4) x, y, angle, speed of vehicles ``idx`` at times ``t_s`` (m,); NaN if unknown."""
+    def state_at(self, t_s: np.ndarray, idx: np.ndarray, extrapolate_s: float = 0.0) -> np.ndarray:
+        """(m, 4) x, y, angle, speed of vehicles ``idx`` at times ``t_s`` (m,); NaN if unknown.
+        Up to ``extrapolate_s`` after the latest snapshot, poses continue along the last step's
+        motion (for the survey's running-fix convention, which needs a pose just ahead)."""
         times, dense = self._dense_all()  # (k,), (k, n, 4)
         t_s = np.broadcast_to(np.asarray(t_s, float), idx.shape)
         k = np.clip(np.searchsorted(times, t_s, side="right") - 1, 0, len(times) - 2)
         t0, t1 = times[k], times[k + 1]
         f = np.where(t1 > t0, (t_s - t0) / np.where(t1 > t0, t1 - t0, 1.0), 0.0)
-        outside = (t_s < times[0] - 1e-9) | (t_s > times[-1] + 1e-9)
+        outside = (t_s < times[0] - 1e-9) | (t_s > times[-1] + extrapolate_s + 1e-9)
         a, b = dense[k, idx], dense[k + 1, idx]
         out = a + (b - a) * f[:, None]
         d_ang = np.mod(b[:, 2] - a[:, 2] + np.pi, 2 * np.pi) - np.pi  # shortest turn
@@ -108,7 +110,7 @@ class PoseHistory:
         out[outside] = np.nan
         return out
 
-    def vehicles_at(self, t_s, idx: np.ndarray) -> Vehicles:
-        st = self.state_at(t_s, idx)
+    def vehicles_at(self, t_s, idx: np.ndarray, extrapolate_s: float = 0.0) -> Vehicles:
+        st = self.state_at(t_s, idx, extrapolate_s)
         length, width, height, inset = self.registry.arrays(idx)
         return Vehicles(st[:, 0], st[:, 1], st[:, 2], length, width, height, inset)

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
-from .. import metrics
+from .. import pair_stage
 from ..channel import ChannelModel
 from ..config import Config
 from ..containers import take_rows
@@ -271,7 +271,10 @@ class VlpPlugin:
         m = _apply_occlusion(
             m, self.occluded(take_rows(v_e, at_times), units_e[at_times], k_n, ps, e_pos, g_pos, margin_m)
         )
-        pm = self._pair_measurements(times_s, rep, m, 0.5 * (tx0 + tx1), sep, n, rng)
+        # a fix describes its window's middle: TX positions there (SUMO's motion is linear within a
+        # step, so the mean of the window's ends)
+        tx_mid = 0.5 * (tx0 + tx1)
+        pm = self._pair_measurements(t_rows, rep, m, self._displacement_xy(t_rows, rep, tx_mid), sep, n, rng)
         seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
         sel = np.flatnonzero(seen)
         counts = np.bincount(sel // n, minlength=k_n).tolist()
@@ -280,9 +283,7 @@ class VlpPlugin:
         pm, rows_ps, m = take_rows(pm, sel), take_rows(rep, sel), take_rows(m, sel)
         if self.keep_links:
             self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
-        truth, truth2 = tx1[sel, 0, :2], tx1[sel, 1, :2]
-        fixes = {est.name: est.estimate(pm) for est in self.methods}
-        crlb = {est.name: est.crlb_xy_m2(truth, pm, truth2) for est in self.methods}
+        fixes, crlb = pair_stage.fixes_and_bounds(pm, self.methods, tx_mid[sel])
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
         self.current.update(
             pairs=take_rows(rows_ps, last),
@@ -293,53 +294,57 @@ class VlpPlugin:
             {
                 "time_s": t_rows[sel],
                 "pairs": rows_ps,
-                "truth": truth,
                 "fixes": fixes,
                 "crlb": crlb,
-                "distance_m": np.hypot(truth[:, 0], truth[:, 1]),
                 "ctx": _row_context(context or {}, rows_ps),
             }
         )
         return counts
 
+    def _displacement_xy(self, t_rows: np.ndarray, rep: PairSet, tx_mid: np.ndarray) -> np.ndarray:
+        """(rows, 2) TX 1 at each row's running-fix displacement instant (pair_stage): the window's
+        middle, or under ``survey_interval_ends`` its interval's end, up to one VLP period after the
+        instant; a pose beyond the latest SUMO snapshot is extrapolated along the step's motion."""
+        if self.cfg.positioning.running_fix_displacement == "measurement_instants":
+            return tx_mid[:, 0, :2]
+        t = pair_stage.displacement_instant_s(self.cfg, t_rows)
+        return self._tx1_face_xy(rep.ego, rep.target, rep.ego_face, rep.target_face, t, extrapolate_s=self.period_s)
+
     def _pair_measurements(
         self,
-        times_s,
+        t_rows: np.ndarray,
         rep: PairSet,
         m: FaceMeasurements,
-        tx_mid: np.ndarray,
+        disp_xy: np.ndarray,
         sep: np.ndarray,
         n: int,
         rng: np.random.Generator,
     ) -> PairMeasurements:
-        """Running-fix inputs: the previous instant's row of the same pair (within the step), or
-        the pair's last row of the previous step."""
+        """Running-fix inputs (pair_stage.running_fix_inputs): the previous instant's row of the
+        same pair (within the step), or the pair's last row of the previous step."""
         rows = len(rep.ego)
         prev_b = np.full((rows, 2, 2), np.nan)
         prev_r = np.full((rows, 2, 2), np.nan)
         prev_p = np.full((rows, 2), np.nan)
-        prev_b[n:], prev_r[n:], prev_p[n:] = m.bearing_rad[:-n], m.range_m[:-n], tx_mid[:-n, 0, :2]
+        prev_b[n:], prev_r[n:], prev_p[n:] = m.bearing_rad[:-n], m.range_m[:-n], disp_xy[:-n]
         # the pair's last row of the previous step, matched by pair key (sorted keys of that step)
         keys = _pair_keys(rep.ego[:n], rep.target[:n], rep.ego_face[:n], rep.target_face[:n])
         old = self._prev
-        if old is not None and abs(old["time_s"] - (times_s[0] - self.period_s)) < 1e-9 and old["keys"].size:
+        if old is not None and abs(old["time_s"] - (t_rows[0] - self.period_s)) < 1e-9 and old["keys"].size:
             j = np.minimum(np.searchsorted(old["keys"], keys), old["keys"].size - 1)
             hit = np.flatnonzero(old["keys"][j] == keys)
             prev_b[hit], prev_r[hit], prev_p[hit] = old["bearing"][j[hit]], old["range"][j[hit]], old["pos"][j[hit]]
         order = np.argsort(keys)
         last = rows - n + order
         self._prev = {
-            "time_s": float(times_s[-1]),
+            "time_s": float(t_rows[-1]),
             "keys": keys[order],
             "bearing": m.bearing_rad[last],
             "range": m.range_m[last],
-            "pos": tx_mid[last, 0, :2],
+            "pos": disp_xy[last],
         }
-        disp = tx_mid[:, 0, :2] - prev_p
-        pos = self.cfg.positioning
-        d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * rng.standard_normal(rows)
-        alpha = np.arctan2(disp[:, 1], disp[:, 0]) + np.radians(pos.heading_std_deg) * rng.standard_normal(rows)
-        return PairMeasurements(
+        return pair_stage.running_fix_inputs(
+            self.cfg,
             m.bearing_rad,
             m.bearing_std_rad,
             m.range_m,
@@ -347,9 +352,10 @@ class VlpPlugin:
             sep,
             prev_b,
             prev_r,
-            d_v,
-            alpha,
-            pos.displacement_std_m,
+            disp_xy,
+            prev_p,
+            pair_stage.instant_index(self.cfg, t_rows),
+            rng,
         )
 
     def take_links(self, registry_ids: list) -> pd.DataFrame | None:
@@ -387,48 +393,59 @@ class VlpPlugin:
     def finalize(self, up_to_s: float, registry_ids: list, force: bool = False) -> pd.DataFrame | None:
         """Rows of pending estimates whose following period is covered by the history (or all,
         with ``force``: the run's end, where the period is cut to what is known)."""
-        ready = [p for p in self.pending if force or p["time_s"].max() + self.period_s <= up_to_s + 1e-9]
+        ready = [
+            p
+            for p in self.pending
+            if force or pair_stage.error_reference_s(self.cfg, p["time_s"].max()) + self.period_s <= up_to_s + 1e-9
+        ]
         if not ready:
             return None
         self.pending = self.pending[len(ready) :] if not force else []
         return concat_frames([pd.DataFrame(self._columns(p, registry_ids)) for p in ready])
 
+    def _tx1_face_xy(
+        self, ego, target, ego_face, target_face, t_s: np.ndarray, extrapolate_s: float = 0.0
+    ) -> np.ndarray:
+        """(n, 2) target TX 1 in the ego face frame at times ``t_s`` (n,) from the pose history
+        (NaN where unknown; up to ``extrapolate_s`` past the latest snapshot along its motion)."""
+        ve = self.history.vehicles_at(t_s, ego, extrapolate_s)
+        vg = self.history.vehicles_at(t_s, target, extrapolate_s)
+        origin = unit_xy(ve, ego_face, np.zeros_like(ego_face))  # RX 1
+        normal = face_normals(ve)[np.arange(len(t_s)), ego_face]
+        d = unit_xy(vg, target_face, np.full_like(ego_face, TX_ORDER[0])) - origin
+        x = d[:, 0] * normal[:, 1] - d[:, 1] * normal[:, 0]  # along right = (n_y, -n_x)
+        y = d[:, 0] * normal[:, 0] + d[:, 1] * normal[:, 1]
+        return np.stack([x, y], -1)
+
     def _follow_truth(self, p: dict) -> np.ndarray:
-        """(n, k, 2) TX 1 in the ego face frame at both ends of [t, t + T] and at every SUMO
-        snapshot in between (NaN where unknown).
+        """(n, k, 2) TX 1 in the ego face frame at both ends of the following period
+        [t_ref, t_ref + T] (t_ref the error reference, pair_stage) and at every SUMO snapshot in
+        between (NaN where unknown); [:, 0] is the truth at the error reference.
 
         The truth is linear in time between snapshots, so the paper's maximum error over the
         period is reached at one of these instants (exactly for a fixed face frame; the ego's
         turning within T bends the path by under 0.1 mm at 20 m)."""
-        ps, t0 = p["pairs"], p["time_s"]
+        ps = p["pairs"]
+        t0 = pair_stage.error_reference_s(self.cfg, p["time_s"])
         snaps = self.history.snapshot_times_s
         inside = snaps[(snaps > t0.min()) & (snaps < t0.max() + self.period_s)]
         t = np.concatenate([t0, t0 + self.period_s] + [np.clip(s, t0, t0 + self.period_s) for s in inside])
         k = 2 + len(inside)
-        ve = self.history.vehicles_at(t, np.tile(ps.ego, k))
-        vg = self.history.vehicles_at(t, np.tile(ps.target, k))
-        ego_face = np.tile(ps.ego_face, k)
-        origin = unit_xy(ve, ego_face, np.zeros_like(ego_face))  # RX 1
-        normal = face_normals(ve)[np.arange(len(t)), ego_face]
-        d = unit_xy(vg, np.tile(ps.target_face, k), np.full_like(ego_face, TX_ORDER[0])) - origin
-        x = d[:, 0] * normal[:, 1] - d[:, 1] * normal[:, 0]  # along right = (n_y, -n_x)
-        y = d[:, 0] * normal[:, 0] + d[:, 1] * normal[:, 1]
-        return np.stack([x, y], -1).reshape(k, len(t0), 2).transpose(1, 0, 2)
+        tile = lambda a: np.tile(a, k)  # noqa: E731
+        xy = self._tx1_face_xy(tile(ps.ego), tile(ps.target), tile(ps.ego_face), tile(ps.target_face), t)
+        return xy.reshape(k, len(t0), 2).transpose(1, 0, 2)
 
     def _columns(self, p: dict, registry_ids: list) -> dict[str, np.ndarray]:
         """Long-format columns (pair x method) of one instant (docs/schema.md, estimates)."""
         ps = p["pairs"]
         n, k = len(ps.ego), len(p["fixes"])
         follow = self._follow_truth(p)
-        x = np.concatenate([f.x_m for f in p["fixes"].values()])
-        y = np.concatenate([f.y_m for f in p["fixes"].values()])
+        truth = follow[:, 0]
+        x = np.stack([f.x_m for f in p["fixes"].values()])  # (method, row)
+        y = np.stack([f.y_m for f in p["fixes"].values()])
+        err, max_err = pair_stage.errors_m(x, y, truth, follow)
         tile = lambda a: _tile(a, k)  # noqa: E731
-        tx, ty = tile(p["truth"][:, 0]), tile(p["truth"][:, 1])
-        err = metrics.euclidean_error_m(x, y, tx, ty)
-        fx, fy = np.tile(follow[..., 0], (k, 1)), np.tile(follow[..., 1], (k, 1))
-        max_err = metrics.nan_quiet(np.nanmax, metrics.euclidean_error_m(x[:, None], y[:, None], fx, fy), axis=1)
-        # a bound can come out negative from round-off where the geometry barely fixes TX 1
-        crlb = np.concatenate([np.sqrt(np.where(c[0] + c[1] >= 0, c[0] + c[1], np.nan)) for c in p["crlb"].values()])
+        crlb = np.concatenate([pair_stage.sqrt_crlb_m(c) for c in p["crlb"].values()])
         cols = {
             "time_s": tile(p["time_s"]),
             "ego": tile(ps.ego),
@@ -436,15 +453,15 @@ class VlpPlugin:
             "ego_face": tile(ps.ego_face),
             "target_face": tile(ps.target_face),
             "method": pd.Categorical.from_codes(np.repeat(np.arange(k), n), categories=list(p["fixes"])),
-            "x_true_m": tx,
-            "y_true_m": ty,
-            "x_est_m": x,
-            "y_est_m": y,
-            "error_m": err,
-            "max_error_m": np.where(np.isfinite(err), max_err, np.nan),
+            "x_true_m": tile(truth[:, 0]),
+            "y_true_m": tile(truth[:, 1]),
+            "x_est_m": x.ravel(),
+            "y_est_m": y.ravel(),
+            "error_m": err.ravel(),
+            "max_error_m": max_err.ravel(),
             "sqrt_crlb_m": crlb,
             "reason": np.concatenate([f.reason for f in p["fixes"].values()]).astype(np.int8),
-            "distance_m": tile(p["distance_m"]),
+            "distance_m": tile(np.hypot(truth[:, 0], truth[:, 1])),
         }
         cols.update({key: tile(val) for key, val in p["ctx"].items()})
         return cols | _names(cols, registry_ids)

@@ -1,0 +1,157 @@
+"""The SUMO-free pair stage: what every traffic source shares after its geometry.
+
+A source (the relative-trajectory replay of ES2-ES4, the SUMO plugin, ...) turns its poses into
+per-instant pair geometry in the ego face's receiver frame and measures it
+(:mod:`vvlp_sumo.face_pairs`). This module holds the rest of the chain and its timing rules, so
+that every source follows the same ones and honours every configuration field:
+
+running-fix inputs -> every estimator -> CRLBs -> errors against the truth.
+
+Timing (PHYSICS.md 5, SURVEY_PRESET.md 1 and 11), for a fix at VLP instant t (the end of its
+measurement window [t - T_w, t]; T = 1 / vlp_rate the estimation period):
+
+* the fix describes the window's middle t - T_w / 2: its CRLB is evaluated at the TX positions
+  there (the measurements' predicted stds are mid-window values too);
+* its error is taken against the truth at the *error reference*
+  (``positioning.error_reference``): the window's end t ("window_end", when the fix becomes
+  available) or the estimation interval's middle t - T_w + T / 2 ("interval_middle", the
+  survey's sample 10 i + 5); the paper's error is the maximum over the following period
+  [t_ref, t_ref + T];
+* a running fix's displacement (``positioning.running_fix_displacement``) is the TX 1
+  displacement between the window middles of two consecutive instants ("measurement_instants"),
+  or between the ends of their estimation intervals ("survey_interval_ends": t - T_w + T, for a
+  sampled source its last sample before that, the survey's p[10 i + 9]); its angle
+  (``running_fix_angle``) is measured from +x or, as the survey did, from +y; running fixes are
+  made at every instant or at odd interval indices only (``running_fix_every``; the fix at t
+  belongs to interval round((t - T_w) / T)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import metrics
+from .config import Config
+from .positioning import Estimator, Fix, PairMeasurements
+
+
+def window_start_s(cfg: Config, t_s: np.ndarray) -> np.ndarray:
+    """Start of the measurement window of the fix at instant ``t_s`` [s]."""
+    return np.asarray(t_s, float) - cfg.timing.window_length_s()
+
+
+def window_middle_s(cfg: Config, t_s: np.ndarray) -> np.ndarray:
+    """The instant a fix describes: its window's middle [s]."""
+    return np.asarray(t_s, float) - 0.5 * cfg.timing.window_length_s()
+
+
+def error_reference_s(cfg: Config, t_s: np.ndarray) -> np.ndarray:
+    """The instant a fix at ``t_s`` is compared with the truth (``positioning.error_reference``)."""
+    t = np.asarray(t_s, float)
+    if cfg.positioning.error_reference == "window_end":
+        return t
+    return window_start_s(cfg, t) + 0.5 / cfg.timing.vlp_rate_hz
+
+
+def displacement_instant_s(cfg: Config, t_s: np.ndarray, sample_period_s: float = 0.0) -> np.ndarray:
+    """The instant whose TX 1 position enters a running fix's displacement at ``t_s``
+    (``positioning.running_fix_displacement``); ``sample_period_s`` of a sampled source (its
+    last sample before the interval's end), 0 for a continuous one."""
+    if cfg.positioning.running_fix_displacement == "measurement_instants":
+        return window_middle_s(cfg, t_s)
+    return window_start_s(cfg, t_s) + 1.0 / cfg.timing.vlp_rate_hz - sample_period_s
+
+
+def instant_index(cfg: Config, t_s: np.ndarray) -> np.ndarray:
+    """Index i of the estimation interval [i T, (i + 1) T) whose window ends at ``t_s``:
+    round((t - T_w) / T) (the survey's estimate index), for ``running_fix_every = "odd"``."""
+    return np.rint(window_start_s(cfg, t_s) * cfg.timing.vlp_rate_hz).astype(np.int64)
+
+
+def running_fix_inputs(
+    cfg: Config,
+    bearing_rad: np.ndarray,
+    bearing_std_rad: np.ndarray,
+    range_m: np.ndarray,
+    range_std_m: np.ndarray,
+    rx_separation_m: np.ndarray,
+    prev_bearing_rad: np.ndarray,
+    prev_range_m: np.ndarray,
+    disp_xy_m: np.ndarray,
+    prev_disp_xy_m: np.ndarray,
+    index: np.ndarray,
+    rng: np.random.Generator,
+) -> PairMeasurements:
+    """The estimators' input for n rows: the measurements (n, 2, 2) [rx, tx] with the previous
+    instant's of the same pair (NaN where there is none) and the TX 1 displacement the target
+    reports over VLC, with its odometry noise (std ``positioning.displacement_std_m`` on d_v,
+    ``heading_std_deg`` on alpha_v; drawn from ``rng``: n values, then n).
+
+    ``disp_xy_m``, ``prev_disp_xy_m`` (n, 2): TX 1 in the ego face frame at this row's and the
+    previous row's :func:`displacement_instant_s`; ``index`` (n,): :func:`instant_index`."""
+    pos = cfg.positioning
+    rows = len(index)
+    disp = disp_xy_m - prev_disp_xy_m
+    d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * rng.standard_normal(rows)
+    if pos.running_fix_angle == "from_x":
+        angle = np.arctan2(disp[:, 1], disp[:, 0])
+    else:  # the survey's angle from +y, fed to formulas that expect it from +x
+        angle = np.arctan2(disp[:, 0], disp[:, 1])
+    alpha = angle + np.radians(pos.heading_std_deg) * rng.standard_normal(rows)
+    if pos.running_fix_every == "odd":
+        d_v = np.where(index % 2 == 1, d_v, np.nan)
+    return PairMeasurements(
+        bearing_rad,
+        bearing_std_rad,
+        range_m,
+        range_std_m,
+        rx_separation_m,
+        prev_bearing_rad,
+        prev_range_m,
+        d_v,
+        alpha,
+        pos.displacement_std_m,
+    )
+
+
+def fixes_and_bounds(
+    pm: PairMeasurements, methods: list[Estimator], tx_mid_xyz_m: np.ndarray, bound_rows: np.ndarray | None = None
+) -> tuple[dict[str, Fix], dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """Every method's fix of every row, and its CRLB (var x, var y) [m^2] at the TX positions of
+    the window's middle ``tx_mid_xyz_m`` (n, 2, 3).
+
+    ``bound_rows``: the rows of ``pm`` the bounds are evaluated on, when they depend on the
+    geometry only and the rows repeat it (Monte-Carlo iterations); ``tx_mid_xyz_m`` then holds
+    those rows' positions."""
+    pm_bound = pm if bound_rows is None else _take(pm, bound_rows)
+    fixes = {est.name: est.estimate(pm) for est in methods}
+    bounds = {est.name: est.crlb_xy_m2(tx_mid_xyz_m[:, 0, :2], pm_bound, tx_mid_xyz_m[:, 1, :2]) for est in methods}
+    return fixes, bounds
+
+
+def sqrt_crlb_m(bound: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """sqrt(var x + var y) [m]; NaN where round-off made the sum negative (a geometry that barely
+    fixes TX 1)."""
+    total = bound[0] + bound[1]
+    return np.sqrt(np.where(total >= 0, total, np.nan))
+
+
+def errors_m(
+    x_m: np.ndarray, y_m: np.ndarray, truth_xy_m: np.ndarray, follow_xy_m: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(Eq. 1 error at the error reference, the paper's maximum over the following period) [m].
+
+    ``x_m``, ``y_m`` (..., n) fixes; ``truth_xy_m`` (n, 2) TX 1 at the error reference;
+    ``follow_xy_m`` (n, k, 2) TX 1 at the following period's instants (the truth is linear
+    between them, so the maximum is reached at one of them). NaN where there is no fix."""
+    err = metrics.euclidean_error_m(x_m, y_m, truth_xy_m[:, 0], truth_xy_m[:, 1])
+    fx, fy = follow_xy_m[..., 0], follow_xy_m[..., 1]
+    follow = metrics.euclidean_error_m(np.asarray(x_m)[..., None], np.asarray(y_m)[..., None], fx, fy)
+    max_err = metrics.nan_quiet(np.nanmax, follow, axis=-1)
+    return err, np.where(np.isfinite(err), max_err, np.nan)
+
+
+def _take(pm: PairMeasurements, rows: np.ndarray) -> PairMeasurements:
+    from .containers import take_rows
+
+    return take_rows(pm, rows)
