@@ -107,7 +107,7 @@ def test_follow_period_maximum_is_exact_across_a_sumo_step():
     plugin = VlpPlugin(preset("physics"), [], hist, seed=0)
     ps = PairSet(np.array([ego]), np.array([tgt]), np.array([FRONT]), np.array([REAR]))
     t0 = np.array([0.095])
-    follow = plugin._follow_truth({"pairs": ps, "time_s": t0})  # (1, k, 2)
+    follow, _ = plugin._follow_truth({"pairs": ps, "time_s": t0})  # (1, k, 2)
     est = np.array([0.3, 14.0])  # some fix of TX 1
     sampled = np.max(np.hypot(*(follow[0] - est).T))
     dense_t = np.linspace(t0[0], t0[0] + plugin.period_s, 2001)

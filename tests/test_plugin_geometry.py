@@ -6,6 +6,7 @@ lights 0.15 m inside the sides, i.e. 0.75 m either side of the centre line.
 """
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from vvlp_sumo.config import preset
@@ -160,3 +161,80 @@ def test_running_fixes_follow_the_configured_conventions():
     index = np.rint((odd.time_s - 0.01) * 100).astype(int)  # window [t - 10 ms, t]: interval t / T - 1
     assert (odd.reason[index % 2 == 0] == Reason.NO_SECOND_LINK).all()
     assert (odd.reason[index % 2 == 1] == Reason.OK).sum() >= 8
+
+
+def tracked_run(duration_s=3.0, methods="hybrid,hybrid_tracked,fused,fused_tracked"):
+    """A target 12 m ahead closing at 2 m/s while drifting 1 m/s sideways (constant velocity),
+    stepped like a SUMO run (0.1 s steps, VLP at 100 Hz), night; the ego's estimates of it."""
+    reg = Registry()
+    idx = np.array([reg.add(v, LENGTH_M, WIDTH_M, HEIGHT_M, INSET_M, True) for v in ("ego", "target")])
+    hist = PoseHistory(reg, keep=8)
+    plugin = VlpPlugin(preset("physics").replace({"daylight.condition": "night"}), get_methods(methods), hist, seed=3)
+    xy0, vel = np.array([[0.0, 0.0], [-0.5, 17.0]]), np.array([[0.0, 0.0], [1.0, -2.0]])
+    frames = []
+    for step in range(int(round(duration_s / 0.1)) + 1):
+        t = 0.1 * step
+        xy = xy0 + vel * t
+        hist.push(Snapshot(t, idx, xy[:, 0], xy[:, 1], np.zeros(2), np.hypot(vel[:, 0], vel[:, 1])))
+        if step:
+            plugin.estimate(t - 0.1 + np.arange(1, 11) * 0.01, idx, np.ones(2, bool))
+            frames.append(plugin.finalize(t, ["ego", "target"]))
+    frames.append(plugin.finalize(duration_s, ["ego", "target"], force=True))
+    est = pd.concat([f for f in frames if f is not None])
+    return est[(est.ego == "ego") & (est.target == "target") & (est.ego_face == "front")]
+
+
+def test_tracked_fix_converges_to_the_truth_without_lag():
+    """Constant relative velocity: a fix describes its window's middle, 5 ms before the truth it
+    is compared with, so the untracked fixes lag by |v| 5 ms = 1.1 cm; the tracked ones,
+    extrapolated along the filter's velocity, carry no lag once converged (last 2 s: bias below
+    3 standard errors of the mean, and below a fifth of the lag) and a smaller error."""
+    est = tracked_run()
+    late = est[est.time_s > 1.0]
+    lag_m = np.hypot(1.0, 2.0) * 0.005
+    for base in ("hybrid", "fused"):
+        raw, trk = late[late.method == base], late[late.method == f"{base}_tracked"]
+        assert (trk.reason == Reason.OK).all() and len(trk) > 150
+        for g, bounded in ((raw, False), (trk, True)):
+            bias = np.hypot(np.mean(g.x_est_m - g.x_true_m), np.mean(g.y_est_m - g.y_true_m))
+            sem = np.hypot(np.std(g.x_est_m - g.x_true_m), np.std(g.y_est_m - g.y_true_m)) / np.sqrt(len(g))
+            if bounded:
+                assert bias < max(3 * sem, 0.2 * lag_m), (base, bias, sem)
+            else:
+                assert bias > 0.5 * lag_m, (base, bias)  # the lag the tracker removes
+        assert trk.error_m.median() < raw.error_m.median()
+        assert trk.max_error_m.median() < raw.max_error_m.median()
+        # its bound column holds the filter's predicted std at the error reference
+        assert np.isfinite(trk.sqrt_crlb_m).all() and (trk.sqrt_crlb_m > 0).all()
+
+
+def test_tracks_coast_through_short_gaps_and_restart_after_long_ones():
+    """pair_stage.tracked_fixes on one pair: fixes every 10 ms, then the pair is out of view
+    (no rows, e.g. occluded) for 0.2 s or 0.6 s. After 0.2 s the track coasts on (its output is
+    not the new fix); after more than the reset gap (0.5 s) it starts afresh at the new fix."""
+    from vvlp_sumo import pair_stage
+    from vvlp_sumo.positioning import Fix
+    from vvlp_sumo.positioning.tracking import INITIAL_SPEED_STD_M_S, TRACK_RESET_GAP_S, PairTracks
+
+    cfg = preset("physics")
+    key = np.array([7], np.int64)
+    for gap_s, restarts in ((0.2, False), (0.6, True)):
+        assert (gap_s > TRACK_RESET_GAP_S) == restarts
+        tracks = PairTracks()
+        times = list(np.arange(1, 51) * 0.01) + list(0.5 + gap_s + np.arange(1, 4) * 0.01)
+        out = []
+        for t in times:
+            x, y = 0.2 * t, 10.0 - 3.0 * t  # constant velocity
+            fix = Fix(np.array([x + 0.003]), np.array([y - 0.002]), np.zeros(1, np.int8))
+            got, var, _ = pair_stage.tracked_fixes(tracks, cfg, key, np.array([t]), fix, (np.full(1, 1e-4),) * 2)
+            tracks.expire(t)
+            out.append((fix.x_m[0], got.x_m[0], var[0][0]))
+        first_after = out[50]
+        # a new track starts at the fix with zero velocity of std INITIAL_SPEED_STD_M_S; its output
+        # is extrapolated 5 ms to the error reference (window end): variance r + (5 ms)^2 s_v^2
+        fresh_var = 1e-4 + 0.005**2 * INITIAL_SPEED_STD_M_S**2
+        if restarts:
+            assert first_after[1] == first_after[0]
+            assert first_after[2] == pytest.approx(fresh_var, rel=1e-9, abs=0)
+        else:  # the old track, predicted over the gap and updated: not at the fix, better known
+            assert abs(first_after[1] - first_after[0]) > 1e-6 and first_after[2] < fresh_var / 10

@@ -359,7 +359,11 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--vlp-rate", type=float, default=None, metavar="HZ", help="VLP estimation rate (default 100 Hz)")
     rn.add_argument("--weather", default=None, help="clear, rain or fog")
     rn.add_argument("--daylight", default=None, help="night, indirect_sun or direct_sun")
-    rn.add_argument("--methods", default="all", help="comma-separated method names or all (default)")
+    rn.add_argument(
+        "--methods",
+        default="all",
+        help="comma-separated method names, all (default: the eight instant methods) and/or <method>_tracked",
+    )
     rn.add_argument("--fidelity", default=None, help="analytic (default) or waveform")
     rn.add_argument("--seed", type=int, default=0, help="random seed for SUMO and the noise (default 0)")
     rn.add_argument(

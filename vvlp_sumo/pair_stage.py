@@ -33,6 +33,8 @@ import numpy as np
 from . import metrics
 from .config import Config
 from .positioning import Estimator, Fix, PairMeasurements
+from .positioning.tracking import PairTracks
+from .reasons import Reason
 
 
 def window_start_s(cfg: Config, t_s: np.ndarray) -> np.ndarray:
@@ -137,18 +139,68 @@ def sqrt_crlb_m(bound: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
 
 
 def errors_m(
-    x_m: np.ndarray, y_m: np.ndarray, truth_xy_m: np.ndarray, follow_xy_m: np.ndarray
+    x_m: np.ndarray,
+    y_m: np.ndarray,
+    truth_xy_m: np.ndarray,
+    follow_xy_m: np.ndarray,
+    velocity_xy_m_s: tuple[np.ndarray, np.ndarray] | None = None,
+    follow_dt_s: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(Eq. 1 error at the error reference, the paper's maximum over the following period) [m].
 
     ``x_m``, ``y_m`` (..., n) fixes; ``truth_xy_m`` (n, 2) TX 1 at the error reference;
     ``follow_xy_m`` (n, k, 2) TX 1 at the following period's instants (the truth is linear
-    between them, so the maximum is reached at one of them). NaN where there is no fix."""
+    between them, so the maximum is reached at one of them). A held fix stays put over the
+    period; a tracked one (``velocity_xy_m_s``, (..., n) each) moves on, ``follow_dt_s`` (n, k)
+    after the error reference. NaN where there is no fix."""
     err = metrics.euclidean_error_m(x_m, y_m, truth_xy_m[:, 0], truth_xy_m[:, 1])
     fx, fy = follow_xy_m[..., 0], follow_xy_m[..., 1]
-    follow = metrics.euclidean_error_m(np.asarray(x_m)[..., None], np.asarray(y_m)[..., None], fx, fy)
+    px, py = np.asarray(x_m)[..., None], np.asarray(y_m)[..., None]
+    if velocity_xy_m_s is not None:
+        px = px + np.asarray(velocity_xy_m_s[0])[..., None] * follow_dt_s
+        py = py + np.asarray(velocity_xy_m_s[1])[..., None] * follow_dt_s
+    follow = metrics.euclidean_error_m(px, py, fx, fy)
     max_err = metrics.nan_quiet(np.nanmax, follow, axis=-1)
     return err, np.where(np.isfinite(err), max_err, np.nan)
+
+
+def tracked_fixes(
+    tracks: PairTracks,
+    cfg: Config,
+    keys: np.ndarray,
+    t_s: np.ndarray,
+    fix: Fix,
+    bound: tuple[np.ndarray, np.ndarray],
+) -> tuple[Fix, tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """A tracked method's output for rows of pair-instants (instant-major: ``t_s``
+    non-decreasing, ``keys`` unique within an instant) from its base method's fixes and bounds:
+    each pair's filter (``tracks``) is updated at the fix's window middle with the fix and its
+    CRLB as measurement noise (a fix without a finite positive bound only predicts), then
+    extrapolated to the error reference. Returns (the fix there, the filter's predicted
+    variances there (var x, var y) [m^2], its velocity (v_x, v_y) [m/s]); where a pair has no
+    track yet the base fix's reason."""
+    n = len(keys)
+    t_fix, t_ref = window_middle_s(cfg, t_s), error_reference_s(cfg, t_s)
+    var_x, var_y = bound
+    with np.errstate(invalid="ignore"):
+        usable = np.isfinite(fix.x_m) & np.isfinite(fix.y_m) & (var_x > 0) & (var_y > 0)
+    zx, zy = np.where(usable, fix.x_m, np.nan), np.where(usable, fix.y_m, np.nan)
+    state = np.full((n, 2, 5), np.nan)
+    for t in np.unique(t_s):
+        rows = np.flatnonzero(t_s == t)
+        state[rows] = tracks.step(keys[rows], t_fix[rows], zx[rows], zy[rows], var_x[rows], var_y[rows])
+    dt = t_ref - t_fix
+    pos, vel, p11, p12, p22 = (state[..., i] for i in range(5))  # (n, axis) each
+    est = pos + vel * dt[:, None]
+    var = p11 + 2 * dt[:, None] * p12 + dt[:, None] ** 2 * p22
+    have = np.isfinite(est).all(-1)
+    reason = np.where(have, Reason.OK, fix.reason).astype(np.int8)
+    nan = lambda a: np.where(have, a, np.nan)  # noqa: E731
+    return (
+        Fix(nan(est[:, 0]), nan(est[:, 1]), reason),
+        (nan(var[:, 0]), nan(var[:, 1])),
+        (nan(vel[:, 0]), nan(vel[:, 1])),
+    )
 
 
 def _take(pm: PairMeasurements, rows: np.ndarray) -> PairMeasurements:

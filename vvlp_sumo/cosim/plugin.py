@@ -44,7 +44,8 @@ from ..geometry import (
     unit_xy,
     vector_to_face_frame,
 )
-from ..positioning import Estimator, PairMeasurements
+from ..positioning import Estimator, PairMeasurements, Tracked
+from ..positioning.tracking import PairTracks
 from ..reasons import Reason
 from ..recorder import concat_frames
 from .history import PoseHistory
@@ -94,6 +95,14 @@ class VlpPlugin:
         self, cfg: Config, methods: list[Estimator], history: PoseHistory, seed: int, keep_links: bool = False
     ):
         self.cfg, self.methods, self.history = cfg, methods, history
+        #: tracked methods run their base method (computed even when not logged) through one
+        #: filter per pair, carried across steps (pair_stage.tracked_fixes)
+        self.tracked = [m for m in methods if isinstance(m, Tracked)]
+        self._instant_methods = [m for m in methods if not isinstance(m, Tracked)]
+        self._instant_methods += [
+            t.base for t in self.tracked if t.base.name not in {m.name for m in self._instant_methods}
+        ]
+        self._tracks = {t.name: PairTracks() for t in self.tracked}
         self.model = ChannelModel.from_config(cfg)
         self.period_s = 1.0 / cfg.timing.vlp_rate_hz
         self.window_s = cfg.timing.window_length_s()
@@ -283,7 +292,18 @@ class VlpPlugin:
         pm, rows_ps, m = take_rows(pm, sel), take_rows(rep, sel), take_rows(m, sel)
         if self.keep_links:
             self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
-        fixes, crlb = pair_stage.fixes_and_bounds(pm, self.methods, tx_mid[sel])
+        found, bounds = pair_stage.fixes_and_bounds(pm, self._instant_methods, tx_mid[sel])
+        velocity = {}
+        if self.tracked:
+            keys = _pair_keys(rows_ps.ego, rows_ps.target, rows_ps.ego_face, rows_ps.target_face)
+            for trk in self.tracked:
+                base = trk.base.name
+                found[trk.name], bounds[trk.name], velocity[trk.name] = pair_stage.tracked_fixes(
+                    self._tracks[trk.name], self.cfg, keys, t_rows[sel], found[base], bounds[base]
+                )
+                self._tracks[trk.name].expire(float(times_s[-1]))
+        fixes = {est.name: found[est.name] for est in self.methods}
+        crlb = {est.name: bounds[est.name] for est in self.methods}
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
         self.current.update(
             pairs=take_rows(rows_ps, last),
@@ -296,6 +316,7 @@ class VlpPlugin:
                 "pairs": rows_ps,
                 "fixes": fixes,
                 "crlb": crlb,
+                "velocity": velocity,
                 "ctx": _row_context(context or {}, rows_ps),
             }
         )
@@ -417,10 +438,11 @@ class VlpPlugin:
         y = d[:, 0] * normal[:, 0] + d[:, 1] * normal[:, 1]
         return np.stack([x, y], -1)
 
-    def _follow_truth(self, p: dict) -> np.ndarray:
+    def _follow_truth(self, p: dict) -> tuple[np.ndarray, np.ndarray]:
         """(n, k, 2) TX 1 in the ego face frame at both ends of the following period
         [t_ref, t_ref + T] (t_ref the error reference, pair_stage) and at every SUMO snapshot in
-        between (NaN where unknown); [:, 0] is the truth at the error reference.
+        between (NaN where unknown), [:, 0] the truth at the error reference; and (n, k) those
+        instants' times after t_ref [s].
 
         The truth is linear in time between snapshots, so the paper's maximum error over the
         period is reached at one of these instants (exactly for a fixed face frame; the ego's
@@ -433,17 +455,19 @@ class VlpPlugin:
         k = 2 + len(inside)
         tile = lambda a: np.tile(a, k)  # noqa: E731
         xy = self._tx1_face_xy(tile(ps.ego), tile(ps.target), tile(ps.ego_face), tile(ps.target_face), t)
-        return xy.reshape(k, len(t0), 2).transpose(1, 0, 2)
+        return xy.reshape(k, len(t0), 2).transpose(1, 0, 2), (t.reshape(k, len(t0)) - t0).T
 
     def _columns(self, p: dict, registry_ids: list) -> dict[str, np.ndarray]:
         """Long-format columns (pair x method) of one instant (docs/schema.md, estimates)."""
         ps = p["pairs"]
         n, k = len(ps.ego), len(p["fixes"])
-        follow = self._follow_truth(p)
+        follow, follow_dt = self._follow_truth(p)
         truth = follow[:, 0]
         x = np.stack([f.x_m for f in p["fixes"].values()])  # (method, row)
         y = np.stack([f.y_m for f in p["fixes"].values()])
-        err, max_err = pair_stage.errors_m(x, y, truth, follow)
+        err, max_err = np.empty_like(x), np.empty_like(x)
+        for i, (name, f) in enumerate(p["fixes"].items()):
+            err[i], max_err[i] = pair_stage.errors_m(f.x_m, f.y_m, truth, follow, p["velocity"].get(name), follow_dt)
         tile = lambda a: _tile(a, k)  # noqa: E731
         crlb = np.concatenate([pair_stage.sqrt_crlb_m(c) for c in p["crlb"].values()])
         cols = {

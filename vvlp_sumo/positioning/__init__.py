@@ -16,6 +16,8 @@ Beyond the survey (ours, clearly not the paper's):
 
 * ``fused`` - maximum-likelihood fusion of every available bearing and range of both TXs at
   both RXs, which also estimates the target's relative heading (:mod:`.fused`).
+* ``<method>_tracked`` (e.g. ``hybrid_tracked``, ``fused_tracked``) - a method's fixes through a
+  constant-velocity Kalman filter per pair (:mod:`.tracking`).
 
 Every estimator also gives its Cramer-Rao bound (``crlb_xy_m2``) from the predicted
 measurement variances (Fisher information of the two measurements it uses).
@@ -27,6 +29,7 @@ from .classical_differential import DifferentialBearing, DifferentialRange
 from .classical_direct import DirectBearing, DirectRange, Hybrid
 from .fused import Fused
 from .running import RunningBearing, RunningRange
+from .tracking import TRACKED_SUFFIX, Tracked
 
 METHODS: dict[str, Estimator] = {
     e.name: e
@@ -53,16 +56,28 @@ SURVEY_METHODS = (
 )
 
 
-def get_methods(names) -> list[Estimator]:
-    """Estimators by name ("all" for every one); unknown names are a one-line error."""
+def get_methods(names) -> list:
+    """Estimators by name ("all" for the eight instant methods; ``<method>_tracked`` for a method
+    through the per-pair tracker, :class:`.tracking.Tracked`); unknown names are a one-line error."""
     if names in ("all", None):
         return list(METHODS.values())
     if isinstance(names, str):
         names = [n.strip() for n in names.split(",")]
-    unknown = [n for n in names if n not in METHODS]
+    out, unknown = [], []
+    for n in names:
+        if n == "all":
+            out += [m for m in METHODS.values() if m not in out]
+        elif n in METHODS:
+            out.append(METHODS[n])
+        elif n.endswith(TRACKED_SUFFIX) and n[: -len(TRACKED_SUFFIX)] in METHODS:
+            out.append(Tracked(METHODS[n[: -len(TRACKED_SUFFIX)]]))
+        else:
+            unknown.append(n)
     if unknown:
-        raise VvlpError(f"unknown method(s) {', '.join(unknown)}; expected {', '.join(METHODS)} or all")
-    return [METHODS[n] for n in names]
+        raise VvlpError(
+            f"unknown method(s) {', '.join(unknown)}; expected {', '.join(METHODS)}, all, or <method>{TRACKED_SUFFIX}"
+        )
+    return out
 
 
-__all__ = ["METHODS", "SURVEY_METHODS", "get_methods", "Estimator", "Fix", "PairMeasurements"]
+__all__ = ["METHODS", "SURVEY_METHODS", "get_methods", "Estimator", "Fix", "PairMeasurements", "Tracked"]

@@ -21,6 +21,44 @@ DEFAULT_ACCEL_STD_M_S2 = 10.0
 INITIAL_SPEED_STD_M_S = 20.0
 
 
+#: A track whose last fix is older than this is dropped: the next fix starts a new one (ours;
+#: 0.5 s of coasting at the default acceleration noise already grows the position std to
+#: ~1.25 m, well past any use for positioning).
+TRACK_RESET_GAP_S = 0.5
+
+
+def _cv_step(pos, vel, p11, p12, p22, dt, z, r, q):
+    """One constant-velocity filter step of one axis for arrays of tracks: predict by ``dt``
+    (white acceleration of variance q), then update with the fix z (variance r) where z is
+    finite; a track without a position (NaN) starts at the fix."""
+    pos = pos + dt * vel
+    p11, p12, p22 = (
+        p11 + 2 * dt * p12 + dt**2 * p22 + q * dt**4 / 4,
+        p12 + dt * p22 + q * dt**3 / 2,
+        p22 + q * dt**2,
+    )
+    have = np.isfinite(z)
+    first = have & ~np.isfinite(pos)
+    pos = np.where(first, z, pos)
+    p11 = np.where(first, r, p11)
+    upd = have & ~first
+    s = p11 + r
+    k1, k2 = p11 / s, p12 / s
+    innov = np.where(upd, z - pos, 0.0)
+    pos, vel = pos + np.where(upd, k1 * innov, 0.0), vel + np.where(upd, k2 * innov, 0.0)
+    p11, p12, p22 = (
+        np.where(upd, (1 - k1) * p11, p11),
+        np.where(upd, (1 - k1) * p12, p12),
+        np.where(upd, p22 - k2 * p12, p22),
+    )
+    return pos, vel, p11, p12, p22
+
+
+def _new_tracks(n: int) -> tuple[np.ndarray, ...]:
+    """(pos, vel, p11, p12, p22) of n tracks without a fix yet."""
+    return np.full(n, np.nan), np.zeros(n), np.full(n, np.inf), np.zeros(n), np.full(n, INITIAL_SPEED_STD_M_S**2)
+
+
 def track_constant_velocity(
     t_s: np.ndarray,
     x_m: np.ndarray,
@@ -35,39 +73,88 @@ def track_constant_velocity(
     Before a pair's first fix the outputs are NaN.
     """
     out = []
+    q = accel_std_m_s2**2
     for z, r in ((x_m, var_x_m2), (y_m, var_y_m2)):
         n, k_total = z.shape
         r = np.broadcast_to(r, z.shape)
-        pos = np.full(n, np.nan)
-        vel = np.zeros(n)
-        p11 = np.full(n, np.inf)
-        p12 = np.zeros(n)
-        p22 = np.full(n, INITIAL_SPEED_STD_M_S**2)
+        state = _new_tracks(n)
         pos_out, vel_out = np.full(z.shape, np.nan), np.full(z.shape, np.nan)
-        q = accel_std_m_s2**2
         for k in range(k_total):
-            if k:
-                dt = t_s[k] - t_s[k - 1]
-                pos = pos + dt * vel
-                p11, p12, p22 = (
-                    p11 + 2 * dt * p12 + dt**2 * p22 + q * dt**4 / 4,
-                    p12 + dt * p22 + q * dt**3 / 2,
-                    p22 + q * dt**2,
-                )
-            have = np.isfinite(z[:, k])
-            first = have & ~np.isfinite(pos)
-            pos = np.where(first, z[:, k], pos)
-            p11 = np.where(first, r[:, k], p11)
-            upd = have & ~first
-            s = p11 + r[:, k]
-            k1, k2 = p11 / s, p12 / s
-            innov = np.where(upd, z[:, k] - pos, 0.0)
-            pos, vel = pos + np.where(upd, k1 * innov, 0.0), vel + np.where(upd, k2 * innov, 0.0)
-            p11, p12, p22 = (
-                np.where(upd, (1 - k1) * p11, p11),
-                np.where(upd, (1 - k1) * p12, p12),
-                np.where(upd, p22 - k2 * p12, p22),
-            )
-            pos_out[:, k], vel_out[:, k] = pos, np.where(np.isfinite(pos), vel, np.nan)
+            dt = t_s[k] - t_s[k - 1] if k else 0.0
+            state = _cv_step(*state, dt, z[:, k], r[:, k], q)
+            pos_out[:, k], vel_out[:, k] = state[0], np.where(np.isfinite(state[0]), state[1], np.nan)
         out += [pos_out, vel_out]
     return out[0], out[2], out[1], out[3]
+
+
+class PairTracks:
+    """Constant-velocity filters of many pairs carried across instants, one per int64 pair key
+    (the SUMO plugin's tracked methods): a track starts at a pair's first fix, coasts (predicts
+    only) through instants without one, and is dropped once its last fix is older than
+    ``reset_gap_s``, so the next fix starts afresh."""
+
+    def __init__(self, accel_std_m_s2: float = DEFAULT_ACCEL_STD_M_S2, reset_gap_s: float = TRACK_RESET_GAP_S):
+        self.q = accel_std_m_s2**2
+        self.reset_gap_s = reset_gap_s
+        self.keys = np.zeros(0, np.int64)
+        self.state = np.zeros((0, 2, 5))  # per axis: pos, vel, p11, p12, p22
+        self.t_s = np.zeros(0)  # time of the state
+        self.t_fix_s = np.zeros(0)  # time of the last fix
+
+    def step(self, keys: np.ndarray, t_s: np.ndarray, x_m, y_m, var_x_m2, var_y_m2) -> np.ndarray:
+        """Advance the tracks of ``keys`` (unique) to their fix times ``t_s`` and update them with
+        the fixes (NaN: predict only); returns the (n, 2, 5) states after the step, per axis
+        (pos, vel, p11, p12, p22); position NaN where a pair has no track."""
+        n = len(keys)
+        t_s = np.broadcast_to(np.asarray(t_s, float), (n,))
+        state = np.stack([np.stack(_new_tracks(n), -1)] * 2, 1)
+        dt, t_fix = np.zeros(n), np.full(n, -np.inf)
+        match = np.zeros(n, bool)
+        if len(self.keys):
+            j = np.minimum(np.searchsorted(self.keys, keys), len(self.keys) - 1)
+            match = self.keys[j] == keys
+            live = match & (t_s - self.t_fix_s[j] <= self.reset_gap_s)  # else: reset
+            state[live] = self.state[j[live]]
+            dt[live] = t_s[live] - self.t_s[j[live]]
+            t_fix[live] = self.t_fix_s[j[live]]
+        for axis, (z, r) in enumerate(((x_m, var_x_m2), (y_m, var_y_m2))):
+            state[:, axis] = np.stack(_cv_step(*state[:, axis].T, dt, z, r, self.q), -1)
+        t_fix = np.where(np.isfinite(x_m) & np.isfinite(y_m), t_s, t_fix)
+        # merge: the stepped tracks replace their old entries; the others stay until they expire
+        keep = np.ones(len(self.keys), bool)
+        if len(self.keys):
+            keep[j[match]] = False
+        keys_all = np.concatenate([self.keys[keep], keys])
+        order = np.argsort(keys_all, kind="stable")
+        self.keys = keys_all[order]
+        self.state = np.concatenate([self.state[keep], state])[order]
+        self.t_s = np.concatenate([self.t_s[keep], t_s])[order]
+        self.t_fix_s = np.concatenate([self.t_fix_s[keep], t_fix])[order]
+        return state
+
+    def expire(self, now_s: float) -> None:
+        """Drop tracks whose last fix is older than the reset gap at ``now_s``."""
+        alive = now_s - self.t_fix_s <= self.reset_gap_s
+        self.keys, self.state, self.t_s, self.t_fix_s = (
+            a[alive] for a in (self.keys, self.state, self.t_s, self.t_fix_s)
+        )
+
+
+#: Name suffix of a tracked method: ``<method>_tracked`` runs ``<method>``'s fixes through one
+#: constant-velocity filter per pair (ours; see :class:`PairTracks`).
+TRACKED_SUFFIX = "_tracked"
+
+
+class Tracked:
+    """``<base>_tracked``: a base method's fixes through a :class:`PairTracks` filter per pair.
+
+    Stateful over instants, so a source runs it (the SUMO plugin; the ES2 replay through
+    :func:`vvlp_sumo.relative.tracked`); its output at an instant is the track's position
+    extrapolated to the error reference, its bound the track's predicted variance there."""
+
+    reference = "ours (vvlp-sumo): constant-velocity Kalman filter over a method's fixes"
+
+    def __init__(self, base):
+        self.base = base
+        self.name = f"{base.name}{TRACKED_SUFFIX}"
+        self.needs = f"fixes of {base.name} at successive instants"
