@@ -347,7 +347,7 @@ def test_shared_window_edges_give_the_same_fixes():
     np.testing.assert_allclose(fixes[0], fixes[1], rtol=0, atol=1e-12)
 
 
-def test_a_teleporting_vehicle_takes_no_part_in_that_step():
+def test_a_teleporting_vehicle_takes_no_part_in_that_step(monkeypatch):
     """A vehicle that jumps 1 km between two SUMO snapshots (a SUMO teleport) is in no pair for
     that step, although its interpolated pose passes right next to the others, and it does not
     widen the search margin of the real pairs (2 km would make every pair in range a candidate)."""
@@ -370,8 +370,10 @@ def test_a_teleporting_vehicle_takes_no_part_in_that_step():
         )
     plugin = VlpPlugin(preset("physics"), get_methods("hybrid"), hist, seed=0)
     margins = []
-    search = plugin.candidate_pairs
-    plugin.candidate_pairs = lambda *a: (margins.append(a[-1]), search(*a))[1]
+    import vvlp_sumo.cosim.plugin as plugin_module
+
+    search = plugin_module.candidate_face_pairs
+    monkeypatch.setattr(plugin_module, "candidate_face_pairs", lambda *a: (margins.append(a[-1]), search(*a))[1])
     counts = plugin.estimate(np.array([0.05, 0.06, 0.07]), idx, np.ones(3, bool))
     assert margins[0] < 2 * 30 * 0.08 + 1.5  # twice the real motion over the step + slack
     assert counts == [2, 2, 2]  # ego front <-> lead rear, both ways; nothing with the jumper

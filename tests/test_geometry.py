@@ -96,7 +96,8 @@ def test_follow_period_maximum_is_exact_across_a_sumo_step():
     at that snapshot: the relative path turns back there and the maximum is at the kink."""
     from vvlp_sumo.config import preset
     from vvlp_sumo.cosim.history import PoseHistory, Registry, Snapshot
-    from vvlp_sumo.cosim.plugin import PairSet, VlpPlugin, _face_geometry
+    from vvlp_sumo.cosim.plugin import VlpPlugin
+    from vvlp_sumo.geometry import PairSet, face_pair_geometry
 
     reg = Registry()
     ego, tgt = reg.add("ego", 5.0, 1.8, 1.1, 0.15, True), reg.add("tgt", 5.0, 1.8, 1.1, 0.15, True)
@@ -114,9 +115,30 @@ def test_follow_period_maximum_is_exact_across_a_sumo_step():
     v = hist.vehicles_at(np.concatenate([dense_t, dense_t]), np.repeat(idx, dense_t.size))
     m = dense_t.size
     rep = PairSet(*(np.repeat(a, m) for a in (ps.ego, ps.target, ps.ego_face, ps.target_face)))
-    tx, _, _ = _face_geometry(unit_positions(v), face_normals(v), np.arange(m), m + np.arange(m), rep)
+    tx, _, _ = face_pair_geometry(unit_positions(v), face_normals(v), np.arange(m), m + np.arange(m), rep)
     dense = np.max(np.hypot(*(tx[:, 0, :2] - est).T))
     assert follow.shape[1] == 3  # both ends and the snapshot at 0.1 s
     np.testing.assert_allclose(sampled, dense, rtol=1e-12)
     # the snapshot is where the maximum is: the ends alone would miss it
     assert np.max(np.hypot(*(follow[0, :2] - est).T)) < dense - 1e-3
+
+
+def test_face_frame_round_trip():
+    """face_to_world_xy inverts to_face_frame (random poses and points, road plane)."""
+    from vvlp_sumo.geometry import face_to_world_xy
+
+    rng = np.random.default_rng(4)
+    n = 50
+    a = rng.uniform(-np.pi, np.pi, n)
+    normal = np.column_stack([np.sin(a), np.cos(a)])
+    origin = np.column_stack([rng.uniform(-100, 100, (n, 2)), np.zeros(n)])
+    points = np.column_stack([rng.uniform(-100, 100, (n, 2)), np.zeros(n)])
+    face = to_face_frame(points, origin, normal)
+    np.testing.assert_allclose(face_to_world_xy(face[:, :2], origin[:, :2], normal), points[:, :2], atol=1e-9)
+    # and the face frame is right-handed the documented way: y along the normal, x to its right
+    ahead = origin[:, :2] + 3.0 * normal
+    np.testing.assert_allclose(
+        to_face_frame(np.column_stack([ahead, np.zeros(n)]), origin, normal)[:, :2],
+        np.tile([0.0, 3.0], (n, 1)),
+        atol=1e-9,
+    )

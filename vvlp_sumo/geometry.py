@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .jit import kernel
 
@@ -58,23 +59,20 @@ def face_normals(v: Vehicles) -> np.ndarray:
 
 
 def unit_positions(v: Vehicles) -> np.ndarray:
-    """(n, 2 faces, 2 units, 3) world positions of the VLC units in receiver order."""
-    s, c = np.sin(v.angle_rad), np.cos(v.angle_rad)  # heading h = (s, c), left l = (-c, s)
-    half = v.width_m / 2 - v.light_inset_m
-    off_x, off_y = -c * half, s * half  # half * l
-    out = np.empty((len(s), 2, 2, 3))
-    # front face looks along h: its left is +l.  rear face looks along -h: its left is -l.
-    for face, (bx, by) in enumerate(((v.x_m, v.y_m), (v.x_m - s * v.length_m, v.y_m - c * v.length_m))):
-        sign = 1.0 if face == FRONT else -1.0
-        out[:, face, 0, 0], out[:, face, 0, 1] = bx + sign * off_x, by + sign * off_y
-        out[:, face, 1, 0], out[:, face, 1, 1] = bx - sign * off_x, by - sign * off_y
+    """(n, 2 faces, 2 units, 3) world positions of the VLC units in receiver order: the four
+    points of :func:`unit_xy` at the light height."""
+    n = len(v.x_m)
+    out = np.empty((n, 2, 2, 3))
+    for face in (FRONT, REAR):
+        for unit in (0, 1):
+            out[:, face, unit, :2] = unit_xy(v, np.full(n, face), np.full(n, unit))
     out[..., 2] = v.light_height_m[:, None, None]
     return out
 
 
 def unit_xy(v: Vehicles, face: np.ndarray, unit: np.ndarray) -> np.ndarray:
-    """(n, 2) world position of one unit per vehicle (face and unit index per row): the same
-    points as :func:`unit_positions` without computing the other seven."""
+    """(n, 2) world position of one unit per vehicle (face and unit index per row): the one
+    definition of where the lights are (:func:`unit_positions` gives all four)."""
     a = v.angle_rad
     h = np.stack([np.sin(a), np.cos(a)], -1)
     left = np.stack([-np.cos(a), np.sin(a)], -1)
@@ -99,6 +97,23 @@ def vector_to_face_frame(vec_xy: np.ndarray, normal_xy: np.ndarray) -> np.ndarra
     """Horizontal directions (n, 2) into face frames (normal (n, 2))."""
     right = np.stack([normal_xy[:, 1], -normal_xy[:, 0]], -1)
     return np.stack([_dot2(vec_xy, right), _dot2(vec_xy, normal_xy)], -1)
+
+
+def tx1_in_face_frame(ego: Vehicles, target: Vehicles, ego_face: np.ndarray, target_face: np.ndarray) -> np.ndarray:
+    """(n, 2) the target's TX 1 in the ego face's receiver frame, one (ego, target) per row:
+    the points of :func:`unit_xy` through :func:`to_face_frame`."""
+    origin = unit_xy(ego, ego_face, np.zeros_like(ego_face))  # RX 1
+    normal = face_normals(ego)[np.arange(len(ego_face)), ego_face]
+    tx1 = unit_xy(target, target_face, np.full_like(ego_face, TX_ORDER[0]))
+    flat = lambda xy: np.column_stack([xy, np.zeros(len(xy))])  # noqa: E731  (2-D: z = 0)
+    return to_face_frame(flat(tx1), flat(origin), normal)[:, :2]
+
+
+def face_to_world_xy(xy_face: np.ndarray, origin_xy: np.ndarray, normal_xy: np.ndarray) -> np.ndarray:
+    """Face-frame points (n, 2) back to the world frame (origin (n, 2), normal (n, 2)): the
+    inverse of :func:`to_face_frame` in the road plane."""
+    right = np.stack([normal_xy[:, 1], -normal_xy[:, 0]], -1)
+    return origin_xy + xy_face[:, :1] * right + xy_face[:, 1:2] * normal_xy
 
 
 def _dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -179,3 +194,131 @@ def blocked_face_links(
                     half_wid[o],
                 ):
                     out[row] = True
+
+
+@dataclass
+class PairSet:
+    """Face pairs of one instant (arrays over pairs)."""
+
+    ego: np.ndarray  # registry indices
+    target: np.ndarray
+    ego_face: np.ndarray  # FRONT / REAR
+    target_face: np.ndarray
+
+    def tile(self, k: int) -> "PairSet":
+        """The pairs repeated k times (instant-major rows)."""
+        return PairSet(*(np.tile(a, k) for a in (self.ego, self.target, self.ego_face, self.target_face)))
+
+
+def face_pair_geometry(
+    units: np.ndarray, normals: np.ndarray, pairs_ego_pos: np.ndarray, pairs_tgt_pos: np.ndarray, ps: PairSet
+):
+    """TX positions (n, 2, 3) and target boresight (n, 2) in the ego face frames, rx separation,
+    from the vehicles' unit positions (m, face, unit, 3) and face normals (m, face, 2)."""
+    e, g = pairs_ego_pos, pairs_tgt_pos
+    origin = units[e, ps.ego_face, 0]
+    n_e = normals[e, ps.ego_face]
+    tx_world = units[g, ps.target_face][:, list(TX_ORDER)]
+    tx = to_face_frame(tx_world, origin, n_e)
+    bore = vector_to_face_frame(normals[g, ps.target_face], n_e)
+    gap = units[e, ps.ego_face, 1, :2] - units[e, ps.ego_face, 0, :2]
+    sep = np.hypot(gap[:, 0], gap[:, 1])
+    return tx, bore, sep
+
+
+def candidate_face_pairs(
+    v: Vehicles, present: np.ndarray, equipped: np.ndarray, max_range_m: float, margin_m: float = 0.0
+) -> tuple[PairSet, np.ndarray, np.ndarray]:
+    """Pairs of equipped vehicles within range (plus ``margin_m`` for the motion over the
+    step's instants), faces facing each other.
+
+    Returns the PairSet (registry indices) and the positions of ego and target in ``v``."""
+    pos_eq = np.flatnonzero(equipped)
+    empty = (PairSet(*(np.zeros(0, int) for _ in range(4))), np.zeros(0, int), np.zeros(0, int))
+    if pos_eq.size < 2:
+        return empty
+    centres = v.centre_xy()[pos_eq]
+    reach = max_range_m + float(np.max(v.length_m[pos_eq])) + margin_m
+    ij = cKDTree(centres).query_pairs(reach, output_type="ndarray")
+    if ij.size == 0:
+        return empty
+    ordered = np.concatenate([ij, ij[:, ::-1]])
+    e_pos, g_pos = pos_eq[ordered[:, 0]], pos_eq[ordered[:, 1]]
+    faces = np.array([(a, b) for a in (0, 1) for b in (0, 1)])
+    e_pos, g_pos = np.repeat(e_pos, 4), np.repeat(g_pos, 4)
+    fe, fg = np.tile(faces[:, 0], len(ordered)), np.tile(faces[:, 1], len(ordered))
+    units = unit_positions(v)
+    normals = face_normals(v)
+    e_mid = 0.5 * (units[e_pos, fe, 0, :2] + units[e_pos, fe, 1, :2])
+    g_mid = 0.5 * (units[g_pos, fg, 0, :2] + units[g_pos, fg, 1, :2])
+    d = g_mid - e_mid
+    n_e, n_g = normals[e_pos, fe], normals[g_pos, fg]
+    facing = (d[:, 0] * n_e[:, 0] + d[:, 1] * n_e[:, 1] > 0) & (d[:, 0] * n_g[:, 0] + d[:, 1] * n_g[:, 1] < 0)
+    close = np.hypot(d[:, 0], d[:, 1]) <= max_range_m + margin_m
+    keep = facing & close
+    ps = PairSet(present[e_pos[keep]], present[g_pos[keep]], fe[keep], fg[keep])
+    return ps, e_pos[keep], g_pos[keep]
+
+
+def occluded_links(
+    v: Vehicles,
+    units_xyz: np.ndarray,
+    k: int,
+    ps: PairSet,
+    e_pos: np.ndarray,
+    g_pos: np.ndarray,
+    margin_m: float,
+) -> np.ndarray:
+    """(k n, 2, 2) [rx, tx] per instant (instant-major): True where another vehicle's footprint
+    crosses the line of sight at that instant.
+
+    ``v`` holds the present vehicles at the step's k instants (k m rows, instant-major; pair
+    vehicles at positions ``e_pos``, ``g_pos`` of each instant's block), ``units_xyz`` their
+    unit positions. Occluder candidates of each pair come from one neighbour query at the
+    step's last instant (its four links lie within the hull of the two faces; radius widened
+    by ``margin_m`` for the step's motion); each instant then tests its own segments against
+    its own boxes."""
+    m, n = len(v.x_m) // k, len(ps.ego)
+    units = units_xyz[..., :2]  # (k m, face, unit, 2)
+    centres, heading = v.centre_xy(), v.heading
+    last = (k - 1) * m
+    rx_l, tx_l = units[last + e_pos, ps.ego_face], units[last + g_pos, ps.target_face]
+    rx_mid, tx_mid = 0.5 * (rx_l[:, 0] + rx_l[:, 1]), 0.5 * (tx_l[:, 0] + tx_l[:, 1])
+    mid = 0.5 * (rx_mid + tx_mid)
+    seg = tx_l[:, None, :, :] - rx_l[:, :, None, :]
+    half_diag = 0.5 * float(np.max(np.hypot(v.length_m, v.width_m)))
+    radius = 0.5 * np.hypot(seg[..., 0], seg[..., 1]).reshape(n, 4).max(axis=1) + half_diag + margin_m
+    known = np.flatnonzero(np.isfinite(centres[last:]).all(-1))  # vehicles with a pose at the end
+    cand = cKDTree(centres[last:][known]).query_ball_point(mid, radius, return_sorted=False)
+    counts = np.fromiter((len(c) for c in cand), int, len(cand))
+    pair_of = np.repeat(np.arange(n), counts)
+    occ = known[np.concatenate(cand).astype(int)] if counts.sum() else np.zeros(0, int)
+    # a box can only cross a link if its centre is near the line between the two face centres
+    # (the links stay within half a face width of it; the margin covers the step's motion)
+    a, b = rx_mid[pair_of], tx_mid[pair_of]
+    ab, ac = b - a, centres[last + occ] - a
+    f = np.clip((ac[:, 0] * ab[:, 0] + ac[:, 1] * ab[:, 1]) / np.maximum(ab[:, 0] ** 2 + ab[:, 1] ** 2, 1e-12), 0, 1)
+    off = np.hypot(ac[:, 0] - f * ab[:, 0], ac[:, 1] - f * ab[:, 1])
+    near = off <= half_diag + 0.5 * float(np.max(v.width_m)) + margin_m
+    keep = near & (occ != e_pos[pair_of]) & (occ != g_pos[pair_of])
+    pair_of, occ = pair_of[keep], occ[keep]
+    blocked = np.zeros(k * n * 4, bool)
+    f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
+    blocked_face_links(
+        f(units),
+        f(centres),
+        f(heading),
+        f(v.length_m / 2),
+        f(v.width_m / 2),
+        k,
+        m,
+        e_pos,
+        g_pos,
+        ps.ego_face,
+        ps.target_face,
+        pair_of,
+        occ,
+        np.asarray(TX_ORDER),
+        blocked,
+    )
+    return blocked.reshape(-1, 2, 2)

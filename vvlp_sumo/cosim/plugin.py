@@ -22,11 +22,8 @@ later by :meth:`VlpPlugin.finalize` once the history covers t + T.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pandas as pd
-from scipy.spatial import cKDTree
 
 from .. import pair_stage
 from ..channel import ChannelModel
@@ -35,14 +32,13 @@ from ..containers import take_rows
 from ..face_pairs import FaceMeasurements, face_budgets, measure_from_budgets
 from ..geometry import (
     FACE_NAMES,
-    TX_ORDER,
-    Vehicles,
-    blocked_face_links,
+    PairSet,
+    candidate_face_pairs,
     face_normals,
-    to_face_frame,
+    face_pair_geometry,
+    occluded_links,
+    tx1_in_face_frame,
     unit_positions,
-    unit_xy,
-    vector_to_face_frame,
 )
 from ..positioning import Estimator, PairMeasurements, Tracked
 from ..positioning.tracking import PairTracks
@@ -58,36 +54,6 @@ MOTION_SLACK_M = 1.0
 #: faster over a step jumped (SUMO teleports a stuck vehicle, or a user moved it): it takes part
 #: in no pair during that step, and does not widen every other pair's search margin.
 MAX_PLAUSIBLE_SPEED_M_S = 100.0
-
-
-@dataclass
-class PairSet:
-    """Face pairs of one instant (arrays over pairs)."""
-
-    ego: np.ndarray  # registry indices
-    target: np.ndarray
-    ego_face: np.ndarray  # FRONT / REAR
-    target_face: np.ndarray
-
-    def tile(self, k: int) -> "PairSet":
-        """The pairs repeated k times (instant-major rows)."""
-        return PairSet(*(np.tile(a, k) for a in (self.ego, self.target, self.ego_face, self.target_face)))
-
-
-def _face_geometry(
-    units: np.ndarray, normals: np.ndarray, pairs_ego_pos: np.ndarray, pairs_tgt_pos: np.ndarray, ps: PairSet
-):
-    """TX positions (n, 2, 3) and target boresight (n, 2) in the ego face frames, rx separation,
-    from the vehicles' unit positions (m, face, unit, 3) and face normals (m, face, 2)."""
-    e, g = pairs_ego_pos, pairs_tgt_pos
-    origin = units[e, ps.ego_face, 0]
-    n_e = normals[e, ps.ego_face]
-    tx_world = units[g, ps.target_face][:, list(TX_ORDER)]
-    tx = to_face_frame(tx_world, origin, n_e)
-    bore = vector_to_face_frame(normals[g, ps.target_face], n_e)
-    gap = units[e, ps.ego_face, 1, :2] - units[e, ps.ego_face, 0, :2]
-    sep = np.hypot(gap[:, 0], gap[:, 1])
-    return tx, bore, sep
 
 
 class VlpPlugin:
@@ -122,106 +88,6 @@ class VlpPlugin:
         #: the latest instant's pairs, measurements and fixes (run-time API)
         self.current: dict = {}
 
-    # ----------------------------------------------------------------- pairs
-    def candidate_pairs(
-        self, v: Vehicles, present: np.ndarray, equipped: np.ndarray, margin_m: float = 0.0
-    ) -> tuple[PairSet, np.ndarray, np.ndarray]:
-        """Pairs of equipped vehicles within range (plus ``margin_m`` for the motion over the
-        step's instants), faces facing each other.
-
-        Returns the PairSet (registry indices) and the positions of ego and target in ``v``."""
-        pos_eq = np.flatnonzero(equipped)
-        empty = (PairSet(*(np.zeros(0, int) for _ in range(4))), np.zeros(0, int), np.zeros(0, int))
-        if pos_eq.size < 2:
-            return empty
-        centres = v.centre_xy()[pos_eq]
-        reach = self.max_range_m + float(np.max(v.length_m[pos_eq])) + margin_m
-        ij = cKDTree(centres).query_pairs(reach, output_type="ndarray")
-        if ij.size == 0:
-            return empty
-        ordered = np.concatenate([ij, ij[:, ::-1]])
-        e_pos, g_pos = pos_eq[ordered[:, 0]], pos_eq[ordered[:, 1]]
-        faces = np.array([(a, b) for a in (0, 1) for b in (0, 1)])
-        e_pos, g_pos = np.repeat(e_pos, 4), np.repeat(g_pos, 4)
-        fe, fg = np.tile(faces[:, 0], len(ordered)), np.tile(faces[:, 1], len(ordered))
-        units = unit_positions(v)
-        normals = face_normals(v)
-        e_mid = 0.5 * (units[e_pos, fe, 0, :2] + units[e_pos, fe, 1, :2])
-        g_mid = 0.5 * (units[g_pos, fg, 0, :2] + units[g_pos, fg, 1, :2])
-        d = g_mid - e_mid
-        n_e, n_g = normals[e_pos, fe], normals[g_pos, fg]
-        facing = (d[:, 0] * n_e[:, 0] + d[:, 1] * n_e[:, 1] > 0) & (d[:, 0] * n_g[:, 0] + d[:, 1] * n_g[:, 1] < 0)
-        close = np.hypot(d[:, 0], d[:, 1]) <= self.max_range_m + margin_m
-        keep = facing & close
-        ps = PairSet(present[e_pos[keep]], present[g_pos[keep]], fe[keep], fg[keep])
-        return ps, e_pos[keep], g_pos[keep]
-
-    def occluded(
-        self,
-        v: Vehicles,
-        units_xyz: np.ndarray,
-        k: int,
-        ps: PairSet,
-        e_pos: np.ndarray,
-        g_pos: np.ndarray,
-        margin_m: float,
-    ) -> np.ndarray:
-        """(k n, 2, 2) [rx, tx] per instant (instant-major): True where another vehicle's footprint
-        crosses the line of sight at that instant.
-
-        ``v`` holds the present vehicles at the step's k instants (k m rows, instant-major; pair
-        vehicles at positions ``e_pos``, ``g_pos`` of each instant's block), ``units_xyz`` their
-        unit positions. Occluder candidates of each pair come from one neighbour query at the
-        step's last instant (its four links lie within the hull of the two faces; radius widened
-        by ``margin_m`` for the step's motion); each instant then tests its own segments against
-        its own boxes."""
-        m, n = len(v.x_m) // k, len(ps.ego)
-        units = units_xyz[..., :2]  # (k m, face, unit, 2)
-        centres, heading = v.centre_xy(), v.heading
-        last = (k - 1) * m
-        rx_l, tx_l = units[last + e_pos, ps.ego_face], units[last + g_pos, ps.target_face]
-        rx_mid, tx_mid = 0.5 * (rx_l[:, 0] + rx_l[:, 1]), 0.5 * (tx_l[:, 0] + tx_l[:, 1])
-        mid = 0.5 * (rx_mid + tx_mid)
-        seg = tx_l[:, None, :, :] - rx_l[:, :, None, :]
-        half_diag = 0.5 * float(np.max(np.hypot(v.length_m, v.width_m)))
-        radius = 0.5 * np.hypot(seg[..., 0], seg[..., 1]).reshape(n, 4).max(axis=1) + half_diag + margin_m
-        known = np.flatnonzero(np.isfinite(centres[last:]).all(-1))  # vehicles with a pose at the end
-        cand = cKDTree(centres[last:][known]).query_ball_point(mid, radius, return_sorted=False)
-        counts = np.fromiter((len(c) for c in cand), int, len(cand))
-        pair_of = np.repeat(np.arange(n), counts)
-        occ = known[np.concatenate(cand).astype(int)] if counts.sum() else np.zeros(0, int)
-        # a box can only cross a link if its centre is near the line between the two face centres
-        # (the links stay within half a face width of it; the margin covers the step's motion)
-        a, b = rx_mid[pair_of], tx_mid[pair_of]
-        ab, ac = b - a, centres[last + occ] - a
-        f = np.clip(
-            (ac[:, 0] * ab[:, 0] + ac[:, 1] * ab[:, 1]) / np.maximum(ab[:, 0] ** 2 + ab[:, 1] ** 2, 1e-12), 0, 1
-        )
-        off = np.hypot(ac[:, 0] - f * ab[:, 0], ac[:, 1] - f * ab[:, 1])
-        near = off <= half_diag + 0.5 * float(np.max(v.width_m)) + margin_m
-        keep = near & (occ != e_pos[pair_of]) & (occ != g_pos[pair_of])
-        pair_of, occ = pair_of[keep], occ[keep]
-        blocked = np.zeros(k * n * 4, bool)
-        f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
-        blocked_face_links(
-            f(units),
-            f(centres),
-            f(heading),
-            f(v.length_m / 2),
-            f(v.width_m / 2),
-            k,
-            m,
-            e_pos,
-            g_pos,
-            ps.ego_face,
-            ps.target_face,
-            pair_of,
-            occ,
-            np.asarray(TX_ORDER),
-            blocked,
-        )
-        return blocked.reshape(-1, 2, 2)
-
     # ----------------------------------------------------------------- a step's instants
     def estimate(
         self, times_s: np.ndarray, present_idx: np.ndarray, equipped_mask: np.ndarray, context: dict | None = None
@@ -241,7 +107,7 @@ class VlpPlugin:
             ok = np.isfinite(moved) & (moved <= MAX_PLAUSIBLE_SPEED_M_S * span_s + MOTION_SLACK_M)
         # two vehicles' distance changes over the step by at most the sum of their displacements
         margin_m = 2.0 * float(moved[ok].max(initial=0.0)) + MOTION_SLACK_M
-        ps, e_pos, g_pos = self.candidate_pairs(v_last, present_idx, equipped_mask & ok, margin_m)
+        ps, e_pos, g_pos = candidate_face_pairs(v_last, present_idx, equipped_mask & ok, self.max_range_m, margin_m)
         n = len(ps.ego)
         self.current = {"time_s": float(times_s[-1]), "pairs": ps, "fixes": {}, "measurements": None}
         if n == 0:
@@ -265,7 +131,7 @@ class VlpPlugin:
         v_e = self.history.vehicles_at(np.repeat(edges, n_veh), np.tile(present_idx, n_edges))
         units_e = unit_positions(v_e)
         block = np.arange(n_edges)[:, None] * n_veh
-        tx_e, bore_e, sep_e = _face_geometry(
+        tx_e, bore_e, sep_e = face_pair_geometry(
             units_e, face_normals(v_e), (block + e_pos).ravel(), (block + g_pos).ravel(), ps.tile(n_edges)
         )
         g, lb = face_budgets(tx_e, bore_e, sep_e, self.model)
@@ -278,7 +144,7 @@ class VlpPlugin:
         # the instants themselves are the last k edges (window ends)
         at_times = slice((n_edges - k_n) * n_veh, None)
         m = _apply_occlusion(
-            m, self.occluded(take_rows(v_e, at_times), units_e[at_times], k_n, ps, e_pos, g_pos, margin_m)
+            m, occluded_links(take_rows(v_e, at_times), units_e[at_times], k_n, ps, e_pos, g_pos, margin_m)
         )
         # a fix describes its window's middle: TX positions there (SUMO's motion is linear within a
         # step, so the mean of the window's ends)
@@ -424,19 +290,12 @@ class VlpPlugin:
         self.pending = self.pending[len(ready) :] if not force else []
         return concat_frames([pd.DataFrame(self._columns(p, registry_ids)) for p in ready])
 
-    def _tx1_face_xy(
-        self, ego, target, ego_face, target_face, t_s: np.ndarray, extrapolate_s: float = 0.0
-    ) -> np.ndarray:
+    def _tx1_face_xy(self, ego, target, ego_face, target_face, t_s, extrapolate_s: float = 0.0) -> np.ndarray:
         """(n, 2) target TX 1 in the ego face frame at times ``t_s`` (n,) from the pose history
         (NaN where unknown; up to ``extrapolate_s`` past the latest snapshot along its motion)."""
         ve = self.history.vehicles_at(t_s, ego, extrapolate_s)
         vg = self.history.vehicles_at(t_s, target, extrapolate_s)
-        origin = unit_xy(ve, ego_face, np.zeros_like(ego_face))  # RX 1
-        normal = face_normals(ve)[np.arange(len(t_s)), ego_face]
-        d = unit_xy(vg, target_face, np.full_like(ego_face, TX_ORDER[0])) - origin
-        x = d[:, 0] * normal[:, 1] - d[:, 1] * normal[:, 0]  # along right = (n_y, -n_x)
-        y = d[:, 0] * normal[:, 0] + d[:, 1] * normal[:, 1]
-        return np.stack([x, y], -1)
+        return tx1_in_face_frame(ve, vg, ego_face, target_face)
 
     def _follow_truth(self, p: dict) -> tuple[np.ndarray, np.ndarray]:
         """(n, k, 2) TX 1 in the ego face frame at both ends of the following period

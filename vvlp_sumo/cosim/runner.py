@@ -345,7 +345,7 @@ class SumoRun:
     def _draw_estimates(self) -> None:
         """Each ego's latest estimate of each target's TX 1 as a POI in sumo-gui (world frame),
         next to the true vehicles, so a user can watch VLP work."""
-        from ..geometry import face_normals, unit_positions
+        from ..geometry import face_normals, face_to_world_xy, unit_xy
 
         cur = self.plugin.current
         fixes = cur.get("fixes", {})
@@ -357,10 +357,8 @@ class SumoRun:
             ps, fix = cur["pairs"], fixes[name]
             v = self.history.vehicles_at(np.full(ps.ego.shape, cur["time_s"]), ps.ego)
             k = np.arange(len(ps.ego))
-            origin = unit_positions(v)[k, ps.ego_face, 0, :2]
-            n = face_normals(v)[k, ps.ego_face]
-            right = np.stack([n[:, 1], -n[:, 0]], -1)
-            world = origin + fix.x_m[:, None] * right + fix.y_m[:, None] * n
+            origin = unit_xy(v, ps.ego_face, np.zeros_like(ps.ego_face))  # RX 1
+            world = face_to_world_xy(np.column_stack([fix.x_m, fix.y_m]), origin, face_normals(v)[k, ps.ego_face])
             poi = self._sumo.poi
             for i in np.flatnonzero(np.isfinite(world).all(-1)):
                 pid = (
