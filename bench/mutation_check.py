@@ -85,9 +85,9 @@ MUTATIONS = (
         "occlusion disabled entirely (no link is ever OCCLUDED)",
         (
             (
-                "vvlp_sumo/cosim/plugin.py",
-                "    occ = np.int8(Reason.OCCLUDED)\n",
-                "    return m\n    occ = np.int8(Reason.OCCLUDED)\n",
+                "vvlp_sumo/face_pairs.py",
+                "    occ = np.int8(reason)\n",
+                "    return m\n    occ = np.int8(reason)\n",
             ),
         ),
     ),
@@ -155,9 +155,9 @@ MUTATIONS = (
         "k-d tree pair search radius without margin (range only)",
         (
             (
-                "vvlp_sumo/cosim/plugin.py",
-                "reach = self.max_range_m + float(np.max(v.length_m[pos_eq])) + margin_m",
-                "reach = self.max_range_m",
+                "vvlp_sumo/geometry.py",
+                "reach = max_range_m + float(np.max(v.length_m[pos_eq])) + margin_m",
+                "reach = max_range_m",
             ),
         ),
     ),

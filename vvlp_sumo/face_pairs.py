@@ -16,6 +16,7 @@ import numpy as np
 from .channel import ChannelModel, LinkBudget, LinkGeometry, link_budget
 from .measure import measure_links
 from .measure.signals import signals_from_budgets, window_budgets
+from .reasons import Reason
 
 
 @dataclass(frozen=True)
@@ -92,4 +93,19 @@ def measure_from_budgets(
         m.range_std_m.reshape(s),
         m.range_reason.reshape(s),
         m.snr_window_db.reshape(s),
+    )
+
+
+def blank_links(m: FaceMeasurements, blocked: np.ndarray, reason: int = Reason.OCCLUDED) -> FaceMeasurements:
+    """``m`` with the links where ``blocked`` (n, 2, 2) removed: NaN values, ``reason`` (a link
+    whose line of sight another vehicle blocks is OCCLUDED)."""
+    occ = np.int8(reason)
+    return FaceMeasurements(
+        np.where(blocked, np.nan, m.bearing_rad),
+        np.where(blocked, np.nan, m.bearing_std_rad),
+        np.where(blocked, occ, m.bearing_reason),
+        np.where(blocked, np.nan, m.range_m),
+        np.where(blocked, np.nan, m.range_std_m),
+        np.where(blocked, occ, m.range_reason),
+        np.where(blocked, np.nan, m.snr_window_db),
     )

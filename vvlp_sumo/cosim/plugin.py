@@ -25,13 +25,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .. import pair_stage
+from .. import pair_stage, schema
 from ..channel import ChannelModel
 from ..config import Config
 from ..containers import take_rows
-from ..face_pairs import FaceMeasurements, face_budgets, measure_from_budgets
+from ..face_pairs import FaceMeasurements, blank_links, face_budgets, measure_from_budgets
 from ..geometry import (
-    FACE_NAMES,
     PairSet,
     candidate_face_pairs,
     face_normals,
@@ -42,7 +41,6 @@ from ..geometry import (
 )
 from ..positioning import Estimator, PairMeasurements, Tracked
 from ..positioning.tracking import PairTracks
-from ..reasons import Reason
 from ..recorder import concat_frames
 from .history import PoseHistory
 
@@ -143,9 +141,7 @@ class VlpPlugin:
         )
         # the instants themselves are the last k edges (window ends)
         at_times = slice((n_edges - k_n) * n_veh, None)
-        m = _apply_occlusion(
-            m, occluded_links(take_rows(v_e, at_times), units_e[at_times], k_n, ps, e_pos, g_pos, margin_m)
-        )
+        m = blank_links(m, occluded_links(take_rows(v_e, at_times), units_e[at_times], k_n, ps, e_pos, g_pos, margin_m))
         # a fix describes its window's middle: TX positions there (SUMO's motion is linear within a
         # step, so the mean of the window's ends)
         tx_mid = 0.5 * (tx0 + tx1)
@@ -183,7 +179,7 @@ class VlpPlugin:
                 "fixes": fixes,
                 "crlb": crlb,
                 "velocity": velocity,
-                "ctx": _row_context(context or {}, rows_ps),
+                "ctx": schema.row_context(context or {}, rows_ps),
             }
         )
         return counts
@@ -246,35 +242,12 @@ class VlpPlugin:
         )
 
     def take_links(self, registry_ids: list) -> pd.DataFrame | None:
-        """The measurement table rows gathered since the last call: one row per link (pair x RX x
-        TX) with bearing, range, their predicted stds, SNR and reasons (docs/schema.md, links)."""
+        """The links table rows gathered since the last call (docs/schema.md, links)."""
         if not self._links:
             return None
-        cols: dict[str, list] = {}
-        for item in self._links:
-            ps, m = item["pairs"], item["m"]
-            rep = lambda a: np.repeat(a, 4)  # noqa: E731  (pair-major, then rx, tx)
-            fields = {
-                "time_s": rep(item["time_s"]),
-                "ego": rep(ps.ego),
-                "target": rep(ps.target),
-                "ego_face": rep(ps.ego_face),
-                "target_face": rep(ps.target_face),
-                "rx": np.tile([1, 1, 2, 2], len(ps.ego)).astype(np.int8),
-                "tx": np.tile([1, 2, 1, 2], len(ps.ego)).astype(np.int8),
-                "bearing_rad": m.bearing_rad.ravel(),
-                "bearing_std_rad": m.bearing_std_rad.ravel(),
-                "bearing_reason": m.bearing_reason.ravel().astype(np.int8),
-                "range_m": m.range_m.ravel(),
-                "range_std_m": m.range_std_m.ravel(),
-                "range_reason": m.range_reason.ravel().astype(np.int8),
-                "snr_window_db": m.snr_window_db.ravel(),
-            }
-            for k, v in fields.items():
-                cols.setdefault(k, []).append(v)
+        frames = [schema.links_frame(item["time_s"], item["pairs"], item["m"], registry_ids) for item in self._links]
         self._links = []
-        frame = {k: np.concatenate(v) for k, v in cols.items()}
-        return pd.DataFrame(frame | _names(frame, registry_ids))
+        return concat_frames(frames)
 
     # ----------------------------------------------------------------- errors
     def finalize(self, up_to_s: float, registry_ids: list, force: bool = False) -> pd.DataFrame | None:
@@ -288,7 +261,7 @@ class VlpPlugin:
         if not ready:
             return None
         self.pending = self.pending[len(ready) :] if not force else []
-        return concat_frames([pd.DataFrame(self._columns(p, registry_ids)) for p in ready])
+        return concat_frames([self._columns(p, registry_ids) for p in ready])
 
     def _tx1_face_xy(self, ego, target, ego_face, target_face, t_s, extrapolate_s: float = 0.0) -> np.ndarray:
         """(n, 2) target TX 1 in the ego face frame at times ``t_s`` (n,) from the pose history
@@ -316,38 +289,26 @@ class VlpPlugin:
         xy = self._tx1_face_xy(tile(ps.ego), tile(ps.target), tile(ps.ego_face), tile(ps.target_face), t)
         return xy.reshape(k, len(t0), 2).transpose(1, 0, 2), (t.reshape(k, len(t0)) - t0).T
 
-    def _columns(self, p: dict, registry_ids: list) -> dict[str, np.ndarray]:
-        """Long-format columns (pair x method) of one instant (docs/schema.md, estimates)."""
-        ps = p["pairs"]
-        n, k = len(ps.ego), len(p["fixes"])
+    def _columns(self, p: dict, registry_ids: list) -> pd.DataFrame:
+        """The estimates rows of one pending batch (docs/schema.md, estimates): errors against
+        the truth over the following period (pair_stage), now that the history covers it."""
         follow, follow_dt = self._follow_truth(p)
         truth = follow[:, 0]
-        x = np.stack([f.x_m for f in p["fixes"].values()])  # (method, row)
-        y = np.stack([f.y_m for f in p["fixes"].values()])
-        err, max_err = np.empty_like(x), np.empty_like(x)
-        for i, (name, f) in enumerate(p["fixes"].items()):
-            err[i], max_err[i] = pair_stage.errors_m(f.x_m, f.y_m, truth, follow, p["velocity"].get(name), follow_dt)
-        tile = lambda a: _tile(a, k)  # noqa: E731
-        crlb = np.concatenate([pair_stage.sqrt_crlb_m(c) for c in p["crlb"].values()])
-        cols = {
-            "time_s": tile(p["time_s"]),
-            "ego": tile(ps.ego),
-            "target": tile(ps.target),
-            "ego_face": tile(ps.ego_face),
-            "target_face": tile(ps.target_face),
-            "method": pd.Categorical.from_codes(np.repeat(np.arange(k), n), categories=list(p["fixes"])),
-            "x_true_m": tile(truth[:, 0]),
-            "y_true_m": tile(truth[:, 1]),
-            "x_est_m": x.ravel(),
-            "y_est_m": y.ravel(),
-            "error_m": err.ravel(),
-            "max_error_m": max_err.ravel(),
-            "sqrt_crlb_m": crlb,
-            "reason": np.concatenate([f.reason for f in p["fixes"].values()]).astype(np.int8),
-            "distance_m": tile(np.hypot(truth[:, 0], truth[:, 1])),
-        }
-        cols.update({key: tile(val) for key, val in p["ctx"].items()})
-        return cols | _names(cols, registry_ids)
+        errors = [
+            pair_stage.errors_m(f.x_m, f.y_m, truth, follow, p["velocity"].get(name), follow_dt)
+            for name, f in p["fixes"].items()
+        ]
+        return schema.estimates_frame(
+            p["time_s"],
+            p["pairs"],
+            p["fixes"],
+            truth,
+            np.stack([e[0] for e in errors]),
+            np.stack([e[1] for e in errors]),
+            np.stack([pair_stage.sqrt_crlb_m(c) for c in p["crlb"].values()]),
+            p["ctx"],
+            registry_ids,
+        )
 
 
 def _pair_keys(ego: np.ndarray, target: np.ndarray, ego_face: np.ndarray, target_face: np.ndarray) -> np.ndarray:
@@ -357,49 +318,4 @@ def _pair_keys(ego: np.ndarray, target: np.ndarray, ego_face: np.ndarray, target
         | (target.astype(np.int64) << 2)
         | (ego_face.astype(np.int64) << 1)
         | target_face.astype(np.int64)
-    )
-
-
-def _row_context(context: dict, ps: PairSet) -> dict:
-    """Per-row SUMO context from per-vehicle arrays (registry-indexed): each key for the ego and
-    as ``target_<key>`` for the target; ``leader``/``leader_gap_m`` become ``gap_m``, SUMO's
-    bumper-to-bumper gap when one of the pair is the other's leader, else NaN."""
-    ctx = dict(context)
-    leader, leader_gap = ctx.pop("leader", None), ctx.pop("leader_gap_m", None)
-    rows = {k: val[ps.ego] for k, val in ctx.items()} | {f"target_{k}": val[ps.target] for k, val in ctx.items()}
-    if leader is not None:
-        e, g = ps.ego, ps.target
-        rows["gap_m"] = np.where(leader[e] == g, leader_gap[e], np.where(leader[g] == e, leader_gap[g], np.nan))
-    return rows
-
-
-def _tile(a, k: int):
-    """np.tile that keeps a pandas Categorical categorical."""
-    if isinstance(a, pd.Categorical):
-        return pd.Categorical.from_codes(np.tile(a.codes, k), dtype=a.dtype)
-    return np.tile(a, k)
-
-
-def _names(cols: dict, registry_ids: list) -> dict:
-    """Vehicle and face columns (registry / face indices) as dictionary-encoded strings."""
-    vehicles = pd.CategoricalDtype(registry_ids)
-    faces = pd.CategoricalDtype(list(FACE_NAMES))
-    return {
-        "ego": pd.Categorical.from_codes(cols["ego"], dtype=vehicles),
-        "target": pd.Categorical.from_codes(cols["target"], dtype=vehicles),
-        "ego_face": pd.Categorical.from_codes(cols["ego_face"], dtype=faces),
-        "target_face": pd.Categorical.from_codes(cols["target_face"], dtype=faces),
-    }
-
-
-def _apply_occlusion(m: FaceMeasurements, blocked: np.ndarray) -> FaceMeasurements:
-    occ = np.int8(Reason.OCCLUDED)
-    return FaceMeasurements(
-        np.where(blocked, np.nan, m.bearing_rad),
-        np.where(blocked, np.nan, m.bearing_std_rad),
-        np.where(blocked, occ, m.bearing_reason),
-        np.where(blocked, np.nan, m.range_m),
-        np.where(blocked, np.nan, m.range_std_m),
-        np.where(blocked, occ, m.range_reason),
-        np.where(blocked, np.nan, m.snr_window_db),
     )

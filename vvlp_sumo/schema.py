@@ -1,0 +1,150 @@
+"""The output tables of a run, defined once: their columns (documented in docs/schema.md, which a
+test keeps in step with this module) and the functions that build them from the pipeline's
+arrays. The recorder (:mod:`vvlp_sumo.recorder`) writes and reads them.
+
+Vehicle and face columns are dictionary-encoded strings (pandas Categorical, parquet
+dictionary), reasons int8 codes of :class:`vvlp_sumo.reasons.Reason`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .geometry import FACE_NAMES, PairSet
+
+#: Version of the tables and manifest layout; :func:`vvlp_sumo.recorder.read_run` refuses others.
+SCHEMA_VERSION = 1
+
+#: estimates: one row per (pair-instant, method). Context columns from SUMO follow these
+#: (:data:`CONTEXT_COLUMNS`).
+ESTIMATES_COLUMNS = (
+    "time_s",
+    "ego",
+    "target",
+    "ego_face",
+    "target_face",
+    "method",
+    "x_true_m",
+    "y_true_m",
+    "x_est_m",
+    "y_est_m",
+    "error_m",
+    "max_error_m",
+    "sqrt_crlb_m",
+    "reason",
+    "distance_m",
+)
+#: Per-row SUMO context of the estimates (SUMO runs only): the ego's, then the target's.
+CONTEXT_COLUMNS = ("speed_m_s", "lane", "edge", "target_speed_m_s", "target_lane", "target_edge", "gap_m")
+
+#: links (``--measurements``): one row per link (pair-instant x RX x TX).
+LINKS_COLUMNS = (
+    "time_s",
+    "ego",
+    "target",
+    "ego_face",
+    "target_face",
+    "rx",
+    "tx",
+    "bearing_rad",
+    "bearing_std_rad",
+    "bearing_reason",
+    "range_m",
+    "range_std_m",
+    "range_reason",
+    "snr_window_db",
+)
+
+
+def links_frame(time_s: np.ndarray, pairs: PairSet, m, registry_ids: list) -> pd.DataFrame:
+    """The links rows of pair-instants ``time_s`` (n,) with their measurements ``m``
+    (:class:`vvlp_sumo.face_pairs.FaceMeasurements`, (n, 2, 2) [rx, tx])."""
+    rep = lambda a: np.repeat(a, 4)  # noqa: E731  (pair-major, then rx, tx)
+    n = len(pairs.ego)
+    cols = {
+        "time_s": rep(time_s),
+        "ego": rep(pairs.ego),
+        "target": rep(pairs.target),
+        "ego_face": rep(pairs.ego_face),
+        "target_face": rep(pairs.target_face),
+        "rx": np.tile([1, 1, 2, 2], n).astype(np.int8),
+        "tx": np.tile([1, 2, 1, 2], n).astype(np.int8),
+        "bearing_rad": m.bearing_rad.ravel(),
+        "bearing_std_rad": m.bearing_std_rad.ravel(),
+        "bearing_reason": m.bearing_reason.ravel().astype(np.int8),
+        "range_m": m.range_m.ravel(),
+        "range_std_m": m.range_std_m.ravel(),
+        "range_reason": m.range_reason.ravel().astype(np.int8),
+        "snr_window_db": m.snr_window_db.ravel(),
+    }
+    return pd.DataFrame(cols | _names(cols, registry_ids))[list(LINKS_COLUMNS)]
+
+
+def estimates_frame(
+    time_s: np.ndarray,
+    pairs: PairSet,
+    fixes: dict,
+    truth_xy_m: np.ndarray,
+    error_m: np.ndarray,
+    max_error_m: np.ndarray,
+    sqrt_crlb_m: np.ndarray,
+    context: dict,
+    registry_ids: list,
+) -> pd.DataFrame:
+    """The estimates rows of n pair-instants and k methods (method-major): ``fixes`` name ->
+    :class:`~vvlp_sumo.positioning.Fix`; ``truth_xy_m`` (n, 2) TX 1 at the error reference;
+    ``error_m``, ``max_error_m``, ``sqrt_crlb_m`` (k, n); ``context`` per-row SUMO columns."""
+    n, k = len(pairs.ego), len(fixes)
+    tile = lambda a: _tile(a, k)  # noqa: E731
+    cols = {
+        "time_s": tile(time_s),
+        "ego": tile(pairs.ego),
+        "target": tile(pairs.target),
+        "ego_face": tile(pairs.ego_face),
+        "target_face": tile(pairs.target_face),
+        "method": pd.Categorical.from_codes(np.repeat(np.arange(k), n), categories=list(fixes)),
+        "x_true_m": tile(truth_xy_m[:, 0]),
+        "y_true_m": tile(truth_xy_m[:, 1]),
+        "x_est_m": np.concatenate([f.x_m for f in fixes.values()]),
+        "y_est_m": np.concatenate([f.y_m for f in fixes.values()]),
+        "error_m": np.ravel(error_m),
+        "max_error_m": np.ravel(max_error_m),
+        "sqrt_crlb_m": np.ravel(sqrt_crlb_m),
+        "reason": np.concatenate([f.reason for f in fixes.values()]).astype(np.int8),
+        "distance_m": tile(np.hypot(truth_xy_m[:, 0], truth_xy_m[:, 1])),
+    }
+    cols.update({key: tile(val) for key, val in context.items()})
+    return pd.DataFrame(cols | _names(cols, registry_ids))
+
+
+def row_context(context: dict, ps: PairSet) -> dict:
+    """Per-row SUMO context from per-vehicle arrays (registry-indexed): each key for the ego and
+    as ``target_<key>`` for the target; ``leader``/``leader_gap_m`` become ``gap_m``, SUMO's
+    bumper-to-bumper gap when one of the pair is the other's leader, else NaN."""
+    ctx = dict(context)
+    leader, leader_gap = ctx.pop("leader", None), ctx.pop("leader_gap_m", None)
+    rows = {k: val[ps.ego] for k, val in ctx.items()} | {f"target_{k}": val[ps.target] for k, val in ctx.items()}
+    if leader is not None:
+        e, g = ps.ego, ps.target
+        rows["gap_m"] = np.where(leader[e] == g, leader_gap[e], np.where(leader[g] == e, leader_gap[g], np.nan))
+    return rows
+
+
+def _tile(a, k: int):
+    """np.tile that keeps a pandas Categorical categorical."""
+    if isinstance(a, pd.Categorical):
+        return pd.Categorical.from_codes(np.tile(a.codes, k), dtype=a.dtype)
+    return np.tile(a, k)
+
+
+def _names(cols: dict, registry_ids: list) -> dict:
+    """Vehicle and face columns (registry / face indices) as dictionary-encoded strings."""
+    vehicles = pd.CategoricalDtype(registry_ids)
+    faces = pd.CategoricalDtype(list(FACE_NAMES))
+    return {
+        "ego": pd.Categorical.from_codes(cols["ego"], dtype=vehicles),
+        "target": pd.Categorical.from_codes(cols["target"], dtype=vehicles),
+        "ego_face": pd.Categorical.from_codes(cols["ego_face"], dtype=faces),
+        "target_face": pd.Categorical.from_codes(cols["target_face"], dtype=faces),
+    }
