@@ -49,3 +49,63 @@ def test_concat_keeps_categories_over_their_union():
     out = concat_frames([frame(0.0, 3, ["a", "b"]), frame(1.0, 2, ["c"])])
     assert list(out.ego) == ["a", "b", "a", "c", "c"]
     assert isinstance(out.ego.dtype, pd.CategoricalDtype)
+
+
+def test_read_run_returns_manifest_config_and_tables(tmp_path):
+    from vvlp_sumo.config import preset
+    from vvlp_sumo.recorder import read_run
+
+    cfg = preset("survey2023").replace({"weather.condition": "fog"})
+    rec = Recorder(tmp_path, {"seed": 3, "config": cfg.to_dict()}, chunk_rows=10)
+    rec.add("estimates", frame(0.0, 25, ["a", "b"]))
+    rec.close("complete")
+    run = read_run(tmp_path)
+    assert run.manifest["seed"] == 3 and run.manifest["status"] == "complete"
+    assert run.config == cfg
+    assert len(run.table("estimates")) == 25 and list(run.table("estimates", ["time_s"]).columns) == ["time_s"]
+    assert run.table("links").empty
+
+
+@pytest.mark.parametrize(
+    "content,needle",
+    [
+        (None, "no manifest.json"),
+        (b"\xff\xfe garbage", "unreadable manifest"),
+        (b"[1, 2]", "expected a JSON object"),
+        (b'{"schema_version": 99, "config": {}}', "schema_version 99"),
+        (b"{}", "schema_version None"),
+        (b'{"schema_version": 1, "config": {"weather": {"condition": "snow"}}}', "snow"),
+    ],
+)
+def test_read_run_errors_name_the_problem(tmp_path, content, needle):
+    from vvlp_sumo.recorder import read_run
+
+    if content is not None:
+        (tmp_path / "manifest.json").write_bytes(content)
+    with pytest.raises(VvlpError, match=needle) as info:
+        read_run(tmp_path)
+    assert "\n" not in str(info.value)
+
+
+def test_docs_schema_lists_exactly_the_columns_of_the_code():
+    """docs/schema.md and vvlp_sumo.schema stay in step: every column the code writes is
+    documented in its table's section, and nothing else is."""
+    from pathlib import Path
+
+    from vvlp_sumo import schema
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "schema.md").read_text()
+
+    def documented(section):
+        body = text.split(f"## {section}", 1)[1].split("\n## ", 1)[0]
+        names = []
+        for line in body.splitlines():
+            if line.startswith("| ") and not line.startswith("| column") and not line.startswith("|---"):
+                names += [n.strip().strip("`") for n in line.split("|")[1].split(",")]
+        return names
+
+    est = documented("estimates")
+    n = len(schema.ESTIMATES_COLUMNS)
+    assert est[:n] == list(schema.ESTIMATES_COLUMNS)
+    assert sorted(est[n:]) == sorted(schema.CONTEXT_COLUMNS)
+    assert documented("links") == list(schema.LINKS_COLUMNS)

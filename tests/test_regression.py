@@ -11,6 +11,8 @@ import pandas as pd
 import pytest
 from regression_tables import GOLDEN, all_tables, sort_rows
 
+from vvlp_sumo import schema
+
 
 @pytest.fixture(scope="module")
 def tables():
@@ -26,4 +28,8 @@ def test_table_equals_the_golden_one(tables, name):
     golden = pd.read_parquet(GOLDEN / f"{name}.parquet")
     got = sort_rows(tables[name])
     assert list(got.columns) == list(golden.columns), name
+    if name.endswith("_estimates"):  # the columns vvlp_sumo.schema defines (docs/schema.md)
+        assert list(got.columns) == list(schema.ESTIMATES_COLUMNS + schema.CONTEXT_COLUMNS)
+    if name.endswith("_links"):
+        assert list(got.columns) == list(schema.LINKS_COLUMNS)
     pd.testing.assert_frame_equal(got, golden, check_exact=False, rtol=1e-9, atol=0.0, check_dtype=True)

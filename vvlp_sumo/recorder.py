@@ -15,15 +15,16 @@ import json
 import os
 import platform
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 import pyarrow.parquet as pq
 from pandas.api.types import union_categoricals
 
+from .config import Config
 from .errors import VvlpError
-
-SCHEMA_VERSION = 1
+from .schema import SCHEMA_VERSION
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
@@ -162,10 +163,55 @@ def concat_frames(frames: list[pd.DataFrame]) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
-def read_table(out_dir: str | Path, table: str) -> pd.DataFrame:
-    """All finished parts of a table (also of an interrupted run). String columns (vehicle ids,
-    faces, method, lanes) come back as pandas categoricals."""
+def read_table(out_dir: str | Path, table: str, columns: list[str] | None = None) -> pd.DataFrame:
+    """All finished parts of a table (also of an interrupted run; empty if it has none),
+    optionally only some columns. String columns (vehicle ids, faces, method, lanes) come back
+    as pandas categoricals."""
     parts = sorted((Path(out_dir) / table).glob("part-*.parquet"))
     if not parts:
         return pd.DataFrame()
-    return concat_frames([pd.read_parquet(p) for p in parts])
+    return concat_frames([pd.read_parquet(p, columns=columns) for p in parts])
+
+
+@dataclass(frozen=True)
+class RunData:
+    """A run folder as written by :class:`Recorder` (read with :func:`read_run`)."""
+
+    path: Path
+    manifest: dict
+    config: Config
+
+    def table(self, name: str, columns: list[str] | None = None) -> pd.DataFrame:
+        """Table ``name`` (:func:`read_table`)."""
+        return read_table(self.path, name, columns)
+
+
+def read_run(out_dir: str | Path) -> RunData:
+    """A run folder's manifest, its resolved configuration and its tables (lazily, by name).
+
+    One-line errors for a folder without a manifest, an unreadable or malformed manifest and an
+    unknown ``schema_version`` (a run written by another vvlp-sumo version)."""
+    from .config import preset
+
+    out = Path(out_dir)
+    path = out / "manifest.json"
+    if not path.is_file():
+        raise VvlpError(f"{out}: not a vvlp-sumo run folder (no manifest.json)")
+    try:
+        manifest = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise VvlpError(f"{path}: unreadable manifest ({exc})") from None
+    if not isinstance(manifest, dict):
+        raise VvlpError(f"{path}: expected a JSON object, found {type(manifest).__name__}")
+    version = manifest.get("schema_version")
+    if version != SCHEMA_VERSION:
+        raise VvlpError(
+            f"{path}: schema_version {version!r}; this vvlp-sumo reads {SCHEMA_VERSION} "
+            f"(written by another version: re-run it, or use that version)"
+        )
+    conf = dict(manifest.get("config") or {})
+    try:
+        config = preset(conf.pop("preset", "physics")).replace(conf, origin=str(path))
+    except (VvlpError, AttributeError, TypeError) as exc:
+        raise VvlpError(f"{path}: config: {exc}") from None
+    return RunData(out, manifest, config)

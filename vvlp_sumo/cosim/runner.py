@@ -172,18 +172,17 @@ class SumoRun:
         VLP up to the last estimate written; the step that wrote it is recomputed (and not written
         again) to restore the running fixes' previous measurements; output continues from there.
         Noise depends only on the seed and the step, so the result equals an uninterrupted run."""
-        from ..config import preset as make_preset
         from ..positioning import get_methods
+        from ..recorder import read_run
 
+        data = read_run(out_dir)  # schema version and configuration checked
         recorder = Recorder.reopen(out_dir)
         man = recorder.manifest
         where = f"{Path(out_dir) / 'manifest.json'}"
         try:
-            conf = dict(man["config"])
-            cfg = make_preset(conf.pop("preset")).replace(conf, origin=where)
             run = cls(
                 man["sumocfg_resolved"],
-                cfg,
+                data.config,
                 get_methods(",".join(man["methods"])),
                 seed=int(man["seed"]),
                 penetration=float(man["penetration"]),

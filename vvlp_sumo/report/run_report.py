@@ -3,7 +3,6 @@ DIR`` regenerates them from the run's parquet parts). Schema: docs/schema.md."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib
@@ -13,10 +12,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from ..errors import VvlpError  # noqa: E402
 from ..metrics import CM_LEVEL_M  # noqa: E402
 from ..reasons import Reason  # noqa: E402
-from ..recorder import read_table  # noqa: E402
+from ..recorder import read_run  # noqa: E402
 
 PAIR_KEYS = ["ego", "target", "ego_face", "target_face", "method"]
 
@@ -131,30 +129,24 @@ def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
 
 def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
     """Regenerate summary.md, episodes parquet and figures from a run folder."""
-    out = Path(out_dir)
-    manifest_path = out / "manifest.json"
-    if not manifest_path.is_file():
-        raise VvlpError(f"{out}: not a vvlp-sumo run folder (no manifest.json)")
-    try:
-        manifest = json.loads(manifest_path.read_text())
-    except json.JSONDecodeError as exc:
-        raise VvlpError(f"{manifest_path}: broken manifest ({exc})") from None
-    est = read_table(out, "estimates")
-    period = 1.0 / manifest.get("config", {}).get("timing", {}).get("vlp_rate_hz", 100.0)
+    run = read_run(out_dir)
+    out, manifest = run.path, run.manifest
+    est = run.table("estimates")
+    period = 1.0 / run.config.timing.vlp_rate_hz
     paths = []
     if not est.empty:
         episodes(est, period).to_parquet(out / "episodes.parquet", index=False)
         paths.append(out / "episodes.parquet")
     summary = method_summary(est) if not est.empty else pd.DataFrame()
-    conf = manifest.get("config", {})
+    cfg = run.config
     begin, end = manifest.get("begin_s", float("nan")), manifest.get("sim_time_s", float("nan"))
     wall = sum(manifest.get("wall_s", {}).values()) or float("nan")
     lines = [
         f"# vvlp-sumo run: {manifest.get('sumocfg', '?')}",
         "",
         f"status: {manifest.get('status')}; VLP from {begin:.1f} s to {end:.1f} s of SUMO time; "
-        f"preset {conf.get('preset')}, {conf.get('weather', {}).get('condition')} weather, "
-        f"{conf.get('daylight', {}).get('condition', '?').replace('_', ' ')}; seed {manifest.get('seed')}",
+        f"preset {cfg.preset}, {cfg.weather.condition} weather, "
+        f"{cfg.daylight.condition.replace('_', ' ')}; seed {manifest.get('seed')}",
         "",
         f"mean face pairs in view per VLP instant {manifest.get('mean_pairs_per_instant', float('nan')):.1f}; "
         f"wall time {wall:.1f} s ({(end - begin) / wall:.2g} simulated s per wall s"
