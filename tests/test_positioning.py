@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from vvlp_sumo.errors import VvlpError
-from vvlp_sumo.positioning import METHODS, PairMeasurements, get_methods
+from vvlp_sumo.positioning import METHODS, Estimator, Fix, PairMeasurements, get_methods, register_method
+from vvlp_sumo.positioning.jacobians import bearing_gradient, fisher_crlb, range_gradient
 from vvlp_sumo.reasons import Reason
 
 L = 1.6
@@ -282,3 +283,75 @@ def test_fused_without_a_determining_subset_has_no_fix():
         )
     )
     assert np.all(fix.reason == Reason.NO_SECOND_LINK) and np.all(np.isnan(fix.x_m))
+
+
+class PolarFromRx1(Estimator):
+    """A method of one's own, through the public interface only: TX 1 from its bearing and range
+    at RX 1 (the polar fix), with its CRLB from the public Jacobian helpers."""
+
+    name = "toy_polar"
+    reference = "test"
+    needs = "bearing and range of TX 1 at RX 1"
+
+    def estimate(self, m: PairMeasurements) -> Fix:
+        th, d = m.bearing_rad[:, 0, 0], m.range_m[:, 0, 0]
+        missing = ~np.isfinite(th) | ~np.isfinite(d)
+        return Fix.from_xy(d * np.sin(th), d * np.cos(th), missing, np.zeros(len(th), bool))
+
+    def crlb_xy_m2(self, tx1_xy, m, tx2_xy=None):
+        x, y = tx1_xy[:, 0], tx1_xy[:, 1]
+        return fisher_crlb(
+            bearing_gradient(x, y, 0.0),
+            range_gradient(x, y, 0.0),
+            m.bearing_std_rad[:, 0, 0] ** 2,
+            m.range_std_m[:, 0, 0] ** 2,
+        )
+
+
+@pytest.fixture
+def toy_method():
+    est = register_method(PolarFromRx1())
+    yield est
+    del METHODS[est.name]  # the registry is a plain public dict
+
+
+def test_a_registered_method_runs_in_the_replay_and_in_sumo(toy_method, tmp_path):
+    """A method registered through the public interface runs everywhere a built-in one does: the
+    relative-trajectory replay (ES2's lane change) and a SUMO run, meeting its own CRLB."""
+    from vvlp_sumo.config import preset
+    from vvlp_sumo.cosim.runner import SumoRun
+    from vvlp_sumo.cosim.scenarios import resolve_scenario
+    from vvlp_sumo.paper.es2 import es2_config, es2_trajectory
+    from vvlp_sumo.recorder import read_table
+    from vvlp_sumo.relative import replay
+
+    cfg = preset("physics")
+    res = replay(es2_trajectory(), es2_config(cfg), get_methods("toy_polar,hybrid"), 400, seed=1)
+    x, y, reason = res.fixes["toy_polar"]
+    assert (reason == Reason.OK).mean() > 0.99
+    ratio = np.hypot(np.std(x, axis=0, ddof=1), np.std(y, axis=0, ddof=1)) / np.sqrt(
+        res.crlb_xy_m2["toy_polar"].sum(-1)
+    )
+    assert np.all(np.abs(np.log(ratio)) < 0.25)  # 400 iterations: sampling sd of a std ~3.5 %
+    out = tmp_path / "toy"
+    with SumoRun(resolve_scenario("lane_change"), cfg, get_methods("toy_polar"), duration_s=1.0, out_dir=out) as run:
+        run.run()
+    est = read_table(out, "estimates")
+    assert set(est.method) == {"toy_polar"} and (est.reason == Reason.OK).mean() > 0.9
+    assert np.isfinite(est.sqrt_crlb_m).all()
+
+
+def test_register_method_refuses_bad_or_taken_names():
+    with pytest.raises(VvlpError, match="taken"):
+        register_method(METHODS["hybrid"])
+    with pytest.raises(VvlpError, match="Estimator"):
+        register_method(object())
+
+    class NoBound(Estimator):
+        name = "no_bound"
+
+        def estimate(self, m):
+            return None
+
+    with pytest.raises(VvlpError, match="crlb_xy_m2"):
+        register_method(NoBound())

@@ -338,8 +338,9 @@ class SumoRun:
         self.wall_s["vlp"] += time.perf_counter() - t1
         return n_pairs
 
-    #: Methods drawn in sumo-gui, first available wins, and their marker colour (RGBA).
-    GUI_METHODS = (("fused", (255, 0, 255, 255)), ("hybrid", (0, 200, 255, 255)))
+    #: Marker colour (RGBA) of the method drawn in sumo-gui: the run's last chosen method (the
+    #: registry lists the survey's methods first, ours last, so ``all`` draws the fused fix).
+    GUI_MARKER_RGBA = (255, 0, 255, 255)
 
     def _draw_estimates(self) -> None:
         """Each ego's latest estimate of each target's TX 1 as a POI in sumo-gui (world frame),
@@ -348,9 +349,7 @@ class SumoRun:
 
         cur = self.plugin.current
         fixes = cur.get("fixes", {})
-        name, colour = next(((m, c) for m, c in self.GUI_METHODS if m in fixes), (None, None))
-        if name is None and fixes:
-            name, colour = next(iter(fixes)), (255, 255, 0, 255)
+        name, colour = (list(fixes)[-1], self.GUI_MARKER_RGBA) if fixes else (None, None)
         seen = set()
         if name is not None:
             ps, fix = cur["pairs"], fixes[name]

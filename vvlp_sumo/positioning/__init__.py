@@ -20,7 +20,8 @@ Beyond the survey (ours, clearly not the paper's):
   constant-velocity Kalman filter per pair (:mod:`.tracking`).
 
 Every estimator also gives its Cramer-Rao bound (``crlb_xy_m2``) from the predicted
-measurement variances (Fisher information of the two measurements it uses).
+measurement variances (Fisher information of the two measurements it uses; helpers in
+:mod:`.jacobians`). A method of one's own joins the registry with :func:`register_method`.
 """
 
 from ..errors import VvlpError
@@ -56,6 +57,22 @@ SURVEY_METHODS = (
 )
 
 
+def register_method(estimator: Estimator) -> Estimator:
+    """Add a method of one's own to the registry (then usable by name everywhere: ``run
+    --methods``, the replay, reports). It must subclass :class:`Estimator` with a unique
+    ``name`` and implement ``estimate`` and ``crlb_xy_m2`` (helpers: :mod:`.jacobians`)."""
+    name = getattr(estimator, "name", "")
+    if not isinstance(estimator, Estimator) or not name:
+        raise VvlpError(f"register_method: expected an Estimator instance with a name, got {estimator!r}")
+    if name in METHODS or name.endswith(TRACKED_SUFFIX) or name == "all":
+        raise VvlpError(f"register_method: the name {name!r} is taken (or reserved)")
+    for attr in ("estimate", "crlb_xy_m2"):
+        if getattr(type(estimator), attr) is getattr(Estimator, attr):
+            raise VvlpError(f"register_method: {name} does not implement {attr}")
+    METHODS[name] = estimator
+    return estimator
+
+
 def get_methods(names) -> list:
     """Estimators by name ("all" for the eight instant methods; ``<method>_tracked`` for a method
     through the per-pair tracker, :class:`.tracking.Tracked`); unknown names are a one-line error."""
@@ -80,4 +97,13 @@ def get_methods(names) -> list:
     return out
 
 
-__all__ = ["METHODS", "SURVEY_METHODS", "get_methods", "Estimator", "Fix", "PairMeasurements", "Tracked"]
+__all__ = [
+    "METHODS",
+    "SURVEY_METHODS",
+    "get_methods",
+    "register_method",
+    "Estimator",
+    "Fix",
+    "PairMeasurements",
+    "Tracked",
+]

@@ -65,17 +65,12 @@ class Estimator:
     needs: str = ""
 
     def estimate(self, m: PairMeasurements) -> Fix:  # pragma: no cover - interface
-        raise NotImplementedError
+        raise NotImplementedError(f"{type(self).__name__}.estimate")
 
-
-def fisher_crlb(row_1, row_2, var_1: np.ndarray, var_2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """CRLB diag for (x, y) from two independent Gaussian measurements with gradients
-    ``row_k`` = (d/dx, d/dy) (each a pair of (n,) arrays) and variances ``var_k`` (n,):
-    diag((J^T W J)^-1), W = diag(1/var), written out for the 2 x 2 case."""
-    (a, b), (c, d) = row_1, row_2
-    i00 = a * a / var_1 + c * c / var_2
-    i01 = a * b / var_1 + c * d / var_2
-    i11 = b * b / var_1 + d * d / var_2
-    det = i00 * i11 - i01 * i01
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return i11 / det, i00 / det
+    def crlb_xy_m2(
+        self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - interface
+        """(var x, var y) [m^2] of the Cramer-Rao bound of TX 1 at the true positions ``tx1_xy``
+        (n, 2) (and ``tx2_xy`` of TX 2, for methods that use it) with the predicted measurement
+        stds of ``m``; build it from :mod:`vvlp_sumo.positioning.jacobians`."""
+        raise NotImplementedError(f"{type(self).__name__}.crlb_xy_m2")

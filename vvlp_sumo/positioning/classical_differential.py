@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Estimator, Fix, PairMeasurements, fisher_crlb
-from .classical_direct import _bearing_rows, _minus, _range_rows
+from .base import Estimator, Fix, PairMeasurements
+from .jacobians import bearing_gradient, difference_gradient, fisher_crlb, range_gradient
 
 
 def _missing(a: np.ndarray) -> np.ndarray:
@@ -41,8 +41,8 @@ class DifferentialBearing(Estimator):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.bearing_std_rad
         return fisher_crlb(
-            _minus(_bearing_rows(x, y, 0.0), _bearing_rows(x, y, L)),
-            _minus(_bearing_rows(x + L, y, 0.0), _bearing_rows(x + L, y, L)),
+            difference_gradient(bearing_gradient(x, y, 0.0), bearing_gradient(x, y, L)),
+            difference_gradient(bearing_gradient(x + L, y, 0.0), bearing_gradient(x + L, y, L)),
             s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2,
             s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2,
         )
@@ -67,8 +67,8 @@ class DifferentialRange(Estimator):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.range_std_m
         return fisher_crlb(
-            _minus(_range_rows(x, y, 0.0), _range_rows(x, y, L)),
-            _minus(_range_rows(x + L, y, 0.0), _range_rows(x + L, y, L)),
+            difference_gradient(range_gradient(x, y, 0.0), range_gradient(x, y, L)),
+            difference_gradient(range_gradient(x + L, y, 0.0), range_gradient(x + L, y, L)),
             s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2,
             s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2,
         )

@@ -12,24 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Estimator, Fix, PairMeasurements, fisher_crlb
-
-
-def _bearing_rows(x, y, rx_x):
-    """d theta / d(x, y) for a TX at (x, y) seen from an RX at (rx_x, 0), as a pair of arrays."""
-    r2 = (x - rx_x) ** 2 + y**2
-    return y / r2, -(x - rx_x) / r2
-
-
-def _range_rows(x, y, rx_x):
-    """d range / d(x, y) for a TX at (x, y) seen from an RX at (rx_x, 0), as a pair of arrays."""
-    d = np.hypot(x - rx_x, y)
-    return (x - rx_x) / d, y / d
-
-
-def _minus(row_a, row_b):
-    """The gradient of the difference of two measurements (pairs of arrays)."""
-    return row_a[0] - row_b[0], row_a[1] - row_b[1]
+from .base import Estimator, Fix, PairMeasurements
+from .jacobians import bearing_gradient, fisher_crlb, range_gradient
 
 
 def triangulate(theta_1: np.ndarray, theta_2: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -62,7 +46,7 @@ class DirectBearing(Estimator):
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.bearing_std_rad
-        return fisher_crlb(_bearing_rows(x, y, 0.0), _bearing_rows(x, y, L), s[:, 0, 0] ** 2, s[:, 1, 0] ** 2)
+        return fisher_crlb(bearing_gradient(x, y, 0.0), bearing_gradient(x, y, L), s[:, 0, 0] ** 2, s[:, 1, 0] ** 2)
 
 
 class DirectRange(Estimator):
@@ -78,7 +62,7 @@ class DirectRange(Estimator):
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.range_std_m
-        return fisher_crlb(_range_rows(x, y, 0.0), _range_rows(x, y, L), s[:, 0, 0] ** 2, s[:, 1, 0] ** 2)
+        return fisher_crlb(range_gradient(x, y, 0.0), range_gradient(x, y, L), s[:, 0, 0] ** 2, s[:, 1, 0] ** 2)
 
 
 class Hybrid(Estimator):

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Estimator, Fix, PairMeasurements, fisher_crlb
-from .classical_direct import _bearing_rows, _range_rows
+from .base import Estimator, Fix, PairMeasurements
+from .jacobians import bearing_gradient, fisher_crlb, range_gradient
 
 
 def _displacement(m: PairMeasurements) -> tuple[np.ndarray, np.ndarray]:
@@ -45,7 +45,7 @@ class RunningBearing(Estimator):
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y = tx1_xy[:, 0], tx1_xy[:, 1]
         dx, dy = _displacement(m)
-        rows = _bearing_rows(x - dx, y - dy, 0.0), _bearing_rows(x, y, 0.0)
+        rows = bearing_gradient(x - dx, y - dy, 0.0), bearing_gradient(x, y, 0.0)
         # the previous measurement's std is taken equal to the current one's (same geometry to
         # first order over one 10 ms period)
         s = m.bearing_std_rad[:, 0, 0]
@@ -76,6 +76,6 @@ class RunningRange(Estimator):
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y = tx1_xy[:, 0], tx1_xy[:, 1]
         dx, dy = _displacement(m)
-        rows = _range_rows(x - dx, y - dy, 0.0), _range_rows(x, y, 0.0)
+        rows = range_gradient(x - dx, y - dy, 0.0), range_gradient(x, y, 0.0)
         s = m.range_std_m[:, 0, 0]
         return fisher_crlb(*rows, s**2, s**2)

@@ -113,10 +113,8 @@ def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
         sel = est[
             (est.ego == pair[0]) & (est.target == pair[1]) & (est.ego_face == pair[2]) & (est.target_face == pair[3])
         ]
-        for name in ("direct_bearing", "direct_range", "hybrid", "fused"):
-            g = sel[sel.method == name]
-            if not g.empty:
-                ax.semilogy(g.time_s, g.max_error_m, lw=0.8, label=name.replace("_", " "))
+        for name, g in sel.groupby("method", sort=False, observed=True):  # every method of the run
+            ax.semilogy(g.time_s, g.max_error_m, lw=0.8, label=name.replace("_", " "))
         ax.axhline(CM_LEVEL_M, color="orange", lw=1)
         ax.set(xlabel="t [s]", ylabel="error [m]", title=f"{pair[0]} ({pair[2]}) sees {pair[1]} ({pair[3]})")
         ax.grid(True, which="both", alpha=0.3)
