@@ -70,3 +70,19 @@ def test_config_show_prints_resolved_toml():
     out = run("config", "show", "--preset", "survey2023")
     assert out.returncode == 0
     assert 'preset = "survey2023"' in out.stdout and 'model = "survey_per_sample"' in out.stdout
+
+
+def test_paper_experiments_are_a_registry():
+    """`vvlp-sumo paper` dispatches through the registry: every listed experiment has its module's
+    EXPERIMENT with its name and defaults; an unknown one is a one-line error."""
+    import pytest
+
+    from vvlp_sumo.errors import VvlpError
+    from vvlp_sumo.paper import EXPERIMENTS, get_experiment
+
+    assert list(EXPERIMENTS) == ["es1", "es2", "es3", "es4"]
+    for name in EXPERIMENTS:
+        exp = get_experiment(name)
+        assert exp.name == name and exp.default_iterations >= 50 and callable(exp.run) and callable(exp.summary)
+    with pytest.raises(VvlpError, match="es9"):
+        get_experiment("es9")

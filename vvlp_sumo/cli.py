@@ -16,6 +16,7 @@ import numpy as np
 from . import __version__
 from .config import DAYLIGHTS, PRESETS, WEATHERS, check_choice, resolve, to_toml, tomllib
 from .errors import VvlpError
+from .paper import EXPERIMENTS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -120,57 +121,18 @@ def _cmd_channel(args: argparse.Namespace) -> int:
 def _cmd_paper(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from .paper import get_experiment
+
+    exp = get_experiment(args.scenario)
     if args.iterations is None:
-        args.iterations = {"es1": 100, "es2": 1000, "es3": 1000, "es4": 50}[args.scenario]
+        args.iterations = exp.default_iterations
     if args.iterations < 2:
         raise VvlpError(f"--iterations {args.iterations}: expected at least 2 (a std needs two)")
     cfg = _config_from(args)
-    if args.scenario == "es1":
-        from .paper.es1 import CONDITIONS, es1_ranges_m, run_es1, write_es1
-
-        total = len(CONDITIONS) * len(es1_ranges_m(cfg))
-        with tqdm(total=total, desc="ES1 track points", unit="pt", disable=args.quiet) as bar:
-            table = run_es1(cfg, args.iterations, args.seed, progress=bar.update)
-        paths = write_es1(args.out, table)
-        summary = table.pivot_table(index="range_m", columns=["technique", "weather"], values="std_m")
-        print(f"ES1 ({cfg.preset} preset, {args.iterations} iterations): std of ranging error [m]")
-        print(summary.to_string(float_format="{:.3g}".format))
-    elif args.scenario == "es2":
-        from .paper.es2 import PUBLISHED_TIMES_S, run_es2, write_es2
-
-        with tqdm(total=1, desc="ES2 replay", disable=args.quiet) as bar:
-            table, _ = run_es2(cfg, args.iterations, args.seed)
-            bar.update(1)
-        paths = write_es2(args.out, table)
-        sel = table[np.isclose(table.t_window_start_s.values[:, None], PUBLISHED_TIMES_S).any(axis=1)]
-        print(f"ES2 ({cfg.preset} preset, {args.iterations} iterations): std of positioning error [m]")
-        print(
-            sel.pivot_table(index="t_window_start_s", columns="method", values="std_m").to_string(
-                float_format="{:.3g}".format
-            )
-        )
-    elif args.scenario == "es3":
-        from .paper.es3 import run_es3, write_es3
-
-        with tqdm(total=20, desc="ES3 points", unit="pt", disable=args.quiet) as bar:
-            table = run_es3(cfg, args.iterations, args.seed, progress=bar.update)
-        paths = write_es3(args.out, table)
-        print(f"ES3 ({cfg.preset} preset, {args.iterations} iterations): sampled std / sqrt(CRLB)")
-        print(
-            table.groupby("method")[["ratio_x", "ratio_y"]].agg(["min", "max"]).to_string(float_format="{:.3f}".format)
-        )
-    elif args.scenario == "es4":
-        from .paper.es4 import run_es4, write_es4
-
-        table = run_es4(cfg, args.iterations, args.seed)
-        paths = write_es4(args.out, table)
-        summary = table.groupby("method", sort=False).agg(
-            median_std_m=("std_m", "median"),
-            cm_level_share=("std_m", lambda s: float((s < 0.1).mean())),
-            no_fix_share=("std_m", lambda s: float(s.isna().mean())),
-        )
-        print(f"ES4 ({cfg.preset} preset, {args.iterations} iterations) over the 6 m x 14 m grid")
-        print(summary.to_string(float_format="{:.3g}".format))
+    with tqdm(total=exp.steps(cfg), desc=exp.name.upper(), unit=exp.unit, disable=args.quiet) as bar:
+        table = exp.run(cfg, args.iterations, args.seed, bar.update)
+    paths = exp.write(args.out, table)
+    print(exp.summary(table, cfg, args.iterations))
     for p in paths:
         print(f"wrote {p}")
     return 0
@@ -314,10 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
     pp = sub.add_parser("paper", help="reproduce one of the survey's evaluation scenarios")
     pp.add_argument(
         "scenario",
-        choices=["es1", "es2", "es3", "es4"],
+        choices=list(EXPERIMENTS),
         metavar="SCENARIO",
-        help="es1 (auto-digital vs DFT ranging), es2 (all methods, lane change), "
-        "es3 (CRLB validation), es4 (operational range heat map)",
+        help=", ".join(f"{k} ({v})" for k, v in EXPERIMENTS.items()),
     )
     pp.add_argument("--out", required=True, metavar="DIR", help="output folder (CSV, PNG)")
     pp.add_argument(

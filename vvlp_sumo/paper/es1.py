@@ -26,7 +26,7 @@ from ..channel import ChannelModel, facing_geometry
 from ..config import Config
 from ..measure import link_signals, measure_links
 from ..measure.autodigital import AutoDigitalParams, autodigital_range
-from . import write_table_and_figure
+from . import Experiment, write_table_and_figure
 from .published import ES1_CONDITIONS, ES1_STD_M
 
 CONDITIONS = (("clear", "night"), ("rain", "direct_sun"))
@@ -120,3 +120,21 @@ def write_es1(out_dir: str | Path, table: pd.DataFrame) -> list[Path]:
         paths.append(paths[0].with_name("es1_vs_published.csv"))
         compare.to_csv(paths[-1], index=False)
     return paths
+
+
+def summary_es1(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
+    piv = table.pivot_table(index="range_m", columns=["technique", "weather"], values="std_m")
+    return f"ES1 ({cfg.preset} preset, {iterations} iterations): std of ranging error [m]\n" + piv.to_string(
+        float_format="{:.3g}".format
+    )
+
+
+EXPERIMENT = Experiment(
+    name="es1",
+    default_iterations=100,
+    run=lambda cfg, iterations, seed, progress=None: run_es1(cfg, iterations, seed, progress),
+    write=lambda out, table: write_es1(out, table),
+    summary=summary_es1,
+    steps=lambda cfg: len(CONDITIONS) * len(es1_ranges_m(es1_config(cfg))),
+    unit="pt",
+)

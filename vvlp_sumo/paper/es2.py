@@ -18,7 +18,7 @@ from .. import metrics
 from ..config import Config
 from ..positioning import METHODS
 from ..relative import RelativeTrajectory, replay, survey_metric, tracked
-from . import write_table_and_figure
+from . import Experiment, write_table_and_figure
 
 #: Methods also run through our constant-velocity tracker (rows "<method>_tracked").
 TRACKED_METHODS = ("hybrid", "fused")
@@ -105,3 +105,23 @@ def write_es2(out_dir, table: pd.DataFrame) -> list[Path]:
         paths.append(paths[0].with_name("es2_vs_published.csv"))
         compare_with_published(table).to_csv(paths[-1], index=False)
     return paths
+
+
+def summary_es2(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
+    sel = table[np.isclose(table.t_window_start_s.values[:, None], PUBLISHED_TIMES_S).any(axis=1)]
+    piv = sel.pivot_table(index="t_window_start_s", columns="method", values="std_m")
+    return f"ES2 ({cfg.preset} preset, {iterations} iterations): std of positioning error [m]\n" + piv.to_string(
+        float_format="{:.3g}".format
+    )
+
+
+def _run(cfg: Config, iterations: int, seed: int, progress=None) -> pd.DataFrame:
+    table = run_es2(cfg, iterations, seed)[0]
+    if progress:
+        progress(1)
+    return table
+
+
+EXPERIMENT = Experiment(
+    name="es2", default_iterations=1000, run=_run, write=lambda out, t: write_es2(out, t), summary=summary_es2
+)

@@ -20,7 +20,7 @@ import pandas as pd
 from ..config import Config
 from ..positioning import METHODS
 from ..relative import RelativeTrajectory, replay
-from . import write_table_and_figure
+from . import Experiment, write_table_and_figure
 
 CLASSICAL = ("direct_bearing", "direct_range", "differential_bearing", "differential_range", "hybrid")
 EGO_RX_SEPARATION_M = 1.6
@@ -83,3 +83,21 @@ def write_es3(out_dir, table: pd.DataFrame) -> list[Path]:
     from ..report.es3_plot import plot_es3
 
     return write_table_and_figure(out_dir, "es3", table, plot_es3)
+
+
+def summary_es3(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
+    ratios = table.groupby("method")[["ratio_x", "ratio_y"]].agg(["min", "max"])
+    return f"ES3 ({cfg.preset} preset, {iterations} iterations): sampled std / sqrt(CRLB)\n" + ratios.to_string(
+        float_format="{:.3f}".format
+    )
+
+
+EXPERIMENT = Experiment(
+    name="es3",
+    default_iterations=1000,
+    run=lambda cfg, iterations, seed, progress=None: run_es3(cfg, iterations, seed, progress),
+    write=lambda out, t: write_es3(out, t),
+    summary=summary_es3,
+    steps=lambda cfg: len(es3_points()),
+    unit="pt",
+)

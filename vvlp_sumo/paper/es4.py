@@ -17,7 +17,7 @@ from .. import metrics
 from ..config import Config
 from ..positioning import get_methods
 from ..relative import static_pair_measurements
-from . import write_table_and_figure
+from . import Experiment, write_table_and_figure
 
 EGO_RX_SEPARATION_M = 1.6
 TARGET_TX_SEPARATION_M = 1.5
@@ -65,3 +65,26 @@ def write_es4(out_dir, table: pd.DataFrame) -> list[Path]:
     from ..report.es4_plot import plot_es4
 
     return write_table_and_figure(out_dir, "es4", table, plot_es4)
+
+
+def summary_es4(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
+    s = table.groupby("method", sort=False).agg(
+        median_std_m=("std_m", "median"),
+        cm_level_share=("std_m", lambda v: float((v < 0.1).mean())),
+        no_fix_share=("std_m", lambda v: float(v.isna().mean())),
+    )
+    return f"ES4 ({cfg.preset} preset, {iterations} iterations) over the 6 m x 14 m grid\n" + s.to_string(
+        float_format="{:.3g}".format
+    )
+
+
+def _run(cfg: Config, iterations: int, seed: int, progress=None) -> pd.DataFrame:
+    table = run_es4(cfg, iterations, seed)
+    if progress:
+        progress(1)
+    return table
+
+
+EXPERIMENT = Experiment(
+    name="es4", default_iterations=50, run=_run, write=lambda out, t: write_es4(out, t), summary=summary_es4
+)
