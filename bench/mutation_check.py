@@ -102,8 +102,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/config.py",
-                'return 1.0 / self.vlp_rate_hz if self.window_mode == "period" else self.window_s',
-                "return 1.0 / self.vlp_rate_hz",
+                'return self.period_s() if self.window_mode == "period" else self.window_s',
+                "return self.period_s()",
             ),
         ),
     ),

@@ -193,9 +193,18 @@ class TimingConfig:
     #: distance only ("horizontal", SURVEY_PRESET.md 5).
     delay_geometry: str = _choice("3d", ("3d", "horizontal"), source="PHYSICS.md 2 / SURVEY_PRESET.md 5")
 
+    def period_s(self) -> float:
+        """Estimation period T = 1 / vlp_rate [s]."""
+        return 1.0 / self.vlp_rate_hz
+
     def window_length_s(self) -> float:
         """Measurement window length [s]."""
-        return 1.0 / self.vlp_rate_hz if self.window_mode == "period" else self.window_s
+        return self.period_s() if self.window_mode == "period" else self.window_s
+
+    def channel_frozen(self) -> bool:
+        """Whether the channel is held at the window's start over the window (survey2023,
+        SURVEY_PRESET.md 1) instead of varying to its end."""
+        return self.channel_update == "frozen_at_start"
 
 
 @dataclass(frozen=True)

@@ -52,7 +52,7 @@ def error_reference_s(cfg: Config, t_s: np.ndarray) -> np.ndarray:
     t = np.asarray(t_s, float)
     if cfg.positioning.error_reference == "window_end":
         return t
-    return window_start_s(cfg, t) + 0.5 / cfg.timing.vlp_rate_hz
+    return window_start_s(cfg, t) + 0.5 * cfg.timing.period_s()
 
 
 def displacement_instant_s(cfg: Config, t_s: np.ndarray, sample_period_s: float = 0.0) -> np.ndarray:
@@ -61,13 +61,13 @@ def displacement_instant_s(cfg: Config, t_s: np.ndarray, sample_period_s: float 
     last sample before the interval's end), 0 for a continuous one."""
     if cfg.positioning.running_fix_displacement == "measurement_instants":
         return window_middle_s(cfg, t_s)
-    return window_start_s(cfg, t_s) + 1.0 / cfg.timing.vlp_rate_hz - sample_period_s
+    return window_start_s(cfg, t_s) + cfg.timing.period_s() - sample_period_s
 
 
 def instant_index(cfg: Config, t_s: np.ndarray) -> np.ndarray:
     """Index i of the estimation interval [i T, (i + 1) T) whose window ends at ``t_s``:
     round((t - T_w) / T) (the survey's estimate index), for ``running_fix_every = "odd"``."""
-    return np.rint(window_start_s(cfg, t_s) * cfg.timing.vlp_rate_hz).astype(np.int64)
+    return np.rint(window_start_s(cfg, t_s) / cfg.timing.period_s()).astype(np.int64)
 
 
 def running_fix_inputs(

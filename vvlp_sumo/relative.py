@@ -22,6 +22,7 @@ import numpy as np
 from . import metrics, pair_stage
 from .channel import ChannelModel
 from .config import Config
+from .constants import PAPER_EGO_RX_SEPARATION_M
 from .errors import VvlpError
 from .face_pairs import heading_boresight, measure_face_pairs
 from .positioning import Estimator, PairMeasurements
@@ -53,7 +54,11 @@ class RelativeTrajectory:
 
     @classmethod
     def from_npz(
-        cls, path: str | Path, rx_separation_m: float = 1.6, sample_rate_hz: float = 1000.0, tx_height_m: float = 0.0
+        cls,
+        path: str | Path,
+        rx_separation_m: float = PAPER_EGO_RX_SEPARATION_M,
+        sample_rate_hz: float = 1000.0,
+        tx_height_m: float = 0.0,
     ) -> "RelativeTrajectory":
         """Load the survey's format (``x_RL, y_RL, x_RR, y_RR, hdg`` in m and deg)."""
         path = Path(path)
@@ -93,7 +98,7 @@ def replay(
 ) -> ReplayResult:
     """Run the pipeline over the trajectory for ``iterations`` noise realisations."""
     model = ChannelModel.from_config(cfg)
-    period = 1.0 / cfg.timing.vlp_rate_hz
+    period = cfg.timing.period_s()
     window = cfg.timing.window_length_s()
     n_est = int(np.floor((traj.duration_s - window - period) / period + 1e-9)) + 1
     if n_est < 2:

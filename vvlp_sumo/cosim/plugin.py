@@ -68,13 +68,13 @@ class VlpPlugin:
         ]
         self._tracks = {t.name: PairTracks() for t in self.tracked}
         self.model = ChannelModel.from_config(cfg)
-        self.period_s = 1.0 / cfg.timing.vlp_rate_hz
+        self.period_s = cfg.timing.period_s()
         self.window_s = cfg.timing.window_length_s()
         #: windows back to back (the default: window = VLP period): a window's start budget is
         #: the previous window's end budget
         self._windows_abut = abs(self.window_s - self.period_s) < 1e-12
         #: survey2023 (SURVEY_PRESET.md 1): the channel is frozen at the window's start
-        self._frozen_channel = cfg.timing.channel_update == "frozen_at_start"
+        self._frozen_channel = cfg.timing.channel_frozen()
         self.max_range_m = cfg.qrx.max_range_m
         self.seed_seq = np.random.SeedSequence(seed)
         #: the previous step's last-instant rows per pair (running fixes), see _pair_measurements

@@ -126,7 +126,7 @@ class SumoRun:
         self.penetration, self.duration_s = penetration, duration_s
         self.sumo_args, self.gui = tuple(sumo_args), gui
         self.registry = Registry()
-        period = 1.0 / cfg.timing.vlp_rate_hz
+        period = cfg.timing.period_s()
         self.history = PoseHistory(self.registry, keep=64)
         self.plugin = VlpPlugin(cfg, methods, self.history, seed, keep_links=measurements and out_dir is not None)
         self.period_s = period

@@ -103,7 +103,7 @@ def window_budgets(
     daylight: str | None = None,
 ):
     """(budget at the window's start, at its end, the end geometry actually used)."""
-    if geom_end is None or model.cfg.timing.channel_update == "frozen_at_start":
+    if geom_end is None or model.cfg.timing.channel_frozen():
         geom_end = geom_start
     lb0 = link_budget(geom_start, model, weather, daylight)
     lb1 = lb0 if geom_end is geom_start else link_budget(geom_end, model, weather, daylight)

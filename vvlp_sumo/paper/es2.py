@@ -16,6 +16,8 @@ import pandas as pd
 
 from .. import metrics
 from ..config import Config
+from ..constants import PAPER_EGO_RX_SEPARATION_M as EGO_RX_SEPARATION_M  # paper Table: ego width L
+from ..constants import PAPER_TARGET_TX_SEPARATION_M as TARGET_TX_SEPARATION_M  # target width
 from ..positioning import METHODS
 from ..relative import RelativeTrajectory, replay, survey_metric, tracked
 from . import Experiment, write_table_and_figure
@@ -32,8 +34,6 @@ PUBLISHED_STD_M = {
     "hybrid": (5.7e-3, 3.1e-3, 1.2e-2),
 }
 PUBLISHED_TIMES_S = (0.1, 0.5, 0.9)
-EGO_RX_SEPARATION_M = 1.6  # paper Table: ego width L = 1.6 m
-TARGET_TX_SEPARATION_M = 1.5  # paper Table: target width 1.5 m
 
 
 def es2_trajectory() -> RelativeTrajectory:

@@ -18,13 +18,13 @@ import numpy as np
 import pandas as pd
 
 from ..config import Config
+from ..constants import PAPER_EGO_RX_SEPARATION_M as EGO_RX_SEPARATION_M  # paper Table: ego width L
+from ..constants import PAPER_TARGET_TX_SEPARATION_M as TARGET_TX_SEPARATION_M  # target width
 from ..positioning import METHODS
 from ..relative import RelativeTrajectory, replay
 from . import Experiment, write_table_and_figure
 
 CLASSICAL = ("direct_bearing", "direct_range", "differential_bearing", "differential_range", "hybrid")
-EGO_RX_SEPARATION_M = 1.6
-TARGET_TX_SEPARATION_M = 1.5
 ELLIPSE = {"centre_m": (0.0, 11.0), "semi_x_m": 3.098, "semi_y_m": 4.0}
 
 
@@ -37,7 +37,7 @@ def es3_points(n: int = 20) -> np.ndarray:
 
 def static_trajectory(tx1_xy: np.ndarray, cfg: Config) -> RelativeTrajectory:
     """A parallel target standing still at tx1_xy for two estimation periods plus a window."""
-    duration = 2 / cfg.timing.vlp_rate_hz + cfg.timing.window_length_s()
+    duration = 2 * cfg.timing.period_s() + cfg.timing.window_length_s()
     n = int(np.ceil(duration * 1000)) + 2
     tx1 = np.array([tx1_xy[0], tx1_xy[1], 0.0])
     xyz = np.tile(np.stack([tx1, tx1 + [TARGET_TX_SEPARATION_M, 0.0, 0.0]]), (n, 1, 1))

@@ -15,12 +15,12 @@ import pandas as pd
 
 from .. import metrics
 from ..config import Config
+from ..constants import PAPER_EGO_RX_SEPARATION_M as EGO_RX_SEPARATION_M  # paper Table: ego width L
+from ..constants import PAPER_TARGET_TX_SEPARATION_M as TARGET_TX_SEPARATION_M  # target width
 from ..positioning import get_methods
 from ..relative import static_pair_measurements
 from . import Experiment, write_table_and_figure
 
-EGO_RX_SEPARATION_M = 1.6
-TARGET_TX_SEPARATION_M = 1.5
 #: The survey's three (ES2's top performers) plus our fused estimator.
 ES4_METHODS = ("direct_bearing", "direct_range", "hybrid", "fused")
 

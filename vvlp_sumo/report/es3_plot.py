@@ -8,6 +8,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from ..constants import PAPER_EGO_RX_SEPARATION_M as EGO_RX_SEPARATION_M  # noqa: E402
+
 
 def plot_es3(table: pd.DataFrame, path) -> None:
     fig, (ax_p, ax_x, ax_y) = plt.subplots(1, 3, figsize=(15, 4.5), constrained_layout=True)
@@ -15,7 +17,7 @@ def plot_es3(table: pd.DataFrame, path) -> None:
     ax_p.plot(pts.x_m, pts.y_m, "o-", ms=4)
     for _, r in pts.iterrows():
         ax_p.annotate(str(int(r.point)), (r.x_m, r.y_m), fontsize=7, xytext=(3, 3), textcoords="offset points")
-    ax_p.plot([0, 1.6], [0, 0], "ks")
+    ax_p.plot([0, EGO_RX_SEPARATION_M], [0, 0], "ks")
     ax_p.set(xlabel="x [m]", ylabel="y [m]", title="(a) test locations (TX 1)", aspect="equal")
     for name, g in table.groupby("method", sort=False):
         for ax, axis in ((ax_x, "x"), (ax_y, "y")):
