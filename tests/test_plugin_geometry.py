@@ -21,7 +21,7 @@ FOV_DEG = preset("physics").qrx.usable_fov_deg
 MAX_RANGE_M = preset("physics").qrx.max_range_m
 
 
-def pipeline(vehicles, step_s=0.1, methods="direct_bearing"):
+def pipeline(vehicles, step_s=0.1, methods="direct_bearing", overrides=None):
     """A plugin over vehicles given as (id, x, y, vx, vy) at t = 0 [m, m/s], all heading north
     (angle 0) and moving at constant velocity over one SUMO step; returns (plugin, registry
     indices, VLP instants of the step)."""
@@ -33,7 +33,7 @@ def pipeline(vehicles, step_s=0.1, methods="direct_bearing"):
     for t in (0.0, step_s):
         xy = xy0 + vel * t
         hist.push(Snapshot(t, idx, xy[:, 0], xy[:, 1], np.zeros(len(idx)), np.hypot(vel[:, 0], vel[:, 1])))
-    cfg = preset("physics").replace({"daylight.condition": "night"})
+    cfg = preset("physics").replace({"daylight.condition": "night", **(overrides or {})})
     plugin = VlpPlugin(cfg, get_methods(methods), hist, seed=0)
     period = plugin.period_s
     times = np.arange(1, int(round(step_s / period)) + 1) * period
@@ -132,9 +132,10 @@ def running_fix_run(overrides):
     the ego (0.2 m per 10 ms: a baseline the running fixes can use), night, under the physics
     preset with ``overrides``; the finalised estimates table."""
     plugin, idx, times = pipeline(
-        [("ego", 0.0, 0.0, 0.0, 0.0), ("target", -1.0, 15.0, 20.0, 0.0)], methods="running_bearing,running_range"
+        [("ego", 0.0, 0.0, 0.0, 0.0), ("target", -1.0, 15.0, 20.0, 0.0)],
+        methods="running_bearing,running_range",
+        overrides=overrides,
     )
-    plugin.cfg = plugin.cfg.replace(overrides)
     plugin.estimate(times, idx, np.ones(2, bool))
     est = plugin.finalize(times[-1], ["ego", "target"], force=True)
     return est[(est.ego == "ego") & (est.target == "target")].sort_values(["method", "time_s"])

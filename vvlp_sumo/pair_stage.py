@@ -32,7 +32,7 @@ import numpy as np
 
 from . import metrics
 from .config import Config
-from .positioning import Estimator, Fix, PairMeasurements
+from .positioning import Estimator, Fix, PairMeasurements, Tracked
 from .positioning.tracking import PairTracks
 from .reasons import Reason
 
@@ -207,3 +207,113 @@ def _take(pm: PairMeasurements, rows: np.ndarray) -> PairMeasurements:
     from .containers import take_rows
 
     return take_rows(pm, rows)
+
+
+def pair_keys(ego: np.ndarray, target: np.ndarray, ego_face: np.ndarray, target_face: np.ndarray) -> np.ndarray:
+    """One int64 per (ego, target, ego face, target face) with vehicle indices below 2^30: the
+    identity of a face pair across instants."""
+    return (
+        (ego.astype(np.int64) << 32)
+        | (target.astype(np.int64) << 2)
+        | (ego_face.astype(np.int64) << 1)
+        | target_face.astype(np.int64)
+    )
+
+
+class PairStage:
+    """The pair stage of one source with its per-pair state, carried across calls: each pair's
+    previous instant (running fixes) and one track per tracked method.
+
+    A source calls :meth:`running_inputs` then :meth:`fixes` for batches of rows (pair-instants,
+    time-ordered: ``t_s`` non-decreasing), each pair identified by an int64 key
+    (:func:`pair_keys`); the rows of one batch may hold several instants of a pair. A row's
+    previous instant is the same pair's row one period earlier, in the same batch or the last
+    one."""
+
+    def __init__(self, cfg: Config, methods: list):
+        self.cfg = cfg
+        self.methods = methods
+        #: tracked methods run their base method (computed even when not asked for)
+        self.tracked = [m for m in methods if isinstance(m, Tracked)]
+        self.instant_methods = [m for m in methods if not isinstance(m, Tracked)]
+        self.instant_methods += [
+            t.base for t in self.tracked if t.base.name not in {m.name for m in self.instant_methods}
+        ]
+        self.tracks = {t.name: PairTracks() for t in self.tracked}
+        self._last: tuple | None = None  # each pair's latest row: keys (sorted), t, bearing, range, position
+
+    def running_inputs(
+        self,
+        keys: np.ndarray,
+        t_s: np.ndarray,
+        bearing_rad: np.ndarray,
+        bearing_std_rad: np.ndarray,
+        range_m: np.ndarray,
+        range_std_m: np.ndarray,
+        rx_separation_m: np.ndarray,
+        disp_xy_m: np.ndarray,
+        rng: np.random.Generator,
+    ) -> PairMeasurements:
+        """:func:`running_fix_inputs` for the rows, with each row's previous instant found by key."""
+        prev_b, prev_r, prev_p = self._previous(keys, t_s, bearing_rad, range_m, disp_xy_m)
+        return running_fix_inputs(
+            self.cfg,
+            bearing_rad,
+            bearing_std_rad,
+            range_m,
+            range_std_m,
+            rx_separation_m,
+            prev_b,
+            prev_r,
+            disp_xy_m,
+            prev_p,
+            instant_index(self.cfg, t_s),
+            rng,
+        )
+
+    def fixes(
+        self,
+        pm: PairMeasurements,
+        tx_mid_xyz_m: np.ndarray,
+        keys: np.ndarray | None = None,
+        t_s: np.ndarray | None = None,
+        bound_rows: np.ndarray | None = None,
+    ) -> tuple[dict[str, Fix], dict[str, tuple[np.ndarray, np.ndarray]], dict[str, tuple[np.ndarray, np.ndarray]]]:
+        """(fixes, bounds, velocities) of every method asked for, name -> arrays over the rows:
+        :func:`fixes_and_bounds` for the instant methods, :func:`tracked_fixes` (with the rows'
+        ``keys`` and ``t_s``) for the tracked ones, whose velocities let their errors follow the
+        track over the following period."""
+        found, bounds = fixes_and_bounds(pm, self.instant_methods, tx_mid_xyz_m, bound_rows)
+        velocity = {}
+        for trk in self.tracked:
+            base = trk.base.name
+            found[trk.name], bounds[trk.name], velocity[trk.name] = tracked_fixes(
+                self.tracks[trk.name], self.cfg, keys, t_s, found[base], bounds[base]
+            )
+            self.tracks[trk.name].expire(float(np.max(t_s)))
+        names = [m.name for m in self.methods]
+        return {k: found[k] for k in names}, {k: bounds[k] for k in names}, velocity
+
+    def _previous(self, keys, t_s, bearing, range_m, pos):
+        """(bearing, range, displacement position) of each row's previous instant (NaN where
+        none); then each pair's latest row is kept for the next batch."""
+        n, period = len(keys), self.cfg.timing.period_s()
+        prev_b, prev_r, prev_p = np.full((n, 2, 2), np.nan), np.full((n, 2, 2), np.nan), np.full((n, 2), np.nan)
+        if n == 0:
+            return prev_b, prev_r, prev_p
+        order = np.argsort(keys, kind="stable")  # by pair, then time (rows are time-ordered)
+        k_sorted, t_sorted = keys[order], t_s[order]
+        same = k_sorted[1:] == k_sorted[:-1]
+        inside = same & (np.abs(t_sorted[1:] - t_sorted[:-1] - period) < 1e-9)
+        rows, before = order[1:][inside], order[:-1][inside]
+        prev_b[rows], prev_r[rows], prev_p[rows] = bearing[before], range_m[before], pos[before]
+        first = order[np.concatenate([[True], ~same])]
+        if self._last is not None and len(self._last[0]):
+            last_keys, last_t, last_b, last_r, last_p = self._last
+            j = np.minimum(np.searchsorted(last_keys, keys[first]), len(last_keys) - 1)
+            hit = (last_keys[j] == keys[first]) & (np.abs(t_s[first] - last_t[j] - period) < 1e-9)
+            f, j = first[hit], j[hit]
+            prev_b[f], prev_r[f], prev_p[f] = last_b[j], last_r[j], last_p[j]
+        latest = order[np.concatenate([~same, [True]])]
+        self._last = (keys[latest], t_s[latest], bearing[latest], range_m[latest], pos[latest])
+        return prev_b, prev_r, prev_p

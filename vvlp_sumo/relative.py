@@ -96,7 +96,12 @@ class ReplayResult:
 def replay(
     traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iterations: int, seed: int = 0
 ) -> ReplayResult:
-    """Run the pipeline over the trajectory for ``iterations`` noise realisations."""
+    """Run the pipeline over the trajectory for ``iterations`` noise realisations (tracked methods:
+    :func:`tracked` over a replay's fixes)."""
+    from .positioning import Tracked
+
+    if any(isinstance(m, Tracked) for m in methods):
+        raise VvlpError("relative-trajectory replay: tracked methods run over its fixes with relative.tracked")
     model = ChannelModel.from_config(cfg)
     period = cfg.timing.period_s()
     window = cfg.timing.window_length_s()
@@ -114,25 +119,18 @@ def replay(
     meas = measure_face_pairs(
         rep(xyz0), rep(heading_boresight(h0)), rep(xyz1), rep(heading_boresight(h1)), L, model, rng_meas
     )
-    # rows: iteration-major (iteration, estimate); a row's previous instant is the one before it
-    shape = (iterations, n_est, 2, 2)
-    prev = lambda a: np.concatenate([np.full_like(a[:, :1], np.nan), a[:, :-1]], axis=1)  # noqa: E731
-    rows = lambda a: a.reshape((-1,) + a.shape[2:])  # noqa: E731
-    bearing, range_m = meas.bearing_rad.reshape(shape), meas.range_m.reshape(shape)
-    disp_xy = traj.at(pair_stage.displacement_instant_s(cfg, t1, 1 / traj.sample_rate_hz))[0][None, :, 0, :2]
-    disp_xy = np.broadcast_to(disp_xy, (iterations, n_est, 2))
-    pm = pair_stage.running_fix_inputs(
-        cfg,
+    # rows: iteration-major (iteration, estimate), one pair per iteration
+    stage = pair_stage.PairStage(cfg, methods)
+    disp_xy = traj.at(pair_stage.displacement_instant_s(cfg, t1, 1 / traj.sample_rate_hz))[0][:, 0, :2]
+    pm = stage.running_inputs(
+        np.repeat(np.arange(iterations, dtype=np.int64), n_est),
+        rep(t1),
         meas.bearing_rad,
         meas.bearing_std_rad,
         meas.range_m,
         meas.range_std_m,
         np.full(iterations * n_est, L),
-        rows(prev(bearing)),
-        rows(prev(range_m)),
-        rows(disp_xy),
-        rows(prev(disp_xy)),
-        rep(pair_stage.instant_index(cfg, t1)),
+        rep(disp_xy),
         rng_odo,
     )
     t_ref = pair_stage.error_reference_s(cfg, t1)
@@ -142,7 +140,7 @@ def replay(
     follow_t = t_ref[:, None] + np.linspace(0.0, period, n_follow)[None, :]
     follow_xy = traj.at(follow_t)[0][..., 0, :2]  # (n_est, n_follow, 2)
     # bounds depend on geometry only: evaluate them on the first iteration's rows (iteration-major)
-    found, bounds = pair_stage.fixes_and_bounds(pm, methods, xyz_mid, bound_rows=np.arange(n_est))
+    found, bounds, _ = stage.fixes(pm, xyz_mid, bound_rows=np.arange(n_est))
     fixes, max_err, crlbs = {}, {}, {}
     for name, f in found.items():
         x, y = f.x_m.reshape(iterations, n_est), f.y_m.reshape(iterations, n_est)

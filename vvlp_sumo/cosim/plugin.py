@@ -1,23 +1,22 @@
-"""The per-instant VLP pipeline over all vehicles: pairs in view -> measurements -> fixes.
+"""The SUMO-pose adapter: a SUMO run's pose history -> per-instant pair geometry -> the pair stage.
 
-Pure numpy on poses (no SUMO here, so it is testable with synthetic poses); the runner
-(:mod:`.runner`) feeds it SUMO's vehicles. At each VLP instant t (window [t - T_w, t]):
+Pure numpy on poses (no SUMO calls here, so it is testable with synthetic poses); the runner
+(:mod:`.runner`) feeds it SUMO's vehicles. For the VLP instants of one SUMO step (window
+[t - T_w, t] each):
 
-1. equipped vehicles present over the window; neighbours within range by a k-d tree (no all-pairs
-   step, once per SUMO step for all its VLP instants); for each ordered (ego, target) pair and
-   each (ego face, target face) combination, keep those where the target face's lights are ahead
-   of the ego face and the ego face is ahead of the target face (followers see tail lights with
-   front receivers, leaders see head lights with rear receivers, oncoming traffic head light to
-   front receiver);
-2. their four links in the ego face's receiver frame at the window's start and end; a link whose
-   line of sight crosses another vehicle's footprint is OCCLUDED;
-3. measurements for all of them at once (:func:`vvlp_sumo.face_pairs.measure_face_pairs`);
+1. candidate face pairs of the equipped vehicles from the step's last poses
+   (:func:`vvlp_sumo.geometry.candidate_face_pairs`: k-d tree, faces facing each other, a margin
+   for the step's motion; a vehicle that jumped takes part in no pair);
+2. their four links in the ego face's receiver frame at every window edge (edges shared between
+   back-to-back windows), link budgets and measurements (:mod:`vvlp_sumo.face_pairs`); links
+   another vehicle's footprint crosses are OCCLUDED (:func:`vvlp_sumo.geometry.occluded_links`);
    pairs with no measured link are dropped (not in view);
-4. every estimator on every pair; running fixes use the pair's previous estimate if it was the
-   previous VLP instant.
+3. the SUMO-free pair stage (:class:`vvlp_sumo.pair_stage.PairStage`: running-fix inputs, every
+   method, tracked ones included, and their bounds, with per-pair state carried across steps).
 
 Errors against the truth over the following period need poses after t, so they are finished
-later by :meth:`VlpPlugin.finalize` once the history covers t + T.
+later by :meth:`VlpPlugin.finalize` once the history covers it; the tables are built by
+:mod:`vvlp_sumo.schema`.
 """
 
 from __future__ import annotations
@@ -29,7 +28,7 @@ from .. import pair_stage, schema
 from ..channel import ChannelModel
 from ..config import Config
 from ..containers import take_rows
-from ..face_pairs import FaceMeasurements, blank_links, face_budgets, measure_from_budgets
+from ..face_pairs import blank_links, face_budgets, measure_from_budgets
 from ..geometry import (
     PairSet,
     candidate_face_pairs,
@@ -39,8 +38,7 @@ from ..geometry import (
     tx1_in_face_frame,
     unit_positions,
 )
-from ..positioning import Estimator, PairMeasurements, Tracked
-from ..positioning.tracking import PairTracks
+from ..positioning import Estimator
 from ..recorder import concat_frames
 from .history import PoseHistory
 
@@ -59,14 +57,9 @@ class VlpPlugin:
         self, cfg: Config, methods: list[Estimator], history: PoseHistory, seed: int, keep_links: bool = False
     ):
         self.cfg, self.methods, self.history = cfg, methods, history
-        #: tracked methods run their base method (computed even when not logged) through one
-        #: filter per pair, carried across steps (pair_stage.tracked_fixes)
-        self.tracked = [m for m in methods if isinstance(m, Tracked)]
-        self._instant_methods = [m for m in methods if not isinstance(m, Tracked)]
-        self._instant_methods += [
-            t.base for t in self.tracked if t.base.name not in {m.name for m in self._instant_methods}
-        ]
-        self._tracks = {t.name: PairTracks() for t in self.tracked}
+        #: the SUMO-free pair stage with its per-pair state (running fixes' previous instant,
+        #: tracks), carried across steps
+        self.stage = pair_stage.PairStage(cfg, methods)
         self.model = ChannelModel.from_config(cfg)
         self.period_s = cfg.timing.period_s()
         self.window_s = cfg.timing.window_length_s()
@@ -77,8 +70,6 @@ class VlpPlugin:
         self._frozen_channel = cfg.timing.channel_frozen()
         self.max_range_m = cfg.qrx.max_range_m
         self.seed_seq = np.random.SeedSequence(seed)
-        #: the previous step's last-instant rows per pair (running fixes), see _pair_measurements
-        self._prev: dict | None = None
         self.pending: list[dict] = []
         #: with keep_links, per-link measurement rows of the latest step (see take_links)
         self.keep_links = keep_links
@@ -145,7 +136,18 @@ class VlpPlugin:
         # a fix describes its window's middle: TX positions there (SUMO's motion is linear within a
         # step, so the mean of the window's ends)
         tx_mid = 0.5 * (tx0 + tx1)
-        pm = self._pair_measurements(t_rows, rep, m, self._displacement_xy(t_rows, rep, tx_mid), sep, n, rng)
+        keys = pair_stage.pair_keys(rep.ego, rep.target, rep.ego_face, rep.target_face)
+        pm = self.stage.running_inputs(
+            keys,
+            t_rows,
+            m.bearing_rad,
+            m.bearing_std_rad,
+            m.range_m,
+            m.range_std_m,
+            sep,
+            self._displacement_xy(t_rows, rep, tx_mid),
+            rng,
+        )
         seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
         sel = np.flatnonzero(seen)
         counts = np.bincount(sel // n, minlength=k_n).tolist()
@@ -154,18 +156,7 @@ class VlpPlugin:
         pm, rows_ps, m = take_rows(pm, sel), take_rows(rep, sel), take_rows(m, sel)
         if self.keep_links:
             self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
-        found, bounds = pair_stage.fixes_and_bounds(pm, self._instant_methods, tx_mid[sel])
-        velocity = {}
-        if self.tracked:
-            keys = _pair_keys(rows_ps.ego, rows_ps.target, rows_ps.ego_face, rows_ps.target_face)
-            for trk in self.tracked:
-                base = trk.base.name
-                found[trk.name], bounds[trk.name], velocity[trk.name] = pair_stage.tracked_fixes(
-                    self._tracks[trk.name], self.cfg, keys, t_rows[sel], found[base], bounds[base]
-                )
-                self._tracks[trk.name].expire(float(times_s[-1]))
-        fixes = {est.name: found[est.name] for est in self.methods}
-        crlb = {est.name: bounds[est.name] for est in self.methods}
+        fixes, crlb, velocity = self.stage.fixes(pm, tx_mid[sel], keys[sel], t_rows[sel])
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
         self.current.update(
             pairs=take_rows(rows_ps, last),
@@ -192,54 +183,6 @@ class VlpPlugin:
             return tx_mid[:, 0, :2]
         t = pair_stage.displacement_instant_s(self.cfg, t_rows)
         return self._tx1_face_xy(rep.ego, rep.target, rep.ego_face, rep.target_face, t, extrapolate_s=self.period_s)
-
-    def _pair_measurements(
-        self,
-        t_rows: np.ndarray,
-        rep: PairSet,
-        m: FaceMeasurements,
-        disp_xy: np.ndarray,
-        sep: np.ndarray,
-        n: int,
-        rng: np.random.Generator,
-    ) -> PairMeasurements:
-        """Running-fix inputs (pair_stage.running_fix_inputs): the previous instant's row of the
-        same pair (within the step), or the pair's last row of the previous step."""
-        rows = len(rep.ego)
-        prev_b = np.full((rows, 2, 2), np.nan)
-        prev_r = np.full((rows, 2, 2), np.nan)
-        prev_p = np.full((rows, 2), np.nan)
-        prev_b[n:], prev_r[n:], prev_p[n:] = m.bearing_rad[:-n], m.range_m[:-n], disp_xy[:-n]
-        # the pair's last row of the previous step, matched by pair key (sorted keys of that step)
-        keys = _pair_keys(rep.ego[:n], rep.target[:n], rep.ego_face[:n], rep.target_face[:n])
-        old = self._prev
-        if old is not None and abs(old["time_s"] - (t_rows[0] - self.period_s)) < 1e-9 and old["keys"].size:
-            j = np.minimum(np.searchsorted(old["keys"], keys), old["keys"].size - 1)
-            hit = np.flatnonzero(old["keys"][j] == keys)
-            prev_b[hit], prev_r[hit], prev_p[hit] = old["bearing"][j[hit]], old["range"][j[hit]], old["pos"][j[hit]]
-        order = np.argsort(keys)
-        last = rows - n + order
-        self._prev = {
-            "time_s": float(t_rows[-1]),
-            "keys": keys[order],
-            "bearing": m.bearing_rad[last],
-            "range": m.range_m[last],
-            "pos": disp_xy[last],
-        }
-        return pair_stage.running_fix_inputs(
-            self.cfg,
-            m.bearing_rad,
-            m.bearing_std_rad,
-            m.range_m,
-            m.range_std_m,
-            sep,
-            prev_b,
-            prev_r,
-            disp_xy,
-            prev_p,
-            pair_stage.instant_index(self.cfg, t_rows),
-            rng,
-        )
 
     def take_links(self, registry_ids: list) -> pd.DataFrame | None:
         """The links table rows gathered since the last call (docs/schema.md, links)."""
@@ -309,13 +252,3 @@ class VlpPlugin:
             p["ctx"],
             registry_ids,
         )
-
-
-def _pair_keys(ego: np.ndarray, target: np.ndarray, ego_face: np.ndarray, target_face: np.ndarray) -> np.ndarray:
-    """One int64 per (ego, target, ego face, target face): registry indices below 2^30."""
-    return (
-        (ego.astype(np.int64) << 32)
-        | (target.astype(np.int64) << 2)
-        | (ego_face.astype(np.int64) << 1)
-        | target_face.astype(np.int64)
-    )
