@@ -239,3 +239,43 @@ def test_tracks_coast_through_short_gaps_and_restart_after_long_ones():
             assert first_after[2] == pytest.approx(fresh_var, rel=1e-9, abs=0)
         else:  # the old track, predicted over the gap and updated: not at the fix, better known
             assert abs(first_after[1] - first_after[0]) > 1e-6 and first_after[2] < fresh_var / 10
+
+
+def test_previous_instants_found_alike_in_regular_and_shuffled_batches():
+    """PairStage finds a row's previous instant (same pair, one period earlier) in the batch or
+    the one before it; a SUMO step's regular instant-major batch and the same rows pair-major
+    (the replay's order) give the same previous instants, and a pair missing one instant has
+    none there."""
+    from vvlp_sumo import pair_stage
+
+    cfg = preset("physics")
+    rng = np.random.default_rng(0)
+    keys = np.array([5, 9, 2], np.int64)
+    t = np.arange(1, 4) * 0.01
+
+    batches = []
+    for times in (t, t + 0.03):
+        k, tt = np.tile(keys, len(times)), np.repeat(times, len(keys))
+        batches.append((k, tt, rng.standard_normal((len(k), 2, 2))))
+    results = []
+    for shuffle in (False, True):
+        stage = pair_stage.PairStage(cfg, [])
+        out = []
+        for k, tt, vals in batches:
+            order = np.argsort(k, kind="stable") if shuffle else np.arange(len(k))
+            pb, _, _ = stage._previous(k[order], tt[order], vals[order], vals[order], vals[order, 0])
+            back = np.empty_like(pb)
+            back[order] = pb
+            out.append((vals, back))
+        results.append(out)
+    for (_, p0), (_, p1) in zip(*results):
+        np.testing.assert_array_equal(p0, p1)
+    (v_a, p_a), (v_b, p_b) = results[0]
+    assert np.isnan(p_a[:3]).all()  # the first instant has no predecessor
+    np.testing.assert_array_equal(p_a[3:], v_a[:-3])
+    np.testing.assert_array_equal(p_b[:3], v_a[-3:])  # from the previous batch
+    # a gap of one instant: no predecessor
+    stage = pair_stage.PairStage(cfg, [])
+    stage._previous(keys, np.full(3, 0.01), np.zeros((3, 2, 2)), np.zeros((3, 2, 2)), np.zeros((3, 2)))
+    pb, _, _ = stage._previous(keys, np.full(3, 0.03), np.ones((3, 2, 2)), np.ones((3, 2, 2)), np.ones((3, 2)))
+    assert np.isnan(pb).all()

@@ -224,9 +224,9 @@ class PairStage:
     """The pair stage of one source with its per-pair state, carried across calls: each pair's
     previous instant (running fixes) and one track per tracked method.
 
-    A source calls :meth:`running_inputs` then :meth:`fixes` for batches of rows (pair-instants,
-    time-ordered: ``t_s`` non-decreasing), each pair identified by an int64 key
-    (:func:`pair_keys`); the rows of one batch may hold several instants of a pair. A row's
+    A source calls :meth:`running_inputs` then :meth:`fixes` for batches of rows (pair-instants),
+    each pair identified by an int64 key (:func:`pair_keys`), each pair's rows in time order;
+    the rows of one batch may hold several instants of a pair. A row's
     previous instant is the same pair's row one period earlier, in the same batch or the last
     one."""
 
@@ -296,24 +296,45 @@ class PairStage:
 
     def _previous(self, keys, t_s, bearing, range_m, pos):
         """(bearing, range, displacement position) of each row's previous instant (NaN where
-        none); then each pair's latest row is kept for the next batch."""
+        none); then each pair's latest row is kept for the next batch. Each pair's rows must be
+        in time order."""
         n, period = len(keys), self.cfg.timing.period_s()
         prev_b, prev_r, prev_p = np.full((n, 2, 2), np.nan), np.full((n, 2, 2), np.nan), np.full((n, 2), np.nan)
         if n == 0:
             return prev_b, prev_r, prev_p
-        order = np.argsort(keys, kind="stable")  # by pair, then time (rows are time-ordered)
-        k_sorted, t_sorted = keys[order], t_s[order]
-        same = k_sorted[1:] == k_sorted[:-1]
-        inside = same & (np.abs(t_sorted[1:] - t_sorted[:-1] - period) < 1e-9)
-        rows, before = order[1:][inside], order[:-1][inside]
-        prev_b[rows], prev_r[rows], prev_p[rows] = bearing[before], range_m[before], pos[before]
-        first = order[np.concatenate([[True], ~same])]
+        block = _regular_block(keys, t_s, period)
+        if block:  # k instants of the same pairs in the same order (a SUMO step): no sort needed
+            prev_b[block:], prev_r[block:], prev_p[block:] = bearing[:-block], range_m[:-block], pos[:-block]
+            first = np.arange(block)
+            latest = n - block + np.argsort(keys[-block:])
+        else:
+            order = np.argsort(keys, kind="stable")  # by pair, then time
+            k_sorted, t_sorted = keys[order], t_s[order]
+            same = k_sorted[1:] == k_sorted[:-1]
+            inside = same & (np.abs(t_sorted[1:] - t_sorted[:-1] - period) < 1e-9)
+            rows, before = order[1:][inside], order[:-1][inside]
+            prev_b[rows], prev_r[rows], prev_p[rows] = bearing[before], range_m[before], pos[before]
+            first = order[np.concatenate([[True], ~same])]
+            latest = order[np.concatenate([~same, [True]])]
         if self._last is not None and len(self._last[0]):
             last_keys, last_t, last_b, last_r, last_p = self._last
             j = np.minimum(np.searchsorted(last_keys, keys[first]), len(last_keys) - 1)
             hit = (last_keys[j] == keys[first]) & (np.abs(t_s[first] - last_t[j] - period) < 1e-9)
             f, j = first[hit], j[hit]
             prev_b[f], prev_r[f], prev_p[f] = last_b[j], last_r[j], last_p[j]
-        latest = order[np.concatenate([~same, [True]])]
         self._last = (keys[latest], t_s[latest], bearing[latest], range_m[latest], pos[latest])
         return prev_b, prev_r, prev_p
+
+
+def _regular_block(keys: np.ndarray, t_s: np.ndarray, period_s: float) -> int:
+    """n when the rows are k >= 1 instants one period apart, each the same n keys in the same
+    order (instant-major), else 0."""
+    n = int(np.searchsorted(t_s, t_s[0], side="right")) if t_s[0] <= t_s[-1] else 0
+    if n == 0 or len(keys) % n or not np.all(np.diff(t_s) >= 0):
+        return 0
+    k = len(keys) // n
+    if k > 1 and not (
+        np.array_equal(keys[n:], keys[:-n]) and np.allclose(np.diff(t_s[::n]), period_s, rtol=0, atol=1e-9)
+    ):
+        return 0
+    return n

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..containers import take_rows
 from ..jit import kernel
 from ..reasons import Reason
 from .base import Estimator, Fix, PairMeasurements
@@ -84,13 +85,24 @@ def _first_fix(m: PairMeasurements) -> Fix:
     determines it."""
     fb, fr = DirectBearing().estimate(m), DirectRange().estimate(m)
     fix = Hybrid.combine(fb, fr, m)
-    alternatives = [fb, fr] + [bearing_range_fix(m, i, j) for i, j in _BEARING_RANGE_PAIRS]
-    for alt in alternatives:
+    for alt in (fb, fr):
         use = ~np.isfinite(fix.x_m) & np.isfinite(alt.x_m)
-        if use.any():
-            fix = Fix(
-                np.where(use, alt.x_m, fix.x_m), np.where(use, alt.y_m, fix.y_m), np.where(use, alt.reason, fix.reason)
-            )
+        x, y, reason = (
+            np.where(use, alt.x_m, fix.x_m),
+            np.where(use, alt.y_m, fix.y_m),
+            np.where(use, alt.reason, fix.reason),
+        )
+        fix = Fix(x, y, reason)
+    # the single-bearing-and-range starts only for the rows still without one (few)
+    rows = np.flatnonzero(~np.isfinite(fix.x_m))
+    if rows.size:
+        sub = take_rows(m, rows)
+        x, y, reason = fix.x_m[rows], fix.y_m[rows], fix.reason[rows]
+        for i, j in _BEARING_RANGE_PAIRS:
+            alt = bearing_range_fix(sub, i, j)
+            use = ~np.isfinite(x) & np.isfinite(alt.x_m)
+            x, y, reason = np.where(use, alt.x_m, x), np.where(use, alt.y_m, y), np.where(use, alt.reason, reason)
+        fix.x_m[rows], fix.y_m[rows], fix.reason[rows] = x, y, reason
     return fix
 
 
