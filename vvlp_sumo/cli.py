@@ -216,7 +216,8 @@ def _run_with_progress(run, total_s: float, name: str, quiet: bool, out) -> int:
         status = "interrupted"
     text, paths = write_report(out)
     print(text, end="")
-    print(f"wrote {out} ({', '.join(p.name for p in paths)}; estimates/ parquet parts; manifest.json)")
+    tables = [f"{t}/ parquet parts" for t in ("estimates", "links") if (Path(out) / t).is_dir()]
+    print(f"wrote {out} ({'; '.join([', '.join(p.name for p in paths)] + tables + ['manifest.json'])})")
     if status == "interrupted":
         print(f"interrupted: finished parts are kept; continue with: vvlp-sumo resume {out}", file=sys.stderr)
     return 130 if status == "interrupted" else 0

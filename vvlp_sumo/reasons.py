@@ -28,6 +28,10 @@ class Reason(IntEnum):
     DEGENERATE_GEOMETRY = 7
     #: Beyond the configured maximum range.
     OUT_OF_RANGE = 8
+    #: A fix outside what the receivers could see (beyond the maximum range or outside both
+    #: receivers' field of view, by the pair stage's margins): its coordinates are kept, but it
+    #: does not count as a fix.
+    IMPLAUSIBLE = 9
 
 
 def combine(*codes: np.ndarray) -> np.ndarray:

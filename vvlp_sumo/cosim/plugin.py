@@ -206,6 +206,15 @@ class VlpPlugin:
         self.pending = self.pending[len(ready) :] if not force else []
         return concat_frames([self._columns(p, registry_ids) for p in ready])
 
+    def covered_until_s(self) -> float | None:
+        """The time the history must reach for every pending estimate's following period (None
+        if nothing is pending)."""
+        if not self.pending:
+            return None
+        return (
+            float(max(pair_stage.error_reference_s(self.cfg, p["time_s"].max()) for p in self.pending)) + self.period_s
+        )
+
     def _tx1_face_xy(self, ego, target, ego_face, target_face, t_s, extrapolate_s: float = 0.0) -> np.ndarray:
         """(n, 2) target TX 1 in the ego face frame at times ``t_s`` (n,) from the pose history
         (NaN where unknown; up to ``extrapolate_s`` past the latest snapshot along its motion)."""

@@ -269,10 +269,13 @@ class SumoRun:
         self._next_k = int(math.floor(self.t_s / self.period_s + 1e-9)) + 1
 
     def close(self, status: str = "complete") -> None:
+        vlp_end_s = self.t_s
         if self._sumo is not None:
             if self.recorder and status == "complete":
-                # the run's end: the last estimates' following period is cut to what is known.
-                # (Interrupted or failed: those rows are left out; a resume recomputes them whole.)
+                # the run's end: SUMO steps on without VLP until the last estimates' following
+                # period is covered (while it has vehicles; else that period is cut to what is
+                # known). Interrupted or failed: those rows are left out; a resume recomputes them.
+                self._cover_pending()
                 self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids, force=True))
             self._sumo.close()
             self._sumo = None
@@ -280,9 +283,23 @@ class SumoRun:
             self.recorder.close(
                 status,
                 sim_time_s=self.t_s,
+                vlp_end_s=vlp_end_s,
                 wall_s=self.wall_s,
                 mean_pairs_per_instant=float(np.mean(self.pairs_per_instant)) if self.pairs_per_instant else 0.0,
+                vehicles_seen=len(self.registry.ids),
+                equipped_vehicles=int(np.sum(self.registry.equipped)),
             )
+
+    def _cover_pending(self) -> None:
+        """Step SUMO (no VLP) until the history covers the pending estimates' following period."""
+        need = self.plugin.covered_until_s()
+        while need is not None and self.t_s < need - 1e-9 and self._sumo.simulation.getMinExpectedNumber() > 0:
+            try:
+                self._sumo.simulationStep()
+            except Exception:  # SUMO could not go on: the period stays cut
+                return
+            self.t_s = self._sumo.simulation.getTime()
+            self._snapshot()
 
     def __enter__(self) -> "SumoRun":
         self.start()

@@ -1,8 +1,16 @@
 """Summary, episodes and figures of a SUMO run (``vvlp-sumo run`` writes them; ``vvlp-sumo report
-DIR`` regenerates them from the run's parquet parts). Schema: docs/schema.md."""
+DIR`` regenerates them from the run's parquet parts). Schema: docs/schema.md.
+
+Memory does not grow with the run's length: the estimates are read one part at a time (only the
+columns needed), errors are accumulated in fixed log-spaced histograms (quantiles to within half
+a bin, 0.6 %), episodes are carried across parts and streamed to their parquet file, and the
+error-versus-time figure reads back only the rows of the three pairs it shows.
+"""
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib
@@ -11,65 +19,280 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+import pyarrow as pa  # noqa: E402
+import pyarrow.parquet as pq  # noqa: E402
 
 from ..metrics import CM_LEVEL_M  # noqa: E402
 from ..reasons import Reason  # noqa: E402
-from ..recorder import read_run  # noqa: E402
+from ..recorder import RunData, read_run  # noqa: E402
 
-PAIR_KEYS = ["ego", "target", "ego_face", "target_face", "method"]
+PAIR = ["ego", "target", "ego_face", "target_face"]
+PAIR_KEYS = PAIR + ["method"]
+#: Error histogram edges [m]: 1 um to 10 000 km, 200 bins per decade (a bin is 1.2 % wide).
+ERROR_EDGES_M = np.logspace(-6, 7, 13 * 200 + 1)
+#: Distance bins of the error-versus-distance figure [m].
+DISTANCE_BIN_M = 1.0
+COLUMNS = PAIR_KEYS + ["time_s", "reason", "error_m", "max_error_m", "distance_m"]
+CM_LABEL = f"{CM_LEVEL_M * 100:.0f} cm (cm-level)"
+ERROR_LABEL = "paper's error: max over the following period [m]"
+TX1_NOTE = "TX 1: the target's light on the ego's left as it sees it (survey Eq. 1)"
 
 
-def method_summary(est: pd.DataFrame) -> pd.DataFrame:
-    """Per method: pair-instants in view, availability, error quantiles, cm-level share."""
-    ok = est.reason == Reason.OK
-    g = est.assign(ok=ok, err=est.error_m.where(ok), max_err=est.max_error_m.where(ok)).groupby(
-        "method", sort=False, observed=True
-    )
-    return pd.DataFrame(
-        {
-            "pair_instants": g.size(),
-            "availability": g.ok.mean(),
-            "median_error_m": g.err.median(),
-            "p95_error_m": g.err.quantile(0.95),
-            "median_max_error_m": g.max_err.median(),
-            "cm_level_share": g.max_err.apply(
-                lambda s: float((s.dropna() < CM_LEVEL_M).mean()) if s.notna().any() else np.nan
-            ),
+def method_colours(methods: list[str]) -> dict[str, tuple]:
+    """One colour per method, the same in every figure (the run's method order)."""
+    cmap = plt.get_cmap("tab10" if len(methods) <= 10 else "tab20")
+    return {m: cmap(i % cmap.N) for i, m in enumerate(methods)}
+
+
+def _histogram(values: np.ndarray) -> np.ndarray:
+    """Counts over ERROR_EDGES_M (values below the first edge in bin 0, above the last in the last)."""
+    idx = np.clip(np.searchsorted(ERROR_EDGES_M, values, side="right") - 1, 0, len(ERROR_EDGES_M) - 2)
+    return np.bincount(idx, minlength=len(ERROR_EDGES_M) - 1)
+
+
+def _quantile(hist: np.ndarray, q: float) -> float:
+    """Quantile q of a histogram over ERROR_EDGES_M (log-interpolated within its bin)."""
+    total = hist.sum()
+    if total == 0:
+        return float("nan")
+    cum = np.cumsum(hist)
+    i = int(np.searchsorted(cum, q * total, side="left"))
+    i = min(i, len(hist) - 1)
+    below = cum[i] - hist[i]
+    f = (q * total - below) / hist[i] if hist[i] else 0.5
+    lo, hi = np.log(ERROR_EDGES_M[i]), np.log(ERROR_EDGES_M[i + 1])
+    return float(np.exp(lo + np.clip(f, 0.0, 1.0) * (hi - lo)))
+
+
+@dataclass
+class MethodStats:
+    """What the summary and figures need of one method, accumulated part by part."""
+
+    rows: int = 0
+    fixes: int = 0
+    implausible: int = 0
+    cm_level: int = 0
+    error: np.ndarray = field(default_factory=lambda: np.zeros(len(ERROR_EDGES_M) - 1, np.int64))
+    max_error: np.ndarray = field(default_factory=lambda: np.zeros(len(ERROR_EDGES_M) - 1, np.int64))
+    by_distance: dict = field(default_factory=dict)  # distance bin -> max-error histogram
+
+    def add(self, part: pd.DataFrame) -> None:
+        self.rows += len(part)
+        self.implausible += int((part.reason == Reason.IMPLAUSIBLE).sum())
+        ok = part[part.reason == Reason.OK]
+        self.fixes += len(ok)
+        err, max_err = ok.error_m.to_numpy(), ok.max_error_m.to_numpy()
+        self.error += _histogram(err[np.isfinite(err)])
+        finite = np.isfinite(max_err)
+        self.max_error += _histogram(max_err[finite])
+        self.cm_level += int((max_err[finite] < CM_LEVEL_M).sum())
+        bins = np.floor(ok.distance_m.to_numpy()[finite] / DISTANCE_BIN_M).astype(int)
+        for b in np.unique(bins):
+            h = self.by_distance.setdefault(int(b), np.zeros(len(ERROR_EDGES_M) - 1, np.int64))
+            h += _histogram(max_err[finite][bins == b])
+
+    def row(self) -> dict:
+        judged = self.max_error.sum()
+        return {
+            "pair_instants": self.rows,
+            "availability": self.fixes / self.rows if self.rows else np.nan,
+            "implausible_share": self.implausible / self.rows if self.rows else np.nan,
+            "median_error_m": _quantile(self.error, 0.5),
+            "p95_error_m": _quantile(self.error, 0.95),
+            "median_max_error_m": _quantile(self.max_error, 0.5),
+            "cm_level_share": self.cm_level / judged if judged else np.nan,
         }
-    )
 
 
-def episodes(est: pd.DataFrame, period_s: float) -> pd.DataFrame:
-    """Continuous fix periods per (pair, method): begin/end, count, min/max error, and why each
-    ended (the next row's reason, or LEFT_VIEW when the pair was no longer in view)."""
-    if est.empty:
-        return pd.DataFrame()
-    d = est.sort_values(PAIR_KEYS + ["time_s"]).reset_index(drop=True)
-    key = d.groupby(PAIR_KEYS, sort=False, observed=True).ngroup()
-    ok = d.reason == Reason.OK
-    new_key = key != key.shift()
-    gap = (d.time_s - d.time_s.shift()) > 1.5 * period_s
-    start = ok & (new_key | gap | ~ok.shift(fill_value=False))
-    run_id = start.cumsum().where(ok)
-    nxt_same = (key.shift(-1) == key) & ((d.time_s.shift(-1) - d.time_s) <= 1.5 * period_s)
-    names = np.array(
-        [Reason(i).name if i in Reason._value2member_map_ else str(i) for i in range(max(Reason) + 1)], dtype=object
-    )
-    nxt_reason = d.reason.shift(-1).fillna(0).astype(int).to_numpy()
-    end_reason = np.where(nxt_same, names[np.clip(nxt_reason, 0, len(names) - 1)], "LEFT_VIEW")
-    d = d.assign(run=run_id, end_reason=end_reason)
-    g = d[ok].groupby("run")
-    return pd.DataFrame(
-        {
-            **{k: g[k].first() for k in PAIR_KEYS},
-            "begin_s": g.time_s.min(),
-            "end_s": g.time_s.max(),
-            "n_fixes": g.size(),
-            "min_error_m": g.error_m.min(),
-            "max_error_m": g.max_error_m.max(),
-            "end_reason": g.end_reason.last(),
-        }
-    ).reset_index(drop=True)
+class EpisodeStream:
+    """Continuous fix periods per (pair, method), from parts in time order: runs of consecutive
+    OK rows (gaps of at most 1.5 periods), carried across parts, written as they close."""
+
+    def __init__(self, period_s: float, path: Path):
+        self.period_s, self.path = period_s, path
+        self.open: pd.DataFrame | None = None  # episodes that may continue into the next part
+        self.writer: pq.ParquetWriter | None = None
+        self.count = 0
+        names = [Reason(i).name if i in Reason._value2member_map_ else str(i) for i in range(max(Reason) + 1)]
+        self.reason_names = np.array(names, dtype=object)
+
+    def add(self, part: pd.DataFrame) -> None:
+        d = part.sort_values(PAIR_KEYS + ["time_s"]).reset_index(drop=True)
+        key = d.groupby(PAIR_KEYS, sort=False, observed=True).ngroup().to_numpy()
+        ok = (d.reason == Reason.OK).to_numpy()
+        t = d.time_s.to_numpy()
+        new_key = np.concatenate([[True], key[1:] != key[:-1]])
+        gap = np.concatenate([[True], np.diff(t) > 1.5 * self.period_s])
+        prev_ok = np.concatenate([[False], ok[:-1]])
+        start = ok & (new_key | gap | ~prev_ok)
+        run_id = np.where(ok, np.cumsum(start), 0)
+        last_of_key = np.concatenate([key[1:] != key[:-1], [True]])
+        nxt_close = np.concatenate([np.diff(t) <= 1.5 * self.period_s, [False]]) & ~last_of_key
+        nxt_reason = np.concatenate([d.reason.to_numpy()[1:], [0]]).astype(int)
+        end_reason = np.where(nxt_close, self.reason_names[np.clip(nxt_reason, 0, len(self.reason_names) - 1)], "")
+        sel = d[ok].assign(run=run_id[ok], end_reason=end_reason[ok], last_of_key=last_of_key[ok])
+        g = sel.groupby("run", sort=True)
+        runs = pd.DataFrame(
+            {
+                **{k: g[k].first() for k in PAIR_KEYS},
+                "begin_s": g.time_s.min(),
+                "end_s": g.time_s.max(),
+                "n_fixes": g.size(),
+                "min_error_m": g.error_m.min(),
+                "max_error_m": g.max_error_m.max(),
+                "end_reason": g.end_reason.last(),
+                "open": g.last_of_key.last(),  # ends at its pair's last row here: may continue
+            }
+        ).reset_index(drop=True)
+        firsts = d[new_key][PAIR_KEYS + ["time_s", "reason"]].rename(columns={"time_s": "first_s", "reason": "first"})
+        runs = self._join_open(runs, firsts)
+        self._write(runs[~runs.open])
+        self.open = runs[runs.open].drop(columns="open").reset_index(drop=True)
+
+    def _join_open(self, runs: pd.DataFrame, firsts: pd.DataFrame) -> pd.DataFrame:
+        """Continue the episodes left open by the previous part: a run that starts at its pair's
+        first row here, within 1.5 periods of the open episode's end, extends it; open episodes
+        not continued end with that first row's reason, or LEFT_VIEW."""
+        if self.open is None or self.open.empty:
+            return runs
+        op = self.open.copy()
+        for k in PAIR_KEYS:  # compare as strings (the parts' categories differ)
+            op[k] = op[k].astype(str)
+        runs_s = runs.assign(**{k: runs[k].astype(str) for k in PAIR_KEYS})
+        firsts = firsts.assign(**{k: firsts[k].astype(str) for k in PAIR_KEYS})
+        op = op.merge(firsts, on=PAIR_KEYS, how="left")
+        close_to = (op.first_s - op.end_s) <= 1.5 * self.period_s
+        cont = close_to & (op["first"] == Reason.OK)
+        # the open episode's continuation: the run beginning at that first row
+        m = runs_s.reset_index().merge(op[cont], on=PAIR_KEYS, suffixes=("", "_open"))
+        m = m[np.isclose(m.begin_s, m.first_s)]
+        runs.loc[m["index"], "begin_s"] = m.begin_s_open.to_numpy()
+        runs.loc[m["index"], "n_fixes"] += m.n_fixes_open.to_numpy()
+        runs.loc[m["index"], "min_error_m"] = np.fmin(runs.loc[m["index"], "min_error_m"], m.min_error_m_open)
+        runs.loc[m["index"], "max_error_m"] = np.fmax(runs.loc[m["index"], "max_error_m"], m.max_error_m_open)
+        ended = self.open[~cont.to_numpy()].copy()
+        names = self.reason_names[np.clip(op["first"][~cont].fillna(0).astype(int), 0, len(self.reason_names) - 1)]
+        ended["end_reason"] = np.where(close_to[~cont].to_numpy(), names, "LEFT_VIEW")
+        ended["open"] = False
+        return pd.concat([ended, runs], ignore_index=True) if len(ended) else runs
+
+    def _write(self, closed: pd.DataFrame) -> None:
+        if closed.empty:
+            return
+        closed = closed.drop(columns="open", errors="ignore").assign(
+            end_reason=lambda f: f.end_reason.replace("", "LEFT_VIEW"),
+            **{k: closed[k].astype(str) for k in PAIR_KEYS},
+        )
+        table = pa.Table.from_pandas(closed, preserve_index=False)
+        if self.writer is None:
+            self.writer = pq.ParquetWriter(self.tmp, table.schema)
+        self.writer.write_table(table.cast(self.writer.schema))
+        self.count += len(closed)
+
+    @property
+    def tmp(self) -> Path:
+        return self.path.with_name(self.path.name + ".tmp")
+
+    def close(self) -> bool:
+        """Close the episodes still open (the run ended: LEFT_VIEW) and move the file into place;
+        False if there was no episode."""
+        if self.open is not None and len(self.open):
+            self._write(self.open.assign(end_reason="LEFT_VIEW"))
+        if self.writer is None:
+            return False
+        self.writer.close()
+        self.tmp.replace(self.path)
+        return True
+
+
+def _parts(run: RunData) -> list[Path]:
+    return sorted((run.path / "estimates").glob("part-*.parquet"))
+
+
+def _read_part(path: Path, columns: list[str]) -> pd.DataFrame:
+    from ..errors import VvlpError
+
+    try:
+        return pd.read_parquet(path, columns=columns)
+    except Exception as exc:  # pyarrow raises ArrowInvalid / OSError for a damaged file
+        raise VvlpError(f"{path}: unreadable part ({type(exc).__name__}: {str(exc).splitlines()[0]})") from None
+
+
+def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
+    """Regenerate summary.md, episodes parquet and figures from a run folder."""
+    t_start = time.perf_counter()
+    run = read_run(out_dir)
+    out, manifest, cfg = run.path, run.manifest, run.config
+    methods = list(manifest.get("methods") or [])
+    stats: dict[str, MethodStats] = {}
+    pair_rows: dict[tuple, int] = {}
+    episodes = EpisodeStream(cfg.timing.period_s(), out / "episodes.parquet")
+    (out / "episodes.parquet").unlink(missing_ok=True)
+    for path in _parts(run):
+        part = _read_part(path, COLUMNS)
+        for name, g in part.groupby("method", sort=False, observed=True):
+            stats.setdefault(str(name), MethodStats()).add(g)
+        ok = part[part.reason == Reason.OK]
+        for key, n in ok.groupby(PAIR, observed=True).size().items():
+            pair_rows[tuple(map(str, key))] = pair_rows.get(tuple(map(str, key)), 0) + int(n)
+        episodes.add(part)
+    methods += [m for m in stats if m not in methods]
+    paths = [out / "episodes.parquet"] if episodes.close() else []
+    colours = method_colours(methods)
+    paths += _figures(run, stats, pair_rows, methods, colours, out)
+    text = _summary_text(manifest, cfg, stats, methods, time.perf_counter() - t_start)
+    (out / "summary.md").write_text(text)
+    return text, [out / "summary.md"] + paths
+
+
+def _why_empty(manifest: dict) -> str:
+    """Why a run has no estimates, from what its manifest recorded."""
+    begin, end = manifest.get("begin_s", 0.0), manifest.get("sim_time_s", float("nan"))
+    if not end >= begin:
+        return "the VLP span lies outside the scenario: SUMO's simulation ended before --begin"
+    if manifest.get("vehicles_seen", 1) == 0:
+        return "no vehicle was on the road during the VLP span (before its traffic starts or after it ends: --begin?)"
+    if manifest.get("equipped_vehicles", 1) == 0:
+        return "no equipped vehicle (penetration 0, or every vehicle has vlp.equipped=false)"
+    return "no pair of equipped vehicles was in view (range, field of view, facing faces, occlusion)"
+
+
+def _summary_text(manifest: dict, cfg, stats: dict, methods: list[str], report_s: float) -> str:
+    begin = manifest.get("begin_s", float("nan"))
+    end = manifest.get("vlp_end_s", manifest.get("sim_time_s", float("nan")))
+    wall = manifest.get("wall_s", {})
+    sumo_s, vlp_s = wall.get("sumo", float("nan")), wall.get("vlp", float("nan"))
+    resumed = bool(manifest.get("resumed_unix_s"))
+    session = "this session (resumed: the last session's span)" if resumed else "the run"
+    rate = (end - begin) / (sumo_s + vlp_s) if (sumo_s + vlp_s) > 0 and not resumed else float("nan")
+    lines = [
+        f"# vvlp-sumo run: {manifest.get('sumocfg', '?')}",
+        "",
+        f"status: {manifest.get('status')}; VLP from {begin:.1f} s to {end:.1f} s of SUMO time; "
+        f"preset {cfg.preset}, {cfg.weather.condition} weather, "
+        f"{cfg.daylight.condition.replace('_', ' ')}; seed {manifest.get('seed')}",
+        "",
+        f"mean face pairs in view per VLP instant {manifest.get('mean_pairs_per_instant', float('nan')):.1f} "
+        f"({session}); wall time of {session}: SUMO {sumo_s:.1f} s, VLP {vlp_s:.1f} s"
+        + (f" ({rate:.2g} simulated s per wall s)" if np.isfinite(rate) else "")
+        + f"; report {report_s:.1f} s",
+        "",
+    ]
+    if not stats:
+        lines.append(f"No estimates: {_why_empty(manifest)}. No figures were drawn.")
+    else:
+        table = pd.DataFrame([stats[m].row() for m in methods if m in stats], index=[m for m in methods if m in stats])
+        table.index.name = "method"
+        lines += [
+            "Per method, whole run (availability: share of pair-instants in view with a fix; implausible:",
+            "fixes outside what the receiver can see, kept in the tables but not counted; errors of the fixes;",
+            f"cm-level share: fixes whose max error over the following period is < {CM_LEVEL_M * 100:.0f} cm):",
+            "",
+            "```",
+            table.to_string(float_format="{:.3g}".format),
+            "```",
+        ]
+    return "\n".join(lines) + "\n"
 
 
 def _finish(fig, ax, path: Path, paths: list[Path]) -> None:
@@ -80,90 +303,64 @@ def _finish(fig, ax, path: Path, paths: list[Path]) -> None:
     paths.append(path)
 
 
-def _figures(est: pd.DataFrame, out: Path) -> list[Path]:
-    paths = []
-    ok = est[est.reason == Reason.OK]
-    if ok.empty:
+def _figures(run: RunData, stats: dict, pair_rows: dict, methods: list[str], colours: dict, out: Path) -> list[Path]:
+    paths: list[Path] = []
+    for name in ("error_cdf.png", "error_vs_distance.png", "error_vs_time.png"):
+        (out / name).unlink(missing_ok=True)  # a report without fixes leaves no stale figure
+    drawn = [m for m in methods if m in stats and stats[m].max_error.sum()]
+    if not drawn:
         return paths
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
-    for name, g in ok.groupby("method", sort=False, observed=True):
-        e = g.max_error_m.dropna().to_numpy()
-        if e.size:  # the CDF at 2001 quantiles (indistinguishable from all points, and fast)
-            q = np.linspace(0.0, 1.0, min(e.size, 2001))
-            ax.semilogx(np.quantile(e, q), q, label=name.replace("_", " "))
-    ax.axvline(CM_LEVEL_M, color="orange", lw=1)
-    ax.set(xlabel="paper's error: max over the following period [m]", ylabel="CDF", title="Error CDF per method")
+    for m in drawn:
+        h = stats[m].max_error
+        cdf = np.cumsum(h) / h.sum()
+        keep = slice(int(np.argmax(h > 0)), int(len(h) - np.argmax(h[::-1] > 0)))  # the occupied span
+        ax.semilogx(ERROR_EDGES_M[1:][keep], cdf[keep], color=colours[m], label=m.replace("_", " "))
+    ax.axvline(CM_LEVEL_M, color="orange", lw=1, ls="--", label=CM_LABEL)
+    ax.set(xlabel=ERROR_LABEL, ylabel="CDF over the fixes", title=f"Error CDF per method\n{TX1_NOTE}")
     _finish(fig, ax, out / "error_cdf.png", paths)
 
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
-    bins = np.arange(0, np.ceil(ok.distance_m.max()) + 1, 1.0)
-    for name, g in ok.groupby("method", sort=False, observed=True):
-        med = g.groupby(pd.cut(g.distance_m, bins), observed=True).error_m.median()
-        ax.semilogy([iv.mid for iv in med.index], med.to_numpy(), marker=".", label=name.replace("_", " "))
+    for m in drawn:
+        bins = sorted(stats[m].by_distance)
+        med = [_quantile(stats[m].by_distance[b], 0.5) for b in bins]
+        x = (np.array(bins) + 0.5) * DISTANCE_BIN_M
+        ax.semilogy(x, med, marker=".", color=colours[m], label=m.replace("_", " "))
+    ax.axhline(CM_LEVEL_M, color="orange", lw=1, ls="--", label=CM_LABEL)
     ax.set(
-        xlabel="distance to TX 1 [m]", ylabel="median error at the estimate instant [m]", title="Error versus distance"
+        xlabel="distance from RX 1 to TX 1 [m]",
+        ylabel="median " + ERROR_LABEL,
+        title=f"Error versus distance\n{TX1_NOTE}",
     )
     _finish(fig, ax, out / "error_vs_distance.png", paths)
 
-    counts = ok.groupby(["ego", "target", "ego_face", "target_face"], observed=True).size().sort_values(ascending=False)
-    fig, axes = plt.subplots(
-        min(3, len(counts)), 1, figsize=(8, 2.6 * min(3, len(counts))), constrained_layout=True, squeeze=False
-    )
-    for ax, pair in zip(axes[:, 0], counts.index[:3]):
-        sel = est[
-            (est.ego == pair[0]) & (est.target == pair[1]) & (est.ego_face == pair[2]) & (est.target_face == pair[3])
-        ]
-        for name, g in sel.groupby("method", sort=False, observed=True):  # every method of the run
-            ax.semilogy(g.time_s, g.max_error_m, lw=0.8, label=name.replace("_", " "))
-        ax.axhline(CM_LEVEL_M, color="orange", lw=1)
-        ax.set(xlabel="t [s]", ylabel="error [m]", title=f"{pair[0]} ({pair[2]}) sees {pair[1]} ({pair[3]})")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    paths.append(out / "error_vs_time.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    top = [k for k, _ in sorted(pair_rows.items(), key=lambda kv: -kv[1])[:3]]
+    if top:
+        sel = []
+        for path in _parts(run):
+            part = _read_part(path, PAIR_KEYS + ["time_s", "max_error_m", "reason"])
+            mask = np.zeros(len(part), bool)
+            for pair in top:
+                mask |= np.logical_and.reduce([(part[k] == v).to_numpy() for k, v in zip(PAIR, pair)])
+            sel.append(part[mask].assign(**{k: lambda f, k=k: f[k].astype(str) for k in PAIR_KEYS}))
+        rows = pd.concat(sel, ignore_index=True)
+        fig, axes = plt.subplots(len(top), 1, figsize=(8, 2.6 * len(top)), constrained_layout=True, squeeze=False)
+        for ax, pair in zip(axes[:, 0], top):
+            mine = rows[(rows[PAIR] == pd.Series(pair, index=PAIR)).all(axis=1) & (rows.reason == Reason.OK)]
+            for m in drawn:
+                g = mine[mine.method == m].sort_values("time_s")
+                if len(g):
+                    ax.semilogy(g.time_s, g.max_error_m, lw=0.8, color=colours[m], label=m.replace("_", " "))
+            ax.axhline(CM_LEVEL_M, color="orange", lw=1, ls="--", label=CM_LABEL)
+            ax.set(
+                xlabel="t [s]", ylabel="paper's error [m]", title=f"{pair[0]} ({pair[2]}) sees {pair[1]} ({pair[3]})"
+            )
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=7, ncol=2)
+        fig.suptitle(
+            f"Error versus time, the three pairs in view longest (every method of the run; {TX1_NOTE})", fontsize=9
+        )
+        paths.append(out / "error_vs_time.png")
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
     return paths
-
-
-def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
-    """Regenerate summary.md, episodes parquet and figures from a run folder."""
-    run = read_run(out_dir)
-    out, manifest = run.path, run.manifest
-    est = run.table("estimates")
-    period = 1.0 / run.config.timing.vlp_rate_hz
-    paths = []
-    if not est.empty:
-        episodes(est, period).to_parquet(out / "episodes.parquet", index=False)
-        paths.append(out / "episodes.parquet")
-    summary = method_summary(est) if not est.empty else pd.DataFrame()
-    cfg = run.config
-    begin, end = manifest.get("begin_s", float("nan")), manifest.get("sim_time_s", float("nan"))
-    wall = sum(manifest.get("wall_s", {}).values()) or float("nan")
-    lines = [
-        f"# vvlp-sumo run: {manifest.get('sumocfg', '?')}",
-        "",
-        f"status: {manifest.get('status')}; VLP from {begin:.1f} s to {end:.1f} s of SUMO time; "
-        f"preset {cfg.preset}, {cfg.weather.condition} weather, "
-        f"{cfg.daylight.condition.replace('_', ' ')}; seed {manifest.get('seed')}",
-        "",
-        f"mean face pairs in view per VLP instant {manifest.get('mean_pairs_per_instant', float('nan')):.1f}; "
-        f"wall time {wall:.1f} s ({(end - begin) / wall:.2g} simulated s per wall s"
-        f"{', last session' if manifest.get('resumed_unix_s') else ''})",
-        "",
-    ]
-    if summary.empty:
-        lines.append("No pair of equipped vehicles was in view.")
-    else:
-        lines += [
-            "Per method (availability: share of pair-instants in view with a fix; errors of the fixes;",
-            f"cm-level share: fixes whose max error over the following period is < {CM_LEVEL_M * 100:.0f} cm):",
-            "",
-            "```",
-            summary.to_string(float_format="{:.3g}".format),
-            "```",
-        ]
-    text = "\n".join(lines) + "\n"
-    (out / "summary.md").write_text(text)
-    paths.append(out / "summary.md")
-    paths += _figures(est, out)
-    return text, paths

@@ -1,0 +1,74 @@
+"""The run report: streamed part by part (bounded memory), against all-at-once references."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from vvlp_sumo.config import preset
+from vvlp_sumo.cosim.runner import SumoRun
+from vvlp_sumo.cosim.scenarios import resolve_scenario
+from vvlp_sumo.positioning import get_methods
+from vvlp_sumo.reasons import Reason
+from vvlp_sumo.recorder import read_table
+from vvlp_sumo.report.run_report import ERROR_EDGES_M, PAIR_KEYS, write_report
+
+
+def reference_episodes(est: pd.DataFrame, period_s: float) -> pd.DataFrame:
+    """Episodes of the whole table at once (the report's definition, written plainly): maximal
+    runs of OK rows per (pair, method) with gaps of at most 1.5 periods; the end reason is the
+    next row's reason if it follows within 1.5 periods, else LEFT_VIEW."""
+    out = []
+    for key, g in est.sort_values("time_s").groupby(PAIR_KEYS, observed=True):
+        t, ok, reason = g.time_s.to_numpy(), (g.reason == Reason.OK).to_numpy(), g.reason.to_numpy()
+        i = 0
+        while i < len(g):
+            if not ok[i]:
+                i += 1
+                continue
+            j = i
+            while j + 1 < len(g) and ok[j + 1] and t[j + 1] - t[j] <= 1.5 * period_s:
+                j += 1
+            nxt = j + 1 < len(g) and t[j + 1] - t[j] <= 1.5 * period_s
+            out.append(
+                dict(zip(PAIR_KEYS, map(str, key)), begin_s=t[i], end_s=t[j], n_fixes=j - i + 1,
+                     end_reason=Reason(reason[j + 1]).name if nxt else "LEFT_VIEW")
+            )
+            i = j + 1
+    return pd.DataFrame(out)
+
+
+@pytest.fixture(scope="module")
+def small_parts_run(tmp_path_factory):
+    """The lane change with parts of 300 rows (dozens of parts, pairs spanning their borders),
+    the target hidden part of the time so that episodes end and restart."""
+    out = tmp_path_factory.mktemp("rep") / "lc"
+    cfg = preset("physics").replace({"daylight.condition": "direct_sun", "weather.condition": "fog"})
+    with SumoRun(resolve_scenario("lane_change"), cfg, get_methods("direct_bearing,hybrid,fused"), duration_s=8.0,
+                 out_dir=out, chunk_rows=300) as run:
+        run.run()
+    return out
+
+
+def test_streamed_episodes_equal_the_all_at_once_ones(small_parts_run):
+    write_report(small_parts_run)
+    est = read_table(small_parts_run, "estimates")
+    assert len(list((small_parts_run / "estimates").glob("part-*.parquet"))) > 10
+    ref = reference_episodes(est, 0.01)
+    got = pd.read_parquet(small_parts_run / "episodes.parquet")
+    assert (ref.end_reason != "LEFT_VIEW").any() and len(ref) > 5  # episodes end inside the run too
+    cols = PAIR_KEYS + ["begin_s", "end_s", "n_fixes", "end_reason"]
+    norm = lambda f: f[cols].astype({k: str for k in PAIR_KEYS}).sort_values(cols).reset_index(drop=True)  # noqa: E731
+    pd.testing.assert_frame_equal(norm(got), norm(ref), check_dtype=False)
+
+
+def test_summary_quantiles_match_the_exact_ones_to_the_histogram_bin(small_parts_run):
+    text, _ = write_report(small_parts_run)
+    est = read_table(small_parts_run, "estimates")
+    ok = est[est.reason == Reason.OK]
+    width = ERROR_EDGES_M[1] / ERROR_EDGES_M[0]  # relative width of a bin
+    for m, g in ok.groupby("method", observed=True):
+        line = next(ln for ln in text.splitlines() if ln.startswith(str(m) + " "))
+        values = line.split()
+        median = float(values[4])
+        exact = float(np.median(g.error_m))
+        assert abs(np.log(median / exact)) < np.log(width) + 5e-3  # + the printed 3 digits
