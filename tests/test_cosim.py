@@ -401,7 +401,9 @@ def test_lane_change_under_survey2023_follows_the_survey_conventions(tmp_path):
     running = survey[survey.method.isin(["running_bearing", "running_range"])]
     interval = np.rint((running.time_s - 1e-3) * 100).astype(int)  # window [t - 1 ms, t]
     assert (running.reason[interval % 2 == 0] == Reason.NO_SECOND_LINK).all()
-    assert (running.reason[interval % 2 == 1] == Reason.OK).sum() > 50  # 94 of 290 (others degenerate)
+    # fixes (some of them IMPLAUSIBLE: the survey's angle convention throws them far off)
+    fixed = running.reason.isin([Reason.OK, Reason.IMPLAUSIBLE])
+    assert fixed[interval % 2 == 1].sum() > 50  # 94 of 290 (others degenerate)
 
     end = run({"positioning.error_reference": "window_end"})
     hs, he = survey[survey.method == "hybrid"], end[end.method == "hybrid"]

@@ -227,7 +227,8 @@ def test_tracks_coast_through_short_gaps_and_restart_after_long_ones():
         for t in times:
             x, y = 0.2 * t, 10.0 - 3.0 * t  # constant velocity
             fix = Fix(np.array([x + 0.003]), np.array([y - 0.002]), np.zeros(1, np.int8))
-            got, var, _ = pair_stage.tracked_fixes(tracks, cfg, key, np.array([t]), fix, (np.full(1, 1e-4),) * 2)
+            bound = (np.full(1, 1e-4),) * 2
+            got, var, _ = pair_stage.tracked_fixes(tracks, cfg, key, np.array([t]), fix, bound, np.full(1, 1.6))
             tracks.expire(t)
             out.append((fix.x_m[0], got.x_m[0], var[0][0]))
         first_after = out[50]

@@ -355,3 +355,18 @@ def test_register_method_refuses_bad_or_taken_names():
 
     with pytest.raises(VvlpError, match="crlb_xy_m2"):
         register_method(NoBound())
+
+
+def test_a_fix_beyond_what_the_receivers_see_is_implausible():
+    """The pair stage's gate: a fix beyond the maximum range (+ 10 m) or outside both receivers'
+    FoV (+ 10 deg) keeps its coordinates but is coded IMPLAUSIBLE; one inside is left alone."""
+    from vvlp_sumo import pair_stage
+    from vvlp_sumo.config import preset
+
+    cfg = preset("physics")  # 50 m, +-53 deg
+    x = np.array([0.5, 0.0, 0.0, 30.0, 15.0, np.nan])
+    y = np.array([40.0, 59.0, 61.0, 10.0, 15.0, np.nan])  # far, at the FoV edge (45 deg: inside)
+    fix = Fix(x, y, np.array([0, 0, 0, 0, 0, Reason.NO_SECOND_LINK], np.int8))
+    gated = pair_stage.gate_implausible(cfg, fix, np.full(6, 1.6))
+    assert list(gated.reason) == [0, 0, Reason.IMPLAUSIBLE, Reason.IMPLAUSIBLE, 0, Reason.NO_SECOND_LINK]
+    np.testing.assert_array_equal(gated.x_m, x)  # coordinates kept

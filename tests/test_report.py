@@ -30,8 +30,15 @@ def reference_episodes(est: pd.DataFrame, period_s: float) -> pd.DataFrame:
                 j += 1
             nxt = j + 1 < len(g) and t[j + 1] - t[j] <= 1.5 * period_s
             out.append(
-                dict(zip(PAIR_KEYS, map(str, key)), begin_s=t[i], end_s=t[j], n_fixes=j - i + 1,
-                     end_reason=Reason(reason[j + 1]).name if nxt else "LEFT_VIEW")
+                dict(
+                    zip(PAIR_KEYS, map(str, key)),
+                    begin_s=t[i],
+                    end_s=t[j],
+                    n_fixes=j - i + 1,
+                    end_reason=Reason(reason[j + 1]).name if nxt else "LEFT_VIEW",
+                    min_error_m=np.nanmin(g.error_m.to_numpy()[i : j + 1]),
+                    max_error_m=np.nanmax(g.max_error_m.to_numpy()[i : j + 1]),
+                )
             )
             i = j + 1
     return pd.DataFrame(out)
@@ -43,8 +50,14 @@ def small_parts_run(tmp_path_factory):
     the target hidden part of the time so that episodes end and restart."""
     out = tmp_path_factory.mktemp("rep") / "lc"
     cfg = preset("physics").replace({"daylight.condition": "direct_sun", "weather.condition": "fog"})
-    with SumoRun(resolve_scenario("lane_change"), cfg, get_methods("direct_bearing,hybrid,fused"), duration_s=8.0,
-                 out_dir=out, chunk_rows=300) as run:
+    with SumoRun(
+        resolve_scenario("lane_change"),
+        cfg,
+        get_methods("direct_bearing,hybrid,fused"),
+        duration_s=8.0,
+        out_dir=out,
+        chunk_rows=300,
+    ) as run:
         run.run()
     return out
 
@@ -56,7 +69,7 @@ def test_streamed_episodes_equal_the_all_at_once_ones(small_parts_run):
     ref = reference_episodes(est, 0.01)
     got = pd.read_parquet(small_parts_run / "episodes.parquet")
     assert (ref.end_reason != "LEFT_VIEW").any() and len(ref) > 5  # episodes end inside the run too
-    cols = PAIR_KEYS + ["begin_s", "end_s", "n_fixes", "end_reason"]
+    cols = PAIR_KEYS + ["begin_s", "end_s", "n_fixes", "end_reason", "min_error_m", "max_error_m"]
     norm = lambda f: f[cols].astype({k: str for k in PAIR_KEYS}).sort_values(cols).reset_index(drop=True)  # noqa: E731
     pd.testing.assert_frame_equal(norm(got), norm(ref), check_dtype=False)
 
@@ -72,3 +85,35 @@ def test_summary_quantiles_match_the_exact_ones_to_the_histogram_bin(small_parts
         median = float(values[4])
         exact = float(np.median(g.error_m))
         assert abs(np.log(median / exact)) < np.log(width) + 5e-3  # + the printed 3 digits
+
+
+def test_implausible_fixes_are_kept_but_not_counted(tmp_path):
+    """A run folder with four rows of one method, one of them an IMPLAUSIBLE fix 2 700 km off:
+    the summary counts 3 fixes of 4 pair-instants (availability 0.75), implausible share 0.25, and
+    its errors and CDF come from the three plausible fixes only."""
+    from vvlp_sumo.recorder import Recorder
+
+    cats = lambda v: pd.Categorical(v)  # noqa: E731
+    frame = pd.DataFrame(
+        {
+            "time_s": [0.01, 0.02, 0.03, 0.04],
+            "ego": cats(["a"] * 4),
+            "target": cats(["b"] * 4),
+            "ego_face": cats(["front"] * 4),
+            "target_face": cats(["rear"] * 4),
+            "method": cats(["hybrid"] * 4),
+            "reason": np.array([0, 0, Reason.IMPLAUSIBLE, 0], np.int8),
+            "error_m": [0.01, 0.02, 2.7e6, 0.03],
+            "max_error_m": [0.02, 0.03, 2.7e6, 0.04],
+            "distance_m": [10.0] * 4,
+        }
+    )
+    rec = Recorder(tmp_path, {"config": preset("physics").to_dict(), "methods": ["hybrid"], "seed": 0})
+    rec.add("estimates", frame)
+    rec.close("complete", sim_time_s=0.05, begin_s=0.0)
+    text, paths = write_report(tmp_path)
+    row = next(ln for ln in text.splitlines() if ln.startswith("hybrid ")).split()
+    n, availability, implausible, median = int(row[1]), float(row[2]), float(row[3]), float(row[4])
+    assert (n, availability, implausible) == (4, 0.75, 0.25)
+    assert median == pytest.approx(0.02, rel=0.02)
+    assert (tmp_path / "error_cdf.png").is_file()

@@ -116,17 +116,42 @@ def running_fix_inputs(
     )
 
 
+#: Plausibility gate (ours): a fix more than this beyond the receivers' maximum range, or more
+#: than ``IMPLAUSIBLE_FOV_MARGIN_DEG`` outside both receivers' usable field of view, cannot be of
+#: a target they saw (a legitimate fix at the range limit is off by at most a few metres).
+IMPLAUSIBLE_RANGE_MARGIN_M = 10.0
+IMPLAUSIBLE_FOV_MARGIN_DEG = 10.0
+
+
+def gate_implausible(cfg: Config, fix: Fix, rx_separation_m: np.ndarray) -> Fix:
+    """``fix`` with IMPLAUSIBLE where an OK fix lies beyond the gate (coordinates kept, so the
+    tables still show where it was; it does not count as a fix)."""
+    x, y, L = fix.x_m, fix.y_m, np.asarray(rx_separation_m, float)
+    fov = np.radians(cfg.qrx.usable_fov_deg + IMPLAUSIBLE_FOV_MARGIN_DEG)
+    with np.errstate(invalid="ignore"):
+        far = np.hypot(x, y) > cfg.qrx.max_range_m + IMPLAUSIBLE_RANGE_MARGIN_M
+        unseen = (np.abs(np.arctan2(x, y)) > fov) & (np.abs(np.arctan2(x - L, y)) > fov)
+    bad = (fix.reason == Reason.OK) & (far | unseen)
+    if not bad.any():
+        return fix
+    return Fix(fix.x_m, fix.y_m, np.where(bad, np.int8(Reason.IMPLAUSIBLE), fix.reason).astype(np.int8))
+
+
 def fixes_and_bounds(
-    pm: PairMeasurements, methods: list[Estimator], tx_mid_xyz_m: np.ndarray, bound_rows: np.ndarray | None = None
+    cfg: Config,
+    pm: PairMeasurements,
+    methods: list[Estimator],
+    tx_mid_xyz_m: np.ndarray,
+    bound_rows: np.ndarray | None = None,
 ) -> tuple[dict[str, Fix], dict[str, tuple[np.ndarray, np.ndarray]]]:
-    """Every method's fix of every row, and its CRLB (var x, var y) [m^2] at the TX positions of
-    the window's middle ``tx_mid_xyz_m`` (n, 2, 3).
+    """Every method's fix of every row (through :func:`gate_implausible`), and its CRLB (var x,
+    var y) [m^2] at the TX positions of the window's middle ``tx_mid_xyz_m`` (n, 2, 3).
 
     ``bound_rows``: the rows of ``pm`` the bounds are evaluated on, when they depend on the
     geometry only and the rows repeat it (Monte-Carlo iterations); ``tx_mid_xyz_m`` then holds
     those rows' positions."""
     pm_bound = pm if bound_rows is None else _take(pm, bound_rows)
-    fixes = {est.name: est.estimate(pm) for est in methods}
+    fixes = {est.name: gate_implausible(cfg, est.estimate(pm), pm.rx_separation_m) for est in methods}
     bounds = {est.name: est.crlb_xy_m2(tx_mid_xyz_m[:, 0, :2], pm_bound, tx_mid_xyz_m[:, 1, :2]) for est in methods}
     return fixes, bounds
 
@@ -171,6 +196,7 @@ def tracked_fixes(
     t_s: np.ndarray,
     fix: Fix,
     bound: tuple[np.ndarray, np.ndarray],
+    rx_separation_m: np.ndarray,
 ) -> tuple[Fix, tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
     """A tracked method's output for rows of pair-instants (instant-major: ``t_s``
     non-decreasing, ``keys`` unique within an instant) from its base method's fixes and bounds:
@@ -183,7 +209,7 @@ def tracked_fixes(
     t_fix, t_ref = window_middle_s(cfg, t_s), error_reference_s(cfg, t_s)
     var_x, var_y = bound
     with np.errstate(invalid="ignore"):
-        usable = np.isfinite(fix.x_m) & np.isfinite(fix.y_m) & (var_x > 0) & (var_y > 0)
+        usable = (fix.reason == Reason.OK) & (var_x > 0) & (var_y > 0)
     zx, zy = np.where(usable, fix.x_m, np.nan), np.where(usable, fix.y_m, np.nan)
     state = np.full((n, 2, 5), np.nan)
     for t in np.unique(t_s):
@@ -197,7 +223,7 @@ def tracked_fixes(
     reason = np.where(have, Reason.OK, fix.reason).astype(np.int8)
     nan = lambda a: np.where(have, a, np.nan)  # noqa: E731
     return (
-        Fix(nan(est[:, 0]), nan(est[:, 1]), reason),
+        gate_implausible(cfg, Fix(nan(est[:, 0]), nan(est[:, 1]), reason), rx_separation_m),
         (nan(var[:, 0]), nan(var[:, 1])),
         (nan(vel[:, 0]), nan(vel[:, 1])),
     )
@@ -283,12 +309,12 @@ class PairStage:
         :func:`fixes_and_bounds` for the instant methods, :func:`tracked_fixes` (with the rows'
         ``keys`` and ``t_s``) for the tracked ones, whose velocities let their errors follow the
         track over the following period."""
-        found, bounds = fixes_and_bounds(pm, self.instant_methods, tx_mid_xyz_m, bound_rows)
+        found, bounds = fixes_and_bounds(self.cfg, pm, self.instant_methods, tx_mid_xyz_m, bound_rows)
         velocity = {}
         for trk in self.tracked:
             base = trk.base.name
             found[trk.name], bounds[trk.name], velocity[trk.name] = tracked_fixes(
-                self.tracks[trk.name], self.cfg, keys, t_s, found[base], bounds[base]
+                self.tracks[trk.name], self.cfg, keys, t_s, found[base], bounds[base], pm.rx_separation_m
             )
             self.tracks[trk.name].expire(float(np.max(t_s)))
         names = [m.name for m in self.methods]

@@ -29,7 +29,8 @@ from ..recorder import RunData, read_run  # noqa: E402
 PAIR = ["ego", "target", "ego_face", "target_face"]
 PAIR_KEYS = PAIR + ["method"]
 #: Error histogram edges [m]: 1 um to 10 000 km, 200 bins per decade (a bin is 1.2 % wide).
-ERROR_EDGES_M = np.logspace(-6, 7, 13 * 200 + 1)
+BINS_PER_DECADE = 200
+ERROR_EDGES_M = np.logspace(-6, 7, 13 * BINS_PER_DECADE + 1)
 #: Distance bins of the error-versus-distance figure [m].
 DISTANCE_BIN_M = 1.0
 COLUMNS = PAIR_KEYS + ["time_s", "reason", "error_m", "max_error_m", "distance_m"]
@@ -44,10 +45,17 @@ def method_colours(methods: list[str]) -> dict[str, tuple]:
     return {m: cmap(i % cmap.N) for i, m in enumerate(methods)}
 
 
+def _bin_index(values: np.ndarray) -> np.ndarray:
+    """Bin of each value over ERROR_EDGES_M (below the first edge: bin 0, above the last: the last;
+    the edges are log-spaced, so the bin is arithmetic on log10)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pos = (np.log10(values) + 6.0) * BINS_PER_DECADE
+    return np.clip(np.nan_to_num(pos, nan=0.0, neginf=0.0), 0, len(ERROR_EDGES_M) - 2).astype(np.int64)
+
+
 def _histogram(values: np.ndarray) -> np.ndarray:
-    """Counts over ERROR_EDGES_M (values below the first edge in bin 0, above the last in the last)."""
-    idx = np.clip(np.searchsorted(ERROR_EDGES_M, values, side="right") - 1, 0, len(ERROR_EDGES_M) - 2)
-    return np.bincount(idx, minlength=len(ERROR_EDGES_M) - 1)
+    """Counts over ERROR_EDGES_M."""
+    return np.bincount(_bin_index(values), minlength=len(ERROR_EDGES_M) - 1)
 
 
 def _quantile(hist: np.ndarray, q: float) -> float:
@@ -86,10 +94,16 @@ class MethodStats:
         finite = np.isfinite(max_err)
         self.max_error += _histogram(max_err[finite])
         self.cm_level += int((max_err[finite] < CM_LEVEL_M).sum())
-        bins = np.floor(ok.distance_m.to_numpy()[finite] / DISTANCE_BIN_M).astype(int)
-        for b in np.unique(bins):
-            h = self.by_distance.setdefault(int(b), np.zeros(len(ERROR_EDGES_M) - 1, np.int64))
-            h += _histogram(max_err[finite][bins == b])
+        bins = np.floor(ok.distance_m.to_numpy()[finite] / DISTANCE_BIN_M).astype(np.int64)
+        if bins.size:
+            n_err = len(ERROR_EDGES_M) - 1
+            lo = int(bins.min())
+            counts = np.bincount(
+                (bins - lo) * n_err + _bin_index(max_err[finite]), minlength=(bins.max() - lo + 1) * n_err
+            )
+            for i, h in enumerate(counts.reshape(-1, n_err)):
+                if h.any():
+                    self.by_distance.setdefault(lo + i, np.zeros(n_err, np.int64))[:] += h
 
     def row(self) -> dict:
         judged = self.max_error.sum()
@@ -117,37 +131,48 @@ class EpisodeStream:
         self.reason_names = np.array(names, dtype=object)
 
     def add(self, part: pd.DataFrame) -> None:
-        d = part.sort_values(PAIR_KEYS + ["time_s"]).reset_index(drop=True)
-        key = d.groupby(PAIR_KEYS, sort=False, observed=True).ngroup().to_numpy()
-        ok = (d.reason == Reason.OK).to_numpy()
-        t = d.time_s.to_numpy()
+        # one int64 per (pair, method) from the part's categorical codes, then rows by key and time
+        key = np.zeros(len(part), np.int64)
+        for col in PAIR_KEYS:
+            codes = part[col].cat.codes.to_numpy().astype(np.int64)
+            key = key * (len(part[col].cat.categories) + 1) + codes
+        t = part.time_s.to_numpy()
+        order = np.lexsort((t, key))
+        key, t = key[order], t[order]
+        reason = part.reason.to_numpy()[order].astype(int)
+        ok = reason == Reason.OK
+        close = np.diff(t) <= 1.5 * self.period_s
         new_key = np.concatenate([[True], key[1:] != key[:-1]])
-        gap = np.concatenate([[True], np.diff(t) > 1.5 * self.period_s])
-        prev_ok = np.concatenate([[False], ok[:-1]])
-        start = ok & (new_key | gap | ~prev_ok)
-        run_id = np.where(ok, np.cumsum(start), 0)
         last_of_key = np.concatenate([key[1:] != key[:-1], [True]])
-        nxt_close = np.concatenate([np.diff(t) <= 1.5 * self.period_s, [False]]) & ~last_of_key
-        nxt_reason = np.concatenate([d.reason.to_numpy()[1:], [0]]).astype(int)
-        end_reason = np.where(nxt_close, self.reason_names[np.clip(nxt_reason, 0, len(self.reason_names) - 1)], "")
-        sel = d[ok].assign(run=run_id[ok], end_reason=end_reason[ok], last_of_key=last_of_key[ok])
-        g = sel.groupby("run", sort=True)
-        runs = pd.DataFrame(
-            {
-                **{k: g[k].first() for k in PAIR_KEYS},
-                "begin_s": g.time_s.min(),
-                "end_s": g.time_s.max(),
-                "n_fixes": g.size(),
-                "min_error_m": g.error_m.min(),
-                "max_error_m": g.max_error_m.max(),
-                "end_reason": g.end_reason.last(),
-                "open": g.last_of_key.last(),  # ends at its pair's last row here: may continue
-            }
-        ).reset_index(drop=True)
-        firsts = d[new_key][PAIR_KEYS + ["time_s", "reason"]].rename(columns={"time_s": "first_s", "reason": "first"})
+        prev_ok = np.concatenate([[False], ok[:-1]])
+        start = ok & (new_key | ~np.concatenate([[True], close]) | ~prev_ok)
+        nxt_close = np.concatenate([close, [False]]) & ~last_of_key
+        end = ok & ~(np.concatenate([ok[1:], [False]]) & nxt_close)  # the run's last row
+        begins, ends = np.flatnonzero(start), np.flatnonzero(end)
+        err = part.error_m.to_numpy()[order]
+        max_err = part.max_error_m.to_numpy()[order]
+        nxt_reason = np.concatenate([reason[1:], [0]])
+        rows = order[begins]
+        runs = pd.DataFrame({k: _take_categorical(part[k], rows) for k in PAIR_KEYS})
+        runs = runs.assign(
+            begin_s=t[begins],
+            end_s=t[ends],
+            n_fixes=ends - begins + 1,
+            min_error_m=_run_reduce(np.fmin, err, begins, ends),
+            max_error_m=_run_reduce(np.fmax, max_err, begins, ends),
+            end_reason=np.where(
+                nxt_close[ends], self.reason_names[np.clip(nxt_reason[ends], 0, len(self.reason_names) - 1)], ""
+            ),
+            open=last_of_key[ends],  # ends at its pair's last row here: may continue
+            at_first=new_key[begins],  # begins at its pair's first row here: may continue one
+        )
+        firsts_rows = order[new_key]
+        firsts = pd.DataFrame({k: _take_categorical(part[k], firsts_rows) for k in PAIR_KEYS}).assign(
+            first_s=t[new_key], first=reason[new_key]
+        )
         runs = self._join_open(runs, firsts)
         self._write(runs[~runs.open])
-        self.open = runs[runs.open].drop(columns="open").reset_index(drop=True)
+        self.open = runs[runs.open].drop(columns=["open", "at_first"]).reset_index(drop=True)
 
     def _join_open(self, runs: pd.DataFrame, firsts: pd.DataFrame) -> pd.DataFrame:
         """Continue the episodes left open by the previous part: a run that starts at its pair's
@@ -158,7 +183,8 @@ class EpisodeStream:
         op = self.open.copy()
         for k in PAIR_KEYS:  # compare as strings (the parts' categories differ)
             op[k] = op[k].astype(str)
-        runs_s = runs.assign(**{k: runs[k].astype(str) for k in PAIR_KEYS})
+        cand = runs[runs.at_first]  # only these can continue an open episode
+        runs_s = cand.assign(**{k: cand[k].astype(str) for k in PAIR_KEYS})
         firsts = firsts.assign(**{k: firsts[k].astype(str) for k in PAIR_KEYS})
         op = op.merge(firsts, on=PAIR_KEYS, how="left")
         close_to = (op.first_s - op.end_s) <= 1.5 * self.period_s
@@ -166,10 +192,11 @@ class EpisodeStream:
         # the open episode's continuation: the run beginning at that first row
         m = runs_s.reset_index().merge(op[cont], on=PAIR_KEYS, suffixes=("", "_open"))
         m = m[np.isclose(m.begin_s, m.first_s)]
-        runs.loc[m["index"], "begin_s"] = m.begin_s_open.to_numpy()
-        runs.loc[m["index"], "n_fixes"] += m.n_fixes_open.to_numpy()
-        runs.loc[m["index"], "min_error_m"] = np.fmin(runs.loc[m["index"], "min_error_m"], m.min_error_m_open)
-        runs.loc[m["index"], "max_error_m"] = np.fmax(runs.loc[m["index"], "max_error_m"], m.max_error_m_open)
+        runs.loc[m["index"].to_numpy(), "begin_s"] = m.begin_s_open.to_numpy()
+        runs.loc[m["index"].to_numpy(), "n_fixes"] += m.n_fixes_open.to_numpy()
+        idx = m["index"].to_numpy()
+        runs.loc[idx, "min_error_m"] = np.fmin(runs.min_error_m.to_numpy()[idx], m.min_error_m_open.to_numpy())
+        runs.loc[idx, "max_error_m"] = np.fmax(runs.max_error_m.to_numpy()[idx], m.max_error_m_open.to_numpy())
         ended = self.open[~cont.to_numpy()].copy()
         names = self.reason_names[np.clip(op["first"][~cont].fillna(0).astype(int), 0, len(self.reason_names) - 1)]
         ended["end_reason"] = np.where(close_to[~cont].to_numpy(), names, "LEFT_VIEW")
@@ -179,7 +206,7 @@ class EpisodeStream:
     def _write(self, closed: pd.DataFrame) -> None:
         if closed.empty:
             return
-        closed = closed.drop(columns="open", errors="ignore").assign(
+        closed = closed.drop(columns=["open", "at_first"], errors="ignore").assign(
             end_reason=lambda f: f.end_reason.replace("", "LEFT_VIEW"),
             **{k: closed[k].astype(str) for k in PAIR_KEYS},
         )
@@ -203,6 +230,19 @@ class EpisodeStream:
         self.writer.close()
         self.tmp.replace(self.path)
         return True
+
+
+def _take_categorical(col: pd.Series, rows: np.ndarray) -> pd.Categorical:
+    """Rows of a categorical column, still categorical (no string objects per row)."""
+    return pd.Categorical.from_codes(col.cat.codes.to_numpy()[rows], dtype=col.dtype)
+
+
+def _run_reduce(ufunc, values: np.ndarray, begins: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """ufunc over each run values[begin:end + 1] (NaN-aware for fmin / fmax)."""
+    if not len(begins):
+        return np.zeros(0)
+    padded = np.append(values, np.nan)
+    return ufunc.reduceat(padded, np.column_stack([begins, ends + 1]).ravel())[::2]
 
 
 def _parts(run: RunData) -> list[Path]:
@@ -296,7 +336,7 @@ def _summary_text(manifest: dict, cfg, stats: dict, methods: list[str], report_s
 
 
 def _finish(fig, ax, path: Path, paths: list[Path]) -> None:
-    ax.grid(True, which="both", alpha=0.3)
+    ax.grid(True, which="major", alpha=0.3)
     ax.legend(fontsize=7)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -310,7 +350,7 @@ def _figures(run: RunData, stats: dict, pair_rows: dict, methods: list[str], col
     drawn = [m for m in methods if m in stats and stats[m].max_error.sum()]
     if not drawn:
         return paths
-    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7, 4.5), layout="tight")
     for m in drawn:
         h = stats[m].max_error
         cdf = np.cumsum(h) / h.sum()
@@ -320,7 +360,7 @@ def _figures(run: RunData, stats: dict, pair_rows: dict, methods: list[str], col
     ax.set(xlabel=ERROR_LABEL, ylabel="CDF over the fixes", title=f"Error CDF per method\n{TX1_NOTE}")
     _finish(fig, ax, out / "error_cdf.png", paths)
 
-    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7, 4.5), layout="tight")
     for m in drawn:
         bins = sorted(stats[m].by_distance)
         med = [_quantile(stats[m].by_distance[b], 0.5) for b in bins]
@@ -355,11 +395,10 @@ def _figures(run: RunData, stats: dict, pair_rows: dict, methods: list[str], col
             ax.set(
                 xlabel="t [s]", ylabel="paper's error [m]", title=f"{pair[0]} ({pair[2]}) sees {pair[1]} ({pair[3]})"
             )
-            ax.grid(True, which="both", alpha=0.3)
+            ax.grid(True, which="major", alpha=0.3)
             ax.legend(fontsize=7, ncol=2)
-        fig.suptitle(
-            f"Error versus time, the three pairs in view longest (every method of the run; {TX1_NOTE})", fontsize=9
-        )
+        title = f"Error versus time: the three pairs in view longest, every method of the run\n{TX1_NOTE}"
+        fig.suptitle(title, fontsize=9)
         paths.append(out / "error_vs_time.png")
         fig.savefig(paths[-1], dpi=110)
         plt.close(fig)
