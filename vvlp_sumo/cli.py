@@ -7,6 +7,7 @@ Every user error (bad name, bad file, bad value) is reported as one line
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 from typing import Any, Sequence
@@ -108,12 +109,18 @@ def _cmd_channel(args: argparse.Namespace) -> int:
         )
         print(table.to_string(index=False))
     if args.csv:
-        table.to_csv(args.csv, index=False)
+        try:
+            table.to_csv(args.csv, index=False)
+        except OSError as exc:
+            raise VvlpError(f"--csv {args.csv}: cannot write ({exc.strerror or exc})") from None
         print(f"wrote {args.csv}")
     if args.plot:
         from .report.channel_plot import plot_channel
 
-        plot_channel(table, args.plot, title=f"Link budget ({cfg.preset} preset)")
+        try:
+            plot_channel(table, args.plot, title=f"Link budget ({cfg.preset} preset)")
+        except OSError as exc:
+            raise VvlpError(f"--plot {args.plot}: cannot write ({exc.strerror or exc})") from None
         print(f"wrote {args.plot}")
     return 0
 
@@ -366,6 +373,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not hasattr(args, "func"):
         parser.print_help()
         return 0
+    # SIGTERM (a scheduler, `kill`) ends a run like Ctrl-C: finished parts kept, resumable
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return int(args.func(args))
     except VvlpError as exc:
@@ -379,6 +388,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -27,6 +27,15 @@ from .errors import VvlpError
 from .schema import SCHEMA_VERSION
 
 
+def _manifest_status(out: Path) -> str | None:
+    """The status a run folder's manifest records (None if unreadable)."""
+    try:
+        manifest = json.loads((out / "manifest.json").read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    return manifest.get("status") if isinstance(manifest, dict) else None
+
+
 def _atomic_write_text(path: Path, text: str) -> None:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
@@ -36,14 +45,20 @@ def _atomic_write_text(path: Path, text: str) -> None:
 class Recorder:
     def __init__(self, out_dir: str | Path, manifest: dict, chunk_rows: int = 200_000, overwrite: bool = False):
         self.out = Path(out_dir)
+        if self.out.exists() and not self.out.is_dir():
+            raise VvlpError(f"--out {self.out}: is a file; expected a folder for the run")
         if (self.out / "manifest.json").exists():
-            if not overwrite:
+            if not overwrite and _manifest_status(self.out) != "failed":  # a failed start may be retried
                 raise VvlpError(
                     f"{self.out}: already holds a run (manifest.json); choose another --out "
                     f"or pass --overwrite to replace it"
                 )
             for old in self.out.glob("*/part-*.parquet"):
                 old.unlink()
+        elif self.out.is_dir() and any(self.out.iterdir()):
+            raise VvlpError(
+                f"--out {self.out}: a folder with other files that is not a vvlp-sumo run; choose a new or empty one"
+            )
         self.out.mkdir(parents=True, exist_ok=True)
         self.chunk_rows = chunk_rows
         self.buffers: dict[str, list[pd.DataFrame]] = {}
@@ -82,7 +97,7 @@ class Recorder:
                 tmp.unlink()
             parts = sorted(folder.glob("part-*.parquet"))
             self.parts[folder.name] = [str(p.relative_to(out)) for p in parts]
-            self.rows[folder.name] = sum(pq.ParquetFile(p).metadata.num_rows for p in parts)
+            self.rows[folder.name] = sum(_part_rows(p) for p in parts)
         manifest.setdefault("resumed_unix_s", []).append(time.time())
         manifest["status"] = "running"
         self._write_manifest()
@@ -146,6 +161,13 @@ class Recorder:
     def _write_manifest(self) -> None:
         self.manifest.update(parts=self.parts, rows=self.rows)
         _atomic_write_text(self.out / "manifest.json", json.dumps(self.manifest, indent=2, default=str))
+
+
+def _part_rows(path: Path) -> int:
+    try:
+        return pq.ParquetFile(path).metadata.num_rows
+    except Exception as exc:  # ArrowInvalid / OSError for a damaged file
+        raise VvlpError(f"{path}: unreadable part ({type(exc).__name__}); remove it to resume") from None
 
 
 def concat_frames(frames: list[pd.DataFrame]) -> pd.DataFrame:

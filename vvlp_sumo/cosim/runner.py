@@ -117,8 +117,10 @@ class SumoRun:
         self.sumocfg = Path(sumocfg)
         if not 0.0 <= penetration <= 1.0:
             raise VvlpError(f"--penetration {penetration:g}: expected a share in [0, 1]")
-        if duration_s is not None and not duration_s > 0:
-            raise VvlpError(f"--duration {duration_s:g}: expected a positive number of seconds")
+        if duration_s is not None and not (duration_s > 0 and math.isfinite(duration_s)):
+            raise VvlpError(f"--duration {duration_s:g}: expected a positive, finite number of seconds")
+        if not chunk_rows >= 1:
+            raise VvlpError(f"--chunk-rows {chunk_rows}: expected at least 1 row per part")
         if not begin_s >= 0:
             raise VvlpError(f"--begin {begin_s:g}: expected a non-negative time in seconds")
         self.begin_s = begin_s
@@ -150,7 +152,7 @@ class SumoRun:
                     **(manifest_extra or {}),
                 },
                 overwrite=overwrite,
-                chunk_rows=max(1, chunk_rows),
+                chunk_rows=chunk_rows,
             )
         self._sumo = None
         self._pois: set[str] = set()
@@ -268,7 +270,9 @@ class SumoRun:
         self._snapshot()
         self._next_k = int(math.floor(self.t_s / self.period_s + 1e-9)) + 1
 
-    def close(self, status: str = "complete") -> None:
+    def close(self, status: str = "complete", error: str | None = None) -> None:
+        """End the run: ``complete`` (the last estimates finished and written), ``interrupted``
+        or ``failed`` (with ``error``: why), the manifest saying so."""
         vlp_end_s = self.t_s
         if self._sumo is not None:
             if self.recorder and status == "complete":
@@ -288,6 +292,7 @@ class SumoRun:
                 mean_pairs_per_instant=float(np.mean(self.pairs_per_instant)) if self.pairs_per_instant else 0.0,
                 vehicles_seen=len(self.registry.ids),
                 equipped_vehicles=int(np.sum(self.registry.equipped)),
+                **({"error": error} if error else {}),
             )
 
     def _cover_pending(self) -> None:
@@ -302,14 +307,18 @@ class SumoRun:
             self._snapshot()
 
     def __enter__(self) -> "SumoRun":
-        self.start()
+        try:
+            self.start()
+        except BaseException as exc:  # a failed or interrupted start still ends the manifest
+            self.__exit__(type(exc), exc, None)
+            raise
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is KeyboardInterrupt:
             self.close("interrupted")
         elif exc_type is not None:
-            self.close("failed")
+            self.close("failed", error=str(exc).strip() or exc_type.__name__)
         else:
             self.close("complete")
 

@@ -288,6 +288,10 @@ def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
 def _why_empty(manifest: dict) -> str:
     """Why a run has no estimates, from what its manifest recorded."""
     begin, end = manifest.get("begin_s", 0.0), manifest.get("sim_time_s", float("nan"))
+    if manifest.get("status") == "failed":
+        return f"the run failed: {manifest.get('error', 'see its error message')}"
+    if manifest.get("status") == "interrupted" and not manifest.get("rows", {}).get("estimates"):
+        return "the run was interrupted before any estimate was written (resume it with vvlp-sumo resume)"
     if not end >= begin:
         return "the VLP span lies outside the scenario: SUMO's simulation ended before --begin"
     if manifest.get("vehicles_seen", 1) == 0:

@@ -1,0 +1,185 @@
+"""Every bad start, empty run and killed run ends cleanly (CLI subprocesses, real SUMO): a one-line
+error with exit code 2, or a normal exit whose summary says why there is nothing; manifests say
+what happened; nothing written is lost."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+
+def cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "vvlp_sumo", *args], capture_output=True, text=True, **kw)
+
+
+def one_line_error(r, needle):
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in r.stderr, r.stderr
+
+
+def manifest(folder):
+    return json.loads((folder / "manifest.json").read_text())
+
+
+@pytest.mark.parametrize(
+    "args,why",
+    [
+        (["highway", "--begin", "250", "--penetration", "0", "--duration", "0.5"], "no equipped vehicle"),
+        (["lane_change", "--begin", "100", "--duration", "1"], "no vehicle was on the road"),
+    ],
+)
+def test_an_empty_run_ends_normally_and_says_why(tmp_path, args, why):
+    out = tmp_path / "empty"
+    r = cli("run", *args, "--out", str(out), "--quiet")
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert why in r.stdout and "nan" not in r.stdout.split("wall time")[1].split("\n")[0]
+    assert manifest(out)["status"] == "complete"
+    assert not list(out.glob("*.png"))  # no figures of nothing
+    r = cli("report", str(out))
+    assert r.returncode == 0 and why in r.stdout
+
+
+def write_broken_scenarios(tmp):
+    (tmp / "broken.sumocfg").write_text("<configuration><input><net-file value='x.net.xml'/></input")
+    (tmp / "nonet.sumocfg").write_text(
+        "<configuration><input><net-file value='missing.net.xml'/></input></configuration>"
+    )
+
+
+@pytest.mark.parametrize(
+    "scenario,extra,needle",
+    [
+        ("{tmp}/broken.sumocfg", [], "SUMO failed to start"),
+        ("{tmp}/nonet.sumocfg", [], "SUMO failed to start"),
+        ("platoon", ["--demand-scale", "-1"], "SUMO failed to start"),
+    ],
+)
+def test_a_failed_start_marks_the_run_failed_and_may_be_retried(tmp_path, scenario, extra, needle):
+    write_broken_scenarios(tmp_path)
+    out = tmp_path / "run"
+    r = cli("run", scenario.format(tmp=tmp_path), *extra, "--out", str(out), "--duration", "1")
+    one_line_error(r, needle)
+    m = manifest(out)
+    assert m["status"] == "failed" and needle in m["error"]
+    r = cli("report", str(out))
+    assert r.returncode == 0 and "the run failed" in r.stdout
+    r = cli("run", "platoon", "--duration", "0.5", "--methods", "hybrid", "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr  # the failed folder may be reused without --overwrite
+    assert manifest(out)["status"] == "complete"
+
+
+def test_out_must_be_a_new_or_empty_folder_or_a_run(tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    one_line_error(cli("run", "platoon", "--out", str(afile)), "is a file")
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("precious")
+    one_line_error(cli("run", "platoon", "--out", str(mine)), "not a vvlp-sumo run")
+    assert (mine / "thesis.tex").read_text() == "precious" and not (mine / "manifest.json").exists()
+
+
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["run", "platoon", "--duration", "inf", "--out", "{tmp}/a"], "--duration inf"),
+        (["run", "platoon", "--chunk-rows", "0", "--out", "{tmp}/b"], "--chunk-rows 0"),
+        (["channel", "--csv", "/missing/dir/x.csv"], "--csv /missing/dir/x.csv"),
+    ],
+)
+def test_impossible_options_are_one_line_errors(tmp_path, args, needle):
+    one_line_error(cli(*[a.format(tmp=tmp_path) for a in args]), needle)
+
+
+@pytest.mark.parametrize(
+    "content,needle",
+    [
+        (b"\xff\xfe\x00 garbage", "unreadable manifest"),
+        (b"{}", "schema_version"),
+        (b"[1, 2, 3]", "expected a JSON object"),
+    ],
+)
+@pytest.mark.parametrize("command", ["report", "resume"])
+def test_report_and_resume_on_garbage_folders(tmp_path, content, needle, command):
+    (tmp_path / "manifest.json").write_bytes(content)
+    one_line_error(cli(command, str(tmp_path)), needle)
+
+
+@pytest.mark.parametrize("command", ["report", "resume"])
+def test_report_and_resume_on_a_corrupt_part(tmp_path, command):
+    out = tmp_path / "run"
+    assert cli("run", "platoon", "--duration", "1", "--methods", "hybrid", "--out", str(out), "--quiet").returncode == 0
+    m = manifest(out)
+    m["status"] = "interrupted"  # so that resume accepts it
+    (out / "manifest.json").write_text(json.dumps(m))
+    part = sorted((out / "estimates").glob("part-*.parquet"))[-1]
+    part.write_bytes(b"PAR1 this is not parquet PAR1")
+    one_line_error(cli(command, str(out)), part.name)
+
+
+def test_sigterm_ends_a_run_like_ctrl_c_and_it_resumes(tmp_path):
+    out = tmp_path / "term"
+    args = [
+        "run",
+        "highway",
+        "--begin",
+        "60",
+        "--duration",
+        "30",
+        "--methods",
+        "hybrid",
+        "--chunk-rows",
+        "2000",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "vvlp_sumo", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "estimates").glob("part-*.parquet"))) < 2:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err and "resume" in err, err
+    m = manifest(out)
+    assert m["status"] == "interrupted" and m["rows"]["estimates"] >= 2000
+    r = cli("resume", str(out), "--quiet", timeout=300)
+    assert r.returncode == 0 and manifest(out)["status"] == "complete", r.stderr
+
+
+def test_ctrl_c_during_the_warm_up_leaves_an_interrupted_run(tmp_path):
+    out = tmp_path / "warm"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "vvlp_sumo",
+            "run",
+            "highway",
+            "--begin",
+            "3000",
+            "--duration",
+            "1",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out / "manifest.json").exists():
+        time.sleep(0.1)
+    time.sleep(1.0)  # well inside the 3000 s warm-up
+    proc.send_signal(signal.SIGINT)
+    out_text, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    assert manifest(out)["status"] == "interrupted"
+    assert "interrupted before any estimate" in out_text
