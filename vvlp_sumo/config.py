@@ -7,10 +7,10 @@ metadata, the accepted range or choices and the source of its default value.
 Presets:
 
 ``physics`` (default)
-    The survey's model done right (shared/design/PHYSICS.md, docs/physics.md).
+    The survey's model done right (docs/spec/PHYSICS.md, docs/physics.md).
 ``survey2023``
     Reproduces the survey's published simulator, deviations included
-    (shared/design/SURVEY_PRESET.md). Every deviation is one named field below.
+    (docs/spec/SURVEY_PRESET.md). Every deviation is one named field below.
 
 Users override fields from TOML (``[section] field = value``, optionally ``preset = "..."`` at
 the top) or from Python with :meth:`Config.replace`. Unknown keys, wrong types and out-of-range
@@ -372,7 +372,7 @@ def preset(name: str = "physics") -> Config:
     if name == "physics":
         return Config()
     # survey2023: every value below is a fact about the survey's published simulator,
-    # documented item by item in shared/design/SURVEY_PRESET.md.
+    # documented item by item in docs/spec/SURVEY_PRESET.md.
     return Config(preset="survey2023").replace(
         {
             "tx.lambertian_order_rounding": "truncate",  # item 3: m = int(-ln2/ln cos)
@@ -435,7 +435,11 @@ def resolve(
 
 def to_toml(cfg: Config) -> str:
     """The resolved configuration as TOML text (loadable again with :func:`load_toml`)."""
-    lines = [f'preset = "{cfg.preset}"']
+    lines = [
+        "# Sources in the comments: 'paper' is the survey (Soner et al.); PHYSICS.md and",
+        "# SURVEY_PRESET.md (with their section / item numbers) are docs/spec/ of vvlp-sumo.",
+        f'preset = "{cfg.preset}"',
+    ]
     for section in SECTIONS:
         lines.append(f"\n[{section}]")
         obj = getattr(cfg, section)

@@ -1,4 +1,4 @@
-"""Published numbers of the survey (as recorded in shared/design/SURVEY_PRESET.md) that the
+"""Published numbers of the survey (as recorded in docs/spec/SURVEY_PRESET.md) that the
 ``survey2023`` preset is compared with in docs/validation.md and the ``paper`` experiments."""
 
 #: ES1: range [m] -> std [m] of (auto-digital clear night, auto-digital rain + direct sun,
