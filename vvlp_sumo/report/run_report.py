@@ -84,17 +84,18 @@ class MethodStats:
     max_error: np.ndarray = field(default_factory=lambda: np.zeros(len(ERROR_EDGES_M) - 1, np.int64))
     by_distance: dict = field(default_factory=dict)  # distance bin -> max-error histogram
 
-    def add(self, part: pd.DataFrame) -> None:
-        self.rows += len(part)
-        self.implausible += int((part.reason == Reason.IMPLAUSIBLE).sum())
-        ok = part[part.reason == Reason.OK]
-        self.fixes += len(ok)
-        err, max_err = ok.error_m.to_numpy(), ok.max_error_m.to_numpy()
+    def add(self, reason: np.ndarray, error_m: np.ndarray, max_error_m: np.ndarray, distance_m: np.ndarray) -> None:
+        """One part's rows of this method (arrays over rows)."""
+        self.rows += len(reason)
+        self.implausible += int((reason == Reason.IMPLAUSIBLE).sum())
+        ok = reason == Reason.OK
+        self.fixes += int(ok.sum())
+        err, max_err = error_m[ok], max_error_m[ok]
         self.error += _histogram(err[np.isfinite(err)])
         finite = np.isfinite(max_err)
         self.max_error += _histogram(max_err[finite])
         self.cm_level += int((max_err[finite] < CM_LEVEL_M).sum())
-        bins = np.floor(ok.distance_m.to_numpy()[finite] / DISTANCE_BIN_M).astype(np.int64)
+        bins = np.floor(distance_m[ok][finite] / DISTANCE_BIN_M).astype(np.int64)
         if bins.size:
             n_err = len(ERROR_EDGES_M) - 1
             lo = int(bins.min())
@@ -118,9 +119,16 @@ class MethodStats:
         }
 
 
+#: Bits of each (pair, method) key field: ego and target vehicle numbers, the two faces, method.
+_KEY_BITS = {"ego": 24, "target": 24, "ego_face": 1, "target_face": 1, "method": 8}
+
+
 class EpisodeStream:
     """Continuous fix periods per (pair, method), from parts in time order: runs of consecutive
-    OK rows (gaps of at most 1.5 periods), carried across parts, written as they close."""
+    OK rows (gaps of at most 1.5 periods), carried across parts, written as they close.
+
+    Each (pair, method) is one int64 key over run-wide numbers of its vehicle ids, faces and
+    method (the parts' categories are mapped once per part, not per row)."""
 
     def __init__(self, period_s: float, path: Path):
         self.period_s, self.path = period_s, path
@@ -129,13 +137,29 @@ class EpisodeStream:
         self.count = 0
         names = [Reason(i).name if i in Reason._value2member_map_ else str(i) for i in range(max(Reason) + 1)]
         self.reason_names = np.array(names, dtype=object)
+        self.numbers: dict[str, dict[str, int]] = {k: {} for k in PAIR_KEYS}  # string -> run-wide number
+
+    def _key(self, part: pd.DataFrame) -> np.ndarray:
+        key = np.zeros(len(part), np.int64)
+        for col, bits in _KEY_BITS.items():
+            numbers = self.numbers[col]
+            lut = np.array([numbers.setdefault(str(c), len(numbers)) for c in part[col].cat.categories], np.int64)
+            if len(numbers) > 1 << bits:
+                raise ValueError(f"more than {1 << bits} distinct {col} values")
+            key = (key << bits) | lut[part[col].cat.codes.to_numpy()]
+        return key
+
+    def _columns(self, key: np.ndarray) -> dict[str, pa.DictionaryArray]:
+        """The key fields back as dictionary-encoded string columns."""
+        out, shift = {}, 0
+        for col, bits in reversed(_KEY_BITS.items()):
+            codes = ((key >> shift) & ((1 << bits) - 1)).astype(np.int32)
+            out[col] = pa.DictionaryArray.from_arrays(pa.array(codes), pa.array(list(self.numbers[col])))
+            shift += bits
+        return {k: out[k] for k in PAIR_KEYS}
 
     def add(self, part: pd.DataFrame) -> None:
-        # one int64 per (pair, method) from the part's categorical codes, then rows by key and time
-        key = np.zeros(len(part), np.int64)
-        for col in PAIR_KEYS:
-            codes = part[col].cat.codes.to_numpy().astype(np.int64)
-            key = key * (len(part[col].cat.categories) + 1) + codes
+        key = self._key(part)
         t = part.time_s.to_numpy()
         order = np.lexsort((t, key))
         key, t = key[order], t[order]
@@ -147,73 +171,64 @@ class EpisodeStream:
         prev_ok = np.concatenate([[False], ok[:-1]])
         start = ok & (new_key | ~np.concatenate([[True], close]) | ~prev_ok)
         nxt_close = np.concatenate([close, [False]]) & ~last_of_key
-        end = ok & ~(np.concatenate([ok[1:], [False]]) & nxt_close)  # the run's last row
+        end = ok & ~(np.concatenate([ok[1:], [False]]) & nxt_close)  # a run's last row
         begins, ends = np.flatnonzero(start), np.flatnonzero(end)
-        err = part.error_m.to_numpy()[order]
-        max_err = part.max_error_m.to_numpy()[order]
         nxt_reason = np.concatenate([reason[1:], [0]])
-        rows = order[begins]
-        runs = pd.DataFrame({k: _take_categorical(part[k], rows) for k in PAIR_KEYS})
-        runs = runs.assign(
-            begin_s=t[begins],
-            end_s=t[ends],
-            n_fixes=ends - begins + 1,
-            min_error_m=_run_reduce(np.fmin, err, begins, ends),
-            max_error_m=_run_reduce(np.fmax, max_err, begins, ends),
-            end_reason=np.where(
-                nxt_close[ends], self.reason_names[np.clip(nxt_reason[ends], 0, len(self.reason_names) - 1)], ""
-            ),
-            open=last_of_key[ends],  # ends at its pair's last row here: may continue
-            at_first=new_key[begins],  # begins at its pair's first row here: may continue one
+        names = self.reason_names[np.clip(nxt_reason[ends], 0, len(self.reason_names) - 1)]
+        runs = pd.DataFrame(
+            {
+                "key": key[begins],
+                "begin_s": t[begins],
+                "end_s": t[ends],
+                "n_fixes": ends - begins + 1,
+                "min_error_m": _run_reduce(np.fmin, part.error_m.to_numpy()[order], begins, ends),
+                "max_error_m": _run_reduce(np.fmax, part.max_error_m.to_numpy()[order], begins, ends),
+                "end_reason": np.where(nxt_close[ends], names, "LEFT_VIEW"),
+                "open": last_of_key[ends],  # ends at its pair's last row here: may continue
+                "at_first": new_key[begins],  # begins at its pair's first row here: may continue one
+            }
         )
-        firsts_rows = order[new_key]
-        firsts = pd.DataFrame({k: _take_categorical(part[k], firsts_rows) for k in PAIR_KEYS}).assign(
-            first_s=t[new_key], first=reason[new_key]
-        )
-        runs = self._join_open(runs, firsts)
+        runs = self._join_open(runs, key[new_key], t[new_key], reason[new_key])
         self._write(runs[~runs.open])
-        self.open = runs[runs.open].drop(columns=["open", "at_first"]).reset_index(drop=True)
+        self.open = runs[runs.open].reset_index(drop=True)
 
-    def _join_open(self, runs: pd.DataFrame, firsts: pd.DataFrame) -> pd.DataFrame:
+    def _join_open(self, runs: pd.DataFrame, first_key, first_t, first_reason) -> pd.DataFrame:
         """Continue the episodes left open by the previous part: a run that starts at its pair's
         first row here, within 1.5 periods of the open episode's end, extends it; open episodes
         not continued end with that first row's reason, or LEFT_VIEW."""
         if self.open is None or self.open.empty:
             return runs
-        op = self.open.copy()
-        for k in PAIR_KEYS:  # compare as strings (the parts' categories differ)
-            op[k] = op[k].astype(str)
-        cand = runs[runs.at_first]  # only these can continue an open episode
-        runs_s = cand.assign(**{k: cand[k].astype(str) for k in PAIR_KEYS})
-        firsts = firsts.assign(**{k: firsts[k].astype(str) for k in PAIR_KEYS})
-        op = op.merge(firsts, on=PAIR_KEYS, how="left")
-        close_to = (op.first_s - op.end_s) <= 1.5 * self.period_s
-        cont = close_to & (op["first"] == Reason.OK)
-        # the open episode's continuation: the run beginning at that first row
-        m = runs_s.reset_index().merge(op[cont], on=PAIR_KEYS, suffixes=("", "_open"))
-        m = m[np.isclose(m.begin_s, m.first_s)]
-        runs.loc[m["index"].to_numpy(), "begin_s"] = m.begin_s_open.to_numpy()
-        runs.loc[m["index"].to_numpy(), "n_fixes"] += m.n_fixes_open.to_numpy()
-        idx = m["index"].to_numpy()
-        runs.loc[idx, "min_error_m"] = np.fmin(runs.min_error_m.to_numpy()[idx], m.min_error_m_open.to_numpy())
-        runs.loc[idx, "max_error_m"] = np.fmax(runs.max_error_m.to_numpy()[idx], m.max_error_m_open.to_numpy())
-        ended = self.open[~cont.to_numpy()].copy()
-        names = self.reason_names[np.clip(op["first"][~cont].fillna(0).astype(int), 0, len(self.reason_names) - 1)]
-        ended["end_reason"] = np.where(close_to[~cont].to_numpy(), names, "LEFT_VIEW")
+        op = self.open
+        j = np.minimum(np.searchsorted(first_key, op.key.to_numpy()), len(first_key) - 1)
+        seen = first_key[j] == op.key.to_numpy()
+        close_to = seen & (first_t[j] - op.end_s.to_numpy() <= 1.5 * self.period_s)
+        cont = close_to & (first_reason[j] == Reason.OK)
+        # the continuation: the run of the same key that begins at the key's first row here
+        cand = runs[runs.at_first]
+        c_keys = cand.key.to_numpy()  # sorted: runs are in key order
+        i = np.searchsorted(c_keys, op.key.to_numpy()[cont])
+        rows = cand.index.to_numpy()[i]
+        runs.loc[rows, "begin_s"] = op.begin_s.to_numpy()[cont]
+        runs.loc[rows, "n_fixes"] += op.n_fixes.to_numpy()[cont]
+        runs.loc[rows, "min_error_m"] = np.fmin(runs.min_error_m.to_numpy()[rows], op.min_error_m.to_numpy()[cont])
+        runs.loc[rows, "max_error_m"] = np.fmax(runs.max_error_m.to_numpy()[rows], op.max_error_m.to_numpy()[cont])
+        ended = op[~cont].copy()
+        reasons = self.reason_names[np.clip(first_reason[j][~cont], 0, len(self.reason_names) - 1)]
+        ended["end_reason"] = np.where(close_to[~cont], reasons, "LEFT_VIEW")
         ended["open"] = False
         return pd.concat([ended, runs], ignore_index=True) if len(ended) else runs
 
     def _write(self, closed: pd.DataFrame) -> None:
         if closed.empty:
             return
-        closed = closed.drop(columns=["open", "at_first"], errors="ignore").assign(
-            end_reason=lambda f: f.end_reason.replace("", "LEFT_VIEW"),
-            **{k: closed[k].astype(str) for k in PAIR_KEYS},
-        )
-        table = pa.Table.from_pandas(closed, preserve_index=False)
+        cols = self._columns(closed.key.to_numpy()) | {
+            c: pa.array(closed[c].to_numpy())
+            for c in ("begin_s", "end_s", "n_fixes", "min_error_m", "max_error_m", "end_reason")
+        }
+        table = pa.table(cols)
         if self.writer is None:
             self.writer = pq.ParquetWriter(self.tmp, table.schema)
-        self.writer.write_table(table.cast(self.writer.schema))
+        self.writer.write_table(table)
         self.count += len(closed)
 
     @property
@@ -270,9 +285,14 @@ def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
     (out / "episodes.parquet").unlink(missing_ok=True)
     for path in _parts(run):
         part = _read_part(path, COLUMNS)
-        for name, g in part.groupby("method", sort=False, observed=True):
-            stats.setdefault(str(name), MethodStats()).add(g)
-        ok = part[part.reason == Reason.OK]
+        reason = part.reason.to_numpy()
+        values = [part[c].to_numpy() for c in ("error_m", "max_error_m", "distance_m")]
+        codes = part.method.cat.codes.to_numpy()
+        for code, name in enumerate(part.method.cat.categories):
+            mine = codes == code
+            if mine.any():
+                stats.setdefault(str(name), MethodStats()).add(reason[mine], *(v[mine] for v in values))
+        ok = part[reason == Reason.OK]
         for key, n in ok.groupby(PAIR, observed=True).size().items():
             pair_rows[tuple(map(str, key))] = pair_rows.get(tuple(map(str, key)), 0) + int(n)
         episodes.add(part)
@@ -385,7 +405,11 @@ def _figures(run: RunData, stats: dict, pair_rows: dict, methods: list[str], col
             part = _read_part(path, PAIR_KEYS + ["time_s", "max_error_m", "reason"])
             mask = np.zeros(len(part), bool)
             for pair in top:
-                mask |= np.logical_and.reduce([(part[k] == v).to_numpy() for k, v in zip(PAIR, pair)])
+                hit = np.ones(len(part), bool)
+                for k, v in zip(PAIR, pair):  # compare codes: the value's code in this part
+                    cats = part[k].cat.categories
+                    hit &= part[k].cat.codes.to_numpy() == (cats.get_loc(v) if v in cats else -2)
+                mask |= hit
             sel.append(part[mask].assign(**{k: lambda f, k=k: f[k].astype(str) for k in PAIR_KEYS}))
         rows = pd.concat(sel, ignore_index=True)
         fig, axes = plt.subplots(len(top), 1, figsize=(8, 2.6 * len(top)), constrained_layout=True, squeeze=False)
