@@ -1,18 +1,11 @@
 """The vvlp-sumo command: help, version, channel, config show and one-line errors."""
 
-import subprocess
-import sys
-
 import pandas as pd
 import pytest
+from cli_helpers import cli as run
 
 from vvlp_sumo import __version__
 from vvlp_sumo.cli import main
-
-
-def run(*args):
-    """Run the installed entry point the way a user does (a real process)."""
-    return subprocess.run([sys.executable, "-m", "vvlp_sumo", *args], capture_output=True, text=True)
 
 
 def test_help_and_version():

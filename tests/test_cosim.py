@@ -15,6 +15,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
+from cli_helpers import cli, one_line_error
 
 from vvlp_sumo.config import preset
 from vvlp_sumo.cosim.runner import SumoRun
@@ -130,10 +131,6 @@ def test_run_time_api(tmp_path):
         assert cur["measurements"].bearing_rad.shape[1:] == (2, 2)
 
 
-def cli(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "vvlp_sumo", *args], capture_output=True, text=True, **kw)
-
-
 def test_cli_run_report_and_scenarios(tmp_path):
     out = tmp_path / "run"
     r = cli(
@@ -169,10 +166,7 @@ def test_cli_run_report_and_scenarios(tmp_path):
 )
 def test_bad_input_gives_one_line_errors(tmp_path, args, needle):
     (tmp_path / "broken.sumocfg").write_text("<configuration><input><net-file value='x.net.xml'/></input")
-    r = cli(*[a.format(tmp=tmp_path) for a in args])
-    assert r.returncode == 2, r.stderr
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in r.stderr, r.stderr
+    one_line_error(cli(*[a.format(tmp=tmp_path) for a in args]), needle)
 
 
 def test_killed_run_keeps_finished_chunks(tmp_path):

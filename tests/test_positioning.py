@@ -1,5 +1,7 @@
 """Position estimators on exact synthetic measurements, degenerate inputs and CRLBs."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -79,17 +81,7 @@ def test_missing_and_degenerate_inputs_give_nan_with_reason():
     b[1, 1, 0] = b[1, 0, 0]  # parallel bearings
     r = m.range_m.copy()
     r[2, 1, 0] = r[2, 0, 0] + 2 * L  # no circle intersection
-    bad = PairMeasurements(
-        b,
-        m.bearing_std_rad,
-        r,
-        m.range_std_m,
-        m.rx_separation_m,
-        m.prev_bearing_rad,
-        m.prev_range_m,
-        m.displacement_m,
-        m.displacement_angle_rad,
-    )
+    bad = dataclasses.replace(m, bearing_rad=b, range_m=r)
     fb, fr = METHODS["direct_bearing"].estimate(bad), METHODS["direct_range"].estimate(bad)
     assert fb.reason[0] == Reason.NO_SECOND_LINK and np.isnan(fb.x_m[0])
     assert fb.reason[1] == Reason.DEGENERATE_GEOMETRY and np.isnan(fb.y_m[1])
@@ -269,19 +261,7 @@ def test_fused_without_a_determining_subset_has_no_fix():
     b[:, 1, 0] = np.nan
     r = m.range_m.copy()
     r[:, :, 0] = np.nan
-    fix = METHODS["fused"].estimate(
-        PairMeasurements(
-            b,
-            m.bearing_std_rad,
-            r,
-            m.range_std_m,
-            m.rx_separation_m,
-            m.prev_bearing_rad,
-            m.prev_range_m,
-            m.displacement_m,
-            m.displacement_angle_rad,
-        )
-    )
+    fix = METHODS["fused"].estimate(dataclasses.replace(m, bearing_rad=b, range_m=r))
     assert np.all(fix.reason == Reason.NO_SECOND_LINK) and np.all(np.isnan(fix.x_m))
 
 

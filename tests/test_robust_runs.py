@@ -9,16 +9,7 @@ import sys
 import time
 
 import pytest
-
-
-def cli(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "vvlp_sumo", *args], capture_output=True, text=True, **kw)
-
-
-def one_line_error(r, needle):
-    lines = r.stderr.strip().splitlines()
-    assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
-    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in r.stderr, r.stderr
+from cli_helpers import cli, one_line_error
 
 
 def manifest(folder):

@@ -1,0 +1,16 @@
+"""Running the CLI as a user does (a subprocess) and checking its one-line errors."""
+
+import subprocess
+import sys
+
+
+def cli(*args, **kw):
+    """``python -m vvlp_sumo ARGS`` with its output captured."""
+    return subprocess.run([sys.executable, "-m", "vvlp_sumo", *args], capture_output=True, text=True, **kw)
+
+
+def one_line_error(r, needle):
+    """Exit code 2 and one line on stderr that holds ``needle``, no traceback."""
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in r.stderr, r.stderr
