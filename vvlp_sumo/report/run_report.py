@@ -158,8 +158,9 @@ class EpisodeStream:
             shift += bits
         return {k: out[k] for k in PAIR_KEYS}
 
-    def add(self, part: pd.DataFrame) -> None:
-        key = self._key(part)
+    def add(self, part: pd.DataFrame) -> np.ndarray:
+        """Take one part (rows in any order); returns its rows' (pair, method) keys."""
+        key = row_keys = self._key(part)
         t = part.time_s.to_numpy()
         order = np.lexsort((t, key))
         key, t = key[order], t[order]
@@ -191,6 +192,7 @@ class EpisodeStream:
         runs = self._join_open(runs, key[new_key], t[new_key], reason[new_key])
         self._write(runs[~runs.open])
         self.open = runs[runs.open].reset_index(drop=True)
+        return row_keys
 
     def _join_open(self, runs: pd.DataFrame, first_key, first_t, first_reason) -> pd.DataFrame:
         """Continue the episodes left open by the previous part: a run that starts at its pair's
@@ -280,7 +282,7 @@ def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
     out, manifest, cfg = run.path, run.manifest, run.config
     methods = list(manifest.get("methods") or [])
     stats: dict[str, MethodStats] = {}
-    pair_rows: dict[tuple, int] = {}
+    pair_rows: dict[int, int] = {}  # pair key (a (pair, method) key without its method) -> OK rows
     episodes = EpisodeStream(cfg.timing.period_s(), out / "episodes.parquet")
     (out / "episodes.parquet").unlink(missing_ok=True)
     for path in _parts(run):
@@ -292,14 +294,14 @@ def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
             mine = codes == code
             if mine.any():
                 stats.setdefault(str(name), MethodStats()).add(reason[mine], *(v[mine] for v in values))
-        ok = part[reason == Reason.OK]
-        for key, n in ok.groupby(PAIR, observed=True).size().items():
-            pair_rows[tuple(map(str, key))] = pair_rows.get(tuple(map(str, key)), 0) + int(n)
-        episodes.add(part)
+        keys = episodes.add(part)
+        pairs, n = np.unique(keys[reason == Reason.OK] >> _KEY_BITS["method"], return_counts=True)
+        for k, c in zip(pairs.tolist(), n.tolist()):
+            pair_rows[k] = pair_rows.get(k, 0) + c
     methods += [m for m in stats if m not in methods]
     paths = [out / "episodes.parquet"] if episodes.close() else []
     colours = method_colours(methods)
-    paths += _figures(run, stats, pair_rows, methods, colours, out)
+    paths += _figures(run, stats, pair_rows, episodes, methods, colours, out)
     text = _summary_text(manifest, cfg, stats, methods, time.perf_counter() - t_start)
     (out / "summary.md").write_text(text)
     return text, [out / "summary.md"] + paths
@@ -367,7 +369,9 @@ def _finish(fig, ax, path: Path, paths: list[Path]) -> None:
     paths.append(path)
 
 
-def _figures(run: RunData, stats: dict, pair_rows: dict, methods: list[str], colours: dict, out: Path) -> list[Path]:
+def _figures(
+    run: RunData, stats: dict, pair_rows: dict, episodes: EpisodeStream, methods: list[str], colours: dict, out: Path
+) -> list[Path]:
     paths: list[Path] = []
     for name in ("error_cdf.png", "error_vs_distance.png", "error_vs_time.png"):
         (out / name).unlink(missing_ok=True)  # a report without fixes leaves no stale figure
@@ -398,18 +402,15 @@ def _figures(run: RunData, stats: dict, pair_rows: dict, methods: list[str], col
     )
     _finish(fig, ax, out / "error_vs_distance.png", paths)
 
-    top = [k for k, _ in sorted(pair_rows.items(), key=lambda kv: -kv[1])[:3]]
+    top_keys = [k for k, _ in sorted(pair_rows.items(), key=lambda kv: -kv[1])[:3]]
+    bits = _KEY_BITS["method"]
+    names = episodes._columns(np.array(top_keys, np.int64) << bits) if top_keys else {}
+    top = [tuple(str(names[k][i]) for k in PAIR) for i in range(len(top_keys))]
     if top:
         sel = []
         for path in _parts(run):
             part = _read_part(path, PAIR_KEYS + ["time_s", "max_error_m", "reason"])
-            mask = np.zeros(len(part), bool)
-            for pair in top:
-                hit = np.ones(len(part), bool)
-                for k, v in zip(PAIR, pair):  # compare codes: the value's code in this part
-                    cats = part[k].cat.categories
-                    hit &= part[k].cat.codes.to_numpy() == (cats.get_loc(v) if v in cats else -2)
-                mask |= hit
+            mask = np.isin(episodes._key(part) >> bits, top_keys)
             sel.append(part[mask].assign(**{k: lambda f, k=k: f[k].astype(str) for k in PAIR_KEYS}))
         rows = pd.concat(sel, ignore_index=True)
         fig, axes = plt.subplots(len(top), 1, figsize=(8, 2.6 * len(top)), constrained_layout=True, squeeze=False)
