@@ -32,6 +32,7 @@ import numpy as np
 
 from . import metrics
 from .config import Config
+from .containers import take_rows
 from .positioning import Estimator, Fix, PairMeasurements, Tracked
 from .positioning.tracking import PairTracks
 from .reasons import Reason
@@ -150,7 +151,7 @@ def fixes_and_bounds(
     ``bound_rows``: the rows of ``pm`` the bounds are evaluated on, when they depend on the
     geometry only and the rows repeat it (Monte-Carlo iterations); ``tx_mid_xyz_m`` then holds
     those rows' positions."""
-    pm_bound = pm if bound_rows is None else _take(pm, bound_rows)
+    pm_bound = pm if bound_rows is None else take_rows(pm, bound_rows)
     fixes = {est.name: gate_implausible(cfg, est.estimate(pm), pm.rx_separation_m) for est in methods}
     bounds = {est.name: est.crlb_xy_m2(tx_mid_xyz_m[:, 0, :2], pm_bound, tx_mid_xyz_m[:, 1, :2]) for est in methods}
     return fixes, bounds
@@ -227,12 +228,6 @@ def tracked_fixes(
         (nan(var[:, 0]), nan(var[:, 1])),
         (nan(vel[:, 0]), nan(vel[:, 1])),
     )
-
-
-def _take(pm: PairMeasurements, rows: np.ndarray) -> PairMeasurements:
-    from .containers import take_rows
-
-    return take_rows(pm, rows)
 
 
 def pair_keys(ego: np.ndarray, target: np.ndarray, ego_face: np.ndarray, target_face: np.ndarray) -> np.ndarray:

@@ -134,7 +134,6 @@ class EpisodeStream:
         self.period_s, self.path = period_s, path
         self.open: pd.DataFrame | None = None  # episodes that may continue into the next part
         self.writer: pq.ParquetWriter | None = None
-        self.count = 0
         names = [Reason(i).name if i in Reason._value2member_map_ else str(i) for i in range(max(Reason) + 1)]
         self.reason_names = np.array(names, dtype=object)
         self.numbers: dict[str, dict[str, int]] = {k: {} for k in PAIR_KEYS}  # string -> run-wide number
@@ -231,7 +230,6 @@ class EpisodeStream:
         if self.writer is None:
             self.writer = pq.ParquetWriter(self.tmp, table.schema)
         self.writer.write_table(table)
-        self.count += len(closed)
 
     @property
     def tmp(self) -> Path:
@@ -247,11 +245,6 @@ class EpisodeStream:
         self.writer.close()
         self.tmp.replace(self.path)
         return True
-
-
-def _take_categorical(col: pd.Series, rows: np.ndarray) -> pd.Categorical:
-    """Rows of a categorical column, still categorical (no string objects per row)."""
-    return pd.Categorical.from_codes(col.cat.codes.to_numpy()[rows], dtype=col.dtype)
 
 
 def _run_reduce(ufunc, values: np.ndarray, begins: np.ndarray, ends: np.ndarray) -> np.ndarray:
