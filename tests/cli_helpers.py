@@ -14,3 +14,11 @@ def one_line_error(r, needle):
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in r.stderr, r.stderr
+
+
+def spawn(*args, **kw):
+    """``python -m vvlp_sumo ARGS`` started in the background (to be signalled), output discarded
+    unless ``stdout`` / ``stderr`` are given."""
+    kw.setdefault("stdout", subprocess.DEVNULL)
+    kw.setdefault("stderr", subprocess.DEVNULL)
+    return subprocess.Popen([sys.executable, "-m", "vvlp_sumo", *args], **kw)

@@ -15,7 +15,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
-from cli_helpers import cli, one_line_error
+from cli_helpers import cli, one_line_error, spawn
 
 from vvlp_sumo.config import preset
 from vvlp_sumo.cosim.runner import SumoRun
@@ -171,27 +171,20 @@ def test_bad_input_gives_one_line_errors(tmp_path, args, needle):
 
 def test_killed_run_keeps_finished_chunks(tmp_path):
     out = tmp_path / "killed"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "vvlp_sumo",
-            "run",
-            "highway",
-            "--begin",
-            "60",
-            "--duration",
-            "60",
-            "--methods",
-            "hybrid",
-            "--chunk-rows",
-            "2000",
-            "--out",
-            str(out),
-            "--quiet",
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
+    proc = spawn(
+        "run",
+        "highway",
+        "--begin",
+        "60",
+        "--duration",
+        "60",
+        "--methods",
+        "hybrid",
+        "--chunk-rows",
+        "2000",
+        "--out",
+        str(out),
+        "--quiet",
     )
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "estimates").glob("part-*.parquet"))) < 2:
@@ -230,11 +223,7 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
     ]
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     assert cli(*args, "--out", str(whole)).returncode == 0
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "vvlp_sumo", *args, "--out", str(killed)],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    proc = spawn(*args, "--out", str(killed))
     deadline = time.time() + 120
     while time.time() < deadline and len(list((killed / "estimates").glob("part-*.parquet"))) < 2:
         time.sleep(0.05)

@@ -5,11 +5,10 @@ what happened; nothing written is lost."""
 import json
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
-from cli_helpers import cli, one_line_error
+from cli_helpers import cli, one_line_error, spawn
 
 
 def manifest(folder):
@@ -129,9 +128,7 @@ def test_sigterm_ends_a_run_like_ctrl_c_and_it_resumes(tmp_path):
         str(out),
         "--quiet",
     ]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "vvlp_sumo", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
+    proc = spawn(*args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "estimates").glob("part-*.parquet"))) < 2:
         time.sleep(0.2)
@@ -146,21 +143,16 @@ def test_sigterm_ends_a_run_like_ctrl_c_and_it_resumes(tmp_path):
 
 def test_ctrl_c_during_the_warm_up_leaves_an_interrupted_run(tmp_path):
     out = tmp_path / "warm"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "vvlp_sumo",
-            "run",
-            "highway",
-            "--begin",
-            "3000",
-            "--duration",
-            "1",
-            "--out",
-            str(out),
-            "--quiet",
-        ],
+    proc = spawn(
+        "run",
+        "highway",
+        "--begin",
+        "3000",
+        "--duration",
+        "1",
+        "--out",
+        str(out),
+        "--quiet",
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
