@@ -354,6 +354,10 @@ def _summary_text(manifest: dict, cfg, stats: dict, methods: list[str], report_s
     return "\n".join(lines) + "\n"
 
 
+#: Figure margins (fractions of the figure) that fit the two-line titles and the axis labels.
+_MARGINS = {"left": 0.11, "right": 0.97, "bottom": 0.11, "top": 0.87}
+
+
 def _finish(fig, ax, path: Path, paths: list[Path]) -> None:
     ax.grid(True, which="major", alpha=0.3)
     ax.legend(fontsize=7)
@@ -371,7 +375,8 @@ def _figures(
     drawn = [m for m in methods if m in stats and stats[m].max_error.sum()]
     if not drawn:
         return paths
-    fig, ax = plt.subplots(figsize=(7, 4.5), layout="tight")
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig.subplots_adjust(**_MARGINS)  # fixed margins: a layout engine costs ~40 % of the drawing
     for m in drawn:
         h = stats[m].max_error
         cdf = np.cumsum(h) / h.sum()
@@ -381,7 +386,8 @@ def _figures(
     ax.set(xlabel=ERROR_LABEL, ylabel="CDF over the fixes", title=f"Error CDF per method\n{TX1_NOTE}")
     _finish(fig, ax, out / "error_cdf.png", paths)
 
-    fig, ax = plt.subplots(figsize=(7, 4.5), layout="tight")
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig.subplots_adjust(**_MARGINS)  # fixed margins: a layout engine costs ~40 % of the drawing
     for m in drawn:
         bins = sorted(stats[m].by_distance)
         med = [_quantile(stats[m].by_distance[b], 0.5) for b in bins]
@@ -406,7 +412,8 @@ def _figures(
             mask = np.isin(episodes._key(part) >> bits, top_keys)
             sel.append(part[mask].assign(**{k: lambda f, k=k: f[k].astype(str) for k in PAIR_KEYS}))
         rows = pd.concat(sel, ignore_index=True)
-        fig, axes = plt.subplots(len(top), 1, figsize=(8, 2.6 * len(top)), constrained_layout=True, squeeze=False)
+        fig, axes = plt.subplots(len(top), 1, figsize=(8, 2.6 * len(top)), squeeze=False)
+        fig.subplots_adjust(left=0.09, right=0.98, bottom=0.2 / len(top), top=1 - 0.36 / len(top), hspace=0.55)
         for ax, pair in zip(axes[:, 0], top):
             mine = rows[(rows[PAIR] == pd.Series(pair, index=PAIR)).all(axis=1) & (rows.reason == Reason.OK)]
             for m in drawn:
