@@ -79,3 +79,18 @@ def test_paper_experiments_are_a_registry():
         assert exp.name == name and exp.default_iterations >= 50 and callable(exp.run) and callable(exp.summary)
     with pytest.raises(VvlpError, match="es9"):
         get_experiment("es9")
+
+
+def test_config_show_cites_files_in_the_repository():
+    """Every file the configuration's comments cite (PHYSICS.md, SURVEY_PRESET.md) is in the
+    repository, where the header says (docs/spec/)."""
+    import re
+    from pathlib import Path
+
+    out = run("config", "show", "--preset", "survey2023")
+    assert out.returncode == 0 and "docs/spec/" in out.stdout
+    root = Path(__file__).resolve().parents[1]
+    cited = set(re.findall(r"\b([A-Z_]+\.md)\b", out.stdout))
+    assert cited >= {"PHYSICS.md", "SURVEY_PRESET.md"}
+    for name in cited:
+        assert (root / "docs" / "spec" / name).is_file(), name
