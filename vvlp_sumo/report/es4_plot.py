@@ -32,7 +32,7 @@ def plot_es4(table: pd.DataFrame, path) -> None:
         fig.colorbar(im, ax=ax, label="std of positioning error [m]")
     fig.suptitle(
         f"ES4 - operational range, clear, indirect sun ({table.preset.iloc[0]} preset, "
-        f"{int(table.iterations.iloc[0])} iterations); white: no fix"
+        f"{int(table.iterations.iloc[0])} iterations)\nwhite: no fix; orange line: std = 10 cm (the cm-level boundary)"
     )
     fig.savefig(path, dpi=100)
     plt.close(fig)
