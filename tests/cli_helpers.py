@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+import time
 
 
 def cli(*args, **kw):
@@ -22,3 +23,10 @@ def spawn(*args, **kw):
     kw.setdefault("stdout", subprocess.DEVNULL)
     kw.setdefault("stderr", subprocess.DEVNULL)
     return subprocess.Popen([sys.executable, "-m", "vvlp_sumo", *args], **kw)
+
+
+def wait_for_parts(out, n: int = 2, timeout_s: float = 120.0, poll_s: float = 0.1) -> None:
+    """Wait until a running run in ``out`` has written ``n`` estimates parts (or the timeout)."""
+    deadline = time.time() + timeout_s
+    while time.time() < deadline and len(list((out / "estimates").glob("part-*.parquet"))) < n:
+        time.sleep(poll_s)

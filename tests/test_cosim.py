@@ -10,12 +10,11 @@ import json
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pandas as pd
 import pytest
-from cli_helpers import cli, one_line_error, spawn
+from cli_helpers import cli, one_line_error, spawn, wait_for_parts
 
 from vvlp_sumo.config import preset
 from vvlp_sumo.cosim.runner import SumoRun
@@ -186,9 +185,7 @@ def test_killed_run_keeps_finished_chunks(tmp_path):
         str(out),
         "--quiet",
     )
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list((out / "estimates").glob("part-*.parquet"))) < 2:
-        time.sleep(0.2)
+    wait_for_parts(out, 2, poll_s=0.2)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     parts = list((out / "estimates").glob("part-*.parquet"))
@@ -224,9 +221,7 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     assert cli(*args, "--out", str(whole)).returncode == 0
     proc = spawn(*args, "--out", str(killed))
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list((killed / "estimates").glob("part-*.parquet"))) < 2:
-        time.sleep(0.05)
+    wait_for_parts(killed, 2, poll_s=0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert json.loads((killed / "manifest.json").read_text())["status"] == "running"

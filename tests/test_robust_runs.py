@@ -8,7 +8,7 @@ import subprocess
 import time
 
 import pytest
-from cli_helpers import cli, one_line_error, spawn
+from cli_helpers import cli, one_line_error, spawn, wait_for_parts
 
 
 def manifest(folder):
@@ -129,9 +129,7 @@ def test_sigterm_ends_a_run_like_ctrl_c_and_it_resumes(tmp_path):
         "--quiet",
     ]
     proc = spawn(*args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list((out / "estimates").glob("part-*.parquet"))) < 2:
-        time.sleep(0.2)
+    wait_for_parts(out, 2, poll_s=0.2)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "Traceback" not in err and "resume" in err, err

@@ -132,8 +132,8 @@ def summary_es1(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
 EXPERIMENT = Experiment(
     name="es1",
     default_iterations=100,
-    run=lambda cfg, iterations, seed, progress=None: run_es1(cfg, iterations, seed, progress),
-    write=lambda out, table: write_es1(out, table),
+    run=run_es1,
+    write=write_es1,
     summary=summary_es1,
     steps=lambda cfg: len(CONDITIONS) * len(es1_ranges_m(es1_config(cfg))),
     unit="pt",

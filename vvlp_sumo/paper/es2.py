@@ -122,6 +122,4 @@ def _run(cfg: Config, iterations: int, seed: int, progress=None) -> pd.DataFrame
     return table
 
 
-EXPERIMENT = Experiment(
-    name="es2", default_iterations=1000, run=_run, write=lambda out, t: write_es2(out, t), summary=summary_es2
-)
+EXPERIMENT = Experiment(name="es2", default_iterations=1000, run=_run, write=write_es2, summary=summary_es2)

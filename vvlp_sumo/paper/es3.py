@@ -95,8 +95,8 @@ def summary_es3(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
 EXPERIMENT = Experiment(
     name="es3",
     default_iterations=1000,
-    run=lambda cfg, iterations, seed, progress=None: run_es3(cfg, iterations, seed, progress),
-    write=lambda out, t: write_es3(out, t),
+    run=run_es3,
+    write=write_es3,
     summary=summary_es3,
     steps=lambda cfg: len(es3_points()),
     unit="pt",

@@ -85,6 +85,4 @@ def _run(cfg: Config, iterations: int, seed: int, progress=None) -> pd.DataFrame
     return table
 
 
-EXPERIMENT = Experiment(
-    name="es4", default_iterations=50, run=_run, write=lambda out, t: write_es4(out, t), summary=summary_es4
-)
+EXPERIMENT = Experiment(name="es4", default_iterations=50, run=_run, write=write_es4, summary=summary_es4)
