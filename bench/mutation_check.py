@@ -172,6 +172,43 @@ MUTATIONS = (
             ),
         ),
     ),
+    Mutation(
+        "replay_one_step_late",
+        "replay moves vehicles to the pose of the step's start instead of its end",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                "self.replay.before_step(api, api.simulation.getTime() + api.simulation.getDeltaT())",
+                "self.replay.before_step(api, api.simulation.getTime())",
+            ),
+        ),
+    ),
+    Mutation(
+        "replay_centre_as_bumper",
+        "replay passes the box centre where SUMO expects the front bumper",
+        (("vvlp_sumo/cosim/replay.py", 'xf = x + v["half_length"] * math.cos(psi)', "xf = x"),),
+    ),
+    Mutation(
+        "replay_psi_not_unwrapped",
+        "replay interpolates psi without unwrapping across +-pi",
+        (
+            (
+                "vvlp_sumo/cosim/replay.py",
+                '"psi": np.unwrap(g["psi_rad"].to_numpy(float)),',
+                '"psi": g["psi_rad"].to_numpy(float),',
+            ),
+        ),
+    ),
+    Mutation(
+        "pairs_of_interest_ignored",
+        "a replay's pairs file does not restrict the pairs",
+        (("vvlp_sumo/cosim/plugin.py", "if self.pair_filter is not None and len(ps.ego):", "if False:"),),
+    ),
+    Mutation(
+        "lanelet_direction_ignored",
+        "lanelet centre line kept in point order (driving direction from 'left' ignored)",
+        (("interaction_import/lanelet_map.py", "        centre = centre[::-1]  # 'left' lies", "        pass  # "),),
+    ),
 )
 
 

@@ -76,6 +76,9 @@ class VlpPlugin:
         self._links: list[dict] = []
         #: the latest instant's pairs, measurements and fixes (run-time API)
         self.current: dict = {}
+        #: optional (t_s, ego idx, target idx) -> mask of the candidate pairs to evaluate in the
+        #: step ending at t_s (a replay's pairs of interest); None: all
+        self.pair_filter = None
 
     # ----------------------------------------------------------------- a step's instants
     def estimate(
@@ -97,6 +100,9 @@ class VlpPlugin:
         # two vehicles' distance changes over the step by at most the sum of their displacements
         margin_m = 2.0 * float(moved[ok].max(initial=0.0)) + MOTION_SLACK_M
         ps, e_pos, g_pos = candidate_face_pairs(v_last, present_idx, equipped_mask & ok, self.max_range_m, margin_m)
+        if self.pair_filter is not None and len(ps.ego):
+            keep = np.flatnonzero(self.pair_filter(float(times_s[-1]), ps.ego, ps.target))
+            ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
         n = len(ps.ego)
         self.current = {"time_s": float(times_s[-1]), "pairs": ps, "fixes": {}, "measurements": None}
         if n == 0:

@@ -33,6 +33,7 @@ from ..positioning import Estimator
 from ..recorder import Recorder
 from .history import PoseHistory, Registry, Snapshot
 from .plugin import VlpPlugin
+from .replay import Replay
 
 #: Default light height [m] (paper Table: ego lights at 1.1 m; same for targets: no height offset).
 DEFAULT_LIGHT_HEIGHT_M = 1.1
@@ -132,6 +133,13 @@ class SumoRun:
         self.history = PoseHistory(self.registry, keep=64)
         self.plugin = VlpPlugin(cfg, methods, self.history, seed, keep_links=measurements and out_dir is not None)
         self.period_s = period
+        #: recorded trajectories replayed exactly (a .replay.parquet beside the .sumocfg), or None
+        self.replay = Replay.beside(self.sumocfg)
+        if self.replay is not None:
+            replay = self.replay
+            self.plugin.pair_filter = lambda t, ego, target: replay.allowed(
+                t, [self.registry.ids[i] for i in ego], [self.registry.ids[i] for i in target]
+            )
         self.recorder = None
         if out_dir is not None:
             self.recorder = Recorder(
@@ -149,6 +157,8 @@ class SumoRun:
                     "sumocfg_resolved": str(self.sumocfg.resolve()),
                     "sumo_args": list(self.sumo_args),
                     "measurements": bool(measurements),
+                    "replay": str(self.replay.source) if self.replay else None,
+                    "pairs_file": str(self.replay.pairs_file) if self.replay and self.replay.pairs_file else None,
                     **(manifest_extra or {}),
                 },
                 overwrite=overwrite,
@@ -238,6 +248,8 @@ class SumoRun:
             "true",
             *self.sumo_args,
         ]
+        if self.replay is not None:  # the recorded vehicles come from the replay, not as routes
+            args += ["--route-files", self.replay.route_files]
         if self.gui:
             args += ["--start", "true", "--quit-on-end", "true"]
         with _captured_stderr() as captured:
@@ -262,11 +274,9 @@ class SumoRun:
             self.recorder.manifest["sumo_version"] = self.sumo_version
         self.t_s = api.simulation.getTime()
         while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP
-            try:
-                api.simulationStep()
-            except Exception as exc:
-                raise VvlpError(f"SUMO: {str(exc).strip()}") from None
-            self.t_s = api.simulation.getTime()
+            self._sumo_step()
+        if self.recorder:
+            self.recorder.manifest["vlp_begin_s"] = self.t_s
         self._snapshot()
         self._next_k = int(math.floor(self.t_s / self.period_s + 1e-9)) + 1
 
@@ -298,12 +308,11 @@ class SumoRun:
     def _cover_pending(self) -> None:
         """Step SUMO (no VLP) until the history covers the pending estimates' following period."""
         need = self.plugin.covered_until_s()
-        while need is not None and self.t_s < need - 1e-9 and self._sumo.simulation.getMinExpectedNumber() > 0:
+        while need is not None and self.t_s < need - 1e-9 and self._traffic_left():
             try:
-                self._sumo.simulationStep()
-            except Exception:  # SUMO could not go on: the period stays cut
+                self._sumo_step()
+            except VvlpError:  # SUMO could not go on: the period stays cut
                 return
-            self.t_s = self._sumo.simulation.getTime()
             self._snapshot()
 
     def __enter__(self) -> "SumoRun":
@@ -325,19 +334,29 @@ class SumoRun:
     # ------------------------------------------------------------------ stepping
     @property
     def finished(self) -> bool:
-        ls = self._sumo
         over = self.duration_s is not None and self.t_s >= self.begin_s + self.duration_s - 1e-9
-        return over or ls.simulation.getMinExpectedNumber() <= 0
+        return over or not self._traffic_left()
+
+    def _traffic_left(self) -> bool:
+        """Vehicles running or still to come (SUMO's own, and recorded ones of a replay)."""
+        pending = self.replay is not None and self.replay.pending(self.t_s)
+        return pending or self._sumo.simulation.getMinExpectedNumber() > 0
+
+    def _sumo_step(self) -> None:
+        """One SUMO step (the replay's vehicles moved to their poses at its end first)."""
+        api = self._sumo
+        try:
+            if self.replay is not None:
+                self.replay.before_step(api, api.simulation.getTime() + api.simulation.getDeltaT())
+            api.simulationStep()
+        except Exception as exc:
+            raise VvlpError(f"SUMO: {str(exc).strip()}") from None
+        self.t_s = api.simulation.getTime()
 
     def step(self) -> int:
         """One SUMO step and the VLP instants inside it; returns the pairs evaluated."""
-        ls = self._sumo
         t0 = time.perf_counter()
-        try:
-            ls.simulationStep()
-        except Exception as exc:
-            raise VvlpError(f"SUMO: {str(exc).strip()}") from None
-        self.t_s = ls.simulation.getTime()
+        self._sumo_step()
         present, equipped, ctx = self._snapshot()
         t1 = time.perf_counter()
         times = []
@@ -441,7 +460,11 @@ class SumoRun:
         idx = np.fromiter((index[vid] for vid in ids), int, len(ids))
         xy = np.array([veh.getPosition(vid) for vid in ids], float).reshape(-1, 2)
         angle = np.radians(np.fromiter((veh.getAngle(vid) for vid in ids), float, len(ids)))
-        state = np.column_stack([xy, angle, np.fromiter((veh.getSpeed(vid) for vid in ids), float, len(ids))])
+        speeds = np.fromiter((veh.getSpeed(vid) for vid in ids), float, len(ids))
+        if self.replay is not None:  # moved vehicles: the recorded speed (SUMO's is from displacement)
+            recorded = self.replay.speed_m_s
+            speeds = np.array([recorded.get(vid, s) for vid, s in zip(ids, speeds)], float)
+        state = np.column_stack([xy, angle, speeds])
         self.history.push(Snapshot(self.t_s, idx, *state.T))
         n = len(self.registry.ids)
         speed = np.full(n, np.nan)

@@ -317,7 +317,7 @@ def _why_empty(manifest: dict) -> str:
 
 
 def _summary_text(manifest: dict, cfg, stats: dict, methods: list[str], report_s: float) -> str:
-    begin = manifest.get("begin_s", float("nan"))
+    begin = manifest.get("vlp_begin_s", manifest.get("begin_s", float("nan")))
     end = manifest.get("vlp_end_s", manifest.get("sim_time_s", float("nan")))
     wall = manifest.get("wall_s", {})
     sumo_s, vlp_s = wall.get("sumo", float("nan")), wall.get("vlp", float("nan"))
@@ -337,6 +337,13 @@ def _summary_text(manifest: dict, cfg, stats: dict, methods: list[str], report_s
         + f"; report {report_s:.1f} s",
         "",
     ]
+    if manifest.get("replay"):
+        pairs = manifest.get("pairs_file")
+        lines += [
+            f"recorded trajectories replayed exactly from {manifest['replay']}"
+            + (f"; only the pairs listed in {pairs} were evaluated" if pairs else ""),
+            "",
+        ]
     if not stats:
         lines.append(f"No estimates: {_why_empty(manifest)}. No figures were drawn.")
     else:
