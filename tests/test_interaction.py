@@ -361,3 +361,22 @@ def test_broken_pairs_file(tmp_path, capsys, text, needle):
     assert main(["import-interaction", str(SYN), "--pairs", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
+
+
+def test_interrupted_replay_resumes_to_the_same_table(synthetic, tmp_path):
+    scenario, _ = synthetic
+    cfg, methods = resolve(None, None, {}), get_methods("hybrid,fused")
+    whole = tmp_path / "whole"
+    with SumoRun(scenario.files["sumocfg"], cfg, methods, out_dir=whole, duration_s=100.0, chunk_rows=200) as run:
+        run.run()
+    cut = tmp_path / "cut"
+    with pytest.raises(KeyboardInterrupt):
+        with SumoRun(scenario.files["sumocfg"], cfg, methods, out_dir=cut, duration_s=100.0, chunk_rows=200) as run:
+            while run.t_s < 12.0:
+                run.step()
+            raise KeyboardInterrupt
+    assert read_run(cut).manifest["status"] == "interrupted"
+    with SumoRun.resume(cut) as run:
+        run.run()
+    a, b = (read_run(d).table("estimates").sort_values(["time_s", "ego", "target", "method"]) for d in (whole, cut))
+    pd.testing.assert_frame_equal(a.reset_index(drop=True), b.reset_index(drop=True))
