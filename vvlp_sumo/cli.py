@@ -198,11 +198,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
     methods = get_methods(args.methods)
     sumocfg = resolve_scenario(args.scenario)
     sumo_args = ["--scale", str(args.demand_scale)] if args.demand_scale is not None else []
+    if args.sumo_args:
+        import shlex
+
+        try:
+            sumo_args += shlex.split(args.sumo_args)
+        except ValueError as exc:
+            raise VvlpError(f"--sumo-args {args.sumo_args!r}: {exc}") from None
+    gui = None
     if args.gui:
         import os
 
+        from .cosim.gui import GuiOptions, parse_speed
+
         if not os.environ.get("DISPLAY"):
             raise VvlpError("--gui needs a display (DISPLAY is not set); run without --gui")
+        gui = GuiOptions(speed=parse_speed(args.gui_speed), quit_at_end=args.gui_quit, ego=args.gui_ego)
+    elif args.gui_ego or args.gui_quit or args.gui_speed != "1":
+        raise VvlpError("--gui-speed, --gui-ego and --gui-quit need --gui")
     run = SumoRun(
         sumocfg,
         cfg,
@@ -212,7 +225,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         duration_s=args.duration,
         out_dir=args.out,
         sumo_args=tuple(sumo_args),
-        gui=args.gui,
+        gui=gui,
         manifest_extra={"command": "run", "scenario": args.scenario},
         begin_s=args.begin,
         overwrite=args.overwrite,
@@ -224,25 +237,25 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _run_with_progress(run, total_s: float, name: str, quiet: bool, out) -> int:
     """Run to the end with a progress bar, then write and print the report; 130 on Ctrl-C."""
-    from tqdm import tqdm
-
-    from .report.run_report import write_report
-
     status = "complete"
     try:
-        with (
-            run,
-            tqdm(
+        # the run's folder exists already: enter the run before anything slow (imports), so that
+        # a Ctrl-C from here on ends its manifest as interrupted
+        with run:
+            from tqdm import tqdm
+
+            with tqdm(
                 total=total_s,
                 unit="sim-s",
                 desc=name,
                 disable=quiet,
                 bar_format="{l_bar}{bar}| {n:.1f}/{total_fmt} sim-s [{elapsed}<{remaining}, {rate_fmt}]",
-            ) as bar,
-        ):
-            run.run(progress=bar.update)
+            ) as bar:
+                run.run(progress=bar.update)
     except KeyboardInterrupt:
         status = "interrupted"
+    from .report.run_report import write_report
+
     text, paths = write_report(out)
     print(text, end="")
     tables = [f"{t}/ parquet parts" for t in ("estimates", "links") if (Path(out) / t).is_dir()]
@@ -392,7 +405,22 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument(
         "--demand-scale", type=float, default=None, metavar="S", help="scale the traffic demand (SUMO --scale)"
     )
-    rn.add_argument("--gui", action="store_true", help="run in sumo-gui (needs a display)")
+    rn.add_argument("--gui", action="store_true", help="watch the run in sumo-gui (needs a display; docs/cosim.md)")
+    rn.add_argument(
+        "--gui-speed",
+        default="1",
+        metavar="X|max",
+        help="with --gui: X times real time (default 1), or max (as fast as possible)",
+    )
+    rn.add_argument("--gui-ego", metavar="ID", help="with --gui: the vehicle the view follows (default: ego)")
+    rn.add_argument(
+        "--gui-quit", action="store_true", help="with --gui: close sumo-gui at the end (default: it stays open)"
+    )
+    rn.add_argument(
+        "--sumo-args",
+        metavar='"ARGS"',
+        help='options passed on to SUMO, e.g. --sumo-args "--window-size 1600,1000"',
+    )
     rn.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_config_args(rn)
     rn.set_defaults(func=_cmd_run)
