@@ -205,6 +205,14 @@ MUTATIONS = (
         (("vvlp_sumo/cosim/plugin.py", "if self.pair_filter is not None and len(ps.ego):", "if False:"),),
     ),
     Mutation(
+        "gui_markers_a_step_behind",
+        "sumo-gui markers set after the whole step (drawn with the next step's vehicles)",
+        (
+            ("vvlp_sumo/cosim/runner.py", "self._sumo_step(finish=False)", "self._sumo_step()"),
+            ("vvlp_sumo/cosim/runner.py", "            self._finish_step()\n", "            pass\n"),
+        ),
+    ),
+    Mutation(
         "lanelet_direction_ignored",
         "lanelet centre line kept in point order (driving direction from 'left' ignored)",
         (("interaction_import/lanelet_map.py", "        centre = centre[::-1]  # 'left' lies", "        pass  # "),),

@@ -8,8 +8,6 @@ describes its window's middle, compared at the window's end.
 
 import json
 import signal
-import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
@@ -239,70 +237,6 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
     assert again.returncode == 2 and "complete" in again.stderr and len(again.stderr.strip().splitlines()) == 1
     missing = cli("resume", str(tmp_path / "nothing"))
     assert missing.returncode == 2 and "manifest.json" in missing.stderr
-
-
-@pytest.mark.skipif(not __import__("shutil").which("xvfb-run"), reason="no Xvfb to give sumo-gui a display")
-def test_gui_draws_estimates_next_to_the_vehicles(tmp_path):
-    """In sumo-gui (on a virtual display, driven through TraCI) each ego's latest fused fix of the
-    target's TX 1 is a POI, within a few cm of the target's left tail light; the run closes
-    sumo-gui cleanly, and the CLI's --gui run finishes."""
-    script = tmp_path / "gui.py"
-    script.write_text("""
-import numpy as np
-from vvlp_sumo.config import preset
-from vvlp_sumo.cosim.runner import SumoRun
-from vvlp_sumo.cosim.scenarios import resolve_scenario
-from vvlp_sumo.positioning import get_methods
-run = SumoRun(resolve_scenario("lane_change"), preset("physics"), get_methods("fused"), duration_s=2.0, gui=True)
-run.start()
-for _ in range(10):
-    run.step()
-api = run.sumo
-pois = [p for p in api.poi.getIDList() if p.startswith("vlp:ego>target")]
-x, y = api.poi.getPosition(pois[0])
-tx, ty = api.vehicle.getPosition("target")
-a = np.radians(api.vehicle.getAngle("target"))
-h, l = np.array([np.sin(a), np.cos(a)]), np.array([-np.cos(a), np.sin(a)])
-tx1 = np.array([tx, ty]) - 5.0 * h + 0.75 * l   # the left tail light (5 m car, 1.5 m apart)
-run.close()
-print("POI", len(pois), float(np.hypot(x - tx1[0], y - tx1[1])), flush=True)
-""")
-    r = subprocess.run(["xvfb-run", "-a", sys.executable, str(script)], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr[-2000:]
-    n, dist = r.stdout.split()[-2:]
-    assert int(n) == 1
-    assert float(dist) < 0.2  # the fused fix at ~10 m: cm-level, far below the 1.5 m light separation
-    out = tmp_path / "gui_run"
-    r = subprocess.run(
-        [
-            "xvfb-run",
-            "-a",
-            sys.executable,
-            "-m",
-            "vvlp_sumo",
-            "run",
-            "lane_change",
-            "--gui",
-            "--duration",
-            "1",
-            "--methods",
-            "hybrid",
-            "--quiet",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert json.loads((out / "manifest.json").read_text())["status"] == "complete"
-
-
-def test_gui_without_display_is_a_clear_error(tmp_path):
-    env = {k: v for k, v in __import__("os").environ.items() if k != "DISPLAY"}
-    r = cli("run", "lane_change", "--gui", "--out", str(tmp_path / "g"), env=env)
-    assert r.returncode == 2 and "display" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_shared_window_edges_give_the_same_fixes():

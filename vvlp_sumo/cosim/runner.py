@@ -31,6 +31,7 @@ from ..config import Config
 from ..errors import VvlpError
 from ..positioning import Estimator
 from ..recorder import Recorder
+from .gui import GuiOptions, GuiView, close_gui, launch
 from .history import PoseHistory, Registry, Snapshot
 from .plugin import VlpPlugin
 from .replay import Replay
@@ -108,7 +109,7 @@ class SumoRun:
         duration_s: float | None = None,
         out_dir: str | Path | None = None,
         sumo_args: tuple[str, ...] = (),
-        gui: bool = False,
+        gui: "bool | GuiOptions" = False,
         manifest_extra: dict | None = None,
         begin_s: float = 0.0,
         overwrite: bool = False,
@@ -127,7 +128,10 @@ class SumoRun:
         self.begin_s = begin_s
         self.cfg, self.methods, self.seed = cfg, methods, seed
         self.penetration, self.duration_s = penetration, duration_s
-        self.sumo_args, self.gui = tuple(sumo_args), gui
+        self.sumo_args = tuple(sumo_args)
+        #: how sumo-gui shows the run (None: no GUI; ``gui=True``: the defaults)
+        self.gui = GuiOptions() if gui is True else (gui or None)
+        self._view: GuiView | None = None
         self.registry = Registry()
         period = cfg.timing.period_s()
         self.history = PoseHistory(self.registry, keep=64)
@@ -226,18 +230,8 @@ class SumoRun:
     def start(self) -> None:
         if not self.sumocfg.is_file():
             raise VvlpError(f"{self.sumocfg}: no such SUMO configuration file")
-        if self.gui:
-            # sumo-gui inside the process through libsumo is "highly experimental" (SUMO's Libsumo
-            # page) and closing it hung here; TraCI runs sumo-gui as its own process instead
-            import traci as api
-
-            binary = _sumo_binary("sumo-gui")
-        else:
-            import libsumo as api
-
-            binary = "sumo"
         args = [
-            binary,
+            _sumo_binary("sumo-gui") if self.gui else "sumo",
             "-c",
             str(self.sumocfg),
             "--seed",
@@ -251,20 +245,27 @@ class SumoRun:
         if self.replay is not None:  # the recorded vehicles come from the replay, not as routes
             args += ["--route-files", self.replay.route_files]
         if self.gui:
-            args += ["--start", "true", "--quit-on-end", "true"]
-        with _captured_stderr() as captured:
-            try:
-                api.start(args)
-                failure = None
-            except Exception as exc:  # libsumo/traci raise their own exception types with SUMO's message
-                failure = str(exc).strip() or type(exc).__name__
-        sumo_errors = [ln.strip() for ln in captured.text.splitlines() if ln.strip()]
-        if failure is not None:
-            details = " ".join(ln for ln in sumo_errors if ln.startswith("Error")) or failure
-            raise VvlpError(f"{self.sumocfg}: SUMO failed to start: {details} ({failure})")
-        if sumo_errors:  # warnings while loading: pass them on
-            print("\n".join(sumo_errors), file=sys.stderr)
+            # sumo-gui inside the process through libsumo is "highly experimental" (SUMO's Libsumo
+            # page) and closing it hung here; TraCI runs sumo-gui as its own process instead
+            api, self._gui_proc = launch(args, self.gui)
+        else:
+            import libsumo as api
+
+            with _captured_stderr() as captured:
+                try:
+                    api.start(args)
+                    failure = None
+                except Exception as exc:  # libsumo raises its own exception types with SUMO's message
+                    failure = str(exc).strip() or type(exc).__name__
+            sumo_errors = [ln.strip() for ln in captured.text.splitlines() if ln.strip()]
+            if failure is not None:
+                details = " ".join(ln for ln in sumo_errors if ln.startswith("Error")) or failure
+                raise VvlpError(f"{self.sumocfg}: SUMO failed to start: {details} ({failure})")
+            if sumo_errors:  # warnings while loading: pass them on
+                print("\n".join(sumo_errors), file=sys.stderr)
         self._sumo = api
+        if self.gui:
+            self._view = GuiView(api, self.gui, [m.name for m in self.methods], self.cfg)
         # poses are needed from a window before the earliest pending estimate to one period after
         # it; three more snapshots cover the estimates waiting for their follow period
         step_s = api.simulation.getDeltaT()
@@ -291,7 +292,11 @@ class SumoRun:
                 # known). Interrupted or failed: those rows are left out; a resume recomputes them.
                 self._cover_pending()
                 self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids, force=True))
-            self._sumo.close()
+            if self._view is None:
+                self._sumo.close()
+            else:
+                keep = status == "complete" and not self.gui.quit_at_end
+                close_gui(self._sumo, self._gui_proc, keep_open=keep, quits=self.gui.quit_at_end)
             self._sumo = None
         if self.recorder:
             self.recorder.close(
@@ -342,21 +347,35 @@ class SumoRun:
         pending = self.replay is not None and self.replay.pending(self.t_s)
         return pending or self._sumo.simulation.getMinExpectedNumber() > 0
 
-    def _sumo_step(self) -> None:
-        """One SUMO step (the replay's vehicles moved to their poses at its end first)."""
+    def _sumo_step(self, finish: bool = True) -> None:
+        """One SUMO step (the replay's vehicles moved to their poses at its end first). With the
+        GUI and ``finish=False`` only up to the vehicles' move (``simulation.executeMove``), so
+        that markers drawn now show with these poses (gui.py); :meth:`_finish_step` ends it."""
         api = self._sumo
         try:
             if self.replay is not None:
                 self.replay.before_step(api, api.simulation.getTime() + api.simulation.getDeltaT())
+            if self.gui and not finish:
+                # SUMO counts time in ms: the step's end time exactly as getTime() will return it
+                end_ms = round(1000 * (api.simulation.getTime() + api.simulation.getDeltaT()))
+                api.simulation.executeMove()
+                self.t_s = end_ms / 1000.0
+                return
             api.simulationStep()
         except Exception as exc:
             raise VvlpError(f"SUMO: {str(exc).strip()}") from None
         self.t_s = api.simulation.getTime()
 
+    def _finish_step(self) -> None:
+        try:
+            self._sumo.simulationStep()
+        except Exception as exc:
+            raise VvlpError(f"SUMO: {str(exc).strip()}") from None
+
     def step(self) -> int:
         """One SUMO step and the VLP instants inside it; returns the pairs evaluated."""
         t0 = time.perf_counter()
-        self._sumo_step()
+        self._sumo_step(finish=False)
         present, equipped, ctx = self._snapshot()
         t1 = time.perf_counter()
         times = []
@@ -374,48 +393,16 @@ class SumoRun:
         counts = self.plugin.estimate(np.array(times), present, equipped, ctx) if times else []
         self.pairs_per_instant += counts
         n_pairs = int(sum(counts))
-        if self.gui and counts:
-            self._draw_estimates()
+        if self._view is not None:  # draw, then finish the step: markers and vehicles of one instant
+            self._view.draw(self.plugin.current if times else {}, self.history, self.registry)
+            self._view.pace(self.t_s)
+            self._finish_step()
         if self.recorder:
             self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids))
             self.recorder.add("links", self.plugin.take_links(self.registry.ids))
         self.wall_s["sumo"] += t1 - t0
         self.wall_s["vlp"] += time.perf_counter() - t1
         return n_pairs
-
-    #: Marker colour (RGBA) of the method drawn in sumo-gui: the run's last chosen method (the
-    #: registry lists the survey's methods first, ours last, so ``all`` draws the fused fix).
-    GUI_MARKER_RGBA = (255, 0, 255, 255)
-
-    def _draw_estimates(self) -> None:
-        """Each ego's latest estimate of each target's TX 1 as a POI in sumo-gui (world frame),
-        next to the true vehicles, so a user can watch VLP work."""
-        from ..geometry import face_normals, face_to_world_xy, unit_xy
-
-        cur = self.plugin.current
-        fixes = cur.get("fixes", {})
-        name, colour = (list(fixes)[-1], self.GUI_MARKER_RGBA) if fixes else (None, None)
-        seen = set()
-        if name is not None:
-            ps, fix = cur["pairs"], fixes[name]
-            v = self.history.vehicles_at(np.full(ps.ego.shape, cur["time_s"]), ps.ego)
-            k = np.arange(len(ps.ego))
-            origin = unit_xy(v, ps.ego_face, np.zeros_like(ps.ego_face))  # RX 1
-            world = face_to_world_xy(np.column_stack([fix.x_m, fix.y_m]), origin, face_normals(v)[k, ps.ego_face])
-            poi = self._sumo.poi
-            for i in np.flatnonzero(np.isfinite(world).all(-1)):
-                pid = (
-                    f"vlp:{self.registry.ids[ps.ego[i]]}>{self.registry.ids[ps.target[i]]}:"
-                    f"{ps.ego_face[i]}{ps.target_face[i]}"
-                )
-                if pid in self._pois:
-                    poi.setPosition(pid, float(world[i, 0]), float(world[i, 1]))
-                else:
-                    poi.add(pid, float(world[i, 0]), float(world[i, 1]), colour, f"vlp.{name}", 100)
-                seen.add(pid)
-        for pid in self._pois - seen:
-            self._sumo.poi.remove(pid)
-        self._pois = seen
 
     def _equipped(self, vid: str, type_id: str) -> bool:
         text = _param(self._sumo, vid, type_id, "vlp.equipped").strip().lower()
