@@ -19,8 +19,10 @@ simulation loop; SUMO issue 15752), so markers set after ``simulationStep`` woul
 the next step's vehicles (25 m/s x 0.1 s = 2.5 m behind). With the GUI the runner therefore
 moves the vehicles with ``simulation.executeMove()``, reads their poses, runs VLP and draws, and
 only then finishes the step with ``simulationStep()``: the frame shows markers and vehicles of the
-same instant (verified on screenshots, tests/test_gui.py). Vehicles inserted in that step's end
-phase are added to the step's snapshot afterwards, so the tables equal a run without the GUI.
+same instant (verified on screenshots, tests/test_gui.py), and the tables equal those of a run
+without the GUI. A replay's vehicles (``moveToXY``) get their exact pose only at the step's end,
+so mid-step their poses are taken from what the replay commanded (equal to SUMO's to ~1e-13 m);
+their lane and leader columns, read mid-step, show a lane change one step late.
 """
 
 from __future__ import annotations

@@ -122,8 +122,10 @@ class Replay:
         self._active: list[str] = []
         self.end_s = max((v["t"][-1] for v in self._vehicles.values()), default=-math.inf)
         self.first_s = min((v["t"][0] for v in self._vehicles.values()), default=math.inf)
-        #: recorded speeds [m/s] at the latest step's time, by vehicle
+        #: recorded speeds [m/s] and the poses given to SUMO (front bumper x, y [m], SUMO angle
+        #: [deg]) at the latest step's time, by vehicle
         self.speed_m_s: dict[str, float] = {}
+        self.pose: dict[str, tuple[float, float, float]] = {}
 
     @classmethod
     def beside(cls, sumocfg: Path) -> "Replay | None":
@@ -160,6 +162,7 @@ class Replay:
             if self._vehicles[vid]["t"][-1] < t_next_s - _EPS_S:
                 veh.remove(vid)
                 self.speed_m_s.pop(vid, None)
+                self.pose.pop(vid, None)
             else:
                 keep.append(vid)
         self._active = keep
@@ -179,7 +182,8 @@ class Replay:
             self.speed_m_s[vid] = float(np.interp(t_next_s, v["t"], v["speed"]))
             xf = x + v["half_length"] * math.cos(psi)  # box centre -> front bumper
             yf = y + v["half_length"] * math.sin(psi)
-            veh.moveToXY(vid, "", -1, xf, yf, float(sumo_angle_deg(psi)), keepRoute=2)
+            self.pose[vid] = (xf, yf, float(sumo_angle_deg(psi)))
+            veh.moveToXY(vid, "", -1, *self.pose[vid], keepRoute=2)
 
     def allowed(self, t_s: float, ego_ids: list[str], target_ids: list[str]) -> np.ndarray:
         """Mask of the (ego, target) pairs a pairs file admits in the step ending at ``t_s``."""

@@ -36,6 +36,8 @@ from .history import PoseHistory, Registry, Snapshot
 from .plugin import VlpPlugin
 from .replay import Replay
 
+#: What SUMO reports as the position of a vehicle not placed yet (TraCI INVALID_DOUBLE_VALUE)
+INVALID_POSITION_M = -1073741824.0
 #: Default light height [m] (paper Table: ego lights at 1.1 m; same for targets: no height offset).
 DEFAULT_LIGHT_HEIGHT_M = 1.1
 #: Default inset of the lights from the vehicle's side [m]: a 1.8 m wide SUMO car then has a
@@ -367,6 +369,7 @@ class SumoRun:
         self.t_s = api.simulation.getTime()
 
     def _finish_step(self) -> None:
+        """End a step begun with ``_sumo_step(finish=False)``."""
         try:
             self._sumo.simulationStep()
         except Exception as exc:
@@ -424,10 +427,10 @@ class SumoRun:
             self._lane_edge.append(self._edges.setdefault(edge_id, len(self._edges)))
         return self._lanes[lane_id]
 
-    def _snapshot(self):
+    def _register(self, ids) -> None:
+        """Registry entries (sizes, lights, equipment) of vehicles seen for the first time."""
         ls = self._sumo
         veh = ls.vehicle
-        ids = veh.getIDList()
         index = self.registry.index
         for vid in ids:
             if vid not in index:
@@ -444,14 +447,36 @@ class SumoRun:
                     ),
                     self._equipped(vid, type_id),
                 )
-        idx = np.fromiter((index[vid] for vid in ids), int, len(ids))
+
+    def _poses(self, ids) -> tuple[np.ndarray, np.ndarray]:
+        """(registry indices, (n, 4) x, y, angle [rad], speed) of vehicles ``ids`` now."""
+        veh = self._sumo.vehicle
+        idx = np.fromiter((self.registry.index[vid] for vid in ids), int, len(ids))
         xy = np.array([veh.getPosition(vid) for vid in ids], float).reshape(-1, 2)
         angle = np.radians(np.fromiter((veh.getAngle(vid) for vid in ids), float, len(ids)))
         speeds = np.fromiter((veh.getSpeed(vid) for vid in ids), float, len(ids))
         if self.replay is not None:  # moved vehicles: the recorded speed (SUMO's is from displacement)
             recorded = self.replay.speed_m_s
             speeds = np.array([recorded.get(vid, s) for vid, s in zip(ids, speeds)], float)
-        state = np.column_stack([xy, angle, speeds])
+            if self.gui:
+                # mid-step (after executeMove) SUMO has not applied moveToXY's exact pose yet (it
+                # does at the step's end, where the GUI draws it): take the pose it was given
+                for j, vid in enumerate(ids):
+                    if vid in self.replay.pose:
+                        xf, yf, angle_deg = self.replay.pose[vid]
+                        xy[j], angle[j] = (xf, yf), math.radians(angle_deg)
+        return idx, np.column_stack([xy, angle, speeds])
+
+    def _snapshot(self):
+        veh = self._sumo.vehicle
+        ids = veh.getIDList()
+        index = self.registry.index
+        self._register(ids)
+        idx, state = self._poses(ids)
+        placed = state[:, 0] != INVALID_POSITION_M
+        if not placed.all():  # added in this step, placed at its end (GUI, mid-step): next step
+            ids = [v for v, ok in zip(ids, placed) if ok]
+            idx, state = idx[placed], state[placed]
         self.history.push(Snapshot(self.t_s, idx, *state.T))
         n = len(self.registry.ids)
         speed = np.full(n, np.nan)
