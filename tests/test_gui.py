@@ -99,7 +99,10 @@ def test_screenshots_markers_on_the_drawn_vehicles(tmp_path):
         assert np.hypot(*(drawn_light - shot["truth"])) < 0.3, (shot["t"], drawn_light, shot["truth"])
         # the hybrid marker: a disc in the method's colour, its centre within 0.3 m of the drawn
         # light (a step behind would be 25 m/s x 0.1 s = 2.5 m off)
-        disc = _to_world(_blob(img, hybrid, 12), shot["boundary"], img.shape)
+        px = _blob(img, hybrid, 12)
+        # the legend's swatch of the hybrid in the view's top-left corner
+        assert ((px[:, 0] < img.shape[0] / 3) & (px[:, 1] < img.shape[1] / 4)).sum() > 50
+        disc = _to_world(px, shot["boundary"], img.shape)
         near = disc[np.hypot(*(disc - drawn_light).T) < 2.0]
         assert len(near) > 50, (shot["t"], len(disc))
         assert np.hypot(*(near.mean(0) - drawn_light)) < 0.3, (shot["t"], near.mean(0), drawn_light)

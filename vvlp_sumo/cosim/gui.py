@@ -109,8 +109,12 @@ def launch(args: list[str], options: GuiOptions):
     import sumolib
     import traci
 
-    settings = Path(tempfile.mkdtemp(prefix="vvlp-gui-")) / "settings.xml"
-    settings.write_text(SETTINGS_XML)
+    # one settings file for every run (same contents; sumo-gui reads it while loading, which may
+    # be after TraCI connects, so it is not removed), replaced atomically
+    settings = Path(tempfile.gettempdir()) / f"vvlp-sumo-gui-settings-{os.getuid()}.xml"
+    tmp = settings.with_suffix(f".{os.getpid()}.tmp")
+    tmp.write_text(SETTINGS_XML)
+    os.replace(tmp, settings)
     port = sumolib.miscutils.getFreeSocketPort()
     cmd = [*args, "--remote-port", str(port), "--gui-settings-file", str(settings), "--start", "true"]
     if options.quit_at_end:
