@@ -121,7 +121,7 @@ def test_crlb_matches_sampled_spread_of_linearised_estimators():
 
 def test_running_fix_without_baseline_is_degenerate():
     m = exact_measurements(TX1, TX1 + [1.5, 0.0], prev_tx1_xy=TX1 - [0.05, 0.0])
-    still = PairMeasurements(*(getattr(m, f) for f in list(m.__dataclass_fields__)[:-1]), displacement_std_m=0.02)
+    still = dataclasses.replace(m, displacement_std_m=0.02)
     assert np.all(METHODS["running_bearing"].estimate(still).reason == Reason.DEGENERATE_GEOMETRY)
 
 
@@ -350,3 +350,30 @@ def test_a_fix_beyond_what_the_receivers_see_is_implausible():
     gated = pair_stage.gate_implausible(cfg, fix, np.full(6, 1.6))
     assert list(gated.reason) == [0, 0, Reason.IMPLAUSIBLE, Reason.IMPLAUSIBLE, 0, Reason.NO_SECOND_LINK]
     np.testing.assert_array_equal(gated.x_m, x)  # coordinates kept
+
+
+def test_running_range_roots_physics_and_survey():
+    """Two circle intersections (|p| = r1, |p - D| = r0): ``larger_y`` takes the one in front with
+    the larger y and gives no fix where the circles miss each other; the survey's convention clips
+    cos(psi) to [-1, 1] (the point on the displacement line) and always takes the '+' root (the
+    displacement's direction turned counter-clockwise)."""
+    rr = METHODS["running_range"]
+    # target at (3, 4) moved by D = (0, 0.5): the mirror root about D's line is (-3, 4): same y;
+    # move it diagonally so the roots differ in y: D = (0.4, 0.4), roots p and its mirror
+    p, prev = np.array([[3.0, 4.0]]), np.array([[2.6, 3.6]])
+    m = exact_measurements(p, p + [1.5, 0.0], prev_tx1_xy=prev)
+    fix = rr.estimate(m)
+    assert np.allclose([fix.x_m[0], fix.y_m[0]], p[0], atol=1e-9)  # larger y: the truth here
+    u = (p - prev)[0] / np.hypot(*(p - prev)[0])
+    mirror = 2 * (p[0] @ u) * u - p[0]  # p reflected about D's line
+    assert mirror[1] < p[0, 1]
+    survey = rr.estimate(dataclasses.replace(m, running_range_root="survey_plus_clipped"))
+    plus = p[0] if (u[0] * p[0, 1] - u[1] * p[0, 0]) > 0 else mirror  # counter-clockwise of D
+    assert np.allclose([survey.x_m[0], survey.y_m[0]], plus, atol=1e-9)
+    # circles that miss (the current range much longer than the previous one plus |D|)
+    miss = dataclasses.replace(m, range_m=m.range_m * 2.0)
+    assert rr.estimate(miss).reason[0] == Reason.DEGENERATE_GEOMETRY
+    clipped = rr.estimate(dataclasses.replace(miss, running_range_root="survey_plus_clipped"))
+    r1 = miss.range_m[0, 0, 0]
+    assert clipped.reason[0] == Reason.OK and np.isclose(np.hypot(clipped.x_m[0], clipped.y_m[0]), r1)
+    assert abs(clipped.x_m[0] * u[1] - clipped.y_m[0] * u[0]) < 1e-9  # on the displacement line

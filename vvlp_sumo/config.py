@@ -265,8 +265,16 @@ class PositioningConfig:
     )
     #: Running fixes at every estimate ("every") or on odd estimate indices only ("odd", survey).
     running_fix_every: str = _choice("every", ("every", "odd"), source="SURVEY_PRESET.md 11")
-    displacement_std_m: float = _num(0.000911, 0.0, 1.0, unit="m", source="SURVEY_PRESET.md 11: N(0, 0.83 mm^2)")
-    heading_std_deg: float = _num(0.1414, 0.0, 90.0, unit="deg", source="SURVEY_PRESET.md 11: N(0, 0.02 deg^2)")
+    #: Running range fix's root: of the two circle intersections the one in front with the larger
+    #: y, NaN where the circles do not meet ("larger_y"), or the survey's: cos(psi) clipped to
+    #: [-1, 1] and always the '+' root ("survey_plus_clipped", SURVEY_PRESET.md 11).
+    running_range_root: str = _choice(
+        "larger_y", ("larger_y", "survey_plus_clipped"), source="PHYSICS.md 6 / SURVEY_PRESET.md 11"
+    )
+    #: Reported displacement noise: the survey's text writes N(0, 0.83 mm^2) and N(0, 0.02 deg^2),
+    #: read here as variances (std 0.911 mm, 0.1414 deg); its code uses them as stds (survey2023).
+    displacement_std_m: float = _num(0.000911, 0.0, 1.0, unit="m", source="survey text: N(0, 0.83 mm^2), a variance")
+    heading_std_deg: float = _num(0.1414, 0.0, 90.0, unit="deg", source="survey text: N(0, 0.02 deg^2), a variance")
 
 
 SECTIONS: dict[str, type] = {
@@ -397,6 +405,9 @@ def preset(name: str = "physics") -> Config:
             "positioning.running_fix_angle": "survey_from_y",  # item 11
             "positioning.running_fix_displacement": "survey_interval_ends",  # item 11
             "positioning.running_fix_every": "odd",  # item 11
+            "positioning.running_range_root": "survey_plus_clipped",  # item 11
+            "positioning.displacement_std_m": 0.00083,  # item 11: the code's std 0.83 mm
+            "positioning.heading_std_deg": 0.02,  # item 11: the code's std 0.02 deg
         },
         origin="survey2023 preset",
     )

@@ -114,6 +114,7 @@ def running_fix_inputs(
         d_v,
         alpha,
         pos.displacement_std_m,
+        pos.running_range_root,
     )
 
 

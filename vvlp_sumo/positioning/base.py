@@ -34,6 +34,8 @@ class PairMeasurements:
     #: std of the reported d_v [m]; a displacement below 3 of it leaves the running fix without
     #: a baseline (DEGENERATE_GEOMETRY). 0 disables the test.
     displacement_std_m: float = 0.0
+    #: running range fix's root (config positioning.running_range_root)
+    running_range_root: str = "larger_y"
 
 
 @dataclass(frozen=True)

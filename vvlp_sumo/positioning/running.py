@@ -65,13 +65,20 @@ class RunningRange(Estimator):
             ux, uy = dx / dd, dy / dd
             a = (r1**2 - r0**2 + dd**2) / (2 * dd)
             disc = r1**2 - a**2
-            b = np.sqrt(np.where(disc > 0, disc, np.nan))
+            survey = m.running_range_root == "survey_plus_clipped"
+            if survey:  # cos(psi) = a / r1 clipped to [-1, 1]: where the circles miss, p = +-r1 u
+                a = r1 * np.clip(a / r1, -1.0, 1.0)
+                b = np.sqrt(np.maximum(r1**2 - a**2, 0.0))
+            else:
+                b = np.sqrt(np.where(disc > 0, disc, np.nan))
+        # the intersections: the displacement's direction turned by +psi (counter-clockwise) or -psi
         cand = [(a * ux - s * b * uy, a * uy + s * b * ux) for s in (1.0, -1.0)]
-        pick_first = cand[0][1] >= cand[1][1]
+        pick_first = np.ones_like(a, bool) if survey else cand[0][1] >= cand[1][1]
         x = np.where(pick_first, cand[0][0], cand[1][0])
         y = np.where(pick_first, cand[0][1], cand[1][1])
         missing = ~np.isfinite(r0) | ~np.isfinite(r1) | ~np.isfinite(dd)
-        return Fix.from_xy(x, y, missing, ~(disc > 0) | ~(dd > 0) | _no_baseline(m))
+        no_meet = np.zeros_like(missing) if survey else ~(disc > 0)
+        return Fix.from_xy(x, y, missing, no_meet | ~(dd > 0) | _no_baseline(m))
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         x, y = tx1_xy[:, 0], tx1_xy[:, 1]
