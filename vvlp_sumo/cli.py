@@ -125,6 +125,10 @@ def _cmd_channel(args: argparse.Namespace) -> int:
     return 0
 
 
+#: the paper command's experiment inputs (each experiment says which it takes)
+PAPER_INPUTS = ("tracks", "ego", "target", "start_ms", "end_ms", "trajectory", "pattern")
+
+
 def _cmd_paper(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -136,8 +140,18 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     if args.iterations < 2:
         raise VvlpError(f"--iterations {args.iterations}: expected at least 2 (a std needs two)")
     cfg = _config_from(args)
-    with tqdm(total=exp.steps(cfg), desc=exp.name.upper(), unit=exp.unit, disable=args.quiet) as bar:
-        table = exp.run(cfg, args.iterations, args.seed, bar.update)
+    inputs = {k: getattr(args, k) for k in PAPER_INPUTS if getattr(args, k) is not None}
+    stray = sorted(set(inputs) - set(exp.inputs))
+    if stray:
+        raise VvlpError(
+            f"--{stray[0].replace('_', '-')} is not an input of {exp.name} (it takes: "
+            f"{', '.join('--' + k.replace('_', '-') for k in exp.inputs) or 'none'})"
+        )
+    if any(k not in inputs for k in exp.requires):
+        raise VvlpError(exp.needs)
+    # the bar shows after 1 s: bad inputs found while loading stay a one-line error
+    with tqdm(total=exp.steps(cfg), desc=exp.name.upper(), unit=exp.unit, disable=args.quiet, delay=1.0) as bar:
+        table = exp.run(cfg, args.iterations, args.seed, bar.update, **inputs)
     paths = exp.write(args.out, table)
     print(exp.summary(table, cfg, args.iterations))
     for p in paths:
@@ -331,6 +345,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="Monte-Carlo iterations (default: the survey's; es1 100, es2/es3 1000, es4 50)",
     )
     pp.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    pp.add_argument("--tracks", metavar="FILE.csv", help="es5: INTERACTION track file of the collision threat")
+    pp.add_argument("--ego", metavar="ID", help="es5: the following (ego) vehicle's track id")
+    pp.add_argument("--target", metavar="ID", help="es5: the leading (target) vehicle's track id")
+    pp.add_argument("--start-ms", type=int, metavar="T", help="es5: first timestamp_ms of the threat")
+    pp.add_argument("--end-ms", type=int, metavar="T", help="es5: last timestamp_ms of the threat")
+    pp.add_argument(
+        "--trajectory", metavar="FILE.npz", help="es6, es7: relative trajectory (survey format; default: our platoon)"
+    )
+    pp.add_argument("--pattern", metavar="FILE", help="es7: a measured TX pattern (CSV/NPZ, docs/physics.md)")
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_config_args(pp)
     pp.set_defaults(func=_cmd_paper)

@@ -78,6 +78,27 @@ class RelativeTrajectory:
         return cls(xyz, np.radians(hdg), sample_rate_hz, rx_separation_m)
 
 
+def from_vehicles(ego, target, sample_rate_hz: float) -> RelativeTrajectory:
+    """The target's tail lights in the ego's front receiver frame from world poses sampled at
+    ``sample_rate_hz`` (``ego``, ``target``: :class:`vvlp_sumo.geometry.Vehicles` of n samples
+    each): a rigid transform per sample (translation to the ego's RX 1, rotation by the ego's
+    heading), light positions from :func:`vvlp_sumo.geometry.unit_xy`; z = target light height
+    minus ego light height; heading = the target's in the ego frame (from +y toward +x); the RX
+    separation is the ego's (width - 2 inset, at its first sample)."""
+    from .geometry import FRONT, REAR, TX_ORDER, face_normals, to_face_frame, unit_xy, vector_to_face_frame
+
+    n = len(ego.x_m)
+    origin = unit_xy(ego, np.full(n, FRONT), np.zeros(n, int))  # RX 1
+    normal = face_normals(ego)[:, FRONT]
+    tx = np.stack([unit_xy(target, np.full(n, REAR), np.full(n, u)) for u in TX_ORDER], axis=1)  # (n, 2, 2)
+    flat = np.zeros((n, 2, 1))  # horizontal transform first, heights after
+    xyz = to_face_frame(np.concatenate([tx, flat], -1), np.column_stack([origin, np.zeros(n)]), normal)
+    xyz[..., 2] = (target.light_height_m - ego.light_height_m)[:, None]
+    h = vector_to_face_frame(target.heading, normal)
+    separation = float(ego.width_m[0] - 2 * ego.light_inset_m[0])
+    return RelativeTrajectory(xyz, np.arctan2(h[:, 0], h[:, 1]), sample_rate_hz, separation)
+
+
 @dataclass(frozen=True)
 class ReplayResult:
     """Fixes of every method at every estimate (n_iter, n_est) plus truth and bounds."""

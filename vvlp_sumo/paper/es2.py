@@ -14,13 +14,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import metrics
 from ..config import Config
 from ..constants import PAPER_EGO_RX_SEPARATION_M as EGO_RX_SEPARATION_M  # paper Table: ego width L
 from ..constants import PAPER_TARGET_TX_SEPARATION_M as TARGET_TX_SEPARATION_M  # target width
 from ..positioning import METHODS
-from ..relative import RelativeTrajectory, replay, survey_metric, tracked
-from . import Experiment, write_table_and_figure
+from ..relative import RelativeTrajectory
+from . import Experiment, replay_table, write_table_and_figure
 
 #: Methods also run through our constant-velocity tracker (rows "<method>_tracked").
 TRACKED_METHODS = ("hybrid", "fused")
@@ -53,36 +52,7 @@ def es2_config(cfg: Config) -> Config:
 def run_es2(cfg: Config, iterations: int = 1000, seed: int = 0):
     """(long table per method x estimate, the replay result). Besides every method, the
     tracked hybrid and fused fixes (ours) appear as "<method>_tracked" (no CRLB)."""
-    result = replay(es2_trajectory(), es2_config(cfg), list(METHODS.values()), iterations, seed)
-    for name in TRACKED_METHODS:
-        xt, yt, max_err = tracked(result, name)
-        result.fixes[f"{name}_tracked"] = (xt, yt, result.fixes[name][2])
-        result.max_error_m[f"{name}_tracked"] = max_err
-        result.crlb_xy_m2[f"{name}_tracked"] = np.full_like(result.crlb_xy_m2[name], np.nan)
-    rows = []
-    for name in result.fixes:
-        std, mean, valid = survey_metric(result, name)
-        crlb = np.sqrt(result.crlb_xy_m2[name].sum(-1))
-        max_err = result.max_error_m[name]
-        mean_max = metrics.nan_quiet(np.nanmean, max_err, axis=0)
-        rows.append(
-            pd.DataFrame(
-                {
-                    "preset": cfg.preset,
-                    "method": name,
-                    "estimate": np.arange(result.t_estimate_s.size),
-                    "t_window_start_s": result.t_window_start_s,
-                    "t_reference_s": result.t_estimate_s,
-                    "std_m": std,
-                    "mean_m": mean,
-                    "sqrt_crlb_m": crlb,
-                    "mean_max_error_m": mean_max,
-                    "valid_share": valid,
-                    "iterations": iterations,
-                }
-            )
-        )
-    return pd.concat(rows, ignore_index=True), result
+    return replay_table(es2_trajectory(), es2_config(cfg), list(METHODS), iterations, seed, TRACKED_METHODS)
 
 
 def compare_with_published(table: pd.DataFrame) -> pd.DataFrame:
