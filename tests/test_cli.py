@@ -73,7 +73,7 @@ def test_paper_experiments_are_a_registry():
     from vvlp_sumo.errors import VvlpError
     from vvlp_sumo.paper import EXPERIMENTS, get_experiment
 
-    assert list(EXPERIMENTS) == ["es1", "es2", "es3", "es4"]
+    assert list(EXPERIMENTS) == ["es1", "es2", "es3", "es4", "es5", "es6", "es7"]
     for name in EXPERIMENTS:
         exp = get_experiment(name)
         assert exp.name == name and exp.default_iterations >= 50 and callable(exp.run) and callable(exp.summary)
