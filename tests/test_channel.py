@@ -81,10 +81,10 @@ def test_delay_uses_3d_distance_and_survey_uses_horizontal():
 def test_eq5_noise_and_psd_conventions():
     cfg = PHYS.cfg
     n = cfg.noise
-    p_q, i_bg, b = 1e-6, 750e-6, 100e3
+    p_q, i_bg, b = 1e-6, 750e-6, 100e3  # p_q: the tone's peak power; its mean is p_q / 2
     q, k = ELEMENTARY_CHARGE_C, BOLTZMANN_J_PER_K
     expected = (
-        2 * q * 0.5 * p_q * b
+        2 * q * 0.5 * (p_q / 2) * b
         + 2 * q * i_bg * 0.562 * b
         + 4 * k * 298 * (0.562 * b / 2840 + (2 * np.pi * 45e-12) ** 2 * 1.5 * 0.0868 * b**3 / 30e-3)
     )
@@ -129,19 +129,20 @@ def test_physics_noise_level_anchored_to_hand_derived_numbers():
        at theta_h = 0 the QRX imbalance is 0 (table value 0.0000), so each quadrant gets
        P_q = P_r / 4 = 3.014985442806992e-07 W.
     3. Eq. (5) per quadrant in B = B_eff = 100 kHz (q, k exact SI, T = 298 K, gamma = 0.5 A/W):
-       signal shot 2 q gamma P_q B = 4.8305e-21, background shot 2 q I_bg I_B2 B = 1.35063e-17,
-       thermal R 4 k T I_B2 B / R = 3.2567e-19, thermal C 4 k T (2 pi C)^2 Gamma I_B3 B^3 / g =
-       5.71e-24; sigma^2 = 1.3836855093432283e-17 A^2.
-    4. N0 = sigma^2 / B_eff = 1.3836855093432282e-22 A^2/Hz (one-sided, PHYSICS.md 4).
+       signal shot 2 q gamma (P_q / 2) B = 2.4152696e-21 (the mean power: the tone swings between
+       0 and its peak P_q), background shot 2 q I_bg I_B2 B = 1.35063e-17, thermal R
+       4 k T I_B2 B / R = 3.2567e-19, thermal C 4 k T (2 pi C)^2 Gamma I_B3 B^3 / g = 5.71e-24;
+       sigma^2 = 1.3834439823818126e-17 A^2.
+    4. N0 = sigma^2 / B_eff = 1.3834439823818125e-22 A^2/Hz (one-sided, PHYSICS.md 4).
     5. Lock-in variance per I/Q component of one quadrant over T = 10 ms: N0 / T =
-       1.383685509343228e-20 A^2 (= 2 sigma_s^2 / N with sigma_s^2 = N0 f_s / 2, N = 1e5).
+       1.3834439823818126e-20 A^2 (= 2 sigma_s^2 / N with sigma_s^2 = N0 f_s / 2, N = 1e5).
     6. Summed-quadrant tone amplitude A = gamma P_r / 2 = 3.014985442806992e-07 A. Range: the
        summed signal's per-component variance is 4 N0 / T, its phase std sqrt(4 N0 / T) / A,
-       d = c phi / (4 pi f_e): sigma_d = c / (4 pi 1 MHz) * 2 sqrt(N0 / T) / A = 0.018615483103792196 m.
+       d = c phi / (4 pi f_e): sigma_d = c / (4 pi 1 MHz) * 2 sqrt(N0 / T) / A = 0.018613858335280765 m.
     7. Bearing: phi_h = ((C + D) - (A + B)) / sum; with equal quadrant amplitudes A / 4 its
        first-order variance is 4 (N0 / T) / A^2; the PCHIP slope of the table at 0 is the
        harmonic mean of the neighbouring secants (0.0142 and 0.0140 per deg) = 0.8078298558298416
-       per rad; sigma_theta = 2 sqrt(N0 / T) / A / slope = 0.0009659253693769529 rad (0.0553 deg).
+       per rad; sigma_theta = 2 sqrt(N0 / T) / A / slope = 0.0009658410629361366 rad (0.0553 deg).
     """
     from vvlp_sumo.measure import link_signals
     from vvlp_sumo.measure.techniques import predicted_stds
@@ -164,12 +165,12 @@ def test_physics_noise_level_anchored_to_hand_derived_numbers():
     expected = {
         "P_r": 1.2059941771227968e-06,
         "P_q": 3.014985442806992e-07,
-        "N0": 1.3836855093432282e-22,
-        "lockin": 1.383685509343228e-20,
+        "N0": 1.3834439823818125e-22,
+        "lockin": 1.3834439823818126e-20,
         "A": 3.014985442806992e-07,
         "slope": 0.8078298558298416,
-        "range_std": 0.018615483103792196,
-        "bearing_std": 0.0009659253693769529,
+        "range_std": 0.018613858335280765,
+        "bearing_std": 0.0009658410629361366,
     }
     for key, value in expected.items():
         assert got[key] == pytest.approx(value, rel=1e-6, abs=0), key

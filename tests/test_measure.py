@@ -194,3 +194,22 @@ def test_moving_target_waveform_tracks_mid_window_truth():
         m = measure_links(sig, model, np.random.default_rng(20 + i), fid)
         err = m.range_m - sig.distance_true_m
         assert abs(np.mean(err)) < 4 * m.range_std_m[0] / np.sqrt(n) + 1e-4
+
+
+def test_range_follows_the_lens_fov_bearing_the_usable_fov():
+    """Between the usable bearing FoV (53 deg: the QRX table saturates) and the lens FoV (60 deg)
+    the detector still gets the light: the range is measured, the bearing is NaN. Beyond 60 deg
+    neither. survey2023 keeps no link beyond 53 deg (its verified behaviour)."""
+    for fidelity in ("analytic", "waveform"):
+        cfg = preset("physics").replace({"daylight.condition": "night", "measure.fidelity": fidelity})
+        model = ChannelModel.from_config(cfg)
+        geom = LinkGeometry(
+            np.concatenate([aimed_geometry(5.0, b, 1).tx_xyz_m for b in (50.0, 56.0, 62.0)]),
+            np.concatenate([aimed_geometry(5.0, b, 1).tx_boresight_xy for b in (50.0, 56.0, 62.0)]),
+        )
+        m = measure_links(link_signals(geom, None, model), model, np.random.default_rng(1))
+        assert list(m.range_reason) == [Reason.OK, Reason.OK, Reason.OUT_OF_FOV], fidelity
+        assert list(m.bearing_reason) == [Reason.OK, Reason.OUT_OF_FOV, Reason.OUT_OF_FOV], fidelity
+        assert abs(m.range_m[1] - np.hypot(5.0, 0.2)) < 0.05
+    survey = ChannelModel.from_config(preset("survey2023"))
+    assert link_budget(geom, survey).reason[1] == Reason.OUT_OF_FOV

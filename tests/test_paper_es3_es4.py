@@ -67,17 +67,24 @@ def es4_physics():
 
 @pytest.mark.parametrize("method", ["direct_bearing", "direct_range", "hybrid", "fused"])
 def test_es4_mask_matches_the_receivers_fov(es4_physics, method):
-    """No fix where a receiver cannot see TX 1 (fused: where neither can); bearings exist
-    wherever both can (with a 3 deg margin for noise at the FoV edge). Ranges may still fail
-    near the edge at short range, where the parallel tail light points 40-50 deg away and
-    trilateration turns degenerate."""
+    """No fix where a receiver cannot see TX 1 (fused: where neither can): bearings need the
+    usable FoV (53 deg), ranges only the lens's (60 deg); bearings exist wherever both receivers
+    see TX 1 (with a 3 deg margin for noise at the FoV edge). Ranges may still fail near the edge
+    at short range, where the parallel tail light points 40-50 deg away and trilateration turns
+    degenerate."""
     qrx = make_qrx_response(preset("physics").qrx)
+    lens = np.radians(preset("physics").qrx.lens_fov_deg)
     g = es4_physics[es4_physics.method == method]
     th1 = np.arctan2(g.x_m, g.y_m)
     th2 = np.arctan2(g.x_m - EGO_RX_SEPARATION_M, g.y_m)
+    seen = (lambda t: np.abs(t) <= lens) if method == "direct_range" else qrx.in_fov
     one_rx = qrx.in_fov(th1) ^ qrx.in_fov(th2)
-    # the closed forms need TX 1 at both receivers; fused fixes it from one (bearing + range)
-    outside = ~(qrx.in_fov(th1) | qrx.in_fov(th2)) if method == "fused" else ~qrx.in_fov(th1) | ~qrx.in_fov(th2)
+    # the closed forms need TX 1 at both receivers; fused fixes it from one (a range suffices
+    # there with a bearing at the other), so only where neither receiver's lens sees it is it blind
+    if method == "fused":
+        outside = ~((np.abs(th1) <= lens) | (np.abs(th2) <= lens))
+    else:
+        outside = ~seen(th1) | ~seen(th2)
     assert outside.any() and one_rx.any()
     assert (g.valid_share[outside] == 0).all() and g.std_m[outside].isna().all()
     if method == "fused":  # away from the FoV edge (3 deg for noise), one receiver is enough

@@ -18,6 +18,7 @@ from vvlp_sumo.reasons import Reason
 LENGTH_M, WIDTH_M, INSET_M, HEIGHT_M = 5.0, 1.8, 0.15, 1.1
 HALF_LIGHTS_M = WIDTH_M / 2 - INSET_M
 FOV_DEG = preset("physics").qrx.usable_fov_deg
+LENS_FOV_DEG = preset("physics").qrx.lens_fov_deg
 MAX_RANGE_M = preset("physics").qrx.max_range_m
 
 
@@ -69,9 +70,10 @@ def test_a_vehicle_between_two_in_range_blocks_their_links(occluder_x_m, blocked
 
 def test_links_exist_just_inside_the_fov_edge_and_not_just_outside():
     """Targets in the next lane (3.5 m to the right) just ahead of each ego, at gaps that put
-    each of the four links on either side of the usable FoV edge (53 deg): every link within
-    0.3 deg inside the edge has a bearing and a range, every link beyond 0.3 deg outside has
-    neither (OUT_OF_FOV). Pairs sit 300 m apart so that they do not see one another."""
+    each of the four links on either side of the usable bearing FoV edge (53 deg) and of the
+    lens FoV (60 deg): every link within 0.3 deg inside 53 deg has a bearing and a range; between
+    the two edges a range but no bearing (OUT_OF_FOV); beyond 0.3 deg outside 60 deg neither.
+    Pairs sit 300 m apart so that they do not see one another."""
     gaps = np.linspace(1.2, 4.4, 33)
     cars = []
     for k, gap in enumerate(gaps):
@@ -81,7 +83,7 @@ def test_links_exist_just_inside_the_fov_edge_and_not_just_outside():
     plugin.estimate(times, idx, np.ones(len(idx), bool))
     ids = [c[0] for c in cars]
     ps, m = plugin.current["pairs"], plugin.current["measurements"]
-    inside = outside = 0
+    inside = between = outside = 0
     for row, (e, g) in enumerate(zip(ps.ego, ps.target)):
         ego, tgt = ids[list(idx).index(e)], ids[list(idx).index(g)]
         if not (ego.startswith("ego") and tgt.startswith("tgt") and ps.ego_face[row] == 0):
@@ -95,11 +97,15 @@ def test_links_exist_just_inside_the_fov_edge_and_not_just_outside():
                 if theta_deg < FOV_DEG - 0.3:
                     inside += 1
                     assert np.isfinite(m.bearing_rad[row, rx, tx]) and np.isfinite(m.range_m[row, rx, tx]), theta_deg
-                elif theta_deg > FOV_DEG + 0.3:
+                elif FOV_DEG + 0.3 < theta_deg < LENS_FOV_DEG - 0.3:
+                    between += 1
+                    assert m.bearing_reason[row, rx, tx] == Reason.OUT_OF_FOV, theta_deg
+                    assert np.isnan(m.bearing_rad[row, rx, tx]) and np.isfinite(m.range_m[row, rx, tx]), theta_deg
+                elif theta_deg > LENS_FOV_DEG + 0.3:
                     outside += 1
                     assert m.range_reason[row, rx, tx] == Reason.OUT_OF_FOV, theta_deg
                     assert np.isnan(m.bearing_rad[row, rx, tx]) and np.isnan(m.range_m[row, rx, tx])
-    assert inside >= 20 and outside >= 20  # both sides of the edge are exercised
+    assert inside >= 20 and between >= 10 and outside >= 10  # every side of both edges is exercised
 
 
 def test_pair_search_reaches_lights_in_range_behind_long_vehicles():

@@ -162,15 +162,24 @@ def propagation_delay_s(geom: LinkGeometry, cfg: Config) -> np.ndarray:
     return d / cfg.timing.speed_of_light_m_per_s
 
 
+#: mean over peak optical power of the tone (P(t) = P_peak (1 + sin) / 2)
+MEAN_OVER_PEAK = 0.5
+
+
 def quadrant_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float, cfg: Config) -> np.ndarray:
     """Paper Eq. (5): noise variance of one quadrant's photocurrent in B = B_eff [A^2].
 
     sigma^2 = 2 q gamma P B + 2 q I_bg I_B2 B + 4 k T (I_B2 B / R + (2 pi C)^2 Gamma I_B3 B^3 / g)
-    """
+
+    Shot noise follows the mean photocurrent: the tone's optical power swings between 0 and its
+    peak ``quadrant_power_w`` (current amplitude gamma P / 2 about a mean of gamma P / 2), so P
+    in the signal term is the mean power, half the peak (PHYSICS.md 4; the survey's simulator
+    uses the peak, SURVEY_PRESET.md 7, kept in its per-sample model)."""
     n, gamma = cfg.noise, cfg.qrx.responsivity_a_per_w
     b = n.effective_bandwidth_hz
     q, k = ELEMENTARY_CHARGE_C, BOLTZMANN_J_PER_K
-    shot = 2 * q * gamma * n.signal_shot_scale * np.asarray(quadrant_power_w) * b + 2 * q * background_a * n.i_b2 * b
+    mean_power_w = MEAN_OVER_PEAK * np.asarray(quadrant_power_w)
+    shot = 2 * q * gamma * n.signal_shot_scale * mean_power_w * b + 2 * q * background_a * n.i_b2 * b
     thermal = (
         4
         * k
@@ -272,7 +281,8 @@ def link_budget(
     reason = combine(
         np.where(d <= cfg.qrx.max_range_m, Reason.OK, Reason.OUT_OF_RANGE),
         reason,
-        np.where(qrx.in_fov(theta), Reason.OK, Reason.OUT_OF_FOV),
+        # the lens's FoV: outside it no power (the bearing's narrower usable FoV is the measurement's)
+        np.where(np.abs(theta) <= np.radians(cfg.qrx.lens_fov_deg), Reason.OK, Reason.OUT_OF_FOV),
     )
     q_power = power[..., None] * qrx.quadrant_shares(theta)
     return LinkBudget(

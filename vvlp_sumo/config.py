@@ -111,6 +111,11 @@ class QrxConfig:
     usable_fov_deg: float = _num(
         53.0, 0.0, 89.0, lo_open=True, unit="deg", source="PHYSICS.md 3: the table saturates at |theta| >= 54 deg"
     )
+    #: The lens's field of view: links inside it deliver power, so a range, and a bearing where
+    #: they are also inside the usable FoV above; beyond it no light reaches the detector.
+    lens_fov_deg: float = _num(
+        60.0, 0.0, 89.0, lo_open=True, unit="deg", source="PHYSICS.md 3 / paper: FoV about +-60 deg"
+    )
     max_range_m: float = _num(50.0, 0.0, lo_open=True, unit="m", source="ours: links beyond this are not evaluated")
 
 
@@ -386,6 +391,7 @@ def preset(name: str = "physics") -> Config:
             "tx.lambertian_order_rounding": "truncate",  # item 3: m = int(-ln2/ln cos)
             "qrx.power_model": "survey_planar_corners",  # item 3
             "qrx.response_interpolation": "linear",  # item 6
+            "qrx.lens_fov_deg": 53.0,  # no link beyond the usable FoV (as this preset was verified)
             "noise.model": "survey_per_sample",  # item 7
             "weather.rain_db_per_m": 0.05,  # item 4 (table says 0.1)
             "weather.fog_db_per_m": 0.2,  # item 4 (table says 0.3)

@@ -104,7 +104,11 @@ def measure_links(
     with np.errstate(divide="ignore", invalid="ignore"):
         imbalance = (right - left) / (right + left)
     bearing, fov_reason = model.qrx.angle_of(np.where(np.isfinite(imbalance), imbalance, 2.0))
-    bearing_reason = combine(detected, fov_reason)
+    # a link beyond the usable FoV (the response saturates there) has no bearing even where noise
+    # pulls its saturated imbalance back inside the table (the link budget keeps such links to
+    # the lens's FoV for their range; before, it cut them, bearing and range, at the usable FoV)
+    usable = np.where(model.qrx.in_fov(sig.bearing_true_rad), Reason.OK, Reason.OUT_OF_FOV)
+    bearing_reason = combine(detected, usable, fov_reason)
     bearing_std, range_std = predicted_stds(sig, model, single)
     ok_b, ok_r = bearing_reason == Reason.OK, detected == Reason.OK
     return LinkMeasurements(

@@ -194,6 +194,10 @@ def _solve4(a_in, rhs, out, a):
         if piv != col:
             for j in range(5):
                 a[col, j], a[piv, j] = a[piv, j], a[col, j]
+        if a[col, col] == 0.0:  # singular: the links do not determine the state (e.g. one range
+            for j in range(4):  # of TX 1 and a bearing whose predicted std is infinite)
+                out[j] = np.nan
+            return
         for i in range(col + 1, 4):
             f = a[i, col] / a[col, col]
             for j in range(col, 5):
