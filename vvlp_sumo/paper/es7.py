@@ -11,7 +11,9 @@ ES7).
   at horizontal (x, y) sees sqrt(y^2 + z^2), a longitudinal bias of about z^2 / (2 y).
 
 Methods: hybrid, fused (ours) and direct range (the range-only method whose bias the heights
-show). Conditions as ES6 (clear, night); 500 iterations (survey).
+show). Conditions as ES6 (clear, night); 500 iterations (survey). Under ``survey2023`` the
+measured pattern's case uses our solid-angle received-power model: the survey's planar-corner
+model (SURVEY_PRESET.md 3) is written for Lambertian lights only.
 """
 
 from __future__ import annotations
@@ -71,6 +73,10 @@ def run_es7(
         ("Lambertian 20 deg", {"tx.pattern": "lambertian", "tx.half_power_angle_deg": 20.0}, z) for z in HEIGHTS_M[1:]
     ]
     for label, overrides, z in cases:
+        if overrides["tx.pattern"] != "lambertian" and base.qrx.power_model == "survey_planar_corners":
+            # the survey's planar-corner power model is Lambertian-only: this case uses ours
+            overrides = {**overrides, "qrx.power_model": "solid_angle"}
+            label += " (solid-angle power)"
         run_cfg = base.replace(overrides, origin="ES7")
         table, _ = replay_table(
             with_height(traj, z), run_cfg, list(METHODS), iterations, seed, trajectory=source, pattern=label, height_m=z

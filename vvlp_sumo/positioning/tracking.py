@@ -43,7 +43,8 @@ def _cv_step(pos, vel, p11, p12, p22, dt, z, r, q):
     p11 = np.where(first, r, p11)
     upd = have & ~first
     s = p11 + r
-    k1, k2 = p11 / s, p12 / s
+    with np.errstate(invalid="ignore", divide="ignore"):  # inf / inf where a track has no fix: unused
+        k1, k2 = p11 / s, p12 / s
     innov = np.where(upd, z - pos, 0.0)
     pos, vel = pos + np.where(upd, k1 * innov, 0.0), vel + np.where(upd, k2 * innov, 0.0)
     p11, p12, p22 = (
