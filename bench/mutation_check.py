@@ -93,8 +93,14 @@ MUTATIONS = (
     ),
     Mutation(
         "fov_mask_removed",
-        "FoV mask removed in the link budget",
-        (("vvlp_sumo/channel.py", "np.where(qrx.in_fov(theta), Reason.OK, Reason.OUT_OF_FOV)", "Reason.OK"),),
+        "lens FoV mask removed in the link budget",
+        (
+            (
+                "vvlp_sumo/channel.py",
+                "np.where(np.abs(theta) <= np.radians(cfg.qrx.lens_fov_deg), Reason.OK, Reason.OUT_OF_FOV)",
+                "Reason.OK",
+            ),
+        ),
     ),
     Mutation(
         "window_length_ignored",
@@ -169,6 +175,39 @@ MUTATIONS = (
                 "vvlp_sumo/cosim/plugin.py",
                 "margin_m = 2.0 * float(moved[ok].max(initial=0.0)) + MOTION_SLACK_M",
                 "margin_m = 0.0",
+            ),
+        ),
+    ),
+    Mutation(
+        "bearing_beyond_usable_fov",
+        "bearings kept for links beyond the usable FoV (noise pulls a saturated imbalance inside)",
+        (
+            (
+                "vvlp_sumo/measure/techniques.py",
+                "bearing_reason = combine(detected, usable, fov_reason)",
+                "bearing_reason = combine(detected, fov_reason)",
+            ),
+        ),
+    ),
+    Mutation(
+        "survey_running_range_root_ignored",
+        "survey2023's running range fix takes the larger-y root without clipping",
+        (
+            (
+                "vvlp_sumo/positioning/running.py",
+                'survey = m.running_range_root == "survey_plus_clipped"',
+                "survey = False",
+            ),
+        ),
+    ),
+    Mutation(
+        "es5_ego_heading_not_rotated",
+        "recorded tracks put into the ego frame without the rotation by its heading",
+        (
+            (
+                "vvlp_sumo/relative.py",
+                "    normal = face_normals(ego)[:, FRONT]\n",
+                "    normal = np.tile([0.0, 1.0], (n, 1))\n",
             ),
         ),
     ),

@@ -64,14 +64,22 @@ def get_experiment(name: str) -> Experiment:
 
 
 def write_table_and_figure(
-    out_dir, name: str, table: "pd.DataFrame", plot: Callable[["pd.DataFrame", Path], None]
+    out_dir,
+    name: str,
+    table: "pd.DataFrame",
+    plot: Callable[["pd.DataFrame", Path], None],
+    summaries: "dict[str, pd.DataFrame] | None" = None,
 ) -> list[Path]:
-    """``DIR/name.csv`` and ``DIR/name.png`` (creating DIR); returns both paths."""
+    """``DIR/name.csv``, ``DIR/name.png`` and ``DIR/name_<key>.csv`` per summary table (creating
+    DIR); returns the paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / f"{name}.csv", out / f"{name}.png"]
     table.to_csv(paths[0], index=False)
     plot(table, paths[1])
+    for key, frame in (summaries or {}).items():
+        paths.append(out / f"{name}_{key}.csv")
+        frame.to_csv(paths[-1], index=False)
     return paths
 
 

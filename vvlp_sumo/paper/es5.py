@@ -146,10 +146,7 @@ def condition_summary(table: pd.DataFrame) -> pd.DataFrame:
 def write_es5(out_dir, table: pd.DataFrame) -> list[Path]:
     from ..report.es5_plot import plot_es5
 
-    paths = write_table_and_figure(out_dir, "es5", table, plot_es5)
-    paths.append(paths[0].with_name("es5_conditions.csv"))
-    condition_summary(table).to_csv(paths[-1], index=False)
-    return paths
+    return write_table_and_figure(out_dir, "es5", table, plot_es5, {"conditions": condition_summary(table)})
 
 
 def summary_es5(table: pd.DataFrame, cfg: Config, iterations: int) -> str:

@@ -91,10 +91,7 @@ def speed_summary(table: pd.DataFrame) -> pd.DataFrame:
 def write_es6(out_dir, table: pd.DataFrame) -> list[Path]:
     from ..report.es6_plot import plot_es6
 
-    paths = write_table_and_figure(out_dir, "es6", table, plot_es6)
-    paths.append(paths[0].with_name("es6_speeds.csv"))
-    speed_summary(table).to_csv(paths[-1], index=False)
-    return paths
+    return write_table_and_figure(out_dir, "es6", table, plot_es6, {"speeds": speed_summary(table)})
 
 
 def summary_es6(table: pd.DataFrame, cfg: Config, iterations: int) -> str:

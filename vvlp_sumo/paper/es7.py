@@ -115,10 +115,7 @@ def case_summary(table: pd.DataFrame) -> pd.DataFrame:
 def write_es7(out_dir, table: pd.DataFrame) -> list[Path]:
     from ..report.es7_plot import plot_es7
 
-    paths = write_table_and_figure(out_dir, "es7", table, plot_es7)
-    paths.append(paths[0].with_name("es7_cases.csv"))
-    case_summary(table).to_csv(paths[-1], index=False)
-    return paths
+    return write_table_and_figure(out_dir, "es7", table, plot_es7, {"cases": case_summary(table)})
 
 
 def summary_es7(table: pd.DataFrame, cfg: Config, iterations: int) -> str:

@@ -28,13 +28,13 @@ def platoon_trajectory() -> RelativeTrajectory:
     from ..cosim.runner import SumoRun
     from ..cosim.scenarios import resolve_scenario
 
-    # no VLP here (no methods, nothing written): the run only moves SUMO and keeps its poses
-    run = SumoRun(resolve_scenario("platoon"), preset("physics"), [], duration_s=BEGIN_S + DURATION_S + 0.2)
+    # SUMO alone up to the window (warm-up), then steps whose poses the run keeps (no methods,
+    # nothing written)
+    run = SumoRun(resolve_scenario("platoon"), preset("physics"), [], duration_s=DURATION_S + 0.2, begin_s=BEGIN_S)
     with run:
         run.history.resize(int((DURATION_S + 0.5) / 0.1) + 4)  # every pose of the window
         while run.t_s < BEGIN_S + DURATION_S + 0.1 - 1e-9:
-            run._sumo_step()
-            run._snapshot()
+            run.step()
         t = BEGIN_S + np.arange(int(DURATION_S * SAMPLE_RATE_HZ) + 1) / SAMPLE_RATE_HZ
         ix = run.registry.index
         ego = run.history.vehicles_at(t, np.full(t.size, ix[EGO]))
