@@ -40,7 +40,7 @@ def paper_tables() -> dict[str, pd.DataFrame]:
     for name in ("physics", "survey2023"):
         cfg = preset(name)
         out[f"es1_{name}"] = run_es1(cfg, iterations=10, seed=3)
-        out[f"es2_{name}"] = run_es2(cfg, iterations=20, seed=3)[0]
+        out[f"es2_{name}"] = run_es2(cfg, iterations=20, seed=3)
         out[f"es3_{name}"] = run_es3(cfg, iterations=20, seed=3)
         out[f"es4_{name}"] = run_es4(cfg, iterations=2, seed=3)
     return out

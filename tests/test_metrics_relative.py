@@ -61,3 +61,36 @@ def test_replay_of_the_survey_platooning_trajectory():
     assert valid.max() == 1.0 and valid.min() == 0.0
     err = np.hypot(res.fixes["hybrid"][0] - res.truth_xy_m[:, 0], res.fixes["hybrid"][1] - res.truth_xy_m[:, 1])
     assert np.nanmedian(err) < 0.1
+
+
+def test_iteration_moments_in_chunks():
+    """One chunk gives numpy's nanmean / nanstd(ddof=1) exactly; chunks of any size merge to
+    them within round-off, also where a column is empty or has one value in some chunks."""
+    from vvlp_sumo.metrics import IterationMoments, nan_quiet
+
+    rng = np.random.default_rng(4)
+    a = rng.normal(3.0, 0.01, (250, 6))
+    a[rng.random(a.shape) < 0.2] = np.nan
+    a[:, 0] = np.nan  # never a value
+    a[:-1, 1] = np.nan  # one value, in the last chunk
+    a[:120, 2] = np.nan  # values in the later chunks only
+    mean, std = nan_quiet(np.nanmean, a, 0), nan_quiet(np.nanstd, a, 0, ddof=1)
+    one = IterationMoments()
+    one.add(a)
+    assert np.array_equal(one.mean, mean, equal_nan=True) and np.array_equal(one.std(), std, equal_nan=True)
+    for size in (1, 37, 100):
+        m = IterationMoments()
+        for i in range(0, len(a), size):
+            m.add(a[i : i + size])
+        assert np.array_equal(m.count, np.sum(np.isfinite(a), 0))
+        assert np.allclose(m.mean, mean, rtol=1e-13, atol=0, equal_nan=True)
+        assert np.allclose(m.std(), std, rtol=1e-9, atol=0, equal_nan=True)
+
+
+def test_chunk_seeds():
+    from vvlp_sumo.paper import CHUNK_ITERATIONS, chunk_seeds
+
+    assert chunk_seeds(CHUNK_ITERATIONS, 7) == [(CHUNK_ITERATIONS, 7)]  # one chunk: the seed itself
+    chunks = chunk_seeds(2 * CHUNK_ITERATIONS + 5, 7)
+    assert [n for n, _ in chunks] == [CHUNK_ITERATIONS, CHUNK_ITERATIONS, 5] and chunks[0][1] == 7
+    assert len({s for _, s in chunks}) == 3 and chunk_seeds(250, 8)[1][1] != chunks[1][1]

@@ -12,7 +12,7 @@ from vvlp_sumo.positioning import SURVEY_METHODS
 
 @pytest.fixture(scope="module")
 def survey():
-    return run_es2(preset("survey2023"), iterations=1000, seed=0)[0]
+    return run_es2(preset("survey2023"), iterations=1000, seed=0)
 
 
 #: Iterations of the physics ES2 run in the tests (the survey's and `paper es2`'s: 1000). Its
@@ -25,7 +25,7 @@ PHYSICS_ITERATIONS = 4000
 
 @pytest.fixture(scope="module")
 def physics():
-    return run_es2(preset("physics"), iterations=PHYSICS_ITERATIONS, seed=0)[0]
+    return run_es2(preset("physics"), iterations=PHYSICS_ITERATIONS, seed=0)
 
 
 def _series(table, method, column="std_m"):

@@ -65,3 +65,60 @@ def survey_metric(ex: np.ndarray, ey: np.ndarray, axis: int = 0) -> tuple[np.nda
     std = np.hypot(nan_quiet(np.nanstd, ex, axis=axis, ddof=1), nan_quiet(np.nanstd, ey, axis=axis, ddof=1))
     mean = np.hypot(nan_quiet(np.nanmean, ex, axis=axis), nan_quiet(np.nanmean, ey, axis=axis))
     return std, mean
+
+
+class IterationMoments:
+    """NaN-aware mean and std (ddof 1) over iterations (axis 0), fed in chunks of iterations so
+    that memory stays bounded (Chan et al.'s pairwise update of count, mean and squared
+    deviations). One chunk gives exactly ``np.nanmean`` / ``np.nanstd(ddof=1)`` (the same
+    operations in the same order)."""
+
+    def __init__(self):
+        self.count = self.mean = self.m2 = None
+
+    def add(self, values: np.ndarray) -> None:
+        values = np.asarray(values, float)
+        mask = np.isnan(values)
+        arr = np.where(mask, 0.0, values)
+        cnt = np.sum(~mask, axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            avg = np.sum(arr, axis=0) / cnt
+        dev = np.where(mask, 0.0, arr - avg)
+        m2 = np.sum(dev * dev, axis=0)
+        if self.count is None:
+            self.count, self.mean, self.m2 = cnt, avg, m2
+            return
+        n = self.count + cnt
+        mean_a, mean_b = np.where(self.count > 0, self.mean, 0.0), np.where(cnt > 0, avg, 0.0)
+        delta, n1 = mean_b - mean_a, np.maximum(n, 1)  # (an empty side adds nothing)
+        mean = np.where(n > 0, mean_a + delta * (cnt / n1), np.nan)
+        m2 = self.m2 + m2 + delta**2 * (self.count * cnt / n1)
+        self.count, self.mean, self.m2 = n, mean, m2
+
+    def std(self) -> np.ndarray:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.count > 1, np.sqrt(self.m2 / np.maximum(self.count - 1, 1)), np.nan)
+
+
+class SurveyStats:
+    """The survey's metric (:func:`survey_metric`), the cm-level test (:func:`is_cm_level`) and
+    the valid share over iterations, accumulated chunk by chunk (:class:`IterationMoments`)."""
+
+    def __init__(self):
+        self.x, self.y, self.norm = IterationMoments(), IterationMoments(), IterationMoments()
+        self.iterations = 0
+
+    def add(self, ex: np.ndarray, ey: np.ndarray) -> None:
+        self.x.add(ex)
+        self.y.add(ey)
+        self.norm.add(np.hypot(ex, ey))
+        self.iterations += np.shape(ex)[0]
+
+    def std_mean(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.hypot(self.x.std(), self.y.std()), np.hypot(self.x.mean, self.y.mean)
+
+    def cm_level(self) -> np.ndarray:
+        return self.norm.mean + self.norm.std() < CM_LEVEL_M
+
+    def valid_share(self) -> np.ndarray:
+        return self.x.count / self.iterations

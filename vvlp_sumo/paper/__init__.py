@@ -83,6 +83,29 @@ def write_table_and_figure(
     return paths
 
 
+#: Monte-Carlo iterations per chunk: the experiments hold one chunk's draws at a time, so their
+#: memory does not grow with ``--iterations`` (measured: docs/performance.md)
+CHUNK_ITERATIONS = 100
+
+
+def chunk_sizes(iterations: int) -> list[int]:
+    """``iterations`` split into chunks of at most CHUNK_ITERATIONS."""
+    return [min(CHUNK_ITERATIONS, iterations - start) for start in range(0, iterations, CHUNK_ITERATIONS)]
+
+
+def chunk_seeds(iterations: int, seed: int) -> list[tuple[int, int]]:
+    """(iterations, seed) per chunk: the first chunk draws with ``seed`` itself (so a run of at
+    most CHUNK_ITERATIONS draws what an unchunked one did), chunk k > 0 with a seed derived from
+    (seed, k)."""
+    import numpy as np
+
+    sizes = chunk_sizes(iterations)
+    return [
+        (n, seed if k == 0 else int(np.random.SeedSequence([seed, k]).generate_state(1)[0]))
+        for k, n in enumerate(sizes)
+    ]
+
+
 def replay_table(
     traj,
     cfg,
@@ -92,42 +115,54 @@ def replay_table(
     tracked_methods: tuple[str, ...] = (),
     **labels,
 ) -> "pd.DataFrame":
-    """One relative-trajectory replay (:func:`vvlp_sumo.relative.replay`) as the experiments'
-    long table: per method (and ``<method>_tracked`` for ``tracked_methods``, no CRLB) and
-    estimate, the survey's std and mean of the error, sqrt(CRLB), the mean of the max error over
-    the following period and the valid share; ``labels`` become constant columns (first)."""
+    """Relative-trajectory replays (:func:`vvlp_sumo.relative.replay`, in chunks of
+    CHUNK_ITERATIONS iterations) as the experiments' long table: per method (and
+    ``<method>_tracked`` for ``tracked_methods``, no CRLB) and estimate, the survey's std and
+    mean of the error, sqrt(CRLB), the mean of the max error over the following period and the
+    valid share; ``labels`` become constant columns (first)."""
     import numpy as np
     import pandas as pd
 
-    from .. import metrics
+    from ..metrics import SurveyStats
     from ..positioning import get_methods
-    from ..relative import replay, survey_metric, tracked
+    from ..relative import replay, tracked
 
-    result = replay(traj, cfg, get_methods(",".join(methods)), iterations, seed)
-    for name in tracked_methods:
-        xt, yt, max_err = tracked(result, name)
-        result.fixes[f"{name}_tracked"] = (xt, yt, result.fixes[name][2])
-        result.max_error_m[f"{name}_tracked"] = max_err
-        result.crlb_xy_m2[f"{name}_tracked"] = np.full_like(result.crlb_xy_m2[name], np.nan)
+    estimators = get_methods(",".join(methods))
+    stats, max_sum, max_count, first = {}, {}, {}, None
+    for n, s in chunk_seeds(iterations, seed):
+        result = replay(traj, cfg, estimators, n, s)
+        for name in tracked_methods:
+            xt, yt, max_err = tracked(result, name)
+            result.fixes[f"{name}_tracked"] = (xt, yt, result.fixes[name][2])
+            result.max_error_m[f"{name}_tracked"] = max_err
+            result.crlb_xy_m2[f"{name}_tracked"] = np.full_like(result.crlb_xy_m2[name], np.nan)
+        first = first or result
+        for name, (x, y, _) in result.fixes.items():
+            stats.setdefault(name, SurveyStats()).add(x - result.truth_xy_m[:, 0], y - result.truth_xy_m[:, 1])
+            err = result.max_error_m[name]
+            max_sum[name] = max_sum.get(name, 0.0) + np.nansum(err, axis=0)
+            max_count[name] = max_count.get(name, 0) + np.sum(np.isfinite(err), axis=0)
     rows = []
-    for name in result.fixes:
-        std, mean, valid = survey_metric(result, name)
+    for name, st in stats.items():
+        std, mean = st.std_mean()
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean_max = np.where(max_count[name] > 0, max_sum[name] / max_count[name], np.nan)
         rows.append(
             pd.DataFrame(
                 {
                     "preset": cfg.preset,
                     **labels,
                     "method": name,
-                    "estimate": np.arange(result.t_estimate_s.size),
-                    "t_window_start_s": result.t_window_start_s,
-                    "t_reference_s": result.t_estimate_s,
+                    "estimate": np.arange(first.t_estimate_s.size),
+                    "t_window_start_s": first.t_window_start_s,
+                    "t_reference_s": first.t_estimate_s,
                     "std_m": std,
                     "mean_m": mean,
-                    "sqrt_crlb_m": np.sqrt(result.crlb_xy_m2[name].sum(-1)),
-                    "mean_max_error_m": metrics.nan_quiet(np.nanmean, result.max_error_m[name], axis=0),
-                    "valid_share": valid,
+                    "sqrt_crlb_m": np.sqrt(first.crlb_xy_m2[name].sum(-1)),
+                    "mean_max_error_m": mean_max,
+                    "valid_share": st.valid_share(),
                     "iterations": iterations,
                 }
             )
         )
-    return pd.concat(rows, ignore_index=True), result
+    return pd.concat(rows, ignore_index=True)

@@ -26,7 +26,8 @@ from ..channel import ChannelModel, facing_geometry
 from ..config import Config
 from ..measure import link_signals, measure_links
 from ..measure.autodigital import AutoDigitalParams, autodigital_range
-from . import Experiment, write_table_and_figure
+from ..metrics import IterationMoments
+from . import Experiment, chunk_sizes, write_table_and_figure
 from .published import ES1_CONDITIONS, ES1_STD_M
 
 CONDITIONS = (("clear", "night"), ("rain", "direct_sun"))
@@ -64,13 +65,23 @@ def run_es1(cfg: Config, iterations: int = 100, seed: int = 0, progress=None) ->
         c = cfg.replace({"weather.condition": weather, "daylight.condition": daylight})
         model = ChannelModel.from_config(c)
         for d, point_seq in zip(ranges, cond_seq.spawn(len(ranges))):
-            # one TX (SURVEY_PRESET.md 10: the noise variance has the link's own power only)
-            sig = link_signals(facing_geometry(np.tile([0.0, d, 0.0], (iterations, 1))), None, model)
-            rng_ad, rng_dft = (np.random.default_rng(s) for s in point_seq.spawn(2))
-            ad, ad_std, _ = autodigital_range(sig, c, rng_ad, "waveform")
-            dft = measure_links(sig, model, rng_dft)
-            for tech, est, pred in (("autodigital", ad, ad_std), ("dft", dft.range_m, dft.range_std_m)):
-                err = est - d
+            moments = {tech: (IterationMoments(), IterationMoments()) for tech in ("autodigital", "dft")}
+            for k, n in enumerate(chunk_sizes(iterations)):  # one chunk of draws at a time
+                # chunk 0 draws as an unchunked run did; chunk k > 0 from its own child seed
+                seq = (
+                    point_seq
+                    if k == 0
+                    else np.random.SeedSequence(point_seq.entropy, spawn_key=(*point_seq.spawn_key, 10**6 + k))
+                )
+                # one TX (SURVEY_PRESET.md 10: the noise variance has the link's own power only)
+                sig = link_signals(facing_geometry(np.tile([0.0, d, 0.0], (n, 1))), None, model)
+                rng_ad, rng_dft = (np.random.default_rng(s) for s in seq.spawn(2))
+                ad, ad_std, _ = autodigital_range(sig, c, rng_ad, "waveform")
+                dft = measure_links(sig, model, rng_dft)
+                for tech, est, pred in (("autodigital", ad, ad_std), ("dft", dft.range_m, dft.range_std_m)):
+                    moments[tech][0].add(est - d)
+                    moments[tech][1].add(pred)
+            for tech, (err, pred) in moments.items():
                 rows.append(
                     {
                         "preset": cfg.preset,
@@ -79,10 +90,10 @@ def run_es1(cfg: Config, iterations: int = 100, seed: int = 0, progress=None) ->
                         "daylight": daylight,
                         "range_m": d,
                         "iterations": iterations,
-                        "valid": int(np.isfinite(err).sum()),
-                        "std_m": float(np.nanstd(err, ddof=1)),
-                        "mean_error_m": float(np.nanmean(err)),
-                        "predicted_std_m": float(np.nanmean(pred)),
+                        "valid": int(err.count),
+                        "std_m": float(err.std()),
+                        "mean_error_m": float(err.mean),
+                        "predicted_std_m": float(pred.mean),
                     }
                 )
             if progress:

@@ -49,9 +49,9 @@ def es2_config(cfg: Config) -> Config:
     return cfg.replace({"weather.condition": "clear", "daylight.condition": "indirect_sun"}, origin="ES2")
 
 
-def run_es2(cfg: Config, iterations: int = 1000, seed: int = 0):
-    """(long table per method x estimate, the replay result). Besides every method, the
-    tracked hybrid and fused fixes (ours) appear as "<method>_tracked" (no CRLB)."""
+def run_es2(cfg: Config, iterations: int = 1000, seed: int = 0) -> pd.DataFrame:
+    """The long table per method x estimate. Besides every method, the tracked hybrid and
+    fused fixes (ours) appear as "<method>_tracked" (no CRLB)."""
     return replay_table(es2_trajectory(), es2_config(cfg), list(METHODS), iterations, seed, TRACKED_METHODS)
 
 
@@ -86,7 +86,7 @@ def summary_es2(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
 
 
 def _run(cfg: Config, iterations: int, seed: int, progress=None) -> pd.DataFrame:
-    table = run_es2(cfg, iterations, seed)[0]
+    table = run_es2(cfg, iterations, seed)
     if progress:
         progress(1)
     return table

@@ -19,7 +19,7 @@ from ..constants import PAPER_EGO_RX_SEPARATION_M as EGO_RX_SEPARATION_M  # pape
 from ..constants import PAPER_TARGET_TX_SEPARATION_M as TARGET_TX_SEPARATION_M  # target width
 from ..positioning import get_methods
 from ..relative import static_pair_measurements
-from . import Experiment, write_table_and_figure
+from . import Experiment, chunk_seeds, write_table_and_figure
 
 #: The survey's three (ES2's top performers) plus our fused estimator.
 ES4_METHODS = ("direct_bearing", "direct_range", "hybrid", "fused")
@@ -37,13 +37,17 @@ def run_es4(cfg: Config, iterations: int = 50, seed: int = 0, methods=ES4_METHOD
     xx, yy = np.meshgrid(gx, gy)
     tx1 = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(xx.size)])
     tx = np.stack([tx1, tx1 + [TARGET_TX_SEPARATION_M, 0.0, 0.0]], axis=1)
-    pm = static_pair_measurements(tx, np.zeros(xx.size), EGO_RX_SEPARATION_M, cfg, iterations, seed)
+    estimators = get_methods(list(methods))
+    stats = {est.name: metrics.SurveyStats() for est in estimators}
+    for n, s in chunk_seeds(iterations, seed):  # one chunk of draws in memory at a time
+        pm = static_pair_measurements(tx, np.zeros(xx.size), EGO_RX_SEPARATION_M, cfg, n, s)
+        for est in estimators:
+            fix = est.estimate(pm)
+            stats[est.name].add(fix.x_m.reshape(n, -1) - tx1[:, 0], fix.y_m.reshape(n, -1) - tx1[:, 1])
     rows = []
-    for est in get_methods(list(methods)):
-        fix = est.estimate(pm)
-        ex = fix.x_m.reshape(iterations, -1) - tx1[:, 0]
-        ey = fix.y_m.reshape(iterations, -1) - tx1[:, 1]
-        std, _ = metrics.survey_metric(ex, ey)
+    for est in estimators:
+        st = stats[est.name]
+        std, _ = st.std_mean()
         rows.append(
             pd.DataFrame(
                 {
@@ -52,8 +56,8 @@ def run_es4(cfg: Config, iterations: int = 50, seed: int = 0, methods=ES4_METHOD
                     "x_m": tx1[:, 0],
                     "y_m": tx1[:, 1],
                     "std_m": std,
-                    "cm_level": metrics.is_cm_level(np.hypot(ex, ey)),
-                    "valid_share": np.isfinite(ex).mean(axis=0),
+                    "cm_level": st.cm_level(),
+                    "valid_share": st.valid_share(),
                     "iterations": iterations,
                 }
             )

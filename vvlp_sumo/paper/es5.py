@@ -110,7 +110,7 @@ def run_es5(
     tables = []
     for weather, daylight in CONDITIONS:
         run_cfg = cfg.replace({"weather.condition": weather, "daylight.condition": daylight}, origin="ES5")
-        table, _ = replay_table(
+        table = replay_table(
             traj,
             run_cfg,
             list(METHODS),

@@ -60,7 +60,7 @@ def run_es6(
         fast = scaled(traj, f)
         if fast.duration_s < 3 * cfg.timing.period_s():
             raise VvlpError(f"ES6: the trajectory lasts {traj.duration_s:g} s, too short for {f:g}x speed")
-        table, _ = replay_table(
+        table = replay_table(
             fast, es6_config(cfg), list(METHODS), iterations, seed, TRACKED_METHODS, trajectory=source, speed_factor=f
         )
         # where along the path (the survey's x axis): the sample index of the window's start

@@ -78,7 +78,7 @@ def run_es7(
             overrides = {**overrides, "qrx.power_model": "solid_angle"}
             label += " (solid-angle power)"
         run_cfg = base.replace(overrides, origin="ES7")
-        table, _ = replay_table(
+        table = replay_table(
             with_height(traj, z), run_cfg, list(METHODS), iterations, seed, trajectory=source, pattern=label, height_m=z
         )
         table.insert(3, "path_index", np.round(table.t_window_start_s * traj.sample_rate_hz).astype(int))
