@@ -396,15 +396,19 @@ class SumoRun:
         counts = self.plugin.estimate(np.array(times), present, equipped, ctx) if times else []
         self.pairs_per_instant += counts
         n_pairs = int(sum(counts))
+        gui_s = 0.0
         if self._view is not None:  # draw, then finish the step: markers and vehicles of one instant
+            t_gui = time.perf_counter()
             self._view.draw(self.plugin.current if times else {}, self.history, self.registry)
             self._view.pace(self.t_s)
             self._finish_step()
+            gui_s = time.perf_counter() - t_gui  # drawing, pacing and the step's end: not VLP's time
+            self.wall_s["gui"] = self.wall_s.get("gui", 0.0) + gui_s
         if self.recorder:
             self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids))
             self.recorder.add("links", self.plugin.take_links(self.registry.ids))
         self.wall_s["sumo"] += t1 - t0
-        self.wall_s["vlp"] += time.perf_counter() - t1
+        self.wall_s["vlp"] += time.perf_counter() - t1 - gui_s
         return n_pairs
 
     def _equipped(self, vid: str, type_id: str) -> bool:
