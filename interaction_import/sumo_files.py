@@ -230,6 +230,11 @@ def write_scenario(
     if pairs is not None:
         files["pairs"] = out_dir / f"{name}.pairs.csv"
         pairs[["timestamp_ms", "ego", "target"]].to_csv(files["pairs"], index=False)
+    # an earlier import into the same folder must not leave a pairs or background file that this
+    # one did not ask for (the replay picks them up by name)
+    for role, suffix in (("pairs", ".pairs.csv"), ("background", ".background.rou.xml")):
+        if role not in files:
+            (out_dir / f"{name}{suffix}").unlink(missing_ok=True)
     begin, end = table["t_s"].min() - STEP_S, table["t_s"].max() + 1.0
     cfg = out_dir / f"{name}.sumocfg"
     cfg.write_text(

@@ -207,6 +207,9 @@ def test_pairs_of_interest_restrict_the_run(tmp_path):
     est2 = read_run(out2).table("estimates", ["time_s", "ego", "target"])
     assert set(zip(est2["ego"], est2["target"])) == {("1", "2")}
     assert est2["time_s"].min() > 11.9 - 1e-9 and est2["time_s"].max() <= 12.0 + 1e-9  # that frame's step
+    # importing again into the same folder without --pairs drops the earlier pairs file
+    (again,), _ = import_interaction([SYN], tmp_path / "imp2")
+    assert "pairs" not in again.files and not (tmp_path / "imp2" / "vehicle_tracks_000.pairs.csv").exists()
 
 
 def test_background_traffic(tmp_path):
