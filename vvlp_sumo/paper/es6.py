@@ -40,9 +40,7 @@ def load_trajectory(path: str | None) -> RelativeTrajectory:
         from .platoon_track import platoon_trajectory
 
         return platoon_trajectory()
-    traj = RelativeTrajectory.from_npz(path)
-    # the file's own TX separation (the survey's platooning file: 1.6 m) is kept as given
-    return traj
+    return RelativeTrajectory.from_npz(path)
 
 
 def scaled(traj: RelativeTrajectory, factor: float) -> RelativeTrajectory:

@@ -8,6 +8,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from .error_axes import mark_cm_level  # noqa: E402
+
 
 def plot_es2(table: pd.DataFrame, traj, path) -> None:
     fig, (ax_t, ax_s, ax_m) = plt.subplots(1, 3, figsize=(15, 4.5), constrained_layout=True)
@@ -30,9 +32,8 @@ def plot_es2(table: pd.DataFrame, traj, path) -> None:
         label="hybrid sqrt(CRLB)",
     )
     for ax, what in ((ax_s, "(b) std"), (ax_m, "(c) mean")):
-        ax.axhline(0.1, color="orange", lw=1)
         ax.set(xlabel="t [s]", ylabel="positioning error [m]", title=f"{what} of positioning error")
-        ax.grid(True, which="both", alpha=0.3)
+    mark_cm_level((ax_s, ax_m))
     ax_s.legend(fontsize=7)
     fig.suptitle(
         f"ES2 - lane change, clear, indirect sun ({table.preset.iloc[0]} preset, "

@@ -9,6 +9,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from .error_axes import mark_cm_level  # noqa: E402
+
 STYLE = {"clear": "-", "rain": "--", "fog": ":"}
 COLOUR = {"night": "tab:blue", "indirect_sun": "tab:orange", "direct_sun": "tab:red"}
 
@@ -23,9 +25,7 @@ def plot_es5(table: pd.DataFrame, path) -> None:
     xlabel = "t [s] from the pair's first shared sample"
     ax_s.set(title="(a) hybrid: std of the positioning error", xlabel=xlabel, ylabel="[m]")
     ax_m.set(title="(b) hybrid: mean of the positioning error", xlabel=xlabel, ylabel="[m]")
-    for ax in (ax_s, ax_m):
-        ax.axhline(0.1, color="orange", lw=1)
-        ax.grid(True, which="both", alpha=0.3)
+    mark_cm_level((ax_s, ax_m))
     ax_s.legend(fontsize=7, ncol=2)
     fig.suptitle(
         f"ES5 - recorded collision threat ({table.trajectory.iloc[0]}), "

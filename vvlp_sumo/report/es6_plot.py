@@ -9,6 +9,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from .error_axes import mark_cm_level  # noqa: E402
+
 
 def plot_es6(table: pd.DataFrame, path) -> None:
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), constrained_layout=True)
@@ -35,9 +37,8 @@ def plot_es6(table: pd.DataFrame, path) -> None:
     axes[2].set(title="(c) medians along the path vs speed", xlabel="speed factor", ylabel="[m]")
     axes[2].set_xticks(speeds, [f"{s:g}" for s in speeds])
     axes[2].xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+    mark_cm_level(axes)
     for ax in axes:
-        ax.axhline(0.1, color="orange", lw=1)
-        ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(
         f"ES6 - platooning at 0.25x-4x speed ({table.trajectory.iloc[0]}), clear night ({table.preset.iloc[0]} preset, "

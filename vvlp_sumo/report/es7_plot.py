@@ -9,6 +9,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from .error_axes import mark_cm_level  # noqa: E402
+
 
 def plot_es7(table: pd.DataFrame, path) -> None:
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), constrained_layout=True)
@@ -27,10 +29,9 @@ def plot_es7(table: pd.DataFrame, path) -> None:
     axes[0].set(title="(a) hybrid std per TX pattern (z = 0)", ylabel="[m]")
     axes[1].set(title="(b) hybrid std per TX height (20 deg Lambertian)", ylabel="[m]")
     axes[2].set(title="(c) direct range: mean error (bias ~ lag + z^2 / 2y)", ylabel="[m]")
+    mark_cm_level(axes)
     for ax in axes:
         ax.set_xlabel("path index (1 kHz sample at the window's start)")
-        ax.axhline(0.1, color="orange", lw=1)
-        ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(
         f"ES7 - TX patterns and heights ({table.trajectory.iloc[0]}, 1x), clear night "
