@@ -173,6 +173,26 @@ class DaylightConfig:
         return float(getattr(self, f"{check_choice('daylight', condition or self.condition, DAYLIGHTS)}_background_a"))
 
 
+LIGHTS_DAYTIME = ("front", "none")
+
+
+@dataclass(frozen=True)
+class LightsConfig:
+    """Which vehicle lights are on (survey Section V-B: head/tail lights are not always on by
+    day). At night every equipped vehicle's lights are on. By day (``daylight.condition`` not
+    ``night``) a share ``day_on_share`` of the vehicles drive with head and tail lights on (drawn
+    per vehicle id and seed); the others show only their daytime running lights: the front
+    lights (``daytime_running_lights = "front"``, as EU cars since 2011) or none. A vehicle's
+    ``<param key="vlp.lights" value="on|off|front|rear"/>`` overrides the policy."""
+
+    day_on_share: float = _num(
+        1.0, 0.0, 1.0, unit="1", source="ours: 1 = the survey's evaluations, where every light is on"
+    )
+    daytime_running_lights: str = _choice(
+        "front", LIGHTS_DAYTIME, source="EU Directive 2008/89/EC: daytime running lights at the front"
+    )
+
+
 @dataclass(frozen=True)
 class TimingConfig:
     """Estimation rate, measurement window and propagation conventions."""
@@ -291,6 +311,7 @@ SECTIONS: dict[str, type] = {
     "timing": TimingConfig,
     "measure": MeasureConfig,
     "positioning": PositioningConfig,
+    "lights": LightsConfig,
 }
 
 
@@ -307,6 +328,7 @@ class Config:
     timing: TimingConfig = field(default_factory=TimingConfig)
     measure: MeasureConfig = field(default_factory=MeasureConfig)
     positioning: PositioningConfig = field(default_factory=PositioningConfig)
+    lights: LightsConfig = field(default_factory=LightsConfig)
 
     def replace(self, overrides: Mapping[str, Any], origin: str = "override") -> "Config":
         """A copy with ``{"section": {"field": value}}`` or ``{"section.field": value}`` applied.

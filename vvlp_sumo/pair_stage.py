@@ -56,6 +56,21 @@ def error_reference_s(cfg: Config, t_s: np.ndarray) -> np.ndarray:
     return window_start_s(cfg, t) + 0.5 * cfg.timing.period_s()
 
 
+def mobility_lag_s(cfg: Config) -> float:
+    """How long after the instant a fix describes (its window's middle) its following period ends
+    [s]: error reference + T - window middle (T + T_w / 2 under ``window_end``)."""
+    return float(error_reference_s(cfg, 0.0)) + cfg.timing.period_s() - float(window_middle_s(cfg, 0.0))
+
+
+def mobility_error_m(cfg: Config, relative_velocity_xy_m_s: np.ndarray) -> np.ndarray:
+    """The predicted mobility-induced error [m] (paper Section II-B) of a noiseless held fix: TX 1
+    moving at ``relative_velocity_xy_m_s`` (n, 2) in the ego face frame (constant over the
+    window and the following period) gets :func:`mobility_lag_s` away from the fix by the
+    following period's end, where the paper's maximum error over the period is reached."""
+    v = np.asarray(relative_velocity_xy_m_s, float)
+    return np.hypot(v[:, 0], v[:, 1]) * mobility_lag_s(cfg)
+
+
 def displacement_instant_s(cfg: Config, t_s: np.ndarray, sample_period_s: float = 0.0) -> np.ndarray:
     """The instant whose TX 1 position enters a running fix's displacement at ``t_s``
     (``positioning.running_fix_displacement``); ``sample_period_s`` of a sampled source (its

@@ -32,6 +32,10 @@ class Reason(IntEnum):
     #: receivers' field of view, by the pair stage's margins): its coordinates are kept, but it
     #: does not count as a fix.
     IMPLAUSIBLE = 9
+    #: The ego or the target carries no VLP equipment (fleet penetration, ``vlp.equipped``).
+    NOT_EQUIPPED = 10
+    #: The target's lights facing the ego are off (the fleet's lights policy, ``vlp.lights``).
+    LIGHTS_OFF = 11
 
 
 def combine(*codes: np.ndarray) -> np.ndarray:

@@ -32,6 +32,7 @@ ESTIMATES_COLUMNS = (
     "error_m",
     "max_error_m",
     "sqrt_crlb_m",
+    "mobility_error_m",
     "reason",
     "distance_m",
 )
@@ -89,12 +90,14 @@ def estimates_frame(
     error_m: np.ndarray,
     max_error_m: np.ndarray,
     sqrt_crlb_m: np.ndarray,
+    mobility_error_m: np.ndarray,
     context: dict,
     registry_ids: list,
 ) -> pd.DataFrame:
     """The estimates rows of n pair-instants and k methods (method-major): ``fixes`` name ->
     :class:`~vvlp_sumo.positioning.Fix`; ``truth_xy_m`` (n, 2) TX 1 at the error reference;
-    ``error_m``, ``max_error_m``, ``sqrt_crlb_m`` (k, n); ``context`` per-row SUMO columns."""
+    ``error_m``, ``max_error_m``, ``sqrt_crlb_m``, ``mobility_error_m`` (k, n); ``context``
+    per-row SUMO columns."""
     n, k = len(pairs.ego), len(fixes)
     tile = lambda a: _tile(a, k)  # noqa: E731
     cols = {
@@ -111,6 +114,7 @@ def estimates_frame(
         "error_m": np.ravel(error_m),
         "max_error_m": np.ravel(max_error_m),
         "sqrt_crlb_m": np.ravel(sqrt_crlb_m),
+        "mobility_error_m": np.ravel(mobility_error_m),
         "reason": np.concatenate([f.reason for f in fixes.values()]).astype(np.int8),
         "distance_m": tile(np.hypot(truth_xy_m[:, 0], truth_xy_m[:, 1])),
     }

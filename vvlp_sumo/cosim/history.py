@@ -26,8 +26,19 @@ class Registry:
     light_height_m: list = field(default_factory=list)
     light_inset_m: list = field(default_factory=list)
     equipped: list = field(default_factory=list)
+    #: (front lights on, rear lights on) per vehicle
+    lights: list = field(default_factory=list)
 
-    def add(self, vid: str, length_m: float, width_m: float, height_m: float, inset_m: float, equipped: bool) -> int:
+    def add(
+        self,
+        vid: str,
+        length_m: float,
+        width_m: float,
+        height_m: float,
+        inset_m: float,
+        equipped: bool,
+        lights: tuple[bool, bool] = (True, True),
+    ) -> int:
         if vid in self.index:
             return self.index[vid]
         self.index[vid] = len(self.ids)
@@ -37,7 +48,12 @@ class Registry:
         self.light_height_m.append(height_m)
         self.light_inset_m.append(inset_m)
         self.equipped.append(equipped)
+        self.lights.append(tuple(lights))
         return self.index[vid]
+
+    def lit(self) -> np.ndarray:
+        """(n, 2 faces) bool: whether each vehicle's front / rear lights are on."""
+        return np.asarray(self.lights, bool).reshape(-1, 2)
 
     def arrays(self, idx: np.ndarray) -> tuple[np.ndarray, ...]:
         return tuple(

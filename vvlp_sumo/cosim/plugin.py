@@ -52,6 +52,13 @@ MOTION_SLACK_M = 1.0
 MAX_PLAUSIBLE_SPEED_M_S = 100.0
 
 
+def unseen_reason(range_reason: np.ndarray) -> np.ndarray:
+    """(n,) why a face pair has no link in view, from its links' range reasons (n, 2, 2): the
+    smallest non-OK code (OUT_OF_FOV before OCCLUDED before BELOW_THRESHOLD ...)."""
+    codes = np.where(range_reason == 0, np.iinfo(np.int8).max, range_reason).reshape(len(range_reason), 4)
+    return codes.min(axis=1).astype(np.int8)
+
+
 class VlpPlugin:
     def __init__(
         self, cfg: Config, methods: list[Estimator], history: PoseHistory, seed: int, keep_links: bool = False
@@ -103,8 +110,13 @@ class VlpPlugin:
         if self.pair_filter is not None and len(ps.ego):
             keep = np.flatnonzero(self.pair_filter(float(times_s[-1]), ps.ego, ps.target))
             ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
+        if len(ps.ego):  # a target face whose lights are off sends nothing (the lights policy)
+            lit = self.history.registry.lit()
+            if not lit.all():
+                keep = np.flatnonzero(lit[ps.target, ps.target_face])
+                ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
         n = len(ps.ego)
-        self.current = {"time_s": float(times_s[-1]), "pairs": ps, "fixes": {}, "measurements": None}
+        self.current = {"time_s": float(times_s[-1]), "pairs": ps, "fixes": {}, "measurements": None, "unseen": None}
         if n == 0:
             return [0] * k_n
         # rows: instant-major (k, pair); vehicles of row r: its ego and target at its instant
@@ -157,12 +169,16 @@ class VlpPlugin:
         seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
         sel = np.flatnonzero(seen)
         counts = np.bincount(sel // n, minlength=k_n).tolist()
+        unseen = (k_n - 1) * n + np.flatnonzero(~seen[(k_n - 1) * n :])
+        self.current["unseen"] = (take_rows(rep, unseen), unseen_reason(m.range_reason[unseen]))
         if sel.size == 0:
             return counts
         pm, rows_ps, m = take_rows(pm, sel), take_rows(rep, sel), take_rows(m, sel)
         if self.keep_links:
             self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
         fixes, crlb, velocity = self.stage.fixes(pm, tx_mid[sel], keys[sel], t_rows[sel])
+        # TX 1's velocity in the ego face frame over the window (SUMO's motion is linear in a step)
+        rel_velocity = (tx1[sel, 0, :2] - tx0[sel, 0, :2]) / self.window_s
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
         self.current.update(
             pairs=take_rows(rows_ps, last),
@@ -176,6 +192,7 @@ class VlpPlugin:
                 "fixes": fixes,
                 "crlb": crlb,
                 "velocity": velocity,
+                "mobility_m": pair_stage.mobility_error_m(self.cfg, rel_velocity),
                 "ctx": schema.row_context(context or {}, rows_ps),
             }
         )
@@ -264,6 +281,8 @@ class VlpPlugin:
             np.stack([e[0] for e in errors]),
             np.stack([e[1] for e in errors]),
             np.stack([pair_stage.sqrt_crlb_m(c) for c in p["crlb"].values()]),
+            # a tracked fix moves on with its track: no lag at constant relative velocity
+            np.stack([np.zeros_like(p["mobility_m"]) if v in p["velocity"] else p["mobility_m"] for v in p["fixes"]]),
             p["ctx"],
             registry_ids,
         )

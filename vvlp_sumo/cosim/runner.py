@@ -8,7 +8,8 @@ independent), and writes finished estimates in chunks.
 Equipment and light geometry come from SUMO ``<param>`` of the vehicle or its vType:
 ``vlp.equipped`` (true/false), ``vlp.lightHeight`` [m], ``vlp.lightInset`` [m]; vehicles without
 ``vlp.equipped`` are equipped with probability ``penetration`` (deterministic per vehicle id and
-seed).
+seed). Lights follow the configuration's lights policy (:class:`vvlp_sumo.config.LightsConfig`)
+unless ``vlp.lights`` (on, off, front, rear) says otherwise.
 """
 
 from __future__ import annotations
@@ -43,6 +44,10 @@ DEFAULT_LIGHT_HEIGHT_M = 1.1
 #: Default inset of the lights from the vehicle's side [m]: a 1.8 m wide SUMO car then has a
 #: 1.5 m light separation (paper Table: target width L = 1.5 m).
 DEFAULT_LIGHT_INSET_M = 0.15
+
+
+#: ``vlp.lights`` values: (front lights on, rear lights on)
+LIGHTS_PARAM = {"on": (True, True), "off": (False, False), "front": (True, False), "rear": (False, True)}
 
 
 class _Captured:
@@ -422,6 +427,23 @@ class SumoRun:
         u = np.random.default_rng([self.seed, zlib.crc32(vid.encode())]).random()
         return bool(u < self.penetration)
 
+    def _lights(self, vid: str, type_id: str) -> tuple[bool, bool]:
+        """(front on, rear on): ``vlp.lights`` if set, else the lights policy (config.LightsConfig):
+        all on at night; by day on with probability ``day_on_share`` (deterministic per vehicle
+        id and seed, independent of the equipment draw), else the daytime running lights."""
+        text = _param(self._sumo, vid, type_id, "vlp.lights").strip().lower()
+        if text:
+            if text not in LIGHTS_PARAM:
+                raise VvlpError(f"vehicle {vid}: param vlp.lights={text!r}: expected one of {', '.join(LIGHTS_PARAM)}")
+            return LIGHTS_PARAM[text]
+        policy = self.cfg.lights
+        if self.cfg.daylight.condition == "night":
+            return True, True
+        u = np.random.default_rng([self.seed, zlib.crc32(vid.encode()), 1]).random()
+        if u < policy.day_on_share:
+            return True, True
+        return policy.daytime_running_lights == "front", False
+
     def _lane_code(self, lane_id: str) -> int:
         """Code of a lane id (and of its edge: SUMO lane ids are "<edge id>_<lane index>",
         internal lanes too), registered on first sight."""
@@ -450,6 +472,7 @@ class SumoRun:
                         _param(ls, vid, type_id, "vlp.lightInset"), DEFAULT_LIGHT_INSET_M, "vlp.lightInset", vid
                     ),
                     self._equipped(vid, type_id),
+                    self._lights(vid, type_id),
                 )
 
     def _poses(self, ids) -> tuple[np.ndarray, np.ndarray]:
