@@ -245,6 +245,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         overwrite=args.overwrite,
         chunk_rows=args.chunk_rows,
         measurements=args.measurements,
+        availability=args.availability,
     )
     return _run_with_progress(run, args.duration, Path(sumocfg).stem, args.quiet, args.out)
 
@@ -272,7 +273,7 @@ def _run_with_progress(run, total_s: float, name: str, quiet: bool, out) -> int:
 
     text, paths = write_report(out)
     print(text, end="")
-    tables = [f"{t}/ parquet parts" for t in ("estimates", "links") if (Path(out) / t).is_dir()]
+    tables = [f"{t}/ parquet parts" for t in ("estimates", "links", "relations") if (Path(out) / t).is_dir()]
     print(f"wrote {out} ({'; '.join([', '.join(p.name for p in paths)] + tables + ['manifest.json'])})")
     if status == "interrupted":
         print(f"interrupted: finished parts are kept; continue with: vvlp-sumo resume {out}", file=sys.stderr)
@@ -408,6 +409,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--measurements",
         action="store_true",
         help="also write the per-link measurement table (links/: bearing, range, SNR)",
+    )
+    rn.add_argument(
+        "--availability",
+        action="store_true",
+        help="also write the relations table (leader, follower, adjacent, oncoming) and the availability report",
     )
     rn.add_argument("--vlp-rate", type=float, default=None, metavar="HZ", help="VLP estimation rate (default 100 Hz)")
     rn.add_argument("--weather", default=None, help="clear, rain or fog")

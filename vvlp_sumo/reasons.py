@@ -36,6 +36,9 @@ class Reason(IntEnum):
     NOT_EQUIPPED = 10
     #: The target's lights facing the ego are off (the fleet's lights policy, ``vlp.lights``).
     LIGHTS_OFF = 11
+    #: A fix whose predicted error (std plus mobility-induced error) is not below the survey's
+    #: cm-level 10 cm (availability tables only).
+    NOT_CM_LEVEL = 12
 
 
 def combine(*codes: np.ndarray) -> np.ndarray:

@@ -58,6 +58,56 @@ LINKS_COLUMNS = (
 )
 
 
+#: relations (``--availability``): one row per sampled instant x ego x related target
+#: (docs/availability.md).
+RELATIONS_COLUMNS = (
+    "time_s",
+    "ego",
+    "target",
+    "relation",
+    "gap_m",
+    "dx_m",
+    "dy_m",
+    "distance_m",
+    "ego_equipped",
+    "target_equipped",
+    "link_reason",
+)
+
+
+def relations_frame(
+    time_s: float,
+    ego: np.ndarray,
+    target: np.ndarray,
+    relation: np.ndarray,
+    gap_m: np.ndarray,
+    dxy_m: np.ndarray,
+    equipped: np.ndarray,
+    link_reason: np.ndarray,
+    registry_ids: list,
+) -> pd.DataFrame:
+    """The relations rows of one instant: pairs (registry indices) with their relation codes
+    (:data:`vvlp_sumo.relations.RELATIONS`), SUMO gap, the target's centre in the ego's vehicle
+    frame ``dxy_m`` (n, 2), ``equipped`` per registry index and why there is no link."""
+    from .relations import RELATIONS
+
+    vehicles = pd.CategoricalDtype(registry_ids)
+    cols = {
+        "time_s": np.full(len(ego), time_s),
+        "ego": pd.Categorical.from_codes(ego, dtype=vehicles),
+        "target": pd.Categorical.from_codes(target, dtype=vehicles),
+        "relation": pd.Categorical.from_codes(relation, categories=list(RELATIONS)),
+        "gap_m": gap_m,
+        "dx_m": dxy_m[:, 0],
+        "dy_m": dxy_m[:, 1],
+        "distance_m": np.hypot(dxy_m[:, 0], dxy_m[:, 1]),
+        "ego_equipped": equipped[ego],
+        "target_equipped": equipped[target],
+        "link_reason": np.asarray(link_reason, np.int8),
+    }
+    return pd.DataFrame(cols)[list(RELATIONS_COLUMNS)]
+
+
 def links_frame(time_s: np.ndarray, pairs: PairSet, m, registry_ids: list) -> pd.DataFrame:
     """The links rows of pair-instants ``time_s`` (n,) with their measurements ``m``
     (:class:`vvlp_sumo.face_pairs.FaceMeasurements`, (n, 2, 2) [rx, tx])."""

@@ -215,6 +215,25 @@ class VlpPlugin:
         self._links = []
         return concat_frames(frames)
 
+    def link_reasons(self, ego: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """(n,) for vehicle pairs (registry indices) at the latest instant: OK where some face pair
+        of theirs is in view, else why not (:func:`unseen_reason` of their candidate face
+        pairs), -1 where they were no candidate face pair (faces not toward each other, or out
+        of range)."""
+        out = np.full(len(ego), -1, np.int8)
+        key = lambda e, g: (np.asarray(e, np.int64) << 32) | np.asarray(g, np.int64)  # noqa: E731
+        want = key(ego, target)
+        unseen = self.current.get("unseen")
+        if unseen is not None and len(unseen[0].ego):
+            # a pair with several unseen face pairs: the smallest reason among them
+            reason = pd.Series(unseen[1]).groupby(key(unseen[0].ego, unseen[0].target)).min()
+            hit = np.isin(want, reason.index.to_numpy())
+            out[hit] = reason.reindex(want[hit]).to_numpy()
+        seen = self.current.get("pairs")
+        if seen is not None and len(seen.ego) and self.current.get("measurements") is not None:
+            out[np.isin(want, key(seen.ego, seen.target))] = 0
+        return out
+
     # ----------------------------------------------------------------- errors
     def finalize(self, up_to_s: float, registry_ids: list, force: bool = False) -> pd.DataFrame | None:
         """Rows of pending estimates whose following period is covered by the history (or all,

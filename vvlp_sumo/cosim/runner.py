@@ -27,10 +27,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import __version__
+from .. import __version__, relations, schema
 from ..config import Config
 from ..errors import VvlpError
 from ..positioning import Estimator
+from ..reasons import Reason
 from ..recorder import Recorder
 from .gui import GuiOptions, GuiView, close_gui, launch
 from .history import PoseHistory, Registry, Snapshot
@@ -122,6 +123,7 @@ class SumoRun:
         overwrite: bool = False,
         chunk_rows: int = 200_000,
         measurements: bool = False,
+        availability: bool = False,
     ):
         self.sumocfg = Path(sumocfg)
         if not 0.0 <= penetration <= 1.0:
@@ -168,6 +170,7 @@ class SumoRun:
                     "sumocfg_resolved": str(self.sumocfg.resolve()),
                     "sumo_args": list(self.sumo_args),
                     "measurements": bool(measurements),
+                    "availability": bool(availability),
                     "replay": str(self.replay.source) if self.replay else None,
                     "pairs_file": str(self.replay.pairs_file) if self.replay and self.replay.pairs_file else None,
                     **(manifest_extra or {}),
@@ -180,6 +183,9 @@ class SumoRun:
         self._lanes: dict[str, int] = {}  # lane id -> code (the lane columns are categorical)
         self._edges: dict[str, int] = {}  # edge id -> code
         self._lane_edge: list[int] = []  # edge code of each lane code
+        self._lane_index: list[int] = []  # SUMO lane index of each lane code (-1: not a number)
+        #: with availability (and out_dir): a relations table at every step's last VLP instant
+        self.availability = availability and out_dir is not None
         self._min_gap_m: dict[str, float] = {}
         self._next_k = 0
         self.t_s = 0.0
@@ -213,13 +219,16 @@ class SumoRun:
                 sumo_args=tuple(man["sumo_args"]),
                 begin_s=float(man["begin_s"]),
                 measurements=bool(man["measurements"]),
+                availability=bool(man.get("availability", False)),
             )
         except KeyError as exc:
             raise VvlpError(f"{where}: no field {exc} (written by an older vvlp-sumo?); cannot resume") from None
         run.recorder = recorder
         run.plugin.keep_links = bool(man["measurements"])
+        run.availability = bool(man.get("availability", False))
         # continue after the last instant every table has (each is written in whole SUMO steps)
         tables = ["estimates"] + (["links"] if run.plugin.keep_links else [])
+        tables += ["relations"] if run.availability else []
         lasts = [recorder.last_time_s(t) for t in tables]
         last = None if None in lasts else min(lasts)
         for table in list(recorder.parts):
@@ -280,6 +289,7 @@ class SumoRun:
         self.sumo_version = api.getVersion()[1]
         if self.recorder:
             self.recorder.manifest["sumo_version"] = self.sumo_version
+            self.recorder.manifest["step_length_s"] = step_s
         self.t_s = api.simulation.getTime()
         while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP
             self._sumo_step()
@@ -412,6 +422,8 @@ class SumoRun:
         if self.recorder:
             self.recorder.add("estimates", self.plugin.finalize(self.t_s, self.registry.ids))
             self.recorder.add("links", self.plugin.take_links(self.registry.ids))
+            if self.availability and times:
+                self.recorder.add("relations", self._relations(times[-1], ctx))
         self.wall_s["sumo"] += t1 - t0
         self.wall_s["vlp"] += time.perf_counter() - t1 - gui_s
         return n_pairs
@@ -451,6 +463,8 @@ class SumoRun:
             self._lanes[lane_id] = len(self._lanes)
             edge_id = lane_id.rsplit("_", 1)[0]
             self._lane_edge.append(self._edges.setdefault(edge_id, len(self._edges)))
+            suffix = lane_id.rsplit("_", 1)[-1]
+            self._lane_index.append(int(suffix) if suffix.isdigit() else -1)
         return self._lanes[lane_id]
 
     def _register(self, ids) -> None:
@@ -530,6 +544,43 @@ class SumoRun:
             equipped,
             {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap},
         )
+
+    def _relations(self, t_s: float, ctx: dict) -> pd.DataFrame:
+        """The relations rows (docs/availability.md) of the latest snapshot's vehicles, sampled
+        at the step's last VLP instant ``t_s``: SUMO's leader relation, adjacent lanes and
+        oncoming traffic (:mod:`vvlp_sumo.relations`), and why a pair has no link in view."""
+        snap, reg = self.history.snaps[-1], self.registry
+        # vehicles present over the whole window only (one inserted in this step has no
+        # measurement yet: not a relation VLP could have served)
+        whole = np.isfinite(self.history.vehicles_at(np.full(len(snap.idx), t_s - self.plugin.window_s), snap.idx).x_m)
+        idx, angle = snap.idx[whole], snap.angle_rad[whole]
+        length = np.asarray(reg.length_m)[idx]
+        x, y = snap.x_m[whole], snap.y_m[whole]
+        centre = np.column_stack([x - np.sin(angle) * length / 2, y - np.cos(angle) * length / 2])
+        pos_of = np.full(len(reg.ids), -1)
+        pos_of[idx] = np.arange(len(idx))
+        # SUMO's leader within the receivers' range (getLeader may return one farther ahead)
+        leader_reg = ctx["leader"][idx]
+        near = ctx["leader_gap_m"][idx] <= self.cfg.qrx.max_range_m
+        leader_pos = np.where((leader_reg >= 0) & near, pos_of[leader_reg], -1)
+        lane_codes = np.asarray(ctx["lane"].codes)[idx]
+        lane_index = np.asarray(self._lane_index + [-1])[lane_codes]
+        edge = np.asarray(ctx["edge"].codes)[idx]
+        e, g, rel = relations.relation_pairs(centre, angle, edge, lane_index, leader_pos, self.cfg.qrx.max_range_m)
+        ego, target = idx[e], idx[g]
+        gap = ctx["leader_gap_m"]
+        gap_m = np.where(rel == relations.LEADER, gap[ego], np.where(rel == relations.FOLLOWER, gap[target], np.nan))
+        dxy = relations.relative_xy(centre, angle, e, g)
+        equipped = np.asarray(reg.equipped, bool)
+        reason = self.plugin.link_reasons(ego, target)
+        # no candidate face pair: out of range (the nearer bumpers farther apart than the range)
+        # or faces not toward each other
+        apart = np.hypot(dxy[:, 0], dxy[:, 1]) - 0.5 * (length[e] + length[g]) > self.cfg.qrx.max_range_m
+        reason = np.where(reason >= 0, reason, np.where(apart, Reason.OUT_OF_RANGE, Reason.OUT_OF_FOV))
+        dark = ~reg.lit()[target, relations.facing_face(centre, angle, e, g)]
+        reason = np.where(dark, Reason.LIGHTS_OFF, reason)
+        reason = np.where(equipped[ego] & equipped[target], reason, Reason.NOT_EQUIPPED)
+        return schema.relations_frame(t_s, ego, target, rel, gap_m, dxy, equipped, reason, reg.ids)
 
     def run(self, progress=None) -> None:
         """Step to the end (or ``duration_s``); ``progress(sim_seconds)`` after each step."""

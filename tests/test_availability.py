@@ -1,0 +1,189 @@
+"""Fleet availability (issue #13) on a constructed case with known geometry: a platoon of four
+cars on a straight one-lane road (tests/data/straight), 10 m bumper gaps, all at 10 m/s, at
+night. Its relations are known by hand: v1, v2, v3 each have the car ahead as SUMO leader, v0,
+v1, v2 the car behind as follower; nobody is on an adjacent lane or oncoming. At 10 m and
+night every link is in view and the hybrid's predicted error is millimetres (checked below
+from its CRLB), so each relation has a cm-level fix unless equipment or lights remove it.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from vvlp_sumo import relations
+from vvlp_sumo.config import preset
+from vvlp_sumo.cosim.runner import SumoRun
+from vvlp_sumo.positioning import get_methods
+from vvlp_sumo.reasons import Reason
+from vvlp_sumo.recorder import read_table
+from vvlp_sumo.study import availability as av
+
+NET = Path(__file__).parent / "data" / "straight" / "straight.net.xml"
+#: front bumper positions [m] of v0 (head) .. v3 on the road; 5 m cars: 10 m gaps
+DEPART_POS_M = (65.0, 50.0, 35.0, 20.0)
+
+
+def platoon(tmp_path: Path, params: dict[str, dict[str, str]] | None = None) -> Path:
+    """The platoon scenario in tmp_path, with per-vehicle ``<param>`` (vehicle -> key -> value)."""
+    params = params or {}
+    vehicles = []
+    for i, pos in enumerate(DEPART_POS_M):
+        vid = f"v{i}"
+        extra = "".join(f'<param key="{k}" value="{v}"/>' for k, v in params.get(vid, {}).items())
+        vehicles.append(
+            f'<vehicle id="{vid}" type="car" route="r" depart="0" departPos="{pos}" departSpeed="10">{extra}</vehicle>'
+        )
+    # sigma 0, speedFactor 1 and maxSpeed 10: everybody keeps 10 m/s; tau 0.5 s keeps a 10 m gap
+    # above Krauss's safe gap at 10 m/s, so nobody brakes
+    (tmp_path / "p.rou.xml").write_text(
+        '<routes><vType id="car" length="5" width="1.8" maxSpeed="10" speedFactor="1" sigma="0" tau="0.5"/>'
+        '<route id="r" edges="road"/>' + "".join(vehicles) + "</routes>"
+    )
+    (tmp_path / "p.sumocfg").write_text(
+        f'<configuration><input><net-file value="{NET}"/><route-files value="p.rou.xml"/></input>'
+        '<time><begin value="0"/><end value="60"/><step-length value="0.1"/></time></configuration>'
+    )
+    return tmp_path / "p.sumocfg"
+
+
+def run_platoon(tmp_path, params=None, penetration=1.0, overrides=None, methods="hybrid"):
+    cfg = preset("physics").replace(overrides or {})
+    out = tmp_path / "run"
+    with SumoRun(
+        platoon(tmp_path, params),
+        cfg,
+        get_methods(methods),
+        penetration=penetration,
+        duration_s=3.0,
+        out_dir=out,
+        availability=True,
+    ) as run:
+        run.run()
+    table, sample_s = av.run_availability(out)
+    return table, sample_s, out
+
+
+def shares_of(table, method="hybrid"):
+    s = av.fleet_summary(table)
+    return s[s["method"] == method].set_index("relation")
+
+
+def test_relations_of_the_platoon_are_the_hand_computed_ones(tmp_path):
+    table, sample_s, _ = run_platoon(tmp_path)
+    assert sample_s == pytest.approx(0.1)
+    n_instants = table["time_s"].nunique()
+    assert n_instants >= 25  # 3 s sampled every SUMO step
+    pairs = set(zip(table["ego"].astype(str), table["target"].astype(str), table["relation"].astype(str)))
+    assert pairs == {
+        ("v1", "v0", "leader"), ("v2", "v1", "leader"), ("v3", "v2", "leader"),
+        ("v0", "v1", "follower"), ("v1", "v2", "follower"), ("v2", "v3", "follower"),
+    }  # fmt: skip
+    assert len(table) == 6 * n_instants  # each relation at every instant
+    lead = table[table["relation"] == "leader"]
+    # SUMO's bumper-to-bumper gap, 10 m, constant (nobody brakes)
+    np.testing.assert_allclose(lead["gap_m"], 10.0, atol=1e-6)
+    # the leader's centre 15 m straight ahead in the ego's frame
+    np.testing.assert_allclose(lead["dy_m"], 15.0, atol=1e-6)
+    np.testing.assert_allclose(lead["dx_m"], 0.0, atol=1e-6)
+    s = shares_of(table)
+    assert (s["in_view"] == 1.0).all() and (s["fix"] == 1.0).all() and (s["cm_level"] == 1.0).all()
+
+
+def test_the_hybrid_prediction_at_the_platoon_gap_is_cm_level(tmp_path):
+    """The premise of the hand computation: at 10 m, straight behind, night, the hybrid's
+    predicted std (from its CRLB in the run) is far below 10 cm, and the mobility error 0."""
+    _, _, out = run_platoon(tmp_path)
+    est = pd.read_parquet(out / "estimates")
+    lead = est[(est["ego_face"] == "front") & (est["target_face"] == "rear")]
+    assert lead["sqrt_crlb_m"].max() < 0.01
+    assert lead["mobility_error_m"].max() < 1e-6
+
+
+def test_a_car_with_its_lights_off_removes_the_links_to_it(tmp_path):
+    """v2 drives dark: v3 has no link to its leader v2, v1 none to its follower v2; the other
+    relations keep theirs. Hand-computed shares: 2 of 3 leaders, 2 of 3 followers."""
+    table, _, out = run_platoon(tmp_path, {"v2": {"vlp.lights": "off"}})
+    s = shares_of(table)
+    for rel in ("leader", "follower"):
+        assert s.loc[rel, "in_view"] == pytest.approx(2 / 3)
+        assert s.loc[rel, "cm_level"] == pytest.approx(2 / 3)
+    dark = table[table["target"] == "v2"]
+    assert (dark["reason"] == Reason.LIGHTS_OFF).all() and len(dark) > 0
+    est = pd.read_parquet(out / "estimates")
+    assert not (est["target"] == "v2").any()  # no link at all with v2 as the target
+    ego = av.per_ego(table).set_index(["ego", "relation"])
+    assert ego.loc[("v3", "leader"), "in_view"] == 0.0
+    assert ego.loc[("v2", "leader"), "in_view"] == 1.0  # v2's own receivers still work
+
+
+def test_an_unequipped_car_breaks_both_of_its_relations(tmp_path):
+    table, _, _ = run_platoon(tmp_path, {"v1": {"vlp.equipped": "false"}})
+    s = shares_of(table)
+    for rel in ("leader", "follower"):
+        assert s.loc[rel, "cm_level"] == pytest.approx(1 / 3)
+    involved = (table["ego"] == "v1") | (table["target"] == "v1")
+    assert (table.loc[involved, "reason"] == Reason.NOT_EQUIPPED).all()
+
+
+def test_penetration_zero_gives_availability_zero(tmp_path):
+    table, _, _ = run_platoon(tmp_path, penetration=0.0)
+    s = shares_of(table)
+    assert len(s) == 2 and (s[["in_view", "fix", "cm_level"]] == 0.0).all().all()
+    assert (table["reason"] == Reason.NOT_EQUIPPED).all()
+
+
+def test_daylight_lights_policy(tmp_path):
+    """By day with nobody's lights on: tail lights dark (no leader link), the daytime running
+    lights at the front still link followers; without running lights, no link at all."""
+    day = {"daylight.condition": "indirect_sun", "lights.day_on_share": 0.0}
+    table, _, _ = run_platoon(tmp_path, overrides=day)
+    s = shares_of(table)
+    assert s.loc["leader", "in_view"] == 0.0 and s.loc["follower", "in_view"] == 1.0
+    dark = tmp_path / "no_running_lights"
+    dark.mkdir()
+    table, _, out = run_platoon(dark, overrides=day | {"lights.daytime_running_lights": "none"})
+    assert (shares_of(table)["in_view"] == 0.0).all()
+    assert len(read_table(out, "estimates")) == 0
+
+
+def test_outages_are_runs_of_instants_without_a_cm_level_fix():
+    """Synthetic table: one relation sampled every 0.1 s, cm-level at instants 0-2, 5 and 9,
+    so outages are instants 3-4 (0.2 s) and 6-8 (0.3 s); a second relation without any fix is
+    one censored outage."""
+    t = np.round(np.arange(10) * 0.1, 6)
+    cm = np.zeros(10, bool)
+    cm[[0, 1, 2, 5, 9]] = True
+    reason = np.where(cm, 0, Reason.OCCLUDED)
+    reason[6] = Reason.OUT_OF_FOV
+    rows = pd.DataFrame(
+        {"time_s": np.r_[t, t[:4]], "ego": ["a"] * 14, "target": ["b"] * 10 + ["c"] * 4,
+         "relation": ["leader"] * 10 + ["adjacent"] * 4, "method": ["hybrid"] * 14,
+         "cm_level": np.r_[cm, np.zeros(4, bool)], "reason": np.r_[reason, [Reason.OUT_OF_FOV] * 4]}
+    )  # fmt: skip
+    for col in ("ego", "target", "relation", "method"):
+        rows[col] = rows[col].astype("category")
+    out = av.outages(rows, 0.1).sort_values(["target", "begin_s"]).reset_index(drop=True)
+    assert out["target"].tolist() == ["b", "b", "c"]
+    np.testing.assert_allclose(out["begin_s"], [0.3, 0.6, 0.0])
+    np.testing.assert_allclose(out["duration_s"], [0.2, 0.3, 0.4])
+    assert out["reason"].tolist() == [Reason.OCCLUDED, Reason.OUT_OF_FOV, Reason.OUT_OF_FOV]
+    assert out["censored"].tolist() == [False, False, True]
+
+
+def test_relations_classify_adjacent_and_oncoming():
+    """Synthetic poses: ego 0 heading north in lane 0; 1 its leader; 2 beside it in lane 1;
+    3 two lanes over; 4 coming the other way ahead on another edge; 5 the other way behind."""
+    centre = np.array([[0, 0], [0, 20], [3.2, 5], [6.4, 0], [-4, 30], [-4, -20]], float)
+    angle = np.radians([0, 0, 0, 0, 180, 180])
+    edge = np.array([0, 0, 0, 0, 1, 1])
+    lane = np.array([0, 0, 1, 2, 0, 0])
+    leader = np.array([1, -1, -1, -1, -1, 4])
+    e, g, rel = relations.relation_pairs(centre, angle, edge, lane, leader, 50.0)
+    got = {(int(a), int(b)): relations.RELATIONS[r] for a, b, r in zip(e, g, rel) if a == 0}
+    assert got == {(0, 1): "leader", (0, 2): "adjacent", (0, 4): "oncoming"}
+    xy = relations.relative_xy(centre, angle, np.array([0, 4]), np.array([2, 0]))
+    np.testing.assert_allclose(
+        xy, [[3.2, 5.0], [-4.0, 30.0]], atol=1e-12
+    )  # seen from 4 (facing south): 0 is 30 m ahead, 4 m left

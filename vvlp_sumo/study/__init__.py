@@ -1,0 +1,1 @@
+"""Fleet studies: availability metrics from run tables (:mod:`.availability`)."""
