@@ -293,6 +293,29 @@ def _cmd_resume(args: argparse.Namespace) -> int:
     return _run_with_progress(run, run.duration_s or 0.0, Path(run.sumocfg).stem, args.quiet, args.dir)
 
 
+def _cmd_study_run(args: argparse.Namespace) -> int:
+    from .report.study_report import write_study_report
+    from .study.driver import run_study
+
+    if args.address and args.executor != "ray":
+        raise VvlpError("--address needs --executor ray")
+    study, results = run_study(args.study, args.out, args.executor, args.processes, args.address, args.quiet)
+    text, paths = write_study_report(args.out)
+    print(text, end="")
+    print(f"wrote {args.out} ({', '.join(p.name for p in paths)}; availability*.parquet, outages.parquet, runs.csv)")
+    failed = [r for r in results if r["status"] != "complete"]
+    return 1 if failed else 0
+
+
+def _cmd_study_report(args: argparse.Namespace) -> int:
+    from .report.study_report import write_study_report
+
+    text, paths = write_study_report(args.dir, args.method)
+    print(text, end="")
+    print(f"wrote {', '.join(str(p) for p in paths)}")
+    return 0
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from .report.run_report import write_report
 
@@ -462,6 +485,22 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="regenerate summary and figures of a finished run")
     rp.add_argument("dir", metavar="DIR", help="the run's --out folder")
     rp.set_defaults(func=_cmd_report)
+
+    st = sub.add_parser("study", help="fleet availability studies: sweeps of runs on local processes or Ray")
+    st_sub = st.add_subparsers(dest="study_command", metavar="ACTION", parser_class=_Parser)
+    srun = st_sub.add_parser("run", help="run a study file's missing runs, aggregate and report (docs/studies.md)")
+    srun.add_argument("study", metavar="STUDY.toml", help="the study file")
+    srun.add_argument("--out", required=True, metavar="DIR", help="the study folder (finished runs are kept)")
+    srun.add_argument("--executor", default="local", help="local (worker processes, default) or ray")
+    srun.add_argument("--processes", type=int, default=None, help="local workers / local Ray CPUs (default: cores)")
+    srun.add_argument("--address", default=None, help="with --executor ray: the cluster's address (default: local)")
+    srun.add_argument("--quiet", action="store_true", help="no progress bar")
+    srun.set_defaults(func=_cmd_study_run)
+    srep = st_sub.add_parser("report", help="regenerate a study's summary and figures")
+    srep.add_argument("dir", metavar="DIR", help="the study folder")
+    srep.add_argument("--method", default=None, help="the method the figures show (default: hybrid)")
+    srep.set_defaults(func=_cmd_study_report)
+    st.set_defaults(func=lambda a: (st.print_help(), 0)[1])
 
     cf = sub.add_parser("config", help="configuration tools")
     cf_sub = cf.add_subparsers(dest="config_command", metavar="ACTION", parser_class=_Parser)

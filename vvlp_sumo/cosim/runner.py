@@ -191,6 +191,8 @@ class SumoRun:
         self.t_s = 0.0
         self.pairs_per_instant: list[int] = []
         self.wall_s = {"sumo": 0.0, "vlp": 0.0}
+        #: simulated vehicle-seconds with VLP (vehicles present x step length, summed)
+        self.vehicle_s = 0.0
         #: when resuming: the last VLP instant already written; earlier steps only move SUMO
         self.replay_until_s: float | None = None
 
@@ -323,6 +325,7 @@ class SumoRun:
                 wall_s=self.wall_s,
                 mean_pairs_per_instant=float(np.mean(self.pairs_per_instant)) if self.pairs_per_instant else 0.0,
                 vehicles_seen=len(self.registry.ids),
+                vehicle_s=self.vehicle_s,
                 equipped_vehicles=int(np.sum(self.registry.equipped)),
                 **({"error": error} if error else {}),
             )
@@ -393,8 +396,10 @@ class SumoRun:
     def step(self) -> int:
         """One SUMO step and the VLP instants inside it; returns the pairs evaluated."""
         t0 = time.perf_counter()
+        t_before = self.t_s
         self._sumo_step(finish=False)
         present, equipped, ctx = self._snapshot()
+        self.vehicle_s += len(present) * (self.t_s - t_before)
         t1 = time.perf_counter()
         times = []
         while self._next_k * self.period_s <= self.t_s + 1e-9:

@@ -29,11 +29,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..metrics import CM_LEVEL_M  # the survey's cm-level: mean + std of the error < 10 cm
 from ..reasons import Reason
 
-#: The survey's cm-level accuracy: the error's mean plus one standard deviation below 10 cm
-#: (paper Section II-B).
-CM_LEVEL_M = 0.10
 #: Bins of the availability-versus-gap table [m] (the receivers' default range is 50 m).
 GAP_BINS_M = (0, 5, 10, 15, 20, 30, 40, 50)
 #: Bins of the availability-versus-relative-bearing table [deg] (the target's centre seen from
@@ -159,12 +157,17 @@ def per_ego(av: pd.DataFrame) -> pd.DataFrame:
 
 
 def versus(av: pd.DataFrame, column: str, edges) -> pd.DataFrame:
-    """:func:`shares` per relation, method and bin of ``column`` (``gap_m`` with
-    :data:`GAP_BINS_M`, ``bearing_deg`` with :data:`BEARING_BINS_DEG`: the target's centre seen
-    from the ego's, 0 ahead, positive right)."""
+    """:func:`shares` per relation, method and bin (lo, hi] (``bin_lo``, ``bin_hi``) of ``column``
+    (``gap_m`` with :data:`GAP_BINS_M`, ``bearing_deg`` with :data:`BEARING_BINS_DEG`: the
+    target's centre seen from the ego's, 0 ahead, positive right); rows outside the bins (no
+    gap: not a leader or follower) are left out."""
     values = np.degrees(np.arctan2(av["dx_m"], av["dy_m"])) if column == "bearing_deg" else av[column]
-    binned = av.assign(bin=pd.cut(values, list(edges), include_lowest=True))
-    return shares(binned, ["relation", "method", "bin"])
+    edges = np.asarray(edges, float)
+    i = np.searchsorted(edges, np.asarray(values, float), side="left") - 1
+    i = np.where(np.asarray(values) == edges[0], 0, i)  # the first bin includes its lower edge
+    inside = (i >= 0) & (i < edges.size - 1)
+    binned = av[inside].assign(bin_lo=edges[i[inside]], bin_hi=edges[i[inside] + 1])
+    return shares(binned, ["relation", "method", "bin_lo", "bin_hi"])
 
 
 def outages(av: pd.DataFrame, sample_s: float) -> pd.DataFrame:

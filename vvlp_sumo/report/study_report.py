@@ -1,0 +1,185 @@
+"""Figures and summary of a fleet study (``vvlp-sumo study report DIR``; docs/studies.md).
+
+Shares of several runs are pooled weighted by their relation-instants (``n``): the share of all
+sampled relation-instants of those runs.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from ..errors import VvlpError  # noqa: E402
+from ..reasons import Reason  # noqa: E402
+from ..relations import RELATIONS  # noqa: E402
+
+SHARES = ("in_view", "fix", "cm_level")
+SHARE_LABELS = {"in_view": "link in view", "fix": "fix", "cm_level": "cm-level fix"}
+CM_NOTE = "cm-level: predicted std + mobility-induced error < 10 cm (survey Sec. II-B)"
+
+
+def pooled(table: pd.DataFrame, by: list[str]) -> pd.DataFrame:
+    """Shares pooled over runs (weighted by n) per ``by``."""
+    t = table.copy()
+    for s in SHARES:
+        t[s] = t[s] * t["n"]
+    g = t.groupby(by, observed=True, sort=True)[["n", *SHARES]].sum()
+    for s in SHARES:
+        g[s] = g[s] / g["n"]
+    return g.reset_index()
+
+
+def _method(summary: pd.DataFrame, method: str | None) -> str:
+    methods = list(dict.fromkeys(summary["method"].astype(str)))
+    if method is None:
+        return "hybrid" if "hybrid" in methods else methods[0]
+    if method not in methods:
+        raise VvlpError(f"--method {method}: the study has {', '.join(methods)}")
+    return method
+
+
+def _relations_in(table: pd.DataFrame) -> list[str]:
+    have = set(table["relation"].astype(str))
+    return [r for r in RELATIONS if r in have]
+
+
+def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[str, list[Path]]:
+    """summary.md and four figures in the study folder; returns (summary text, paths)."""
+    out = Path(out_dir)
+    try:
+        summary = pd.read_parquet(out / "availability.parquet")
+        runs = pd.read_csv(out / "runs.csv")
+    except FileNotFoundError:
+        raise VvlpError(f"{out}: not a study folder (no availability.parquet / runs.csv; run 'vvlp-sumo study run')")
+    n_ok = int((runs["status"] == "complete").sum())
+    lines = [f"# vvlp-sumo study: {out}", "", f"{len(runs)} runs: {n_ok} complete"]
+    failed = runs[runs["status"] != "complete"]
+    for _, r in failed.iterrows():
+        lines.append(f"- run {r['run_id']} {r['status']}: {r['error']}")
+    if len(summary) == 0:
+        text = "\n".join(lines + ["", "no complete run: nothing to report"]) + "\n"
+        (out / "summary.md").write_text(text)
+        return text, [out / "summary.md"]
+    method = _method(summary, method)
+    veh_h = runs["vehicle_s"].fillna(0).sum() / 3600
+    wall_h = runs["wall_s"].fillna(0).sum() / 3600
+    lines += [
+        f"simulated {veh_h:.2f} vehicle-hours in {wall_h * 3600:.0f} s of run wall time"
+        + (f" ({veh_h / wall_h:.0f} vehicle-hours per run-wall-hour)" if wall_h > 0 else ""),
+        "",
+        f"Shares of relation-instants (pooled over runs and seeds); {CM_NOTE}:",
+        "",
+        "```",
+        pooled(summary, ["relation", "method", "daylight", "weather"]).to_string(index=False, float_format="%.3f"),
+        "```",
+    ]
+    paths = [
+        _penetration_figure(summary, method, out / "availability_vs_penetration.png"),
+        _gap_figure(pd.read_parquet(out / "availability_gap.parquet"), method, out / "availability_vs_gap.png"),
+        _outage_figure(pd.read_parquet(out / "outages.parquet"), method, out / "outage_cdf.png"),
+        _map_figure(pd.read_parquet(out / "availability_map.parquet"), method, out / "availability_map.png"),
+    ]
+    text = "\n".join(lines) + "\n"
+    (out / "summary.md").write_text(text)
+    return text, [out / "summary.md", *paths]
+
+
+def _penetration_figure(summary: pd.DataFrame, method: str, path: Path) -> Path:
+    t = summary[summary["method"].astype(str) == method]
+    rels = _relations_in(t)
+    fig, axes = plt.subplots(1, len(rels), figsize=(4.2 * len(rels), 3.6), squeeze=False, sharey=True)
+    p = pooled(t, ["relation", "daylight", "weather", "penetration"])
+    for ax, rel in zip(axes[0], rels):
+        for (day, wx), g in p[p["relation"] == rel].groupby(["daylight", "weather"]):
+            line = ax.plot(g["penetration"], g["cm_level"], "o-", label=f"{day}, {wx}")[0]
+            ax.plot(g["penetration"], g["in_view"], "--", color=line.get_color(), alpha=0.5, lw=1)
+        ax.set_title(f"{rel}")
+        ax.set_xlabel("penetration (share of equipped vehicles)")
+        ax.set_xlim(-0.02, 1.02)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("share of relation-instants")
+    axes[0][-1].legend(fontsize=7, title="solid: cm-level fix; dashed: link in view", title_fontsize=7)
+    fig.suptitle(f"{method}: availability vs penetration ({CM_NOTE})", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _gap_figure(gap: pd.DataFrame, method: str, path: Path) -> Path:
+    t = gap[(gap["method"].astype(str) == method) & gap["relation"].astype(str).isin(["leader", "follower"])]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
+    p = pooled(t, ["relation", "daylight", "bin_lo", "bin_hi"])
+    for ax, rel in zip(axes, ("leader", "follower")):
+        for day, g in p[p["relation"] == rel].groupby("daylight"):
+            mid = 0.5 * (g["bin_lo"] + g["bin_hi"])
+            line = ax.plot(mid, g["cm_level"], "o-", label=str(day))[0]
+            ax.plot(mid, g["fix"], "--", color=line.get_color(), alpha=0.5, lw=1)
+        ax.set_title(f"{rel} (SUMO's gap)")
+        ax.set_xlabel("bumper-to-bumper gap [m]")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("share of relation-instants")
+    axes[1].legend(fontsize=7, title="solid: cm-level fix; dashed: any fix", title_fontsize=7)
+    fig.suptitle(f"{method}: availability vs gap (all penetrations pooled)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _outage_figure(outages: pd.DataFrame, method: str, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(6.4, 4))
+    t = outages[outages["method"].astype(str) == method] if len(outages) else outages
+    if len(t) == 0:
+        ax.text(0.5, 0.5, "no outages", ha="center", transform=ax.transAxes)
+    for reason, g in t.groupby("reason") if len(t) else []:
+        d = np.sort(g["duration_s"].to_numpy())
+        ax.step(d, np.arange(1, d.size + 1) / d.size, where="post", label=f"{Reason(int(reason)).name} ({d.size})")
+    ax.set_xscale("log")
+    ax.set_xlabel("outage duration [s] (runs of sampled instants without a cm-level fix)")
+    ax.set_ylabel("CDF")
+    ax.grid(alpha=0.3, which="both")
+    if len(t):
+        ax.legend(fontsize=7, title="reason at the outage's start (count)", title_fontsize=7)
+    ax.set_title(f"{method}: cm-level outages, all relations and runs", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _map_figure(amap: pd.DataFrame, method: str, path: Path) -> Path:
+    t = pooled(amap[amap["method"].astype(str) == method], ["dx_lo_m", "dy_lo_m"])
+    xs, ys = np.sort(t["dx_lo_m"].unique()), np.sort(t["dy_lo_m"].unique())
+    grid = np.full((ys.size, xs.size), np.nan)
+    grid[np.searchsorted(ys, t["dy_lo_m"]), np.searchsorted(xs, t["dx_lo_m"])] = t["cm_level"]
+    fig, ax = plt.subplots(figsize=(5, 6))
+    dx = float(np.diff(xs).min()) if xs.size > 1 else 2.0
+    dy = float(np.diff(ys).min()) if ys.size > 1 else 5.0
+    im = ax.imshow(
+        grid,
+        origin="lower",
+        extent=(xs[0], xs[-1] + dx, ys[0], ys[-1] + dy),
+        aspect="auto",
+        vmin=0,
+        vmax=1,
+        cmap="viridis",
+    )
+    ax.plot([0], [0], "r^", ms=9, label="ego (heading up)")
+    ax.set_xlabel("target centre, to the ego's right [m]")
+    ax.set_ylabel("target centre, ahead of the ego [m]")
+    ax.legend(fontsize=7, loc="lower right")
+    fig.colorbar(im, ax=ax, label="share with a cm-level fix (blank: no relation there)")
+    ax.set_title(f"{method}: availability over relative position", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,167 @@
+"""Run a study (docs/studies.md): expand the study file into runs, skip the ones finished in an
+earlier attempt (by content-derived run id), execute the rest on an executor, write each result
+as it arrives and aggregate every finished run into one table per kind.
+
+Study folder::
+
+    study.toml                 the study file as run
+    runs/<run_id>/meta.json    the run's parameters, status (complete / failed), error, times
+    runs/<run_id>/*.parquet    its tables (summary, gap, bearing, map, outages)
+    availability.parquet       every complete run's summary rows with the run's parameters
+    availability_gap.parquet, availability_bearing.parquet, availability_map.parquet,
+    outages.parquet            the same for the other tables
+    runs.csv                   one line per run of the study: parameters, status, error, wall time
+
+A run's folder is written under a temporary name and renamed into place, so a study killed at
+any point keeps exactly the runs that finished.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from ..errors import VvlpError
+from .execute import RUN_TABLES
+from .executors import EXECUTORS, local_results, ray_results
+from .spec import RunSpec, Study, load_study
+
+#: aggregated file of each per-run table
+AGGREGATES = {
+    "summary": "availability.parquet",
+    "gap": "availability_gap.parquet",
+    "bearing": "availability_bearing.parquet",
+    "map": "availability_map.parquet",
+    "outages": "outages.parquet",
+}
+
+
+def run_dir(out: Path, run_id: str) -> Path:
+    return out / "runs" / run_id
+
+
+def read_meta(out: Path, run_id: str) -> dict | None:
+    try:
+        return json.loads((run_dir(out, run_id) / "meta.json").read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+
+
+def is_done(out: Path, run_id: str) -> bool:
+    meta = read_meta(out, run_id)
+    return meta is not None and meta.get("status") == "complete"
+
+
+def write_result(out: Path, spec: RunSpec, result: dict) -> None:
+    """One run's result into runs/<run_id>/ atomically (a temporary folder renamed into place)."""
+    final = run_dir(out, result["run_id"])
+    tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    for name, table in result["tables"].items():
+        table.to_parquet(tmp / f"{name}.parquet", index=False)
+    meta = {
+        "run_id": result["run_id"],
+        "status": result["status"],
+        "error": result["error"],
+        "wall_s": result.get("wall_s"),
+        "sim_s": result.get("sim_s"),
+        "vehicle_s": result.get("vehicle_s"),
+        "finished_unix_s": time.time(),
+        "spec": {k: v for k, v in spec.__dict__.items()},
+        "columns": spec.columns(),
+    }
+    if result.get("traceback"):
+        meta["traceback"] = result["traceback"]
+    (tmp / "meta.json").write_text(json.dumps(meta, indent=1, default=str))
+    if final.exists():  # an earlier failed attempt
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+
+
+def run_study(
+    study_file: str | Path,
+    out_dir: str | Path,
+    executor: str = "local",
+    processes: int | None = None,
+    address: str | None = None,
+    quiet: bool = False,
+) -> tuple[Study, list[dict]]:
+    """Execute the study's missing runs and aggregate; returns the study and the results of this
+    call's runs (failed ones included: status, error)."""
+    if executor not in EXECUTORS:
+        raise VvlpError(f"--executor {executor}: expected one of {', '.join(EXECUTORS)}")
+    processes = processes or os.cpu_count() or 1
+    if processes < 1:
+        raise VvlpError(f"--processes {processes}: expected at least 1")
+    study = load_study(study_file)
+    out = Path(out_dir)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(study.path, out / "study.toml")
+    todo = [s for s in study.runs if not is_done(out, s.run_id)]
+    n_done = len(study.runs) - len(todo)
+    log = (lambda *a: None) if quiet else (lambda msg: print(msg, file=sys.stderr))
+    log(f"{study.name}: {len(study.runs)} runs, {n_done} finished before, {len(todo)} to run ({executor})")
+    by_id = {s.run_id: s for s in todo}
+    results = []
+    if todo:
+        from tqdm import tqdm
+
+        if executor == "local":
+            scratch = out / "scratch"
+            scratch.mkdir(exist_ok=True)
+            stream = local_results(todo, min(processes, len(todo)), str(scratch))
+        else:
+            stream = ray_results(todo, processes, address)
+        with tqdm(total=len(todo), unit="run", desc=study.name, disable=quiet) as bar:
+            for result in stream:
+                write_result(out, by_id[result["run_id"]], result)
+                results.append(result)
+                if result["status"] != "complete":
+                    bar.write(f"run {result['run_id']} failed: {result['error']}", file=sys.stderr)
+                bar.update()
+        shutil.rmtree(out / "scratch", ignore_errors=True)
+    aggregate(out, study)
+    return study, results
+
+
+def aggregate(out: Path, study: Study) -> dict[str, pd.DataFrame]:
+    """Every complete run's tables with its parameters, in the study's run order, written to the
+    study folder (:data:`AGGREGATES`, runs.csv); returns them by table name."""
+    frames: dict[str, list[pd.DataFrame]] = {name: [] for name in RUN_TABLES}
+    rows = []
+    for spec in study.runs:
+        run_id = spec.run_id
+        meta = read_meta(out, run_id) or {"status": "missing", "error": None}
+        cols = {"run_id": run_id, **spec.columns(), **{f"axis.{k}": v for k, v in spec.axes.items()}}
+        rows.append(cols | {k: meta.get(k) for k in ("status", "error", "wall_s", "sim_s", "vehicle_s")})
+        if meta.get("status") != "complete":
+            continue
+        for name in RUN_TABLES:
+            table = pd.read_parquet(run_dir(out, run_id) / f"{name}.parquet")
+            for key, value in reversed(list(cols.items())):
+                table.insert(0, key, value)
+            frames[name].append(table)
+    tables = {}
+    for name, parts in frames.items():
+        table = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+        _write_atomic(table, out / AGGREGATES[name])
+        tables[name] = table
+    runs = pd.DataFrame(rows)
+    tmp = out / ".runs.csv.tmp"
+    runs.to_csv(tmp, index=False)
+    os.replace(tmp, out / "runs.csv")
+    tables["runs"] = runs
+    return tables
+
+
+def _write_atomic(table: pd.DataFrame, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    table.to_parquet(tmp, index=False)
+    os.replace(tmp, path)

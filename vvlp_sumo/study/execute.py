@@ -1,0 +1,97 @@
+"""One study run, as a worker process executes it: SUMO with VLP and ``--availability`` in a
+scratch folder, then the availability tables the study keeps (:func:`run_tables`).
+
+:func:`execute_run` never raises for a run's own failure (a scenario SUMO rejects, a bad
+vehicle parameter): it returns the error, so one bad run neither stops nor corrupts the others.
+libsumo holds one simulation per process: executors give every run a fresh process.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..errors import VvlpError
+from . import availability as av
+from .spec import RunSpec
+
+#: Bins of the availability map over the target's position relative to the ego [m]
+#: (x right, y ahead; the receivers' default range is 50 m).
+MAP_DX_BINS_M = tuple(range(-12, 13, 2))
+MAP_DY_BINS_M = tuple(range(-50, 51, 5))
+RUN_TABLES = ("summary", "gap", "bearing", "map", "outages")
+
+
+def run_tables(av_table: pd.DataFrame, sample_s: float) -> dict[str, pd.DataFrame]:
+    """The per-run tables of a study (docs/studies.md): fleet shares per relation and method,
+    shares versus gap, relative bearing and relative position, and the cm-level outages."""
+    binned = av_table.assign(
+        dx_lo_m=_bin_lo(av_table["dx_m"], MAP_DX_BINS_M), dy_lo_m=_bin_lo(av_table["dy_m"], MAP_DY_BINS_M)
+    ).dropna(subset=["dx_lo_m", "dy_lo_m"])
+    return {
+        "summary": av.fleet_summary(av_table),
+        "gap": av.versus(av_table, "gap_m", av.GAP_BINS_M),
+        "bearing": av.versus(av_table, "bearing_deg", av.BEARING_BINS_DEG),
+        "map": av.shares(binned, ["relation", "method", "dx_lo_m", "dy_lo_m"]),
+        "outages": av.outages(av_table, sample_s),
+    }
+
+
+def _bin_lo(values: pd.Series, edges) -> np.ndarray:
+    """Lower edge of each value's bin [lo, hi) over ``edges`` (NaN outside)."""
+    edges = np.asarray(edges, float)
+    i = np.searchsorted(edges, values.to_numpy(float), side="right") - 1
+    return np.where((i >= 0) & (i < edges.size - 1), edges[np.clip(i, 0, edges.size - 1)], np.nan)
+
+
+def execute_run(spec: RunSpec, scratch_dir: str | None = None, keep_dir: str | None = None) -> dict:
+    """Run ``spec``; returns ``{"run_id", "status" ("complete" / "failed"), "error", "tables"
+    (name -> DataFrame, complete runs), "wall_s", "sim_s", "vehicle_s"}``.
+
+    The run folder is written to ``keep_dir`` (kept) or a temporary folder under
+    ``scratch_dir`` (removed afterwards)."""
+    from ..cosim.runner import SumoRun
+    from ..positioning import get_methods
+
+    t0 = time.perf_counter()
+    run_id = spec.run_id
+    out = Path(keep_dir) if keep_dir else Path(tempfile.mkdtemp(prefix=f"run-{run_id}-", dir=scratch_dir))
+    result = {"run_id": run_id, "status": "failed", "error": None, "tables": {}, "sim_s": 0.0, "vehicle_s": 0.0}
+    try:
+        run = SumoRun(
+            spec.scenario,
+            spec.config(),
+            get_methods(spec.methods),
+            seed=spec.seed,
+            penetration=spec.penetration,
+            duration_s=spec.duration_s,
+            out_dir=out,
+            sumo_args=("--scale", repr(spec.demand)) if spec.demand is not None else (),
+            begin_s=spec.begin_s,
+            overwrite=True,
+            availability=True,
+            manifest_extra={"command": "study", "run_id": run_id},
+        )
+        with run:
+            run.run()
+        table, sample_s = av.run_availability(out)
+        result["tables"] = run_tables(table, sample_s)
+        result.update(status="complete", sim_s=run.t_s - spec.begin_s, vehicle_s=run.vehicle_s)
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # the run's own failure: reported, the study goes on
+        lines = [ln for ln in str(exc).strip().splitlines() if ln.strip()]
+        result["error"] = lines[0] if lines else type(exc).__name__
+        if not isinstance(exc, VvlpError):  # not one of our one-line errors: keep the details
+            result["traceback"] = traceback.format_exc()
+    finally:
+        if not keep_dir:
+            shutil.rmtree(out, ignore_errors=True)
+    result["wall_s"] = time.perf_counter() - t0
+    return result

@@ -1,0 +1,81 @@
+"""Where a study's runs execute: local worker processes (the default) or a Ray cluster.
+
+Both run :func:`.execute.execute_run` with one fresh process per run (libsumo holds one
+simulation per process; never threads) and yield each run's result as it finishes; the
+driver (:mod:`.driver`) writes the results, so workers need no access to the study folder.
+
+* ``local``: a ``ProcessPoolExecutor`` with ``processes`` spawned workers, each used for one run
+  (``max_tasks_per_child=1``). A worker that dies (a crash inside SUMO) breaks the pool; its
+  unfinished runs are retried in a new pool up to ``retries`` times.
+* ``ray``: Ray tasks with ``max_calls=1`` (a new worker process per run) and Ray's own
+  ``max_retries`` for workers that die; without ``address`` a local Ray instance with
+  ``processes`` CPUs, else the cluster at ``address`` (docs/studies.md).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from typing import Iterator
+
+from ..errors import VvlpError
+from .execute import execute_run
+from .spec import RunSpec
+
+EXECUTORS = ("local", "ray")
+
+
+def failed(spec: RunSpec, error: str) -> dict:
+    """The result of a run that did not return one (its worker died)."""
+    return {"run_id": spec.run_id, "status": "failed", "error": error, "tables": {}, "wall_s": float("nan")}
+
+
+def local_results(specs: list[RunSpec], processes: int, scratch_dir: str, retries: int = 1) -> Iterator[dict]:
+    """Results of ``specs`` from ``processes`` local worker processes, as they finish."""
+    pending, attempt = list(specs), 0
+    ctx = multiprocessing.get_context("spawn")  # a clean interpreter per run, no inherited SUMO state
+    while pending:
+        broken: list[RunSpec] = []
+        with ProcessPoolExecutor(max_workers=processes, mp_context=ctx, max_tasks_per_child=1) as pool:
+            futures = {pool.submit(execute_run, spec, scratch_dir): spec for spec in pending}
+            for fut in as_completed(futures):
+                spec = futures[fut]
+                try:
+                    yield fut.result()
+                except BrokenProcessPool:
+                    broken.append(spec)
+                except Exception as exc:  # the worker could not even return (e.g. unpicklable)
+                    yield failed(spec, f"worker error: {exc}")
+        attempt += 1
+        if broken and attempt > retries:
+            for spec in broken:
+                yield failed(spec, f"its worker process died ({retries + 1} attempts)")
+            return
+        pending = broken
+
+
+def ray_results(specs: list[RunSpec], processes: int, address: str | None, retries: int = 2) -> Iterator[dict]:
+    """Results of ``specs`` from Ray tasks, as they finish."""
+    try:
+        import ray
+    except ImportError:
+        raise VvlpError('--executor ray needs Ray: pip install "vvlp-sumo[ray]"') from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        kwargs = {"address": address} if address else {"num_cpus": processes}
+        ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+    try:
+        task = ray.remote(num_cpus=1, max_calls=1, max_retries=retries)(execute_run)
+        refs = {task.remote(spec): spec for spec in specs}
+        while refs:
+            done, _ = ray.wait(list(refs), num_returns=1)
+            for ref in done:
+                spec = refs.pop(ref)
+                try:
+                    yield ray.get(ref)
+                except ray.exceptions.RayError as exc:  # the worker died more than `retries` times
+                    yield failed(spec, f"Ray: {str(exc).strip().splitlines()[0]}")
+    finally:
+        if started_here:
+            ray.shutdown()
