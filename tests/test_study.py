@@ -1,0 +1,182 @@
+"""Fleet studies (issue #13): study files, content-derived run ids, the local and Ray executors
+on the shipped example study, restart after a kill, and a failing run among good ones."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from cli_helpers import cli, one_line_error
+
+from vvlp_sumo.study import driver
+from vvlp_sumo.study.spec import load_study
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "studies" / "example.toml"
+
+
+def write(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+SMALL = """
+[study]
+scenario = "platoon"
+duration_s = 2.0
+methods = "hybrid"
+[grid]
+daylight = ["night", "indirect_sun", "direct_sun"]
+"""
+
+
+def test_grid_and_random_axes_expand_into_runs(tmp_path):
+    study = load_study(
+        write(
+            tmp_path,
+            """
+[study]
+scenario = "platoon"
+[grid]
+penetration = [0.5, 1.0]
+[random]
+samples = 3
+seed = 4
+day_on_share = { uniform = [0.0, 1.0] }
+weather = { choice = ["rain", "fog"] }
+""",
+        )
+    )
+    assert len(study.runs) == 6  # each random sample with every grid point
+    shares = sorted({r.overrides["lights.day_on_share"] for r in study.runs})
+    assert len(shares) == 3 and all(0.0 <= s <= 1.0 for s in shares)
+    assert {r.config().weather.condition for r in study.runs} <= {"rain", "fog"}
+    assert len({r.run_id for r in study.runs}) == 6
+
+
+def test_run_ids_follow_the_content_not_the_spelling(tmp_path):
+    a = load_study(write(tmp_path, "[study]\nscenario='platoon'\n[grid]\ndaylight=['night']\nseed=[1]\n", "a.toml"))
+    # the same content: axis order swapped, the daylight given as a config key, a default spelled out
+    b = load_study(
+        write(
+            tmp_path,
+            "[study]\nscenario='platoon'\nbegin_s=0.0\n[config]\ndaylight.condition='night'\n[grid]\nseed=[1]\n",
+            "b.toml",
+        )  # fmt: skip
+    )
+    c = load_study(write(tmp_path, "[study]\nscenario='platoon'\n[grid]\ndaylight=['night']\nseed=[2]\n", "c.toml"))
+    assert a.runs[0].run_id == b.runs[0].run_id
+    assert a.runs[0].run_id != c.runs[0].run_id
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[study]\nscenario='platoon'\n[grid]\nspeed=[1]\n", "grid.speed: unknown axis"),
+        ("[study]\nscenario='platoon'\n[grid]\npenetration=[1.5]\n", "penetration = 1.5: expected a share in [0, 1]"),
+        ("[study]\nscenario='platoon'\n[grid]\n'qrx.max_rnage_m'=[1]\n", "unknown key 'qrx.max_rnage_m'"),
+        ("[study]\nscenario='platoon'\n[config]\ntx.power_w=-1\n", "tx.power_w = -1.0 is out of range"),
+        ("[study]\nscenario='nowhere'\n", "unknown scenario 'nowhere'"),
+        ("[study]\nmethods='hybrid'\n", "study.scenario is missing"),
+        ("[study]\nscenario='platoon'\nduraton_s=3\n", "study.duraton_s: unknown key"),
+        ("[study]\nscenario='platoon'\n[random]\nsamples=2\nseed_x={uniform=[0,1]}\n", "random.seed_x: unknown axis"),
+        ("[study]\nscenario='platoon'\n[random]\nsamples=2\nweather={normal=[0,1]}\n", "expected { uniform"),
+        ("[study]\nscenario='platoon'\n[grid]\nseed=[1, 1]\n", "two runs with identical content"),
+        ("[study\n", "not valid TOML"),
+    ],
+)
+def test_bad_study_files_get_a_one_line_error(tmp_path, text, message):
+    r = cli("study", "run", str(write(tmp_path, text)), "--out", str(tmp_path / "o"))
+    one_line_error(r, message)
+    assert "s.toml" in r.stderr
+
+
+@pytest.fixture(scope="module")
+def example_local(tmp_path_factory):
+    out = tmp_path_factory.mktemp("example") / "local"
+    r = cli("study", "run", str(EXAMPLE), "--out", str(out), "--processes", "2", "--quiet")
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_the_example_study_runs_end_to_end_locally(example_local):
+    runs = pd.read_csv(example_local / "runs.csv")
+    assert len(runs) == 6 and (runs["status"] == "complete").all()
+    summary = pd.read_parquet(example_local / "availability.parquet")
+    assert set(summary["relation"].astype(str)) >= {"leader", "follower", "adjacent"}
+    # more equipped vehicles, more leaders in view (penetration^2 of the pairs)
+    night = summary[(summary["daylight"] == "night") & (summary["relation"] == "leader")]
+    by_p = night[night["method"] == "hybrid"].set_index("penetration")["in_view"]
+    assert by_p[0.25] < by_p[0.5] < by_p[1.0]
+    for name in ("summary.md", "availability_vs_penetration.png", "outage_cdf.png", "availability_map.png"):
+        assert (example_local / name).is_file()
+
+
+def test_the_ray_executor_gives_identical_tables(example_local, tmp_path):
+    out = tmp_path / "ray"
+    r = cli("study", "run", str(EXAMPLE), "--out", str(out), "--executor", "ray", "--processes", "2", "--quiet")
+    assert r.returncode == 0, r.stderr
+    for name in driver.AGGREGATES.values():
+        pd.testing.assert_frame_equal(pd.read_parquet(out / name), pd.read_parquet(example_local / name))
+    assert (pd.read_csv(out / "runs.csv")["status"] == "complete").all()
+
+
+def _study_cmd(study: Path, out: Path) -> list[str]:
+    return [sys.executable, "-m", "vvlp_sumo", "study", "run", str(study), "--out", str(out), "--processes", "1"]
+
+
+def test_a_killed_study_reruns_only_its_missing_runs(tmp_path):
+    study = write(tmp_path, SMALL)
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(
+        _study_cmd(study, out) + ["--quiet"], cwd=tmp_path, start_new_session=True, stderr=subprocess.DEVNULL
+    )
+    deadline = time.time() + 240
+    while time.time() < deadline and len(list(out.glob("runs/*/meta.json"))) < 1:
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGKILL)  # the driver and its worker, at once
+    proc.wait()
+    finished = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("runs/*/meta.json")}
+    assert 1 <= len(finished) < 3, "the study should be killed part-way"
+    again = subprocess.run(_study_cmd(study, out), cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert f"3 runs, {len(finished)} finished before, {3 - len(finished)} to run" in again.stderr
+    for run_id, mtime in finished.items():  # finished runs were not run again
+        assert (out / "runs" / run_id / "meta.json").stat().st_mtime_ns == mtime
+    fresh = tmp_path / "fresh"
+    subprocess.run(_study_cmd(study, fresh) + ["--quiet"], cwd=tmp_path, check=True, timeout=300)
+    for name in driver.AGGREGATES.values():
+        pd.testing.assert_frame_equal(pd.read_parquet(out / name), pd.read_parquet(fresh / name))
+
+
+def test_a_failing_run_is_reported_and_the_others_complete(tmp_path):
+    """One scenario SUMO rejects (a route over an edge the network lacks) beside a good one."""
+    net = ROOT / "tests" / "data" / "straight" / "straight.net.xml"
+    (tmp_path / "bad.rou.xml").write_text(
+        '<routes><route id="r" edges="road nowhere"/><vehicle id="x" route="r" depart="0"/></routes>'
+    )
+    (tmp_path / "broken.sumocfg").write_text(
+        f'<configuration><input><net-file value="{net}"/><route-files value="bad.rou.xml"/></input></configuration>'
+    )
+    study = write(
+        tmp_path,
+        '[study]\nduration_s = 2.0\nmethods = "hybrid"\n[grid]\nscenario = ["broken.sumocfg", "platoon"]\n',
+    )
+    out = tmp_path / "out"
+    r = cli("study", "run", str(study), "--out", str(out), "--processes", "2", "--quiet")
+    assert r.returncode == 1, r.stderr
+    runs = pd.read_csv(out / "runs.csv").set_index("scenario")
+    assert runs.loc["platoon", "status"] == "complete"
+    assert runs.loc["broken", "status"] == "failed"
+    assert "SUMO failed to start" in runs.loc["broken", "error"] and "nowhere" in runs.loc["broken", "error"]
+    assert "failed: " in r.stdout and "nowhere" in r.stdout  # the report lists it with its error
+    summary = pd.read_parquet(out / "availability.parquet")
+    assert set(summary["scenario"]) == {"platoon"} and len(summary) > 0
+    # a re-run retries the failed run only
+    r = cli("study", "run", str(study), "--out", str(out), "--processes", "2")
+    assert "2 runs, 1 finished before, 1 to run" in r.stderr
