@@ -5,9 +5,14 @@ shipped highway's density (bench/long_highway.py), SUMO alone over [begin, begin
 after the same warm-up, then the same span with the VLP plugin (analytic fidelity, 100 Hz, all
 methods, no output files; VLP starts one SUMO step earlier, untimed, to load the compiled
 kernels). Prints wall times, their ratio, vehicles and pairs per instant, the
-plugin's cost per face-pair instant and the real-time factor.
+plugin's cost per face-pair instant and the real-time factor, for each fidelity asked for
+(``--fidelities analytic,bound:every,bound:sampled``: the same span, one after the other, in the
+same process; ``bound:X`` sets ``measure.bound_instants``). The cost per face-pair instant is
+always the plugin's wall time over the face-pair instants of the 100 Hz stream, also where
+``bound:sampled`` evaluates only two of each step's instants (the column "evaluated").
 
     python bench/bench_cosim.py [--vehicles 100,1000,3000] [--begin 20] [--duration 2] [--methods all]
+        [--fidelities analytic]
 """
 
 from __future__ import annotations
@@ -55,42 +60,53 @@ def main() -> None:
     ap.add_argument("--begin", type=float, default=20.0)
     ap.add_argument("--duration", type=float, default=2.0)
     ap.add_argument("--methods", default="all", help="estimators to run (comma-separated names or all)")
+    ap.add_argument("--fidelities", default="analytic", help="measurement fidelities to time (comma-separated)")
     a = ap.parse_args()
     print(
-        f"{'target':>7s} {'vehicles':>9s} {'pairs/instant':>14s} {'SUMO alone [s]':>15s} "
-        f"{'with plugin [s]':>16s} {'ratio':>7s} {'us/pair-instant':>16s} {'sim s per wall s':>17s}"
+        f"{'fidelity':>9s} {'target':>7s} {'vehicles':>9s} {'pairs/instant':>14s} {'SUMO alone [s]':>15s} "
+        f"{'with plugin [s]':>16s} {'ratio':>7s} {'us/pair-instant':>16s} {'sim s per wall s':>17s} {'evaluated':>10s}"
     )
     with tempfile.TemporaryDirectory() as tmp:
         for target in (int(s) for s in a.vehicles.split(",")):
             path = write_scenario(target, Path(tmp) / str(target))
             alone = sumo_alone_s(path, a.begin, a.duration)
-            # one SUMO step with VLP before the timed span loads the compiled kernels (numba's
-            # cache; a first run on a machine also compiles them, a few seconds)
-            dt = step_length_s(path)
-            run = SumoRun(
-                path,
-                preset("physics"),
-                get_methods(a.methods),
-                seed=0,
-                duration_s=a.duration + dt,
-                begin_s=a.begin - dt,
-            )
-            run.start()
-            run.step()
-            untimed = len(run.pairs_per_instant)
-            vehicles = len(libsumo.vehicle.getIDList())
-            t0 = time.perf_counter()
-            run.run()
-            wall = time.perf_counter() - t0
-            timed = run.pairs_per_instant[untimed:]
-            pairs = sum(timed) / max(1, len(timed))
-            per_pair_us = (wall - alone) / max(1, sum(timed)) * 1e6
-            run.close()
-            print(
-                f"{target:7d} {vehicles:9d} {pairs:14.1f} {alone:15.3f} {wall:16.2f} {wall / alone:7.3g} "
-                f"{per_pair_us:16.1f} {a.duration / wall:17.3g}",
-                flush=True,
-            )
+            for fidelity in a.fidelities.split(","):
+                time_plugin(path, target, alone, fidelity, a)
+
+
+def time_plugin(path, target: int, alone: float, fidelity: str, a) -> None:
+    """One timed span with the plugin at ``fidelity`` (a printed row)."""
+    # one SUMO step with VLP before the timed span loads the compiled kernels (numba's
+    # cache; a first run on a machine also compiles them, a few seconds)
+    dt = step_length_s(path)
+    fid, _, instants = fidelity.partition(":")
+    over = {"measure.fidelity": fid} | ({"measure.bound_instants": instants} if instants else {})
+    run = SumoRun(
+        path,
+        preset("physics").replace(over),
+        get_methods(a.methods),
+        seed=0,
+        duration_s=a.duration + dt,
+        begin_s=a.begin - dt,
+    )
+    run.start()
+    run.step()
+    untimed = len(run.pairs_per_instant)
+    vehicles = len(libsumo.vehicle.getIDList())
+    t0 = time.perf_counter()
+    run.run()
+    wall = time.perf_counter() - t0
+    timed = run.pairs_per_instant[untimed:]
+    pairs = sum(timed) / max(1, len(timed))
+    stream = pairs * a.duration * run.cfg.timing.vlp_rate_hz  # face-pair instants of the 100 Hz stream
+    per_pair_us = (wall - alone) / max(1.0, stream) * 1e6
+    evaluated = len(timed) / (a.duration * run.cfg.timing.vlp_rate_hz)
+    run.close()
+    print(
+        f"{fidelity:>9s} {target:7d} {vehicles:9d} {pairs:14.1f} {alone:15.3f} {wall:16.2f} {wall / alone:7.3g} "
+        f"{per_pair_us:16.2f} {a.duration / wall:17.3g} {evaluated:10.0%}",
+        flush=True,
+    )
 
 
 if __name__ == "__main__":

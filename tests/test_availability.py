@@ -187,3 +187,60 @@ def test_relations_classify_adjacent_and_oncoming():
     np.testing.assert_allclose(
         xy, [[3.2, 5.0], [-4.0, 30.0]], atol=1e-12
     )  # seen from 4 (facing south): 0 is 30 m ahead, 4 m left
+
+
+@pytest.fixture(scope="module")
+def highway_by_fidelity(tmp_path_factory):
+    """2 s of the shipped highway by day with all instant methods, analytic and bound."""
+    out = {}
+    for fidelity in ("analytic", "bound"):
+        cfg = preset("physics").replace({"measure.fidelity": fidelity, "daylight.condition": "indirect_sun"})
+        folder = tmp_path_factory.mktemp(fidelity) / "run"
+        from vvlp_sumo.cosim.scenarios import resolve_scenario
+
+        with SumoRun(
+            resolve_scenario("highway"),
+            cfg,
+            get_methods("all"),
+            duration_s=2.0,
+            begin_s=60.0,
+            out_dir=folder,
+            availability=True,
+        ) as run:
+            run.run()
+        out[fidelity] = folder
+    return out
+
+
+def test_bound_fidelity_has_the_same_links_in_view_as_analytic(highway_by_fidelity):
+    rel = {f: read_table(d, "relations") for f, d in highway_by_fidelity.items()}
+    assert len(rel["analytic"]) > 1000
+    pd.testing.assert_frame_equal(rel["analytic"], rel["bound"])  # link reasons included
+    key = ["time_s", "ego", "target", "ego_face", "target_face"]
+    est = {f: read_table(d, "estimates") for f, d in highway_by_fidelity.items()}
+    sampled = set(np.round(rel["analytic"]["time_s"].unique(), 6))
+    pairs = {
+        f: set(map(tuple, e[np.isin(np.round(e["time_s"], 6), list(sampled))][key].astype(str).to_numpy()))
+        for f, e in est.items()
+    }
+    assert pairs["analytic"] == pairs["bound"] and len(pairs["bound"]) > 1000
+    b = est["bound"]
+    assert b["x_est_m"].isna().all() and b["error_m"].isna().all()  # no estimator ran
+
+
+def test_bound_fidelity_cm_level_availability_within_2_points_of_analytic(highway_by_fidelity):
+    shares = {}
+    for f, d in highway_by_fidelity.items():
+        table, _ = av.run_availability(d)
+        shares[f] = av.fleet_summary(table).set_index(["relation", "method"])
+    diff = (shares["bound"]["cm_level"] - shares["analytic"]["cm_level"]).abs()
+    assert diff.max() <= 0.02, diff.sort_values().tail()
+    assert shares["analytic"]["cm_level"].max() > 0.05  # the comparison is not 0 against 0
+
+
+def test_bound_fidelity_refuses_tracked_methods():
+    from vvlp_sumo.errors import VvlpError
+    from vvlp_sumo.pair_stage import PairStage
+
+    with pytest.raises(VvlpError, match="bound fidelity has no tracked methods"):
+        PairStage(preset("physics").replace({"measure.fidelity": "bound"}), get_methods("hybrid_tracked"))

@@ -28,6 +28,8 @@ class FaceMeasurements:
     range_std_m: np.ndarray
     range_reason: np.ndarray
     snr_window_db: np.ndarray
+    #: (n, 2, 2) the links' reasons by budget and expected SNR: a pair is in view where one is OK
+    expected_reason: np.ndarray
 
 
 def heading_boresight(heading_rad: np.ndarray) -> np.ndarray:
@@ -93,6 +95,7 @@ def measure_from_budgets(
         m.range_std_m.reshape(s),
         m.range_reason.reshape(s),
         m.snr_window_db.reshape(s),
+        m.expected_reason.reshape(s),
     )
 
 
@@ -108,4 +111,5 @@ def blank_links(m: FaceMeasurements, blocked: np.ndarray, reason: int = Reason.O
         np.where(blocked, np.nan, m.range_std_m),
         np.where(blocked, occ, m.range_reason),
         np.where(blocked, np.nan, m.snr_window_db),
+        np.where(blocked, occ, m.expected_reason),
     )

@@ -289,10 +289,16 @@ def occluded_links(
     half_diag = 0.5 * float(np.max(np.hypot(v.length_m, v.width_m)))
     radius = 0.5 * np.hypot(seg[..., 0], seg[..., 1]).reshape(n, 4).max(axis=1) + half_diag + margin_m
     known = np.flatnonzero(np.isfinite(centres[last:]).all(-1))  # vehicles with a pose at the end
-    cand = cKDTree(centres[last:][known]).query_ball_point(mid, radius, return_sorted=False)
-    counts = np.fromiter((len(c) for c in cand), int, len(cand))
-    pair_of = np.repeat(np.arange(n), counts)
-    occ = known[np.concatenate(cand).astype(int)] if counts.sum() else np.zeros(0, int)
+    if n == 0 or known.size == 0:
+        return np.zeros((k * n, 2, 2), bool)
+    # every (pair, vehicle) within the largest radius as arrays (no per-pair Python lists), then
+    # each pair's own radius
+    near_mid = cKDTree(mid).sparse_distance_matrix(
+        cKDTree(centres[last:][known]), float(radius.max()), output_type="ndarray"
+    )
+    inside = near_mid["v"] <= radius[near_mid["i"]]
+    pair_of = near_mid["i"][inside].astype(np.int64)
+    occ = known[near_mid["j"][inside]]
     # a box can only cross a link if its centre is near the line between the two face centres
     # (the links stay within half a face width of it; the margin covers the step's motion)
     a, b = rx_mid[pair_of], tx_mid[pair_of]

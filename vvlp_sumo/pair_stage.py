@@ -33,6 +33,7 @@ import numpy as np
 from . import metrics
 from .config import Config
 from .containers import take_rows
+from .errors import VvlpError
 from .positioning import Estimator, Fix, PairMeasurements, Tracked
 from .positioning.tracking import PairTracks
 from .reasons import Reason
@@ -98,24 +99,26 @@ def running_fix_inputs(
     disp_xy_m: np.ndarray,
     prev_disp_xy_m: np.ndarray,
     index: np.ndarray,
-    rng: np.random.Generator,
+    rng: np.random.Generator | None,
 ) -> PairMeasurements:
     """The estimators' input for n rows: the measurements (n, 2, 2) [rx, tx] with the previous
     instant's of the same pair (NaN where there is none) and the TX 1 displacement the target
     reports over VLC, with its odometry noise (std ``positioning.displacement_std_m`` on d_v,
-    ``heading_std_deg`` on alpha_v; drawn from ``rng``: n values, then n).
+    ``heading_std_deg`` on alpha_v; drawn from ``rng``: n values, then n; none without ``rng``,
+    the ``bound`` fidelity).
 
     ``disp_xy_m``, ``prev_disp_xy_m`` (n, 2): TX 1 in the ego face frame at this row's and the
     previous row's :func:`displacement_instant_s`; ``index`` (n,): :func:`instant_index`."""
     pos = cfg.positioning
     rows = len(index)
     disp = disp_xy_m - prev_disp_xy_m
-    d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * rng.standard_normal(rows)
+    noise = (lambda: rng.standard_normal(rows)) if rng is not None else (lambda: 0.0)  # noqa: E731
+    d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * noise()
     if pos.running_fix_angle == "from_x":
         angle = np.arctan2(disp[:, 1], disp[:, 0])
     else:  # the survey's angle from +y, fed to formulas that expect it from +x
         angle = np.arctan2(disp[:, 0], disp[:, 1])
-    alpha = angle + np.radians(pos.heading_std_deg) * rng.standard_normal(rows)
+    alpha = angle + np.radians(pos.heading_std_deg) * noise()
     if pos.running_fix_every == "odd":
         d_v = np.where(index % 2 == 1, d_v, np.nan)
     return PairMeasurements(
@@ -171,6 +174,19 @@ def fixes_and_bounds(
     fixes = {est.name: gate_implausible(cfg, est.estimate(pm), pm.rx_separation_m) for est in methods}
     bounds = {est.name: est.crlb_xy_m2(tx_mid_xyz_m[:, 0, :2], pm_bound, tx_mid_xyz_m[:, 1, :2]) for est in methods}
     return fixes, bounds
+
+
+def predicted_fixes(bounds: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Fix]:
+    """The ``bound`` fidelity's stand-in for fixes (no estimator runs): no coordinates (NaN), the
+    reason OK where the method's CRLB is finite (its inputs are there: it would have a fix),
+    else NO_SECOND_LINK."""
+    out = {}
+    for name, (var_x, var_y) in bounds.items():
+        with np.errstate(invalid="ignore"):
+            have = np.isfinite(var_x) & np.isfinite(var_y) & (var_x + var_y >= 0)
+        nan = np.full(len(var_x), np.nan)
+        out[name] = Fix(nan, nan.copy(), np.where(have, Reason.OK, Reason.NO_SECOND_LINK).astype(np.int8))
+    return out
 
 
 def sqrt_crlb_m(bound: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
@@ -277,6 +293,13 @@ class PairStage:
             t.base for t in self.tracked if t.base.name not in {m.name for m in self.instant_methods}
         ]
         self.tracks = {t.name: PairTracks() for t in self.tracked}
+        #: the bound fidelity: bounds only, no estimator (docs/availability.md)
+        self.bound_only = cfg.measure.fidelity == "bound"
+        if self.bound_only and self.tracked:
+            raise VvlpError(
+                f"the bound fidelity has no tracked methods (a track needs fixes): drop "
+                f"{', '.join(t.name for t in self.tracked)} or use --fidelity analytic"
+            )
         self._last: tuple | None = None  # each pair's latest row: keys (sorted), t, bearing, range, position
 
     def running_inputs(
@@ -320,6 +343,13 @@ class PairStage:
         :func:`fixes_and_bounds` for the instant methods, :func:`tracked_fixes` (with the rows'
         ``keys`` and ``t_s``) for the tracked ones, whose velocities let their errors follow the
         track over the following period."""
+        if self.bound_only:
+            pm_bound = pm if bound_rows is None else take_rows(pm, bound_rows)
+            bounds = {
+                est.name: est.crlb_xy_m2(tx_mid_xyz_m[:, 0, :2], pm_bound, tx_mid_xyz_m[:, 1, :2])
+                for est in self.methods
+            }
+            return predicted_fixes(bounds), bounds, {}
         found, bounds = fixes_and_bounds(self.cfg, pm, self.instant_methods, tx_mid_xyz_m, bound_rows)
         velocity = {}
         for trk in self.tracked:

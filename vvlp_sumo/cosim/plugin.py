@@ -39,6 +39,7 @@ from ..geometry import (
     unit_positions,
 )
 from ..positioning import Estimator
+from ..reasons import Reason
 from ..recorder import concat_frames
 from .history import PoseHistory
 
@@ -52,10 +53,10 @@ MOTION_SLACK_M = 1.0
 MAX_PLAUSIBLE_SPEED_M_S = 100.0
 
 
-def unseen_reason(range_reason: np.ndarray) -> np.ndarray:
-    """(n,) why a face pair has no link in view, from its links' range reasons (n, 2, 2): the
+def unseen_reason(link_reason: np.ndarray) -> np.ndarray:
+    """(n,) why a face pair has no link in view, from its links' expected reasons (n, 2, 2): the
     smallest non-OK code (OUT_OF_FOV before OCCLUDED before BELOW_THRESHOLD ...)."""
-    codes = np.where(range_reason == 0, np.iinfo(np.int8).max, range_reason).reshape(len(range_reason), 4)
+    codes = np.where(link_reason == 0, np.iinfo(np.int8).max, link_reason).reshape(len(link_reason), 4)
     return codes.min(axis=1).astype(np.int8)
 
 
@@ -150,7 +151,21 @@ class VlpPlugin:
         )
         # the instants themselves are the last k edges (window ends)
         at_times = slice((n_edges - k_n) * n_veh, None)
-        m = blank_links(m, occluded_links(take_rows(v_e, at_times), units_e[at_times], k_n, ps, e_pos, g_pos, margin_m))
+        # occlusion only matters for pairs with a link in view by its budget at some instant
+        visible = np.flatnonzero((m.expected_reason == Reason.OK).reshape(k_n, n, 4).any(axis=(0, 2)))
+        blocked = np.zeros((k_n, n, 2, 2), bool)
+        if visible.size:
+            sub = occluded_links(
+                take_rows(v_e, at_times),
+                units_e[at_times],
+                k_n,
+                take_rows(ps, visible),
+                e_pos[visible],
+                g_pos[visible],
+                margin_m,
+            )
+            blocked[:, visible] = sub.reshape(k_n, visible.size, 2, 2)
+        m = blank_links(m, blocked.reshape(m_rows, 2, 2))
         # a fix describes its window's middle: TX positions there (SUMO's motion is linear within a
         # step, so the mean of the window's ends)
         tx_mid = 0.5 * (tx0 + tx1)
@@ -164,13 +179,15 @@ class VlpPlugin:
             m.range_std_m,
             sep,
             self._displacement_xy(t_rows, rep, tx_mid),
-            rng,
+            None if self.stage.bound_only else rng,
         )
-        seen = (np.isfinite(m.bearing_rad) | np.isfinite(m.range_m)).reshape(m_rows, -1).any(-1)
+        # in view: a link the budget carries above the detection threshold (deterministic, the
+        # same pairs in every fidelity; this window's noise may still miss its detection)
+        seen = (m.expected_reason == Reason.OK).reshape(m_rows, -1).any(-1)
         sel = np.flatnonzero(seen)
         counts = np.bincount(sel // n, minlength=k_n).tolist()
         unseen = (k_n - 1) * n + np.flatnonzero(~seen[(k_n - 1) * n :])
-        self.current["unseen"] = (take_rows(rep, unseen), unseen_reason(m.range_reason[unseen]))
+        self.current["unseen"] = (take_rows(rep, unseen), unseen_reason(m.expected_reason[unseen]))
         if sel.size == 0:
             return counts
         pm, rows_ps, m = take_rows(pm, sel), take_rows(rep, sel), take_rows(m, sel)
@@ -286,12 +303,19 @@ class VlpPlugin:
     def _columns(self, p: dict, registry_ids: list) -> pd.DataFrame:
         """The estimates rows of one pending batch (docs/schema.md, estimates): errors against
         the truth over the following period (pair_stage), now that the history covers it."""
-        follow, follow_dt = self._follow_truth(p)
-        truth = follow[:, 0]
-        errors = [
-            pair_stage.errors_m(f.x_m, f.y_m, truth, follow, p["velocity"].get(name), follow_dt)
-            for name, f in p["fixes"].items()
-        ]
+        if self.stage.bound_only:  # no fixes, no errors: the truth at the error reference only
+            ps = p["pairs"]
+            t_ref = pair_stage.error_reference_s(self.cfg, p["time_s"])
+            truth = self._tx1_face_xy(ps.ego, ps.target, ps.ego_face, ps.target_face, t_ref)
+            nan = np.full(len(t_ref), np.nan)
+            errors = [(nan, nan)] * len(p["fixes"])
+        else:
+            follow, follow_dt = self._follow_truth(p)
+            truth = follow[:, 0]
+            errors = [
+                pair_stage.errors_m(f.x_m, f.y_m, truth, follow, p["velocity"].get(name), follow_dt)
+                for name, f in p["fixes"].items()
+            ]
         return schema.estimates_frame(
             p["time_s"],
             p["pairs"],

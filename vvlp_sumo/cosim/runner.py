@@ -413,6 +413,9 @@ class SumoRun:
                 self.plugin.estimate(np.array(times), present, equipped, ctx)
                 self.plugin.pending, self.plugin._links = [], []
             times = []
+        m = self.cfg.measure
+        if m.fidelity == "bound" and m.bound_instants == "sampled":
+            times = times[-2:]  # the sampled instant and its previous one (running fixes)
         counts = self.plugin.estimate(np.array(times), present, equipped, ctx) if times else []
         self.pairs_per_instant += counts
         n_pairs = int(sum(counts))

@@ -43,6 +43,9 @@ class LinkMeasurements:
     range_std_m: np.ndarray  # predicted
     range_reason: np.ndarray
     snr_window_db: np.ndarray  # measured post-integration SNR of the range signal
+    #: the link's reason by its budget and expected (noise-free) SNR: OK where the link is in
+    #: view, whatever this window's noise did (:func:`expected_reason`)
+    expected_reason: np.ndarray
 
 
 def range_per_rad_m(sig: LinkSignals) -> float:
@@ -71,12 +74,56 @@ def predicted_stds(
     return bearing_std, range_std
 
 
+def expected_snr_db(sig: LinkSignals, single_channel: bool) -> np.ndarray:
+    """(n,) the range signal's post-integration SNR without noise: |A|^2 / (noise variance per
+    I/Q component of the lock-in amplitude) [dB]."""
+    with np.errstate(divide="ignore"):
+        return 10 * np.log10(sig.amplitude_total_a**2 / range_component_var_a2(sig, single_channel))
+
+
+def expected_reason(sig: LinkSignals, model: ChannelModel, snr_db: np.ndarray | None = None) -> np.ndarray:
+    """(n,) whether a link is in view: its channel reason, then BELOW_THRESHOLD where its expected
+    SNR misses ``measure.detection_snr_db``. Deterministic (no noise), so every fidelity has the
+    same links in view; a window's noise may still miss a detection (``range_reason``)."""
+    m = model.cfg.measure
+    if snr_db is None:
+        snr_db = expected_snr_db(sig, m.range_input == "single_channel")
+    return combine(sig.reason, np.where(snr_db >= m.detection_snr_db, Reason.OK, Reason.BELOW_THRESHOLD))
+
+
+def bound_links(sig: LinkSignals, model: ChannelModel) -> LinkMeasurements:
+    """The ``bound`` fidelity: no noise drawn. Each link in view (:func:`expected_reason`) gets
+    its noise-free values (true bearing, the range its true delay gives) and predicted stds;
+    the bearing only inside the usable FoV, as for the other fidelities."""
+    single = model.cfg.measure.range_input == "single_channel"
+    snr_db = expected_snr_db(sig, single)
+    detected = expected_reason(sig, model, snr_db)
+    usable = np.where(model.qrx.in_fov(sig.bearing_true_rad), Reason.OK, Reason.OUT_OF_FOV)
+    bearing_reason = combine(detected, usable)
+    bearing_std, range_std = predicted_stds(sig, model, single)
+    phase = np.mod(sig.phase_mid_rad + PHASE_WRAP_LOW_RAD, 2 * np.pi) - PHASE_WRAP_LOW_RAD
+    ok_b, ok_r = bearing_reason == Reason.OK, detected == Reason.OK
+    return LinkMeasurements(
+        bearing_rad=np.where(ok_b, sig.bearing_true_rad, np.nan),
+        bearing_std_rad=np.where(ok_b, bearing_std, np.nan),
+        bearing_reason=bearing_reason,
+        range_m=np.where(ok_r, range_per_rad_m(sig) * phase, np.nan),
+        range_std_m=np.where(ok_r, range_std, np.nan),
+        range_reason=detected,
+        snr_window_db=np.where(sig.reason == Reason.OK, snr_db, np.nan),
+        expected_reason=detected,
+    )
+
+
 def measure_links(
-    sig: LinkSignals, model: ChannelModel, rng: np.random.Generator, fidelity: str | None = None
+    sig: LinkSignals, model: ChannelModel, rng: np.random.Generator | None, fidelity: str | None = None
 ) -> LinkMeasurements:
-    """Direct bearing and DFT direct range of every link, at the configured fidelity."""
+    """Direct bearing and DFT direct range of every link, at the configured fidelity (``bound``:
+    :func:`bound_links`, no noise, ``rng`` unused)."""
     m = model.cfg.measure
     fidelity = fidelity or m.fidelity
+    if fidelity == "bound":
+        return bound_links(sig, model)
     single = m.range_input == "single_channel"
     if fidelity == "waveform":
         zq, zr, moa = waveform_lockin(sig, rng, single, m.phase_estimator == "mean_of_angles")
@@ -119,6 +166,7 @@ def measure_links(
         range_std_m=np.where(ok_r, range_std, np.nan),
         range_reason=detected,
         snr_window_db=np.where(sig.reason == Reason.OK, snr_db, np.nan),
+        expected_reason=expected_reason(sig, model),
     )
 
 
