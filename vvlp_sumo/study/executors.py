@@ -1,12 +1,14 @@
 """Where a study's runs execute: local worker processes (the default) or a Ray cluster.
 
-Both run :func:`.execute.execute_run` with one fresh process per run (libsumo holds one
-simulation per process; never threads) and yield each run's result as it finishes; the
+Both run :func:`.execute.execute_run` in worker processes, one simulation per process at a
+time (libsumo holds one simulation per process; never threads), and yield each run's result as it finishes; the
 driver (:mod:`.driver`) writes the results, so workers need no access to the study folder.
 
-* ``local``: a ``ProcessPoolExecutor`` with ``processes`` spawned workers, each used for one run
-  (``max_tasks_per_child=1``). A worker that dies (a crash inside SUMO) breaks the pool; its
-  unfinished runs are retried in a new pool up to ``retries`` times.
+* ``local``: a ``ProcessPoolExecutor`` with ``processes`` spawned workers, each running one
+  simulation at a time (closed before its next run: the start-up of a fresh interpreter, ~5 s
+  with vvlp-sumo's imports, is paid once per worker, not per run). A worker that dies (a crash
+  inside SUMO) breaks the pool; its unfinished runs are retried in a new pool up to ``retries``
+  times.
 * ``ray``: Ray tasks with ``max_calls=1`` (a new worker process per run) and Ray's own
   ``max_retries`` for workers that die; without ``address`` a local Ray instance with
   ``processes`` CPUs, else the cluster at ``address`` (docs/studies.md).
@@ -34,10 +36,10 @@ def failed(spec: RunSpec, error: str) -> dict:
 def local_results(specs: list[RunSpec], processes: int, scratch_dir: str, retries: int = 1) -> Iterator[dict]:
     """Results of ``specs`` from ``processes`` local worker processes, as they finish."""
     pending, attempt = list(specs), 0
-    ctx = multiprocessing.get_context("spawn")  # a clean interpreter per run, no inherited SUMO state
+    ctx = multiprocessing.get_context("spawn")  # clean interpreters: no SUMO state inherited from the driver
     while pending:
         broken: list[RunSpec] = []
-        with ProcessPoolExecutor(max_workers=processes, mp_context=ctx, max_tasks_per_child=1) as pool:
+        with ProcessPoolExecutor(max_workers=processes, mp_context=ctx) as pool:
             futures = {pool.submit(execute_run, spec, scratch_dir): spec for spec in pending}
             for fut in as_completed(futures):
                 spec = futures[fut]
