@@ -244,3 +244,31 @@ def test_bound_fidelity_refuses_tracked_methods():
 
     with pytest.raises(VvlpError, match="bound fidelity has no tracked methods"):
         PairStage(preset("physics").replace({"measure.fidelity": "bound"}), get_methods("hybrid_tracked"))
+
+
+def test_daylight_changing_over_simulated_time(tmp_path):
+    """Night until 1.5 s, then indirect sun with nobody's lights on: the leaders' links (tail
+    lights) go dark at 1.5 s, the followers' (front running lights) stay, with the day's
+    background noise (a larger predicted std)."""
+    over = {"daylight.schedule": "1.5:indirect_sun", "lights.day_on_share": 0.0}
+    table, _, out = run_platoon(tmp_path, overrides=over)
+    s = av.fleet_summary(table, conditions=True).query("method == 'hybrid'").set_index(["relation", "daylight"])
+    assert s.loc[("leader", "night"), "in_view"] == 1.0 and s.loc[("leader", "indirect_sun"), "in_view"] == 0.0
+    assert s.loc[("follower", "indirect_sun"), "in_view"] == 1.0
+    night = table[table["daylight"] == "night"]["time_s"]
+    assert night.max() < 1.5 <= table[table["daylight"] == "indirect_sun"]["time_s"].min()
+    est = read_table(out, "estimates")
+    fol = est[(est["method"] == "hybrid") & (est["ego_face"] == "rear")]
+    early, late = fol[fol["time_s"] < 1.4]["sqrt_crlb_m"], fol[fol["time_s"] > 1.6]["sqrt_crlb_m"]
+    assert late.min() > 3 * early.max()  # 750 uA of sun against 10 uA at night
+
+
+@pytest.mark.parametrize(
+    "value, message",
+    [("5:noon", "expected TIME_S:NAME"), ("5:night, 2:indirect_sun", "times must increase"), ("x:night", "TIME_S")],
+)
+def test_bad_schedules_name_the_key(value, message):
+    from vvlp_sumo.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=f"daylight.schedule.*{message}"):
+        preset("physics").replace({"daylight.schedule": value})

@@ -60,6 +60,40 @@ def _choice(default: str, choices: tuple[str, ...], *, source: str = "") -> Any:
     return field(default=default, metadata={"kind": str, "choices": choices, "source": source})
 
 
+def _schedule(choices: tuple[str, ...], *, source: str = "") -> Any:
+    """A condition changing over simulated time: "T1:name, T2:name, ..." (SUMO time [s],
+    increasing; from T on, that condition; before the first T, the section's ``condition``)."""
+    return field(default="", metadata={"kind": "schedule", "choices": choices, "source": source})
+
+
+def parse_schedule(text: str, choices: tuple[str, ...], key: str = "schedule") -> list[tuple[float, str]]:
+    """[(from_s, name), ...] of a schedule string; a one-line ConfigError naming ``key``."""
+    out: list[tuple[float, str]] = []
+    for item in (p.strip() for p in text.split(",")):
+        if not item:
+            continue
+        t_text, sep, name = item.partition(":")
+        try:
+            t = float(t_text)
+        except ValueError:
+            t = math.nan
+        if not sep or not math.isfinite(t) or t < 0 or name.strip() not in choices:
+            raise ConfigError(f"{key}: entry {item!r}: expected TIME_S:NAME with NAME one of {', '.join(choices)}")
+        if out and t <= out[-1][0]:
+            raise ConfigError(f"{key}: entry {item!r}: times must increase")
+        out.append((t, name.strip()))
+    return out
+
+
+def condition_at(schedule: list[tuple[float, str]], default: str, t_s: float) -> str:
+    """The scheduled condition at SUMO time ``t_s`` (``default`` before the first entry)."""
+    current = default
+    for start, name in schedule:
+        if t_s + 1e-9 >= start:
+            current = name
+    return current
+
+
 def _text(default: str, *, source: str = "") -> Any:
     return field(default=default, metadata={"kind": "path", "source": source})
 
@@ -153,6 +187,16 @@ class WeatherConfig:
     clear_db_per_m: float = _num(0.0, 0.0, 10.0, unit="dB/m", source="paper Table: clear")
     rain_db_per_m: float = _num(0.1, 0.0, 10.0, unit="dB/m", source="paper Table: heavy rain (~10 mm/h) 0.1 dB/m")
     fog_db_per_m: float = _num(0.3, 0.0, 10.0, unit="dB/m", source="paper Table: dense fog (~200 m) 0.3 dB/m")
+    #: Weather changing over SUMO time, e.g. "600:rain, 1200:fog" (SUMO runs; docs/availability.md)
+    schedule: str = _schedule(WEATHERS, source="ours")
+
+    def at(self, t_s: float) -> str:
+        """The weather at SUMO time ``t_s`` (``schedule``, else ``condition``)."""
+        return (
+            condition_at(parse_schedule(self.schedule, WEATHERS), self.condition, t_s)
+            if self.schedule
+            else self.condition
+        )
 
     def attenuation_db_per_m(self, condition: str | None = None) -> float:
         return float(getattr(self, f"{check_choice('weather', condition or self.condition, WEATHERS)}_db_per_m"))
@@ -168,6 +212,16 @@ class DaylightConfig:
     direct_sun_background_a: float = _num(
         5100e-6, 0.0, 1.0, unit="A", source="paper text (ES5) via PHYSICS.md 4: 5100 uA"
     )
+    #: Daylight changing over SUMO time, e.g. "0:night, 1800:indirect_sun" (SUMO runs)
+    schedule: str = _schedule(DAYLIGHTS, source="ours")
+
+    def at(self, t_s: float) -> str:
+        """The daylight at SUMO time ``t_s`` (``schedule``, else ``condition``)."""
+        return (
+            condition_at(parse_schedule(self.schedule, DAYLIGHTS), self.condition, t_s)
+            if self.schedule
+            else self.condition
+        )
 
     def background_a(self, condition: str | None = None) -> float:
         return float(getattr(self, f"{check_choice('daylight', condition or self.condition, DAYLIGHTS)}_background_a"))
@@ -399,6 +453,11 @@ def _validate(key: str, f: dataclasses.Field, value: Any, origin: str) -> Any:
     if kind is str:
         if not isinstance(value, str) or value not in meta["choices"]:
             raise ConfigError(f"{where} = {value!r}: expected one of {', '.join(meta['choices'])}")
+        return value
+    if kind == "schedule":
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} = {value!r}: expected a string TIME_S:NAME, ...")
+        parse_schedule(value, meta["choices"], where)
         return value
     if kind == "path":
         if not isinstance(value, str):

@@ -66,25 +66,37 @@ def measure_face_pairs(
 
 
 def face_budgets(
-    tx_xyz_m: np.ndarray, boresight_xy: np.ndarray, rx_separation_m: np.ndarray, model: ChannelModel
+    tx_xyz_m: np.ndarray,
+    boresight_xy: np.ndarray,
+    rx_separation_m: np.ndarray,
+    model: ChannelModel,
+    weather: str | None = None,
+    daylight: str | None = None,
 ) -> tuple[LinkGeometry, LinkBudget]:
     """The 4 links of n face pairs at one instant each and their link budgets (for callers that
-    share one instant's budget between two windows, one's end and the next one's start)."""
+    share one instant's budget between two windows, one's end and the next one's start), in
+    ``weather`` and ``daylight`` (default: the configured ones)."""
     n = tx_xyz_m.shape[0]
     g = face_link_geometry(tx_xyz_m, boresight_xy, np.broadcast_to(np.asarray(rx_separation_m, float), (n,)))
-    return g, link_budget(g, model)
+    return g, link_budget(g, model, weather, daylight)
 
 
 def measure_from_budgets(
-    g0: LinkGeometry, lb0: LinkBudget, g1: LinkGeometry, lb1: LinkBudget, model: ChannelModel, rng: np.random.Generator
+    g0: LinkGeometry,
+    lb0: LinkBudget,
+    g1: LinkGeometry,
+    lb1: LinkBudget,
+    model: ChannelModel,
+    rng: np.random.Generator,
+    daylight: str | None = None,
 ) -> FaceMeasurements:
     """Measurements of n face pairs from their links' geometry and budgets at the window's start
-    and end (4 n links in (pair, rx, tx) order)."""
+    and end (4 n links in (pair, rx, tx) order), the background light of ``daylight``."""
     n = lb0.power_w.shape[0] // 4
     # the other light of link (rx i, tx j) is link (i, 1-j) of the same pair: its window-average
     # quadrant power, with the TX axis swapped
     other = (0.5 * (lb0.quadrant_power_w + lb1.quadrant_power_w)).reshape(n, 2, 2, 4)[:, :, ::-1]
-    sig = signals_from_budgets(lb0, lb1, g0, g1, model, other_quadrant_power_w=other.reshape(-1, 4))
+    sig = signals_from_budgets(lb0, lb1, g0, g1, model, daylight, other_quadrant_power_w=other.reshape(-1, 4))
     m = measure_links(sig, model, rng)
     s = (n, 2, 2)
     return FaceMeasurements(

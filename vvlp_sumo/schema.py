@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .config import DAYLIGHTS, WEATHERS
 from .geometry import FACE_NAMES, PairSet
 
 #: Version of the tables and manifest layout; :func:`vvlp_sumo.recorder.read_run` refuses others.
@@ -72,6 +73,8 @@ RELATIONS_COLUMNS = (
     "ego_equipped",
     "target_equipped",
     "link_reason",
+    "weather",
+    "daylight",
 )
 
 
@@ -85,10 +88,13 @@ def relations_frame(
     equipped: np.ndarray,
     link_reason: np.ndarray,
     registry_ids: list,
+    weather: str = "clear",
+    daylight: str = "night",
 ) -> pd.DataFrame:
     """The relations rows of one instant: pairs (registry indices) with their relation codes
     (:data:`vvlp_sumo.relations.RELATIONS`), SUMO gap, the target's centre in the ego's vehicle
-    frame ``dxy_m`` (n, 2), ``equipped`` per registry index and why there is no link."""
+    frame ``dxy_m`` (n, 2), ``equipped`` per registry index, why there is no link, and the
+    instant's weather and daylight."""
     from .relations import RELATIONS
 
     vehicles = pd.CategoricalDtype(registry_ids)
@@ -104,6 +110,8 @@ def relations_frame(
         "ego_equipped": equipped[ego],
         "target_equipped": equipped[target],
         "link_reason": np.asarray(link_reason, np.int8),
+        "weather": pd.Categorical([weather] * len(ego), categories=list(WEATHERS)),
+        "daylight": pd.Categorical([daylight] * len(ego), categories=list(DAYLIGHTS)),
     }
     return pd.DataFrame(cols)[list(RELATIONS_COLUMNS)]
 

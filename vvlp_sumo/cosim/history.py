@@ -26,8 +26,10 @@ class Registry:
     light_height_m: list = field(default_factory=list)
     light_inset_m: list = field(default_factory=list)
     equipped: list = field(default_factory=list)
-    #: (front lights on, rear lights on) per vehicle
+    #: (front lights on, rear lights on) per vehicle by day (the lights policy or vlp.lights)
     lights: list = field(default_factory=list)
+    #: whether the vehicle's lights are set by vlp.lights (then also at night)
+    lights_fixed: list = field(default_factory=list)
 
     def add(
         self,
@@ -38,6 +40,7 @@ class Registry:
         inset_m: float,
         equipped: bool,
         lights: tuple[bool, bool] = (True, True),
+        lights_fixed: bool = False,
     ) -> int:
         if vid in self.index:
             return self.index[vid]
@@ -49,11 +52,16 @@ class Registry:
         self.light_inset_m.append(inset_m)
         self.equipped.append(equipped)
         self.lights.append(tuple(lights))
+        self.lights_fixed.append(lights_fixed)
         return self.index[vid]
 
-    def lit(self) -> np.ndarray:
-        """(n, 2 faces) bool: whether each vehicle's front / rear lights are on."""
-        return np.asarray(self.lights, bool).reshape(-1, 2)
+    def lit(self, night: bool) -> np.ndarray:
+        """(n, 2 faces) bool: whether each vehicle's front / rear lights are on (at night all
+        are, but those set by vlp.lights)."""
+        day = np.asarray(self.lights, bool).reshape(-1, 2)
+        if not night:
+            return day
+        return day | ~np.asarray(self.lights_fixed, bool)[:, None]
 
     def arrays(self, idx: np.ndarray) -> tuple[np.ndarray, ...]:
         return tuple(

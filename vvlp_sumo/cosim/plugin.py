@@ -111,8 +111,10 @@ class VlpPlugin:
         if self.pair_filter is not None and len(ps.ego):
             keep = np.flatnonzero(self.pair_filter(float(times_s[-1]), ps.ego, ps.target))
             ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
+        # the step's conditions (weather.schedule, daylight.schedule: they change between steps)
+        weather, daylight = self.cfg.weather.at(times_s[-1]), self.cfg.daylight.at(times_s[-1])
         if len(ps.ego):  # a target face whose lights are off sends nothing (the lights policy)
-            lit = self.history.registry.lit()
+            lit = self.history.registry.lit(daylight == "night")
             if not lit.all():
                 keep = np.flatnonzero(lit[ps.target, ps.target_face])
                 ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
@@ -142,12 +144,12 @@ class VlpPlugin:
         tx_e, bore_e, sep_e = face_pair_geometry(
             units_e, face_normals(v_e), (block + e_pos).ravel(), (block + g_pos).ravel(), ps.tile(n_edges)
         )
-        g, lb = face_budgets(tx_e, bore_e, sep_e, self.model)
+        g, lb = face_budgets(tx_e, bore_e, sep_e, self.model, weather, daylight)
         tx0, tx1, sep = tx_e[:m_rows], tx_e[end0 : end0 + m_rows], sep_e[:m_rows]
         start = slice(0, 4 * m_rows)
         end = start if self._frozen_channel else slice(4 * end0, 4 * (end0 + m_rows))
         m = measure_from_budgets(
-            take_rows(g, start), take_rows(lb, start), take_rows(g, end), take_rows(lb, end), self.model, rng
+            take_rows(g, start), take_rows(lb, start), take_rows(g, end), take_rows(lb, end), self.model, rng, daylight
         )
         # the instants themselves are the last k edges (window ends)
         at_times = slice((n_edges - k_n) * n_veh, None)

@@ -447,22 +447,21 @@ class SumoRun:
         u = np.random.default_rng([self.seed, zlib.crc32(vid.encode())]).random()
         return bool(u < self.penetration)
 
-    def _lights(self, vid: str, type_id: str) -> tuple[bool, bool]:
-        """(front on, rear on): ``vlp.lights`` if set, else the lights policy (config.LightsConfig):
-        all on at night; by day on with probability ``day_on_share`` (deterministic per vehicle
-        id and seed, independent of the equipment draw), else the daytime running lights."""
+    def _lights(self, vid: str, type_id: str) -> tuple[tuple[bool, bool], bool]:
+        """((front on, rear on) by day, set by ``vlp.lights``): that param if set (day and night),
+        else the lights policy (config.LightsConfig; at night every light is on): on with
+        probability ``day_on_share`` (deterministic per vehicle id and seed, independent of
+        the equipment draw), else the daytime running lights."""
         text = _param(self._sumo, vid, type_id, "vlp.lights").strip().lower()
         if text:
             if text not in LIGHTS_PARAM:
                 raise VvlpError(f"vehicle {vid}: param vlp.lights={text!r}: expected one of {', '.join(LIGHTS_PARAM)}")
-            return LIGHTS_PARAM[text]
+            return LIGHTS_PARAM[text], True
         policy = self.cfg.lights
-        if self.cfg.daylight.condition == "night":
-            return True, True
         u = np.random.default_rng([self.seed, zlib.crc32(vid.encode()), 1]).random()
         if u < policy.day_on_share:
-            return True, True
-        return policy.daytime_running_lights == "front", False
+            return (True, True), False
+        return (policy.daytime_running_lights == "front", False), False
 
     def _lane_code(self, lane_id: str) -> int:
         """Code of a lane id (and of its edge: SUMO lane ids are "<edge id>_<lane index>",
@@ -494,7 +493,7 @@ class SumoRun:
                         _param(ls, vid, type_id, "vlp.lightInset"), DEFAULT_LIGHT_INSET_M, "vlp.lightInset", vid
                     ),
                     self._equipped(vid, type_id),
-                    self._lights(vid, type_id),
+                    *self._lights(vid, type_id),
                 )
 
     def _poses(self, ids) -> tuple[np.ndarray, np.ndarray]:
@@ -585,10 +584,11 @@ class SumoRun:
         # or faces not toward each other
         apart = np.hypot(dxy[:, 0], dxy[:, 1]) - 0.5 * (length[e] + length[g]) > self.cfg.qrx.max_range_m
         reason = np.where(reason >= 0, reason, np.where(apart, Reason.OUT_OF_RANGE, Reason.OUT_OF_FOV))
-        dark = ~reg.lit()[target, relations.facing_face(centre, angle, e, g)]
+        weather, daylight = self.cfg.weather.at(t_s), self.cfg.daylight.at(t_s)
+        dark = ~reg.lit(daylight == "night")[target, relations.facing_face(centre, angle, e, g)]
         reason = np.where(dark, Reason.LIGHTS_OFF, reason)
         reason = np.where(equipped[ego] & equipped[target], reason, Reason.NOT_EQUIPPED)
-        return schema.relations_frame(t_s, ego, target, rel, gap_m, dxy, equipped, reason, reg.ids)
+        return schema.relations_frame(t_s, ego, target, rel, gap_m, dxy, equipped, reason, reg.ids, weather, daylight)
 
     def run(self, progress=None) -> None:
         """Step to the end (or ``duration_s``); ``progress(sim_seconds)`` after each step."""

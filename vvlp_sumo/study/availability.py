@@ -52,6 +52,8 @@ AVAILABILITY_COLUMNS = (
     "fix",
     "cm_level",
     "reason",
+    "weather",
+    "daylight",
 )
 
 
@@ -101,11 +103,13 @@ def availability_table(relations: pd.DataFrame, estimates: pd.DataFrame, methods
                     "fix": fix,
                     "cm_level": cm,
                     "reason": reason.astype(np.int8),
+                    "weather": m["weather"].astype(str).to_numpy(),
+                    "daylight": m["daylight"].astype(str).to_numpy(),
                 }
             )
         )
     table = pd.concat(out, ignore_index=True)
-    for col in ("ego", "target", "relation", "method"):
+    for col in ("ego", "target", "relation", "method", "weather", "daylight"):
         table[col] = table[col].astype("category")
     return table[list(AVAILABILITY_COLUMNS)]
 
@@ -146,9 +150,10 @@ def shares(av: pd.DataFrame, by: list[str]) -> pd.DataFrame:
     return out.reset_index()
 
 
-def fleet_summary(av: pd.DataFrame) -> pd.DataFrame:
-    """Per relation and method over the whole fleet (:func:`shares`)."""
-    return shares(av, ["relation", "method"])
+def fleet_summary(av: pd.DataFrame, conditions: bool = False) -> pd.DataFrame:
+    """Per relation and method over the whole fleet (:func:`shares`); with ``conditions`` also
+    per weather and daylight (a run whose conditions change over time)."""
+    return shares(av, ["relation", "method"] + (["weather", "daylight"] if conditions else []))
 
 
 def per_ego(av: pd.DataFrame) -> pd.DataFrame:
@@ -159,15 +164,17 @@ def per_ego(av: pd.DataFrame) -> pd.DataFrame:
 def versus(av: pd.DataFrame, column: str, edges) -> pd.DataFrame:
     """:func:`shares` per relation, method and bin (lo, hi] (``bin_lo``, ``bin_hi``) of ``column``
     (``gap_m`` with :data:`GAP_BINS_M`, ``bearing_deg`` with :data:`BEARING_BINS_DEG`: the
-    target's centre seen from the ego's, 0 ahead, positive right); rows outside the bins (no
-    gap: not a leader or follower) are left out."""
+    target's centre seen from the ego's, 0 ahead, positive right), and per weather and daylight
+    where the table has them; rows outside the bins (no gap: not a leader or follower) are left
+    out."""
     values = np.degrees(np.arctan2(av["dx_m"], av["dy_m"])) if column == "bearing_deg" else av[column]
     edges = np.asarray(edges, float)
     i = np.searchsorted(edges, np.asarray(values, float), side="left") - 1
     i = np.where(np.asarray(values) == edges[0], 0, i)  # the first bin includes its lower edge
     inside = (i >= 0) & (i < edges.size - 1)
     binned = av[inside].assign(bin_lo=edges[i[inside]], bin_hi=edges[i[inside] + 1])
-    return shares(binned, ["relation", "method", "bin_lo", "bin_hi"])
+    conditions = [c for c in ("weather", "daylight") if c in av.columns]
+    return shares(binned, ["relation", "method", *conditions, "bin_lo", "bin_hi"])
 
 
 def outages(av: pd.DataFrame, sample_s: float) -> pd.DataFrame:

@@ -146,7 +146,8 @@ def aggregate(out: Path, study: Study) -> dict[str, pd.DataFrame]:
         for name in RUN_TABLES:
             table = pd.read_parquet(run_dir(out, run_id) / f"{name}.parquet")
             for key, value in reversed(list(cols.items())):
-                table.insert(0, key, value)
+                if key not in table.columns:  # a table's own weather / daylight (a schedule) wins
+                    table.insert(0, key, value)
             frames[name].append(table)
     tables = {}
     for name, parts in frames.items():

@@ -35,7 +35,7 @@ def run_tables(av_table: pd.DataFrame, sample_s: float) -> dict[str, pd.DataFram
         dx_lo_m=_bin_lo(av_table["dx_m"], MAP_DX_BINS_M), dy_lo_m=_bin_lo(av_table["dy_m"], MAP_DY_BINS_M)
     ).dropna(subset=["dx_lo_m", "dy_lo_m"])
     return {
-        "summary": av.fleet_summary(av_table),
+        "summary": av.fleet_summary(av_table, conditions=True),
         "gap": av.versus(av_table, "gap_m", av.GAP_BINS_M),
         "bearing": av.versus(av_table, "bearing_deg", av.BEARING_BINS_DEG),
         "map": av.shares(binned, ["relation", "method", "dx_lo_m", "dy_lo_m"]),
