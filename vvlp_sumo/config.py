@@ -295,9 +295,9 @@ class MeasureConfig:
     #: "bound": no noise and no estimators: links in view, predicted stds, CRLBs and the
     #: mobility error only (fleet studies; docs/availability.md).
     fidelity: str = _choice("analytic", ("analytic", "waveform", "bound"), source="PHYSICS.md 4")
-    #: Which VLP instants the bound fidelity evaluates in a SUMO run: "sampled" (the last two of
-    #: each SUMO step: the instant availability samples and the one before it, the running
-    #: fixes' previous instant) or "every" instant.
+    #: Which VLP instants the bound fidelity evaluates in a SUMO run: "sampled" (the last one of
+    #: each SUMO step, the instant availability samples; a running fix's bound needs only the
+    #: displacement over one period, taken from the truth) or "every" instant.
     bound_instants: str = _choice("sampled", ("sampled", "every"), source="ours (docs/availability.md)")
     #: Lock-in reference for the per-quadrant amplitudes: "estimated" (phase of the summed
     #: signal) or "genie" (the true delay; SURVEY_PRESET.md 8).

@@ -312,10 +312,16 @@ class PairStage:
         range_std_m: np.ndarray,
         rx_separation_m: np.ndarray,
         disp_xy_m: np.ndarray,
-        rng: np.random.Generator,
+        rng: np.random.Generator | None,
+        prev_disp_xy_m: np.ndarray | None = None,
     ) -> PairMeasurements:
-        """:func:`running_fix_inputs` for the rows, with each row's previous instant found by key."""
+        """:func:`running_fix_inputs` for the rows, with each row's previous instant found by key;
+        ``prev_disp_xy_m`` (rows, 2): the previous displacement positions from the truth, for
+        rows without a previous instant (the bound fidelity evaluating one instant per step:
+        a running fix's bound needs only the displacement)."""
         prev_b, prev_r, prev_p = self._previous(keys, t_s, bearing_rad, range_m, disp_xy_m)
+        if prev_disp_xy_m is not None:
+            prev_p = np.where(np.isnan(prev_p), prev_disp_xy_m, prev_p)
         return running_fix_inputs(
             self.cfg,
             bearing_rad,

@@ -182,6 +182,7 @@ class VlpPlugin:
             sep,
             self._displacement_xy(t_rows, rep, tx_mid),
             None if self.stage.bound_only else rng,
+            self._previous_displacement_xy(t_rows, rep, tx0, tx_mid) if self.stage.bound_only else None,
         )
         # in view: a link the budget carries above the detection threshold (deterministic, the
         # same pairs in every fidelity; this window's noise may still miss its detection)
@@ -216,6 +217,17 @@ class VlpPlugin:
             }
         )
         return counts
+
+    def _previous_displacement_xy(self, t_rows, rep: PairSet, tx0: np.ndarray, tx_mid: np.ndarray) -> np.ndarray:
+        """(rows, 2) TX 1 at the displacement instant one period before each row's: for the bound
+        fidelity's rows without a previous instant. At the window's middle it is the window's TX
+        1 moved back one period along the window's motion (exact while that period lies inside
+        the SUMO step, as for a step's last instant at 100 Hz and 0.1 s steps); else from the
+        pose history."""
+        if self.cfg.positioning.running_fix_displacement == "measurement_instants":
+            velocity = (tx_mid[:, 0, :2] - tx0[:, 0, :2]) / (0.5 * self.window_s)
+            return tx_mid[:, 0, :2] - velocity * self.period_s
+        return self._displacement_xy(t_rows - self.period_s, rep, tx_mid)
 
     def _displacement_xy(self, t_rows: np.ndarray, rep: PairSet, tx_mid: np.ndarray) -> np.ndarray:
         """(rows, 2) TX 1 at each row's running-fix displacement instant (pair_stage): the window's

@@ -415,7 +415,7 @@ class SumoRun:
             times = []
         m = self.cfg.measure
         if m.fidelity == "bound" and m.bound_instants == "sampled":
-            times = times[-2:]  # the sampled instant and its previous one (running fixes)
+            times = times[-1:]  # the instant availability samples
         counts = self.plugin.estimate(np.array(times), present, equipped, ctx) if times else []
         self.pairs_per_instant += counts
         n_pairs = int(sum(counts))
