@@ -38,6 +38,71 @@ class Mutation:
 
 MUTATIONS = (
     Mutation(
+        "lights_filter_removed",
+        "a dark target face still transmits (plugin's lights filter skipped)",
+        (("vvlp_sumo/cosim/plugin.py", "            if not lit.all():", "            if False:"),),
+    ),
+    Mutation(
+        "far_leaders_kept",
+        "SUMO leaders beyond the receivers' range kept as leader relations",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                'near = ctx["leader_gap_m"][idx] <= self.cfg.qrx.max_range_m',
+                'near = ctx["leader_gap_m"][idx] <= np.inf',
+            ),
+        ),
+    ),
+    Mutation(
+        "cm_level_without_mobility",
+        "the cm-level criterion ignores the mobility-induced error",
+        (
+            (
+                "vvlp_sumo/study/availability.py",
+                'predicted = (estimates["sqrt_crlb_m"] + estimates["mobility_error_m"]).to_numpy()',
+                'predicted = (estimates["sqrt_crlb_m"] + 0 * estimates["mobility_error_m"]).to_numpy()',
+            ),
+        ),
+    ),
+    Mutation(
+        "mobility_lag_without_period",
+        "mobility lag without the following period (T_w / 2 only)",
+        (
+            (
+                "vvlp_sumo/pair_stage.py",
+                "return float(error_reference_s(cfg, 0.0)) + cfg.timing.period_s() - float(window_middle_s(cfg, 0.0))",
+                "return float(error_reference_s(cfg, 0.0)) - float(window_middle_s(cfg, 0.0))",
+            ),
+        ),
+    ),
+    Mutation(
+        "study_reruns_finished_runs",
+        "a re-run study executes its finished runs again",
+        (("vvlp_sumo/study/driver.py", 'return meta is not None and meta.get("status") == "complete"', "return False"),),
+    ),
+    Mutation(
+        "no_daytime_running_lights",
+        "vehicles without lights on by day show no front running lights either",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                'return (policy.daytime_running_lights == "front", False), False',
+                "return (False, False), False",
+            ),
+        ),
+    ),
+    Mutation(
+        "outage_runs_merged_across_gaps",
+        "outages run on across a relation's gaps in time",
+        (
+            (
+                "vvlp_sumo/study/availability.py",
+                "contiguous[1:] &= np.abs(t[1:] - t[:-1] - sample_s) < 1e-6",
+                "contiguous[1:] &= True",
+            ),
+        ),
+    ),
+    Mutation(
         "bearing_sign_flipped",
         "measured bearing sign flipped (QRX imbalance (L - R) / sum)",
         (

@@ -170,6 +170,11 @@ def test_outages_are_runs_of_instants_without_a_cm_level_fix():
     np.testing.assert_allclose(out["duration_s"], [0.2, 0.3, 0.4])
     assert out["reason"].tolist() == [Reason.OCCLUDED, Reason.OUT_OF_FOV, Reason.OUT_OF_FOV]
     assert out["censored"].tolist() == [False, False, True]
+    # a relation that pauses (the target out of range in between) starts a new outage after it
+    gap = rows[rows["target"] == "c"].assign(time_s=[0.0, 0.1, 0.5, 0.6])
+    split = av.outages(gap, 0.1)
+    np.testing.assert_allclose(sorted(split["begin_s"]), [0.0, 0.5])
+    np.testing.assert_allclose(split["duration_s"], [0.2, 0.2])
 
 
 def test_relations_classify_adjacent_and_oncoming():
@@ -216,6 +221,8 @@ def test_bound_fidelity_has_the_same_links_in_view_as_analytic(highway_by_fideli
     rel = {f: read_table(d, "relations") for f, d in highway_by_fidelity.items()}
     assert len(rel["analytic"]) > 1000
     pd.testing.assert_frame_equal(rel["analytic"], rel["bound"])  # link reasons included
+    led = rel["bound"][rel["bound"]["relation"].isin(["leader", "follower"])]
+    assert len(led) > 100 and led["gap_m"].max() <= 50.0  # SUMO's leader within the receivers' range
     key = ["time_s", "ego", "target", "ego_face", "target_face"]
     est = {f: read_table(d, "estimates") for f, d in highway_by_fidelity.items()}
     sampled = set(np.round(rel["analytic"]["time_s"].unique(), 6))
@@ -272,3 +279,39 @@ def test_bad_schedules_name_the_key(value, message):
 
     with pytest.raises(ConfigError, match=f"daylight.schedule.*{message}"):
         preset("physics").replace({"daylight.schedule": value})
+
+
+def test_availability_table_joins_relations_and_estimates_by_hand():
+    """Synthetic tables: relation a->b in view with two face pairs (one fixes, cm-level only with
+    the mobility error left out), a->c not equipped, a->d in view but the method has no fix."""
+    rel = pd.DataFrame(
+        {"time_s": [0.1] * 3, "ego": ["a"] * 3, "target": ["b", "c", "d"], "relation": ["leader", "adjacent", "oncoming"],
+         "gap_m": [8.0, np.nan, np.nan], "dx_m": [0.0, 3.5, -3.5], "dy_m": [13.0, 0.0, 30.0],
+         "distance_m": [13.0, 3.5, 30.2], "ego_equipped": [True] * 3, "target_equipped": [True, False, True],
+         "link_reason": [Reason.OK, Reason.NOT_EQUIPPED, Reason.OK], "weather": ["clear"] * 3,
+         "daylight": ["night"] * 3}
+    )  # fmt: skip
+    est = pd.DataFrame(
+        {"time_s": [0.1] * 3, "ego": ["a"] * 3, "target": ["b", "b", "d"], "method": ["hybrid"] * 3,
+         "reason": [Reason.OK, Reason.OUT_OF_FOV, Reason.NO_SECOND_LINK],
+         "sqrt_crlb_m": [0.05, np.nan, np.nan], "mobility_error_m": [0.06, 0.06, 0.2]}
+    )  # fmt: skip
+    t = av.availability_table(rel, est, ["hybrid"]).set_index("target")
+    assert t.loc["b", "in_view"] and t.loc["b", "fix"] and not t.loc["b", "cm_level"]  # 0.05 + 0.06 >= 0.1
+    assert t.loc["b", "reason"] == Reason.NOT_CM_LEVEL
+    assert not t.loc["c", "in_view"] and t.loc["c", "reason"] == Reason.NOT_EQUIPPED
+    assert t.loc["d", "in_view"] and not t.loc["d", "fix"] and t.loc["d", "reason"] == Reason.NO_SECOND_LINK
+    est.loc[0, "mobility_error_m"] = 0.04  # now 0.09 < 0.1
+    assert av.availability_table(rel, est, ["hybrid"]).set_index("target").loc["b", "cm_level"]
+
+
+def test_mobility_error_is_the_relative_speed_times_the_lag():
+    """A held fix of the window's middle against the truth at the following period's end: under
+    window_end T + T_w / 2 = 15 ms at 100 Hz; under survey2023 (1 ms window, truth at the
+    interval's middle) 1.5 T - T_w / 2 = 14.5 ms."""
+    from vvlp_sumo.pair_stage import mobility_error_m, mobility_lag_s
+
+    assert mobility_lag_s(preset("physics")) == pytest.approx(0.015)
+    assert mobility_lag_s(preset("survey2023")) == pytest.approx(0.0145)
+    v = np.array([[3.0, 4.0], [0.0, 0.0]])  # 5 m/s, at rest
+    np.testing.assert_allclose(mobility_error_m(preset("physics"), v), [0.075, 0.0])
