@@ -78,7 +78,13 @@ MUTATIONS = (
     Mutation(
         "study_reruns_finished_runs",
         "a re-run study executes its finished runs again",
-        (("vvlp_sumo/study/driver.py", 'return meta is not None and meta.get("status") == "complete"', "return False"),),
+        (
+            (
+                "vvlp_sumo/study/driver.py",
+                'return meta is not None and meta.get("status") == "complete"',
+                "return False",
+            ),
+        ),
     ),
     Mutation(
         "no_daytime_running_lights",
