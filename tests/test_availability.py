@@ -285,7 +285,8 @@ def test_availability_table_joins_relations_and_estimates_by_hand():
     """Synthetic tables: relation a->b in view with two face pairs (one fixes, cm-level only with
     the mobility error left out), a->c not equipped, a->d in view but the method has no fix."""
     rel = pd.DataFrame(
-        {"time_s": [0.1] * 3, "ego": ["a"] * 3, "target": ["b", "c", "d"], "relation": ["leader", "adjacent", "oncoming"],
+        {"time_s": [0.1] * 3, "ego": ["a"] * 3, "target": ["b", "c", "d"],
+         "relation": ["leader", "adjacent", "oncoming"],
          "gap_m": [8.0, np.nan, np.nan], "dx_m": [0.0, 3.5, -3.5], "dy_m": [13.0, 0.0, 30.0],
          "distance_m": [13.0, 3.5, 30.2], "ego_equipped": [True] * 3, "target_equipped": [True, False, True],
          "link_reason": [Reason.OK, Reason.NOT_EQUIPPED, Reason.OK], "weather": ["clear"] * 3,
