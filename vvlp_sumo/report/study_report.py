@@ -97,16 +97,25 @@ def _penetration_figure(summary: pd.DataFrame, method: str, path: Path) -> Path:
     p = pooled(t, ["relation", "daylight", "weather", "penetration"])
     for ax, rel in zip(axes[0], rels):
         for (day, wx), g in p[p["relation"] == rel].groupby(["daylight", "weather"]):
-            line = ax.plot(g["penetration"], g["cm_level"], "o-", label=f"{day}, {wx}")[0]
-            ax.plot(g["penetration"], g["in_view"], "--", color=line.get_color(), alpha=0.5, lw=1)
+            _solid_dashed(ax, g["penetration"], g, "in_view", f"{day}, {wx}")
         ax.set_title(f"{rel}")
         ax.set_xlabel("penetration (share of equipped vehicles)")
         ax.set_xlim(-0.02, 1.02)
-        ax.set_ylim(-0.02, 1.02)
-        ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("share of relation-instants")
     axes[0][-1].legend(fontsize=7, title="solid: cm-level fix; dashed: link in view", title_fontsize=7)
-    fig.suptitle(f"{method}: availability vs penetration ({CM_NOTE})", fontsize=9)
+    return _save(fig, f"{method}: availability vs penetration ({CM_NOTE})", path)
+
+
+def _solid_dashed(ax, x, g: pd.DataFrame, dashed: str, label: str) -> None:
+    """The cm-level share (solid, labelled) and share ``dashed`` (same colour) over x."""
+    line = ax.plot(x, g["cm_level"], "o-", label=label)[0]
+    ax.plot(x, g[dashed], "--", color=line.get_color(), alpha=0.5, lw=1)
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+
+
+def _save(fig, title: str, path: Path) -> Path:
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -119,20 +128,12 @@ def _gap_figure(gap: pd.DataFrame, method: str, path: Path) -> Path:
     p = pooled(t, ["relation", "daylight", "bin_lo", "bin_hi"])
     for ax, rel in zip(axes, ("leader", "follower")):
         for day, g in p[p["relation"] == rel].groupby("daylight"):
-            mid = 0.5 * (g["bin_lo"] + g["bin_hi"])
-            line = ax.plot(mid, g["cm_level"], "o-", label=str(day))[0]
-            ax.plot(mid, g["fix"], "--", color=line.get_color(), alpha=0.5, lw=1)
+            _solid_dashed(ax, 0.5 * (g["bin_lo"] + g["bin_hi"]), g, "fix", str(day))
         ax.set_title(f"{rel} (SUMO's gap)")
         ax.set_xlabel("bumper-to-bumper gap [m]")
-        ax.set_ylim(-0.02, 1.02)
-        ax.grid(alpha=0.3)
     axes[0].set_ylabel("share of relation-instants")
     axes[1].legend(fontsize=7, title="solid: cm-level fix; dashed: any fix", title_fontsize=7)
-    fig.suptitle(f"{method}: availability vs gap (all penetrations pooled)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, f"{method}: availability vs gap (all penetrations pooled)", path)
 
 
 def _outage_figure(outages: pd.DataFrame, method: str, path: Path) -> Path:
@@ -149,15 +150,15 @@ def _outage_figure(outages: pd.DataFrame, method: str, path: Path) -> Path:
     ax.grid(alpha=0.3, which="both")
     if len(t):
         ax.legend(fontsize=7, title="reason at the outage's start (count)", title_fontsize=7)
-    ax.set_title(f"{method}: cm-level outages, all relations and runs", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, f"{method}: cm-level outages, all relations and runs (censored ones included)", path)
 
 
 def _map_figure(amap: pd.DataFrame, method: str, path: Path) -> Path:
-    t = pooled(amap[amap["method"].astype(str) == method], ["dx_lo_m", "dy_lo_m"])
+    t = pooled(amap[amap["method"].astype(str) == method], ["dx_lo_m", "dy_lo_m"]) if len(amap) else amap
+    if len(t) == 0:
+        fig, ax = plt.subplots(figsize=(5, 6))
+        ax.text(0.5, 0.5, "no relations", ha="center", transform=ax.transAxes)
+        return _save(fig, f"{method}: availability over relative position", path)
     xs, ys = np.sort(t["dx_lo_m"].unique()), np.sort(t["dy_lo_m"].unique())
     grid = np.full((ys.size, xs.size), np.nan)
     grid[np.searchsorted(ys, t["dy_lo_m"]), np.searchsorted(xs, t["dx_lo_m"])] = t["cm_level"]
@@ -178,8 +179,4 @@ def _map_figure(amap: pd.DataFrame, method: str, path: Path) -> Path:
     ax.set_ylabel("target centre, ahead of the ego [m]")
     ax.legend(fontsize=7, loc="lower right")
     fig.colorbar(im, ax=ax, label="share with a cm-level fix (blank: no relation there)")
-    ax.set_title(f"{method}: availability over relative position", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, f"{method}: availability over relative position (all runs pooled)", path)
