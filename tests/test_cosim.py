@@ -201,7 +201,7 @@ def _sorted(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
-    """Kill a run (SIGKILL) after some parts are written, resume it: both tables are identical,
+    """Kill a run (SIGKILL) after some parts are written, resume it: all three tables are identical,
     row for row, to the same run done in one go (noise depends only on seed and step; the last
     written step is recomputed to restore the running fixes' state)."""
     args = [
@@ -214,6 +214,7 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
         "--chunk-rows",
         "2000",
         "--measurements",
+        "--availability",
         "--quiet",
     ]
     whole, killed = tmp_path / "whole", tmp_path / "killed"
@@ -230,7 +231,7 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
     assert "resuming" in r.stderr
     manifest = json.loads((killed / "manifest.json").read_text())
     assert manifest["status"] == "complete" and len(manifest["resumed_unix_s"]) == 1
-    for table in ("estimates", "links"):
+    for table in ("estimates", "links", "relations"):
         a, b = _sorted(read_table(whole, table)), _sorted(read_table(killed, table))
         pd.testing.assert_frame_equal(a, b)
     again = cli("resume", str(killed))
