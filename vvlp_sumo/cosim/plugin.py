@@ -171,6 +171,8 @@ class VlpPlugin:
         # a fix describes its window's middle: TX positions there (SUMO's motion is linear within a
         # step, so the mean of the window's ends)
         tx_mid = 0.5 * (tx0 + tx1)
+        # TX 1's velocity in the ego face frame over the window (SUMO's motion is linear in a step)
+        tx1_velocity = (tx1[:, 0, :2] - tx0[:, 0, :2]) / self.window_s
         keys = pair_stage.pair_keys(rep.ego, rep.target, rep.ego_face, rep.target_face)
         pm = self.stage.running_inputs(
             keys,
@@ -182,7 +184,7 @@ class VlpPlugin:
             sep,
             self._displacement_xy(t_rows, rep, tx_mid),
             None if self.stage.bound_only else rng,
-            self._previous_displacement_xy(t_rows, rep, tx0, tx_mid) if self.stage.bound_only else None,
+            self._previous_displacement_xy(t_rows, rep, tx_mid, tx1_velocity) if self.stage.bound_only else None,
         )
         # in view: a link the budget carries above the detection threshold (deterministic, the
         # same pairs in every fidelity; this window's noise may still miss its detection)
@@ -197,8 +199,6 @@ class VlpPlugin:
         if self.keep_links:
             self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
         fixes, crlb, velocity = self.stage.fixes(pm, tx_mid[sel], keys[sel], t_rows[sel])
-        # TX 1's velocity in the ego face frame over the window (SUMO's motion is linear in a step)
-        rel_velocity = (tx1[sel, 0, :2] - tx0[sel, 0, :2]) / self.window_s
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
         self.current.update(
             pairs=take_rows(rows_ps, last),
@@ -212,21 +212,22 @@ class VlpPlugin:
                 "fixes": fixes,
                 "crlb": crlb,
                 "velocity": velocity,
-                "mobility_m": pair_stage.mobility_error_m(self.cfg, rel_velocity),
+                "mobility_m": pair_stage.mobility_error_m(self.cfg, tx1_velocity[sel]),
                 "ctx": schema.row_context(context or {}, rows_ps),
             }
         )
         return counts
 
-    def _previous_displacement_xy(self, t_rows, rep: PairSet, tx0: np.ndarray, tx_mid: np.ndarray) -> np.ndarray:
+    def _previous_displacement_xy(
+        self, t_rows: np.ndarray, rep: PairSet, tx_mid: np.ndarray, tx1_velocity: np.ndarray
+    ) -> np.ndarray:
         """(rows, 2) TX 1 at the displacement instant one period before each row's: for the bound
         fidelity's rows without a previous instant. At the window's middle it is the window's TX
         1 moved back one period along the window's motion (exact while that period lies inside
         the SUMO step, as for a step's last instant at 100 Hz and 0.1 s steps); else from the
         pose history."""
         if self.cfg.positioning.running_fix_displacement == "measurement_instants":
-            velocity = (tx_mid[:, 0, :2] - tx0[:, 0, :2]) / (0.5 * self.window_s)
-            return tx_mid[:, 0, :2] - velocity * self.period_s
+            return tx_mid[:, 0, :2] - tx1_velocity * self.period_s
         return self._displacement_xy(t_rows - self.period_s, rep, tx_mid)
 
     def _displacement_xy(self, t_rows: np.ndarray, rep: PairSet, tx_mid: np.ndarray) -> np.ndarray:
