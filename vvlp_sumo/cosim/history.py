@@ -30,6 +30,7 @@ class Registry:
     lights: list = field(default_factory=list)
     #: whether the vehicle's lights are set by vlp.lights (then also at night)
     lights_fixed: list = field(default_factory=list)
+    _lit: tuple | None = field(default=None, repr=False)
 
     def add(
         self,
@@ -57,11 +58,12 @@ class Registry:
 
     def lit(self, night: bool) -> np.ndarray:
         """(n, 2 faces) bool: whether each vehicle's front / rear lights are on (at night all
-        are, but those set by vlp.lights)."""
-        day = np.asarray(self.lights, bool).reshape(-1, 2)
-        if not night:
-            return day
-        return day | ~np.asarray(self.lights_fixed, bool)[:, None]
+        are, but those set by vlp.lights); rebuilt only after vehicles were added."""
+        key = (len(self.lights), night)
+        if self._lit is None or self._lit[0] != key:
+            day = np.asarray(self.lights, bool).reshape(-1, 2)
+            self._lit = (key, day | ~np.asarray(self.lights_fixed, bool)[:, None] if night else day)
+        return self._lit[1]
 
     def arrays(self, idx: np.ndarray) -> tuple[np.ndarray, ...]:
         return tuple(

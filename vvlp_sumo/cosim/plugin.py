@@ -84,6 +84,9 @@ class VlpPlugin:
         self._links: list[dict] = []
         #: the latest instant's pairs, measurements and fixes (run-time API)
         self.current: dict = {}
+        #: keep the latest instant's candidate pairs not in view with their reasons, for
+        #: :meth:`link_reasons` (the runner's relations table)
+        self.keep_unseen = False
         #: optional (t_s, ego idx, target idx) -> mask of the candidate pairs to evaluate in the
         #: step ending at t_s (a replay's pairs of interest); None: all
         self.pair_filter = None
@@ -191,8 +194,9 @@ class VlpPlugin:
         seen = (m.expected_reason == Reason.OK).reshape(m_rows, -1).any(-1)
         sel = np.flatnonzero(seen)
         counts = np.bincount(sel // n, minlength=k_n).tolist()
-        unseen = (k_n - 1) * n + np.flatnonzero(~seen[(k_n - 1) * n :])
-        self.current["unseen"] = (take_rows(rep, unseen), unseen_reason(m.expected_reason[unseen]))
+        if self.keep_unseen:
+            unseen = (k_n - 1) * n + np.flatnonzero(~seen[(k_n - 1) * n :])
+            self.current["unseen"] = (take_rows(rep, unseen), unseen_reason(m.expected_reason[unseen]))
         if sel.size == 0:
             return counts
         pm, rows_ps, m = take_rows(pm, sel), take_rows(rep, sel), take_rows(m, sel)

@@ -186,6 +186,7 @@ class SumoRun:
         self._lane_index: list[int] = []  # SUMO lane index of each lane code (-1: not a number)
         #: with availability (and out_dir): a relations table at every step's last VLP instant
         self.availability = availability and out_dir is not None
+        self.plugin.keep_unseen = self.availability
         self._min_gap_m: dict[str, float] = {}
         self._next_k = 0
         self.t_s = 0.0
@@ -227,7 +228,7 @@ class SumoRun:
             raise VvlpError(f"{where}: no field {exc} (written by an older vvlp-sumo?); cannot resume") from None
         run.recorder = recorder
         run.plugin.keep_links = bool(man["measurements"])
-        run.availability = bool(man.get("availability", False))
+        run.availability = run.plugin.keep_unseen = bool(man.get("availability", False))
         # continue after the last instant every table has (each is written in whole SUMO steps)
         tables = ["estimates"] + (["links"] if run.plugin.keep_links else [])
         tables += ["relations"] if run.availability else []
