@@ -316,3 +316,13 @@ def test_mobility_error_is_the_relative_speed_times_the_lag():
     assert mobility_lag_s(preset("survey2023")) == pytest.approx(0.0145)
     v = np.array([[3.0, 4.0], [0.0, 0.0]])  # 5 m/s, at rest
     np.testing.assert_allclose(mobility_error_m(preset("physics"), v), [0.075, 0.0])
+
+
+def test_the_run_summary_reports_availability(tmp_path):
+    from vvlp_sumo.report.run_report import write_report
+
+    _, _, out = run_platoon(tmp_path, {"v2": {"vlp.lights": "off"}})
+    text, _ = write_report(out)
+    section = text[text.index("Availability (--availability") :]
+    leader = next(line for line in section.splitlines() if line.strip().startswith("leader"))
+    assert leader.split()[-3:] == ["0.667", "0.667", "0.667"]  # in view, fix, cm-level: 2 of 3

@@ -296,8 +296,25 @@ def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
     colours = method_colours(methods)
     paths += _figures(run, stats, pair_rows, episodes, methods, colours, out)
     text = _summary_text(manifest, cfg, stats, methods, time.perf_counter() - t_start)
+    if manifest.get("availability") and (out / "relations").is_dir():
+        text += _availability_text(out)
     (out / "summary.md").write_text(text)
     return text, [out / "summary.md"] + paths
+
+
+def _availability_text(out: Path) -> str:
+    """The run's fleet availability per relation and method (docs/availability.md)."""
+    from ..study.availability import fleet_summary, run_availability
+
+    table, sample_s = run_availability(out)
+    if len(table) == 0:
+        return "\nAvailability (--availability): no vehicle had a leader, follower, neighbour or oncoming vehicle\n"
+    shares = fleet_summary(table).to_string(index=False, float_format="{:.3g}".format)
+    return (
+        f"\nAvailability (--availability; shares of relation-instants sampled every {sample_s:g} s; cm-level:\n"
+        "a fix with predicted std + mobility-induced error < 10 cm; docs/availability.md):\n\n"
+        f"```\n{shares}\n```\n"
+    )
 
 
 def _why_empty(manifest: dict) -> str:

@@ -26,6 +26,8 @@ time an ego has a leader in range; for adjacent and oncoming vehicles the share 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
@@ -215,6 +217,21 @@ def outages(av: pd.DataFrame, sample_s: float) -> pd.DataFrame:
     return out[cols]
 
 
+def _sampled_estimates(run_dir: Path, relations: pd.DataFrame) -> pd.DataFrame:
+    """The estimates rows at the relations' sampled instants, read part by part (memory: one
+    part plus the sampled rows, a tenth of the table at 100 Hz and 0.1 s steps)."""
+    from ..recorder import concat_frames
+
+    cols = ["time_s", "ego", "target", "method", "reason", "sqrt_crlb_m", "mobility_error_m"]
+    sampled = np.unique(_time_key(relations["time_s"])) if len(relations) else np.zeros(0, np.int64)
+    frames = []
+    for part in sorted((run_dir / "estimates").glob("part-*.parquet")):
+        frame = pd.read_parquet(part, columns=cols)
+        frames.append(frame[np.isin(_time_key(frame["time_s"]), sampled)])
+    frames = [f for f in frames if len(f)]
+    return concat_frames(frames) if frames else pd.DataFrame({c: [] for c in cols})
+
+
 def run_availability(run_dir) -> tuple[pd.DataFrame, float]:
     """The availability table of a run folder written with ``--availability``, and its sampling
     interval [s] (the SUMO step)."""
@@ -226,8 +243,6 @@ def run_availability(run_dir) -> tuple[pd.DataFrame, float]:
         from ..errors import VvlpError
 
         raise VvlpError(f"{run_dir}: no relations table (run with --availability)")
-    est = data.table(
-        "estimates", columns=["time_s", "ego", "target", "method", "reason", "sqrt_crlb_m", "mobility_error_m"]
-    )
     sample_s = float(data.manifest["step_length_s"])
+    est = _sampled_estimates(data.path, relations)
     return availability_table(relations, est, list(data.manifest["methods"])), sample_s
