@@ -85,10 +85,11 @@ def parse_schedule(text: str, choices: tuple[str, ...], key: str = "schedule") -
     return out
 
 
-def condition_at(schedule: list[tuple[float, str]], default: str, t_s: float) -> str:
-    """The scheduled condition at SUMO time ``t_s`` (``default`` before the first entry)."""
+def condition_at(schedule: str, choices: tuple[str, ...], default: str, t_s: float) -> str:
+    """The condition a schedule string gives at SUMO time ``t_s`` (``default`` before its first
+    entry, or without a schedule)."""
     current = default
-    for start, name in schedule:
+    for start, name in parse_schedule(schedule, choices) if schedule else ():
         if t_s + 1e-9 >= start:
             current = name
     return current
@@ -192,11 +193,7 @@ class WeatherConfig:
 
     def at(self, t_s: float) -> str:
         """The weather at SUMO time ``t_s`` (``schedule``, else ``condition``)."""
-        return (
-            condition_at(parse_schedule(self.schedule, WEATHERS), self.condition, t_s)
-            if self.schedule
-            else self.condition
-        )
+        return condition_at(self.schedule, WEATHERS, self.condition, t_s)
 
     def attenuation_db_per_m(self, condition: str | None = None) -> float:
         return float(getattr(self, f"{check_choice('weather', condition or self.condition, WEATHERS)}_db_per_m"))
@@ -217,11 +214,7 @@ class DaylightConfig:
 
     def at(self, t_s: float) -> str:
         """The daylight at SUMO time ``t_s`` (``schedule``, else ``condition``)."""
-        return (
-            condition_at(parse_schedule(self.schedule, DAYLIGHTS), self.condition, t_s)
-            if self.schedule
-            else self.condition
-        )
+        return condition_at(self.schedule, DAYLIGHTS, self.condition, t_s)
 
     def background_a(self, condition: str | None = None) -> float:
         return float(getattr(self, f"{check_choice('daylight', condition or self.condition, DAYLIGHTS)}_background_a"))

@@ -88,8 +88,8 @@ def relations_frame(
     equipped: np.ndarray,
     link_reason: np.ndarray,
     registry_ids: list,
-    weather: str = "clear",
-    daylight: str = "night",
+    weather: str,
+    daylight: str,
 ) -> pd.DataFrame:
     """The relations rows of one instant: pairs (registry indices) with their relation codes
     (:data:`vvlp_sumo.relations.RELATIONS`), SUMO gap, the target's centre in the ego's vehicle

@@ -50,18 +50,18 @@ def _bin_lo(values: pd.Series, edges) -> np.ndarray:
     return np.where((i >= 0) & (i < edges.size - 1), edges[np.clip(i, 0, edges.size - 1)], np.nan)
 
 
-def execute_run(spec: RunSpec, scratch_dir: str | None = None, keep_dir: str | None = None) -> dict:
+def execute_run(spec: RunSpec, scratch_dir: str | None = None) -> dict:
     """Run ``spec``; returns ``{"run_id", "status" ("complete" / "failed"), "error", "tables"
     (name -> DataFrame, complete runs), "wall_s", "sim_s", "vehicle_s"}``.
 
-    The run folder is written to ``keep_dir`` (kept) or a temporary folder under
-    ``scratch_dir`` (removed afterwards)."""
+    The run folder is written to a temporary folder under ``scratch_dir`` (removed afterwards:
+    the study keeps the run's tables, docs/studies.md)."""
     from ..cosim.runner import SumoRun
     from ..positioning import get_methods
 
     t0 = time.perf_counter()
     run_id = spec.run_id
-    out = Path(keep_dir) if keep_dir else Path(tempfile.mkdtemp(prefix=f"run-{run_id}-", dir=scratch_dir))
+    out = Path(tempfile.mkdtemp(prefix=f"run-{run_id}-", dir=scratch_dir))
     result = {"run_id": run_id, "status": "failed", "error": None, "tables": {}, "sim_s": 0.0, "vehicle_s": 0.0}
     try:
         run = SumoRun(
@@ -91,7 +91,6 @@ def execute_run(spec: RunSpec, scratch_dir: str | None = None, keep_dir: str | N
         if not isinstance(exc, VvlpError):  # not one of our one-line errors: keep the details
             result["traceback"] = traceback.format_exc()
     finally:
-        if not keep_dir:
-            shutil.rmtree(out, ignore_errors=True)
+        shutil.rmtree(out, ignore_errors=True)
     result["wall_s"] = time.perf_counter() - t0
     return result
