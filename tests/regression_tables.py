@@ -7,6 +7,12 @@ compared by test_regression.py. After a change that is *meant* to alter results,
 them and say why in the commit:
 
     python tests/regression_tables.py            # rewrites tests/golden/*.parquet
+    python tests/regression_tables.py --compare  # or first: how far the new tables moved
+
+``--compare`` prints, per table and column that differs, the largest relative change of the
+finite values, how many values moved by more than 1e-12, and any change in NaN pattern or in
+discrete columns (reasons, methods, ids): round-off from a rewritten formula shows as the
+former only.
 """
 
 from __future__ import annotations
@@ -95,5 +101,30 @@ def write_golden() -> None:
         print(f"{name}: {len(table)} rows", file=sys.stderr)
 
 
+def compare_golden() -> None:
+    import numpy as np
+
+    for name, table in all_tables().items():
+        got, gold = sort_rows(table), pd.read_parquet(GOLDEN / f"{name}.parquet")
+        if len(got) != len(gold) or list(got.columns) != list(gold.columns):
+            print(f"{name}: rows {len(gold)} -> {len(got)}, columns {list(gold.columns) != list(got.columns)}")
+            continue
+        for col in gold.columns:
+            a, b = got[col].to_numpy(), gold[col].to_numpy()
+            if a.dtype.kind != "f":
+                moved = int((pd.Series(a).astype(str) != pd.Series(b).astype(str)).sum())
+                if moved:
+                    print(f"{name}.{col}: {moved} of {len(a)} values differ")
+                continue
+            both = np.isfinite(a) & np.isfinite(b)
+            rel = np.abs(a[both] - b[both]) / np.maximum(np.abs(b[both]), np.finfo(float).tiny)
+            nan_moved = int((np.isnan(a) != np.isnan(b)).sum())
+            if rel.size and rel.max() > 0 or nan_moved:
+                print(
+                    f"{name}.{col}: max relative change {rel.max(initial=0):.2g}, "
+                    f"{int((rel > 1e-12).sum())} of {rel.size} above 1e-12, NaN pattern changes {nan_moved}"
+                )
+
+
 if __name__ == "__main__":
-    write_golden()
+    compare_golden() if "--compare" in sys.argv[1:] else write_golden()

@@ -82,12 +82,12 @@ class LinkGeometry:
 
     def tx_frame_angles_rad(self) -> tuple[np.ndarray, np.ndarray]:
         """(h, v) of the TX->RX direction in the lamp's H-V frame (see optics.tx_patterns)."""
-        to_rx = -self.tx_xyz_m / self.distance_m[..., None]
-        b = self.tx_boresight_xy
-        right = np.stack([b[..., 1], -b[..., 0]], axis=-1)  # b x z_up
-        fwd = to_rx[..., 0] * b[..., 0] + to_rx[..., 1] * b[..., 1]  # (sums over a length-2 axis
-        lat = to_rx[..., 0] * right[..., 0] + to_rx[..., 1] * right[..., 1]  # are slow in numpy)
-        return np.arctan2(lat, fwd), np.arctan2(to_rx[..., 2], np.hypot(lat, fwd))
+        # the angles of the (unnormalised) TX->RX vector -tx_xyz: atan2 needs no unit vector
+        t, b = self.tx_xyz_m, self.tx_boresight_xy
+        x, y = t[..., 0], t[..., 1]
+        fwd = -(x * b[..., 0] + y * b[..., 1])  # along the boresight (sums over a length-2 axis
+        lat = -(x * b[..., 1] - y * b[..., 0])  # are slow in numpy); lateral: along b x z_up
+        return np.arctan2(lat, fwd), np.arctan2(-t[..., 2], np.hypot(lat, fwd))
 
     @property
     def tx_heading_from_y_rad(self) -> np.ndarray:
@@ -175,11 +175,16 @@ def quadrant_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float
     peak ``quadrant_power_w`` (current amplitude gamma P / 2 about a mean of gamma P / 2), so P
     in the signal term is the mean power, half the peak (PHYSICS.md 4; the survey's simulator
     uses the peak, SURVEY_PRESET.md 7, kept in its per-sample model)."""
+    per_watt, floor = _eq5_terms(background_a, cfg)
+    return per_watt * np.asarray(quadrant_power_w) + floor
+
+
+def _eq5_terms(background_a: float, cfg: Config) -> tuple[float, float]:
+    """Eq. (5) as sigma^2 = a P + b (affine in the quadrant's peak power P): (a [A^2/W], b [A^2])."""
     n, gamma = cfg.noise, cfg.qrx.responsivity_a_per_w
     b = n.effective_bandwidth_hz
     q, k = ELEMENTARY_CHARGE_C, BOLTZMANN_J_PER_K
-    mean_power_w = MEAN_OVER_PEAK * np.asarray(quadrant_power_w)
-    shot = 2 * q * gamma * n.signal_shot_scale * mean_power_w * b + 2 * q * background_a * n.i_b2 * b
+    per_watt = 2 * q * gamma * n.signal_shot_scale * MEAN_OVER_PEAK * b
     thermal = (
         4
         * k
@@ -189,7 +194,7 @@ def quadrant_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: float
             + (2 * np.pi * n.capacitance_f) ** 2 * n.channel_noise_factor * n.i_b3 * b**3 / n.transconductance_s
         )
     )
-    return shot + thermal
+    return per_watt, 2 * q * background_a * n.i_b2 * b + thermal
 
 
 # Survey simulator's per-sample noise coefficients (SURVEY_PRESET.md 7), with its rounded
@@ -205,14 +210,22 @@ def per_sample_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: flo
 
     ``psd``: N0 f_s / 2 with N0 = sigma^2(Eq. 5) / B_eff (PHYSICS.md 4).
     ``survey_per_sample``: K_P P + K_0 (SURVEY_PRESET.md 7); P is the quadrant's total power.
-    """
+    Both are affine in P, evaluated as a P + b (one pass over the array)."""
+    per_watt, floor = _per_sample_terms(background_a, cfg)
+    return per_watt * np.asarray(quadrant_power_w) + floor
+
+
+def _per_sample_terms(background_a: float, cfg: Config) -> tuple[float, float]:
+    """:func:`per_sample_noise_variance_a2` = a P + b: (a [A^2/W], b [A^2])."""
     if cfg.noise.model == "survey_per_sample":
         t = cfg.noise.temperature_k
         k0 = 0.01 * SURVEY_BG_COEF_A * background_a + t * (
             0.01 * SURVEY_THERMAL_R_COEF_A2_PER_K + 0.01**3 * SURVEY_THERMAL_C_COEF_A2_PER_K
         )
-        return SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale * np.asarray(quadrant_power_w) + k0
-    return noise_psd_a2_per_hz(quadrant_power_w, background_a, cfg) * cfg.noise.adc_rate_hz / 2
+        return SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale, k0
+    per_watt, floor = _eq5_terms(background_a, cfg)
+    to_sample = cfg.noise.adc_rate_hz / 2 / cfg.noise.effective_bandwidth_hz  # sigma^2 / B_eff * f_s / 2
+    return per_watt * to_sample, floor * to_sample
 
 
 def noise_psd_a2_per_hz(quadrant_power_w: np.ndarray, background_a: float, cfg: Config) -> np.ndarray:
@@ -284,7 +297,7 @@ def link_budget(
         # the lens's FoV: outside it no power (the bearing's narrower usable FoV is the measurement's)
         np.where(np.abs(theta) <= np.radians(cfg.qrx.lens_fov_deg), Reason.OK, Reason.OUT_OF_FOV),
     )
-    q_power = power[..., None] * qrx.quadrant_shares(theta)
+    q_power = qrx.quadrant_powers(power, theta)
     return LinkBudget(
         distance_m=d,
         bearing_rad=theta,

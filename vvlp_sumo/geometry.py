@@ -60,12 +60,21 @@ def face_normals(v: Vehicles) -> np.ndarray:
 
 def unit_positions(v: Vehicles) -> np.ndarray:
     """(n, 2 faces, 2 units, 3) world positions of the VLC units in receiver order: the four
-    points of :func:`unit_xy` at the light height."""
+    points of :func:`unit_xy` at the light height (the same arithmetic, sines and cosines
+    taken once)."""
     n = len(v.x_m)
+    a = v.angle_rad
+    sin_a, cos_a = np.sin(a), np.cos(a)
+    xy = np.stack([v.x_m, v.y_m], -1)
+    h = np.stack([sin_a, cos_a], -1)
+    left = np.stack([-cos_a, sin_a], -1)
+    half = v.width_m / 2 - v.light_inset_m
     out = np.empty((n, 2, 2, 3))
     for face in (FRONT, REAR):
+        base = xy - h * (v.length_m if face == REAR else np.zeros(n))[:, None]
         for unit in (0, 1):
-            out[:, face, unit, :2] = unit_xy(v, np.full(n, face), np.full(n, unit))
+            side = (-1.0 if face == REAR else 1.0) * (1.0 if unit == 0 else -1.0)
+            out[:, face, unit, :2] = base + (side * half)[:, None] * left
     out[..., 2] = v.light_height_m[:, None, None]
     return out
 
@@ -249,9 +258,8 @@ def candidate_face_pairs(
     fe, fg = np.tile(faces[:, 0], len(ordered)), np.tile(faces[:, 1], len(ordered))
     units = unit_positions(v)
     normals = face_normals(v)
-    e_mid = 0.5 * (units[e_pos, fe, 0, :2] + units[e_pos, fe, 1, :2])
-    g_mid = 0.5 * (units[g_pos, fg, 0, :2] + units[g_pos, fg, 1, :2])
-    d = g_mid - e_mid
+    face_mid = 0.5 * (units[:, :, 0, :2] + units[:, :, 1, :2])  # (vehicle, face, 2)
+    d = face_mid[g_pos, fg] - face_mid[e_pos, fe]
     n_e, n_g = normals[e_pos, fe], normals[g_pos, fg]
     facing = (d[:, 0] * n_e[:, 0] + d[:, 1] * n_e[:, 1] > 0) & (d[:, 0] * n_g[:, 0] + d[:, 1] * n_g[:, 1] < 0)
     close = np.hypot(d[:, 0], d[:, 1]) <= max_range_m + margin_m

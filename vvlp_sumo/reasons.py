@@ -43,8 +43,9 @@ class Reason(IntEnum):
 
 def combine(*codes: np.ndarray) -> np.ndarray:
     """Element-wise first non-OK reason of several reason arrays (earlier arguments win)."""
-    out = np.zeros(np.broadcast_shapes(*(np.shape(c) for c in codes)), dtype=np.int8)
-    for code in reversed(codes):
-        code = np.broadcast_to(np.asarray(code, dtype=np.int8), out.shape)
+    shape = np.broadcast_shapes(*(np.shape(c) for c in codes))
+    out = np.array(np.broadcast_to(np.asarray(codes[-1], dtype=np.int8), shape))
+    for code in reversed(codes[:-1]):
+        code = np.asarray(code, dtype=np.int8)
         out = np.where(code != Reason.OK, code, out)
     return out

@@ -15,6 +15,7 @@ unless ``vlp.lights`` (on, off, front, rear) says otherwise.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import math
 import os
 import shutil
@@ -467,13 +468,14 @@ class SumoRun:
     def _lane_code(self, lane_id: str) -> int:
         """Code of a lane id (and of its edge: SUMO lane ids are "<edge id>_<lane index>",
         internal lanes too), registered on first sight."""
-        if lane_id not in self._lanes:
-            self._lanes[lane_id] = len(self._lanes)
-            edge_id = lane_id.rsplit("_", 1)[0]
-            self._lane_edge.append(self._edges.setdefault(edge_id, len(self._edges)))
-            suffix = lane_id.rsplit("_", 1)[-1]
-            self._lane_index.append(int(suffix) if suffix.isdigit() else -1)
-        return self._lanes[lane_id]
+        code = self._lanes.get(lane_id)
+        if code is not None:
+            return code
+        code = self._lanes[lane_id] = len(self._lanes)
+        edge_id, _, suffix = lane_id.rpartition("_")
+        self._lane_edge.append(self._edges.setdefault(edge_id or lane_id, len(self._edges)))
+        self._lane_index.append(int(suffix) if suffix.isdigit() else -1)
+        return code
 
     def _register(self, ids) -> None:
         """Registry entries (sizes, lights, equipment) of vehicles seen for the first time."""
@@ -500,10 +502,11 @@ class SumoRun:
     def _poses(self, ids) -> tuple[np.ndarray, np.ndarray]:
         """(registry indices, (n, 4) x, y, angle [rad], speed) of vehicles ``ids`` now."""
         veh = self._sumo.vehicle
-        idx = np.fromiter((self.registry.index[vid] for vid in ids), int, len(ids))
-        xy = np.array([veh.getPosition(vid) for vid in ids], float).reshape(-1, 2)
-        angle = np.radians(np.fromiter((veh.getAngle(vid) for vid in ids), float, len(ids)))
-        speeds = np.fromiter((veh.getSpeed(vid) for vid in ids), float, len(ids))
+        # map() over the ids: the per-vehicle reads without a Python frame per vehicle
+        idx = np.fromiter(map(self.registry.index.__getitem__, ids), int, len(ids))
+        xy = np.array(list(map(veh.getPosition, ids)), float).reshape(-1, 2)
+        angle = np.radians(np.fromiter(map(veh.getAngle, ids), float, len(ids)))
+        speeds = np.fromiter(map(veh.getSpeed, ids), float, len(ids))
         if self.replay is not None:  # moved vehicles: the recorded speed (SUMO's is from displacement)
             recorded = self.replay.speed_m_s
             speeds = np.array([recorded.get(vid, s) for vid, s in zip(ids, speeds)], float)
@@ -531,7 +534,7 @@ class SumoRun:
         speed = np.full(n, np.nan)
         speed[idx] = state[:, 3]
         lane_codes = np.full(n, -1)
-        lane_codes[idx] = [self._lane_code(veh.getLaneID(v)) for v in ids]
+        lane_codes[idx] = list(map(self._lane_code, map(veh.getLaneID, ids)))
         lane = pd.Categorical.from_codes(lane_codes, categories=list(self._lanes))
         edge_of_lane = np.asarray(self._lane_edge + [-1])  # index -1 (no lane) -> -1 (no edge)
         edge = pd.Categorical.from_codes(edge_of_lane[lane_codes], categories=list(self._edges))
@@ -539,8 +542,7 @@ class SumoRun:
         # excludes the follower's minGap: SUMO's TraCI vehicle reference)
         leader, leader_gap = np.full(n, -1), np.full(n, np.nan)
         reach_m = self.cfg.qrx.max_range_m
-        for vid, k in zip(ids, idx.tolist()):
-            found = veh.getLeader(vid, reach_m)
+        for vid, k, found in zip(ids, idx.tolist(), map(veh.getLeader, ids, itertools.repeat(reach_m))):
             if found and found[0] in index:
                 leader[k] = index[found[0]]
                 if vid not in self._min_gap_m:  # a vType constant: read once per vehicle

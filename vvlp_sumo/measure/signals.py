@@ -122,10 +122,10 @@ def signals_from_budgets(
     """:func:`link_signals` from the two budgets of :func:`window_budgets`."""
     cfg = model.cfg
     gamma = cfg.qrx.responsivity_a_per_w
-    ok = lb0.reason == 0
-    amp = np.zeros((len(ok), 2, 4))
-    np.multiply(lb0.quadrant_power_w, gamma / 2, out=amp[:, 0], where=ok[:, None])
-    np.multiply(lb1.quadrant_power_w, gamma / 2, out=amp[:, 1], where=ok[:, None])
+    amp = np.empty((len(lb0.reason), 2, 4))
+    np.multiply(lb0.quadrant_power_w, gamma / 2, out=amp[:, 0])
+    np.multiply(lb1.quadrant_power_w, gamma / 2, out=amp[:, 1])
+    amp[lb0.reason != 0] = 0.0  # no channel: no tone (a masked multiply costs ~5x this)
     q_power_mid = 0.5 * (lb0.quadrant_power_w + lb1.quadrant_power_w)
     if other_quadrant_power_w is not None:
         q_power_mid = q_power_mid + other_quadrant_power_w

@@ -69,7 +69,9 @@ def predicted_stds(
     with np.errstate(divide="ignore", invalid="ignore"):
         range_std = range_per_rad_m(sig) * np.sqrt(var_range) / total
         left, right = a[:, 0] + a[:, 1], a[:, 2] + a[:, 3]
-        var_phi = 4 / total**4 * (left**2 * (var_c[:, 2] + var_c[:, 3]) + right**2 * (var_c[:, 0] + var_c[:, 1]))
+        total2 = total * total  # (numpy's power is ~10x a multiplication)
+        var_left, var_right = var_c[:, 0] + var_c[:, 1], var_c[:, 2] + var_c[:, 3]
+        var_phi = 4 / (total2 * total2) * (left**2 * var_right + right**2 * var_left)
         bearing_std = np.sqrt(var_phi) / model.qrx.slope_per_rad(sig.bearing_true_rad)
     return bearing_std, range_std
 

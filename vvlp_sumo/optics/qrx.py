@@ -97,10 +97,17 @@ class QrxResponse:
 
     def quadrant_shares(self, theta_rad: np.ndarray) -> np.ndarray:
         """Shares of the link power on quadrants (A, B, C, D), shape (..., 4), summing to 1."""
+        return self.quadrant_powers(1.0, theta_rad)
+
+    def quadrant_powers(self, power: np.ndarray | float, theta_rad: np.ndarray) -> np.ndarray:
+        """``power`` (same shape as theta, or a scalar) split over the quadrants (A, B, C, D):
+        power times :meth:`quadrant_shares`, shape (..., 4)."""
         phi = self.imbalance_of(theta_rad)
         out = np.empty(np.shape(phi) + (4,))
-        out[..., 0] = out[..., 1] = (1.0 - phi) / 4.0
-        out[..., 2] = out[..., 3] = (1.0 + phi) / 4.0
+        out[..., 0] = power * (1.0 - phi) / 4.0  # (a power of 2: the same as the shares times power)
+        out[..., 1] = out[..., 0]
+        out[..., 2] = power * (1.0 + phi) / 4.0
+        out[..., 3] = out[..., 2]
         return out
 
 
