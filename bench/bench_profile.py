@@ -6,6 +6,12 @@ a user's run: estimates finished and written). Each row is a stage's cumulative 
 and its share of the step; rows can overlap only where one stage calls another (marked).
 
     python bench/bench_profile.py [--vehicles 1000] [--steps 10] [--fidelity analytic] [--methods all]
+        [--no-out] [--lines [--min-share 2]]
+
+``--fidelity bound:sampled`` sets ``measure.bound_instants`` as bench_cosim does. ``--no-out``
+runs without output files (as bench_cosim). ``--lines`` gives a line profile instead
+(line_profiler: ``pip install -e ".[bench]"``) of the pipeline's main functions (LINE_TARGETS):
+every line taking at least ``--min-share`` percent of the profiled steps, in ms per step.
 """
 
 from __future__ import annotations
@@ -39,6 +45,56 @@ STAGES = (
 )
 
 
+#: functions of the line profile (module, qualified name): the step, each stage, their hot helpers
+LINE_TARGETS = (
+    ("vvlp_sumo.cosim.runner", "SumoRun.step"),
+    ("vvlp_sumo.cosim.runner", "SumoRun._snapshot"),
+    ("vvlp_sumo.cosim.plugin", "VlpPlugin.estimate"),
+    ("vvlp_sumo.channel", "link_budget"),
+    ("vvlp_sumo.channel", "received_power_w"),
+    ("vvlp_sumo.face_pairs", "measure_from_budgets"),
+    ("vvlp_sumo.measure.signals", "signals_from_budgets"),
+    ("vvlp_sumo.measure.techniques", "measure_links"),
+    ("vvlp_sumo.measure.techniques", "predicted_stds"),
+    ("vvlp_sumo.measure.lockin", "analytic_lockin"),
+    ("vvlp_sumo.geometry", "candidate_face_pairs"),
+    ("vvlp_sumo.geometry", "occluded_links"),
+    ("vvlp_sumo.pair_stage", "fixes_and_bounds"),
+    ("vvlp_sumo.positioning.fused", "Fused.estimate_full"),
+)
+
+
+def line_profile(run, steps: int, min_share: float) -> None:
+    """Print the lines of LINE_TARGETS that take at least ``min_share`` % of ``steps`` steps."""
+    import importlib
+
+    from line_profiler import LineProfiler
+
+    lp = LineProfiler()
+    for module, qualname in LINE_TARGETS:
+        obj = importlib.import_module(module)
+        for part in qualname.split("."):
+            obj = getattr(obj, part)
+        lp.add_function(obj)
+    lp.enable_by_count()
+    for _ in range(steps):
+        run.step()
+    lp.disable_by_count()
+    stats = lp.get_stats()
+    is_step = lambda f, name: f.endswith("runner.py") and name.split(".")[-1] == "step"  # noqa: E731
+    total = sum(t for (f, _, name), lines in stats.timings.items() if is_step(f, name) for _, _, t in lines)
+    print("| function | line | ms per step | share of the step | code |\n|---|---|---|---|---|")
+    for (filename, _, name), lines in sorted(stats.timings.items(), key=lambda kv: kv[0][1]):
+        source = Path(filename).read_text().splitlines()
+        for lineno, _, t in lines:
+            if not is_step(filename, name) and t >= min_share / 100 * total:
+                code = source[lineno - 1].strip().replace("|", "\\|")[:70]
+                ms = 1000 * t * stats.unit / steps
+                name = name.split(".")[-1]
+                print(f"| {Path(filename).stem}.{name} | {lineno} | {ms:.1f} | {t / total:.0%} | `{code}` |")
+    print(f"| whole step | | {1000 * total * stats.unit / steps:.1f} | 100% | |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--vehicles", type=int, default=1000)
@@ -46,16 +102,25 @@ def main() -> None:
     ap.add_argument("--begin", type=float, default=20.0)
     ap.add_argument("--fidelity", default="analytic")
     ap.add_argument("--methods", default="all")
+    ap.add_argument("--no-out", action="store_true", help="no output files (as bench_cosim)")
+    ap.add_argument("--lines", action="store_true", help="a line profile (line_profiler) instead of stages")
+    ap.add_argument("--min-share", type=float, default=2.0, help="--lines: smallest share shown [%%]")
     a = ap.parse_args()
+    fid, _, instants = a.fidelity.partition(":")
+    over = {"measure.fidelity": fid} | ({"measure.bound_instants": instants} if instants else {})
     with tempfile.TemporaryDirectory() as tmp:
         path = write_scenario(a.vehicles, Path(tmp) / "scenario")
-        cfg = preset("physics").replace({"measure.fidelity": a.fidelity})
         run = SumoRun(
-            path, cfg, get_methods(a.methods), seed=0, duration_s=(a.steps + 1) * 0.1, begin_s=a.begin - 0.1,
-            out_dir=Path(tmp) / "out",
+            path, preset("physics").replace(over), get_methods(a.methods), seed=0,
+            duration_s=(a.steps + 1) * 0.1, begin_s=a.begin - 0.1, out_dir=None if a.no_out else Path(tmp) / "out",
         )  # fmt: skip
         run.start()
         run.step()
+        if a.lines:
+            print(f"{a.fidelity}, {a.vehicles} vehicles, {a.steps} steps under line_profiler")
+            line_profile(run, a.steps, a.min_share)
+            run.close()
+            return
         prof = cProfile.Profile()
         prof.enable()
         for _ in range(a.steps):

@@ -204,11 +204,8 @@ class VlpPlugin:
             self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
         fixes, crlb, velocity = self.stage.fixes(pm, tx_mid[sel], keys[sel], t_rows[sel])
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
-        self.current.update(
-            pairs=take_rows(rows_ps, last),
-            measurements=take_rows(m, last),
-            fixes={k: take_rows(f, last) for k, f in fixes.items()},
-        )
+        pick = (lambda c: c) if last.size == sel.size else (lambda c: take_rows(c, last))  # noqa: E731
+        self.current.update(pairs=pick(rows_ps), measurements=pick(m), fixes={k: pick(f) for k, f in fixes.items()})
         self.pending.append(
             {
                 "time_s": t_rows[sel],
