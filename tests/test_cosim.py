@@ -126,6 +126,8 @@ def test_run_time_api(tmp_path):
         names = [run.registry.ids[i] for i in cur["pairs"].ego]
         assert "ego" in names and np.isfinite(cur["fixes"]["hybrid"].x_m).any()
         assert cur["measurements"].bearing_rad.shape[1:] == (2, 2)
+        # without output files no rows wait for a table: memory does not grow with the run
+        assert run.plugin.pending == []
 
 
 def test_cli_run_report_and_scenarios(tmp_path):

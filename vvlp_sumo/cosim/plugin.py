@@ -87,6 +87,9 @@ class VlpPlugin:
         #: keep the latest instant's candidate pairs not in view with their reasons, for
         #: :meth:`link_reasons` (the runner's relations table)
         self.keep_unseen = False
+        #: keep each step's rows for :meth:`finalize` (a run with output files); without, only
+        #: :attr:`current` (the latest instant) is kept, so memory does not grow with the run
+        self.keep_rows = True
         #: optional (t_s, ego idx, target idx) -> mask of the candidate pairs to evaluate in the
         #: step ending at t_s (a replay's pairs of interest); None: all
         self.pair_filter = None
@@ -206,6 +209,8 @@ class VlpPlugin:
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
         pick = (lambda c: c) if last.size == sel.size else (lambda c: take_rows(c, last))  # noqa: E731
         self.current.update(pairs=pick(rows_ps), measurements=pick(m), fixes={k: pick(f) for k, f in fixes.items()})
+        if not self.keep_rows:
+            return counts
         self.pending.append(
             {
                 "time_s": t_rows[sel],
