@@ -60,21 +60,13 @@ def face_normals(v: Vehicles) -> np.ndarray:
 
 def unit_positions(v: Vehicles) -> np.ndarray:
     """(n, 2 faces, 2 units, 3) world positions of the VLC units in receiver order: the four
-    points of :func:`unit_xy` at the light height (the same arithmetic, sines and cosines
-    taken once)."""
+    points of :func:`unit_xy` at the light height (its frame taken once for all four)."""
     n = len(v.x_m)
-    a = v.angle_rad
-    sin_a, cos_a = np.sin(a), np.cos(a)
-    xy = np.stack([v.x_m, v.y_m], -1)
-    h = np.stack([sin_a, cos_a], -1)
-    left = np.stack([-cos_a, sin_a], -1)
-    half = v.width_m / 2 - v.light_inset_m
+    frame = _vehicle_frame(v)
     out = np.empty((n, 2, 2, 3))
     for face in (FRONT, REAR):
-        base = xy - h * (v.length_m if face == REAR else np.zeros(n))[:, None]
         for unit in (0, 1):
-            side = (-1.0 if face == REAR else 1.0) * (1.0 if unit == 0 else -1.0)
-            out[:, face, unit, :2] = base + (side * half)[:, None] * left
+            out[:, face, unit, :2] = _unit_xy(v, *frame, np.full(n, face == REAR), np.full(n, unit))
     out[..., 2] = v.light_height_m[:, None, None]
     return out
 
@@ -82,10 +74,17 @@ def unit_positions(v: Vehicles) -> np.ndarray:
 def unit_xy(v: Vehicles, face: np.ndarray, unit: np.ndarray) -> np.ndarray:
     """(n, 2) world position of one unit per vehicle (face and unit index per row): the one
     definition of where the lights are (:func:`unit_positions` gives all four)."""
-    a = v.angle_rad
-    h = np.stack([np.sin(a), np.cos(a)], -1)
-    left = np.stack([-np.cos(a), np.sin(a)], -1)
-    rear = face == REAR
+    return _unit_xy(v, *_vehicle_frame(v), face == REAR, unit)
+
+
+def _vehicle_frame(v: Vehicles) -> tuple[np.ndarray, np.ndarray]:
+    """(heading (n, 2), left (n, 2)) unit vectors of each vehicle."""
+    sin_a, cos_a = np.sin(v.angle_rad), np.cos(v.angle_rad)
+    return np.stack([sin_a, cos_a], -1), np.stack([-cos_a, sin_a], -1)
+
+
+def _unit_xy(v: Vehicles, h: np.ndarray, left: np.ndarray, rear: np.ndarray, unit: np.ndarray) -> np.ndarray:
+    """:func:`unit_xy` in the vehicles' frame (``h``, ``left``); ``rear`` per row."""
     base = np.stack([v.x_m, v.y_m], -1) - h * np.where(rear, v.length_m, 0.0)[:, None]
     # front face: unit 0 at +l; rear face: unit 0 at -l (each face's unit 0 is on its left)
     side = np.where(rear, -1.0, 1.0) * np.where(unit == 0, 1.0, -1.0)

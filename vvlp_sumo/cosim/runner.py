@@ -146,7 +146,6 @@ class SumoRun:
         period = cfg.timing.period_s()
         self.history = PoseHistory(self.registry, keep=64)
         self.plugin = VlpPlugin(cfg, methods, self.history, seed, keep_links=measurements and out_dir is not None)
-        self.plugin.keep_rows = out_dir is not None  # rows only for the output files
         self.period_s = period
         #: recorded trajectories replayed exactly (a .replay.parquet beside the .sumocfg), or None
         self.replay = Replay.beside(self.sumocfg)
@@ -229,7 +228,6 @@ class SumoRun:
         except KeyError as exc:
             raise VvlpError(f"{where}: no field {exc} (written by an older vvlp-sumo?); cannot resume") from None
         run.recorder = recorder
-        run.plugin.keep_rows = True
         run.plugin.keep_links = bool(man["measurements"])
         run.availability = run.plugin.keep_unseen = bool(man.get("availability", False))
         # continue after the last instant every table has (each is written in whole SUMO steps)
@@ -250,6 +248,7 @@ class SumoRun:
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
+        self.plugin.keep_rows = self.recorder is not None  # rows only for the output files
         if not self.sumocfg.is_file():
             raise VvlpError(f"{self.sumocfg}: no such SUMO configuration file")
         args = [
