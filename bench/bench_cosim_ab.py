@@ -26,10 +26,18 @@ NEW = Path(__file__).resolve().parents[1]
 def one(tree: Path, a) -> dict[str, float]:
     """{fidelity: us per face-pair instant} of one bench_cosim run of ``tree``."""
     env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
-    cmd = [sys.executable, str(tree / "bench" / "bench_cosim.py"), "--vehicles", str(a.vehicles)]
-    cmd += ["--duration", str(a.duration), "--methods", a.methods, "--fidelities", a.fidelities]
+    script = tree / "bench" / "bench_cosim.py"
+    cmd = [sys.executable, str(script), "--vehicles", str(a.vehicles), "--duration", str(a.duration)]
+    cmd += ["--methods", a.methods]
+    # bench_cosim before the bound fidelity (#13) had no --fidelities and ran analytic only, its
+    # rows starting with the vehicle target (us per face-pair instant in column 6, not 7)
+    legacy = "--fidelities" not in script.read_text()
+    if not legacy:
+        cmd += ["--fidelities", a.fidelities]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=tree / "bench", env=env).stdout
     rows = [line.split() for line in out.splitlines()[1:] if line.strip()]
+    if legacy:
+        return {"analytic": float(rows[0][6])}
     return {r[0]: float(r[7]) for r in rows}
 
 
@@ -50,6 +58,8 @@ def main() -> None:
     print("| fidelity | old [us per face-pair instant] | new [us] | old / new (median of pairs) |")
     print("|---|---|---|---|")
     for fid in a.fidelities.split(","):
+        if fid not in runs["old"][0]:
+            continue  # a fidelity the old tree does not have
         old, new = [r[fid] for r in runs["old"]], [r[fid] for r in runs["new"]]
         ratio = statistics.median(o / n for o, n in zip(old, new))
 

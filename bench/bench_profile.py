@@ -6,12 +6,14 @@ a user's run: estimates finished and written). Each row is a stage's cumulative 
 and its share of the step; rows can overlap only where one stage calls another (marked).
 
     python bench/bench_profile.py [--vehicles 1000] [--steps 10] [--fidelity analytic] [--methods all]
-        [--no-out] [--lines [--min-share 2]]
+        [--no-out] [--lines [--min-share 2]] [--timers]
 
 ``--fidelity bound:sampled`` sets ``measure.bound_instants`` as bench_cosim does. ``--no-out``
 runs without output files (as bench_cosim). ``--lines`` gives a line profile instead
 (line_profiler: ``pip install -e ".[bench]"``) of the pipeline's main functions (LINE_TARGETS):
 every line taking at least ``--min-share`` percent of the profiled steps, in ms per step.
+``--timers`` times the stages with a clock around each stage function instead of cProfile
+(no per-call overhead inside the stages: their true wall time, nested stages not subtracted).
 """
 
 from __future__ import annotations
@@ -95,6 +97,39 @@ def line_profile(run, steps: int, min_share: float) -> None:
     print(f"| whole step | | {1000 * total * stats.unit / steps:.1f} | 100% | |")
 
 
+def stage_timers() -> dict[str, float]:
+    """Wrap every STAGES function (wherever vvlp_sumo imported it) with a wall clock; returns the
+    {function name: seconds} the wrappers add up."""
+    import functools
+    import sys
+    import time
+
+    spent: dict[str, float] = {}
+
+    def timed(fn):
+        @functools.wraps(fn)
+        def wrapper(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[fn.__name__] = spent.get(fn.__name__, 0.0) + time.perf_counter() - t0
+
+        return wrapper
+
+    wanted = {fn: suffix for _, suffix, fn in STAGES} | {"step": "runner.py"}
+    wrapped = {}
+    for module in [m for name, m in sys.modules.items() if name.startswith("vvlp_sumo")]:
+        holders = [module] + [c for c in vars(module).values() if isinstance(c, type)]
+        for holder in holders:
+            for name, obj in list(vars(holder).items()):
+                code = getattr(obj, "__code__", None)
+                if name in wanted and code is not None and code.co_filename.endswith(wanted[name]):
+                    wrapped.setdefault(obj, timed(obj))
+                    setattr(holder, name, wrapped[obj])
+    return spent
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--vehicles", type=int, default=1000)
@@ -105,6 +140,7 @@ def main() -> None:
     ap.add_argument("--no-out", action="store_true", help="no output files (as bench_cosim)")
     ap.add_argument("--lines", action="store_true", help="a line profile (line_profiler) instead of stages")
     ap.add_argument("--min-share", type=float, default=2.0, help="--lines: smallest share shown [%%]")
+    ap.add_argument("--timers", action="store_true", help="stage clocks instead of cProfile")
     a = ap.parse_args()
     fid, _, instants = a.fidelity.partition(":")
     over = {"measure.fidelity": fid} | ({"measure.bound_instants": instants} if instants else {})
@@ -120,6 +156,19 @@ def main() -> None:
             print(f"{a.fidelity}, {a.vehicles} vehicles, {a.steps} steps under line_profiler")
             line_profile(run, a.steps, a.min_share)
             run.close()
+            return
+        if a.timers:
+            spent = stage_timers()
+            for _ in range(a.steps):
+                run.step()
+            pairs = sum(run.pairs_per_instant[-a.steps * 10 :]) / (a.steps * 10)
+            run.close()
+            print(f"{a.fidelity}, {a.vehicles} vehicles, {pairs:.0f} face pairs per instant, {a.steps} steps, clocks")
+            print("| stage | ms per step | share of the step |\n|---|---|---|")
+            total = spent["step"]
+            for label, _, fn in STAGES:
+                print(f"| {label} | {1000 * spent.get(fn, 0.0) / a.steps:.1f} | {spent.get(fn, 0.0) / total:.0%} |")
+            print(f"| whole step | {1000 * total / a.steps:.1f} | 100% |")
             return
         prof = cProfile.Profile()
         prof.enable()

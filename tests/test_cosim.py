@@ -288,7 +288,7 @@ def test_a_teleporting_vehicle_takes_no_part_in_that_step(monkeypatch):
     import vvlp_sumo.cosim.plugin as plugin_module
 
     search = plugin_module.candidate_face_pairs
-    monkeypatch.setattr(plugin_module, "candidate_face_pairs", lambda *a: (margins.append(a[-1]), search(*a))[1])
+    monkeypatch.setattr(plugin_module, "candidate_face_pairs", lambda *a: (margins.append(a[4]), search(*a))[1])
     counts = plugin.estimate(np.array([0.05, 0.06, 0.07]), idx, np.ones(3, bool))
     assert margins[0] < 2 * 30 * 0.08 + 1.5  # twice the real motion over the step + slack
     assert counts == [2, 2, 2]  # ego front <-> lead rear, both ways; nothing with the jumper

@@ -223,22 +223,30 @@ def face_pair_geometry(
 ):
     """TX positions (n, 2, 3) and target boresight (n, 2) in the ego face frames, rx separation,
     from the vehicles' unit positions (m, face, unit, 3) and face normals (m, face, 2)."""
-    e, g = pairs_ego_pos, pairs_tgt_pos
-    origin = units[e, ps.ego_face, 0]
-    n_e = normals[e, ps.ego_face]
-    tx_world = units[g, ps.target_face][:, list(TX_ORDER)]
-    tx = to_face_frame(tx_world, origin, n_e)
-    bore = vector_to_face_frame(normals[g, ps.target_face], n_e)
-    gap = units[e, ps.ego_face, 1, :2] - units[e, ps.ego_face, 0, :2]
+    # rows of (vehicle, face) taken by one flat index (numpy's indexing by two index arrays is
+    # several times slower)
+    ef, gf = 2 * pairs_ego_pos + ps.ego_face, 2 * pairs_tgt_pos + ps.target_face
+    face_units, face_normal = units.reshape(-1, 2, 3), normals.reshape(-1, 2)
+    rx_units, n_e = face_units.take(ef, axis=0), face_normal.take(ef, axis=0)
+    tx_world = face_units.take(gf, axis=0)[:, ::-1]  # TX_ORDER (1, 0): the face's units reversed
+    tx = to_face_frame(tx_world, rx_units[:, 0], n_e)
+    bore = vector_to_face_frame(face_normal.take(gf, axis=0), n_e)
+    gap = rx_units[:, 1, :2] - rx_units[:, 0, :2]
     sep = np.hypot(gap[:, 0], gap[:, 1])
     return tx, bore, sep
 
 
 def candidate_face_pairs(
-    v: Vehicles, present: np.ndarray, equipped: np.ndarray, max_range_m: float, margin_m: float = 0.0
+    v: Vehicles,
+    present: np.ndarray,
+    equipped: np.ndarray,
+    max_range_m: float,
+    margin_m: float = 0.0,
+    units: np.ndarray | None = None,
 ) -> tuple[PairSet, np.ndarray, np.ndarray]:
     """Pairs of equipped vehicles within range (plus ``margin_m`` for the motion over the
-    step's instants), faces facing each other.
+    step's instants), faces facing each other; ``units``: :func:`unit_positions` of ``v`` if
+    the caller has them.
 
     Returns the PairSet (registry indices) and the positions of ego and target in ``v``."""
     pos_eq = np.flatnonzero(equipped)
@@ -250,21 +258,25 @@ def candidate_face_pairs(
     ij = cKDTree(centres).query_pairs(reach, output_type="ndarray")
     if ij.size == 0:
         return empty
-    ordered = np.concatenate([ij, ij[:, ::-1]])
-    e_pos, g_pos = pos_eq[ordered[:, 0]], pos_eq[ordered[:, 1]]
-    faces = np.array([(a, b) for a in (0, 1) for b in (0, 1)])
-    e_pos, g_pos = np.repeat(e_pos, 4), np.repeat(g_pos, 4)
-    fe, fg = np.tile(faces[:, 0], len(ordered)), np.tile(faces[:, 1], len(ordered))
-    units = unit_positions(v)
-    normals = face_normals(v)
-    face_mid = 0.5 * (units[:, :, 0, :2] + units[:, :, 1, :2])  # (vehicle, face, 2)
-    d = face_mid[g_pos, fg] - face_mid[e_pos, fe]
-    n_e, n_g = normals[e_pos, fe], normals[g_pos, fg]
-    facing = (d[:, 0] * n_e[:, 0] + d[:, 1] * n_e[:, 1] > 0) & (d[:, 0] * n_g[:, 0] + d[:, 1] * n_g[:, 1] < 0)
-    close = np.hypot(d[:, 0], d[:, 1]) <= max_range_m + margin_m
-    keep = facing & close
-    ps = PairSet(present[e_pos[keep]], present[g_pos[keep]], fe[keep], fg[keep])
-    return ps, e_pos[keep], g_pos[keep]
+    # the four face combinations (a, b) of each unordered pair (i, j), rows (pair, a, b): face a
+    # of i sees face b of j exactly when face b of j sees face a of i (d -> -d flips both signs
+    # exactly), so the pairs in the order (j, i) take the same test with the face axes swapped
+    i_pos, j_pos = np.repeat(pos_eq[ij[:, 0]], 4), np.repeat(pos_eq[ij[:, 1]], 4)
+    fa, fb = np.tile([0, 0, 1, 1], len(ij)), np.tile([0, 1, 0, 1], len(ij))
+    if units is None:
+        units = unit_positions(v)
+    face_mid = (0.5 * (units[:, :, 0, :2] + units[:, :, 1, :2])).reshape(-1, 2)  # (vehicle, face) rows
+    normals = face_normals(v).reshape(-1, 2)
+    ia, jb = 2 * i_pos + fa, 2 * j_pos + fb
+    d = face_mid.take(jb, axis=0) - face_mid.take(ia, axis=0)
+    n_i, n_j = normals.take(ia, axis=0), normals.take(jb, axis=0)
+    facing = (d[:, 0] * n_i[:, 0] + d[:, 1] * n_i[:, 1] > 0) & (d[:, 0] * n_j[:, 0] + d[:, 1] * n_j[:, 1] < 0)
+    keep_ij = (facing & (np.hypot(d[:, 0], d[:, 1]) <= max_range_m + margin_m)).reshape(-1, 2, 2)
+    # rows in the order (i, j) then (j, i), each with faces (ego, target) = (0, 0) ... (1, 1)
+    keep = np.flatnonzero(np.concatenate([keep_ij, keep_ij.transpose(0, 2, 1)]).ravel())
+    e_pos, g_pos = np.concatenate([i_pos, j_pos])[keep], np.concatenate([j_pos, i_pos])[keep]
+    fe, fg = np.concatenate([fa, fa])[keep], np.concatenate([fb, fb])[keep]
+    return PairSet(present[e_pos], present[g_pos], fe, fg), e_pos, g_pos
 
 
 def occluded_links(

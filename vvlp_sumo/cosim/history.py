@@ -31,6 +31,7 @@ class Registry:
     #: whether the vehicle's lights are set by vlp.lights (then also at night)
     lights_fixed: list = field(default_factory=list)
     _lit: tuple | None = field(default=None, repr=False)
+    _arrays: tuple | None = field(default=None, repr=False)
 
     def add(
         self,
@@ -66,9 +67,12 @@ class Registry:
         return self._lit[1]
 
     def arrays(self, idx: np.ndarray) -> tuple[np.ndarray, ...]:
-        return tuple(
-            np.asarray(a, float)[idx] for a in (self.length_m, self.width_m, self.light_height_m, self.light_inset_m)
-        )
+        """(length, width, light height, light inset) [m] of vehicles ``idx``; the lists become
+        arrays again only after vehicles were added."""
+        if self._arrays is None or len(self._arrays[0]) != len(self.ids):
+            sizes = (self.length_m, self.width_m, self.light_height_m, self.light_inset_m)
+            self._arrays = tuple(np.asarray(a, float) for a in sizes)
+        return tuple(a[idx] for a in self._arrays)
 
 
 @dataclass(frozen=True)

@@ -105,15 +105,28 @@ class VlpPlugin:
         Returns the number of pairs in view per instant."""
         times_s = np.atleast_1d(np.asarray(times_s, float))
         k_n = times_s.size
-        v_last = self.history.vehicles_at(times_s[-1], present_idx)
-        v_first = self.history.vehicles_at(times_s[0] - self.window_s, present_idx)
-        moved = np.hypot(v_last.x_m - v_first.x_m, v_last.y_m - v_first.y_m)
+        # the windows' edges; back-to-back windows (the default) share theirs: a window starts
+        # where the previous one ended (k + 1 edges, not 2 k)
+        if self._windows_abut:
+            edges = np.concatenate([[times_s[0] - self.window_s], times_s])
+        else:
+            edges = np.concatenate([times_s - self.window_s, times_s])
+        # the present vehicles at every edge (edge-major rows): the first edge is the step's
+        # first window start, the last one its last instant
+        n_veh, n_edges = len(present_idx), len(edges)
+        v_e = self.history.vehicles_at(np.repeat(edges, n_veh), np.tile(present_idx, n_edges))
+        units_e = unit_positions(v_e)
+        at_last = slice((n_edges - 1) * n_veh, None)
+        v_last = take_rows(v_e, at_last)
+        moved = np.hypot(v_last.x_m - v_e.x_m[:n_veh], v_last.y_m - v_e.y_m[:n_veh])
         span_s = times_s[-1] - (times_s[0] - self.window_s)
         with np.errstate(invalid="ignore"):
             ok = np.isfinite(moved) & (moved <= MAX_PLAUSIBLE_SPEED_M_S * span_s + MOTION_SLACK_M)
         # two vehicles' distance changes over the step by at most the sum of their displacements
         margin_m = 2.0 * float(moved[ok].max(initial=0.0)) + MOTION_SLACK_M
-        ps, e_pos, g_pos = candidate_face_pairs(v_last, present_idx, equipped_mask & ok, self.max_range_m, margin_m)
+        ps, e_pos, g_pos = candidate_face_pairs(
+            v_last, present_idx, equipped_mask & ok, self.max_range_m, margin_m, units_e[at_last]
+        )
         if self.pair_filter is not None and len(ps.ego):
             keep = np.flatnonzero(self.pair_filter(float(times_s[-1]), ps.ego, ps.target))
             ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
@@ -136,16 +149,8 @@ class VlpPlugin:
         # run (or any subset of steps) draws exactly what the uninterrupted run drew
         step_key = int(round(times_s[-1] / self.period_s))
         rng = np.random.default_rng(np.random.SeedSequence(self.seed_seq.entropy, spawn_key=(step_key,)))
-        # geometry and link budgets at the windows' edges; back-to-back windows (the default)
-        # share theirs: a window starts where the previous one ended (k + 1 edges, not 2 k)
-        if self._windows_abut:
-            edges, end0 = np.concatenate([[times_s[0] - self.window_s], times_s]), n
-        else:
-            edges, end0 = np.concatenate([times_s - self.window_s, times_s]), m_rows
-        # the present vehicles at every edge (edge-major rows), then the pairs' geometry from them
-        n_veh, n_edges = len(present_idx), len(edges)
-        v_e = self.history.vehicles_at(np.repeat(edges, n_veh), np.tile(present_idx, n_edges))
-        units_e = unit_positions(v_e)
+        # the pairs' geometry and link budgets at every edge; the windows' ends start at row end0
+        end0 = n if self._windows_abut else m_rows
         block = np.arange(n_edges)[:, None] * n_veh
         tx_e, bore_e, sep_e = face_pair_geometry(
             units_e, face_normals(v_e), (block + e_pos).ravel(), (block + g_pos).ravel(), ps.tile(n_edges)

@@ -185,6 +185,7 @@ class SumoRun:
         self._edges: dict[str, int] = {}  # edge id -> code
         self._lane_edge: list[int] = []  # edge code of each lane code
         self._lane_index: list[int] = []  # SUMO lane index of each lane code (-1: not a number)
+        self._lane_cache: tuple | None = None  # _lane_tables()
         #: with availability (and out_dir): a relations table at every step's last VLP instant
         self.availability = availability and out_dir is not None
         self.plugin.keep_unseen = self.availability
@@ -478,6 +479,18 @@ class SumoRun:
         self._lane_index.append(int(suffix) if suffix.isdigit() else -1)
         return code
 
+    def _lane_tables(self) -> tuple[pd.CategoricalDtype, pd.CategoricalDtype, np.ndarray]:
+        """The lane and edge categories and each lane code's edge code (index -1, no lane: -1),
+        rebuilt only after new lanes were seen (a dtype's categories are validated once)."""
+        if self._lane_cache is None or len(self._lane_cache[0].categories) != len(self._lanes):
+            edge_of_lane = np.asarray(self._lane_edge + [-1])
+            self._lane_cache = (
+                pd.CategoricalDtype(list(self._lanes)),
+                pd.CategoricalDtype(list(self._edges)),
+                edge_of_lane,
+            )
+        return self._lane_cache
+
     def _register(self, ids) -> None:
         """Registry entries (sizes, lights, equipment) of vehicles seen for the first time."""
         ls = self._sumo
@@ -536,9 +549,9 @@ class SumoRun:
         speed[idx] = state[:, 3]
         lane_codes = np.full(n, -1)
         lane_codes[idx] = list(map(self._lane_code, map(veh.getLaneID, ids)))
-        lane = pd.Categorical.from_codes(lane_codes, categories=list(self._lanes))
-        edge_of_lane = np.asarray(self._lane_edge + [-1])  # index -1 (no lane) -> -1 (no edge)
-        edge = pd.Categorical.from_codes(edge_of_lane[lane_codes], categories=list(self._edges))
+        lane_dtype, edge_dtype, edge_of_lane = self._lane_tables()
+        lane = pd.Categorical.from_codes(lane_codes, dtype=lane_dtype)
+        edge = pd.Categorical.from_codes(edge_of_lane[lane_codes], dtype=edge_dtype)
         # SUMO's leader on the lane ahead and the bumper-to-bumper gap to it (getLeader's distance
         # excludes the follower's minGap: SUMO's TraCI vehicle reference)
         leader, leader_gap = np.full(n, -1), np.full(n, np.nan)
