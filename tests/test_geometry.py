@@ -8,6 +8,7 @@ from vvlp_sumo.geometry import (
     REAR,
     Vehicles,
     face_normals,
+    occluder_candidates,
     segment_hits_box,
     to_face_frame,
     unit_positions,
@@ -142,3 +143,30 @@ def test_face_frame_round_trip():
         np.tile([0.0, 3.0], (n, 1)),
         atol=1e-9,
     )
+
+
+def test_occluder_candidates_are_every_vehicle_within_both_distances():
+    """The grid search of occluder candidates finds exactly the (pair, vehicle) combinations a
+    brute-force test over all of them finds (within the pair's radius of its middle, within
+    near_m of its face-centre segment, not its own ego or target), wherever the pairs lie
+    relative to the grid (middles outside the vehicles' bounding box included)."""
+    rng = np.random.default_rng(5)
+    centres = np.column_stack([rng.uniform(-300, 900, 400), rng.uniform(-40, 40, 400)])
+    known = np.sort(rng.choice(400, 350, replace=False))
+    e, g = rng.integers(0, 400, 120), rng.integers(0, 400, 120)
+    rx_mid = centres[e] + rng.normal(0, 1, (120, 2))
+    tx_mid = rx_mid + rng.uniform(-60, 60, (120, 2))
+    rx_mid[:5] += [1500.0, 0.0]  # pairs beyond the vehicles' extent: only what is near them
+    tx_mid[:5] += [1500.0, 0.0]
+    mid = 0.5 * (rx_mid + tx_mid)
+    radius = 0.5 * np.hypot(*(tx_mid - rx_mid).T) + rng.uniform(2, 8, 120)
+    near_m = 4.0
+    pair_of, occ = occluder_candidates(mid, radius, rx_mid, tx_mid, centres, known, near_m, e, g)
+    ab, ac = tx_mid[:, None] - rx_mid[:, None], centres[known][None] - rx_mid[:, None]
+    f = np.clip((ac * ab).sum(-1) / (ab * ab).sum(-1), 0, 1)
+    off = np.hypot(*(ac - f[..., None] * ab).transpose(2, 0, 1))
+    within = np.hypot(*(centres[known][None] - mid[:, None]).transpose(2, 0, 1)) <= radius[:, None]
+    own = (known[None] == e[:, None]) | (known[None] == g[:, None])
+    p, q = np.nonzero(within & (off <= near_m) & ~own)
+    assert len(p) > 50  # the case is not empty
+    assert sorted(zip(pair_of.tolist(), occ.tolist())) == sorted(zip(p.tolist(), known[q].tolist()))

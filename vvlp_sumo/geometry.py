@@ -154,6 +154,68 @@ def segment_hits_box(p0x, p0y, p1x, p1y, cx, cy, ux, uy, half_len, half_wid):
 
 
 @kernel
+def occluder_candidates(mid, radius, rx_mid, tx_mid, centres, known, near_m, e_pos, g_pos):
+    """(pair, vehicle) candidates of :func:`occluded_links`: the vehicles ``known`` (positions
+    in ``centres``) whose centre lies within ``radius[p]`` of ``mid[p]`` and within ``near_m``
+    of the segment rx_mid[p] -> tx_mid[p], other than the pair's own ego and target. The
+    vehicles are binned on a square grid with cells of the largest radius, so each pair looks
+    at the 3 x 3 cells around its middle (work proportional to the pairs and their neighbours)."""
+    n, nk = mid.shape[0], known.size
+    cell, near2 = max(radius.max(), 1e-9), near_m * near_m  # (squared distances: no square roots)
+    x0, y0 = np.inf, np.inf
+    for q in range(nk):
+        x0, y0 = min(x0, centres[known[q], 0]), min(y0, centres[known[q], 1])
+    gx, gy = np.empty(nk, np.int64), np.empty(nk, np.int64)
+    for q in range(nk):
+        gx[q] = int((centres[known[q], 0] - x0) / cell)
+        gy[q] = int((centres[known[q], 1] - y0) / cell)
+    nx, ny = gx.max() + 1, gy.max() + 1
+    # the vehicles cell by cell (a counting sort): cell key's vehicles are order[start[key]:start[key + 1]]
+    start = np.zeros(nx * ny + 1, np.int64)
+    for q in range(nk):
+        start[gx[q] * ny + gy[q] + 1] += 1
+    for key in range(nx * ny):
+        start[key + 1] += start[key]
+    order, filled = np.empty(nk, np.int64), start[:-1].copy()
+    for q in range(nk):
+        key = gx[q] * ny + gy[q]
+        order[filled[key]] = known[q]
+        filled[key] += 1
+    count = 0
+    pair_of, occ = np.empty(0, np.int64), np.empty(0, np.int64)
+    for fill in range(2):  # count, then fill
+        if fill:
+            pair_of, occ = np.empty(count, np.int64), np.empty(count, np.int64)
+            count = 0
+        for p in range(n):
+            mx, my, r2 = mid[p, 0], mid[p, 1], radius[p] * radius[p]
+            ax, ay = rx_mid[p, 0], rx_mid[p, 1]
+            abx, aby = tx_mid[p, 0] - ax, tx_mid[p, 1] - ay
+            ab2 = max(abx * abx + aby * aby, 1e-12)
+            cx = int(np.floor((mx - x0) / cell))
+            cy = int(np.floor((my - y0) / cell))
+            for ix in range(max(cx - 1, 0), min(cx + 2, nx)):
+                for iy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                    key = ix * ny + iy
+                    for s in range(start[key], start[key + 1]):
+                        o = order[s]
+                        if o == e_pos[p] or o == g_pos[p]:
+                            continue
+                        dx, dy = centres[o, 0] - mx, centres[o, 1] - my
+                        if dx * dx + dy * dy > r2:
+                            continue
+                        acx, acy = centres[o, 0] - ax, centres[o, 1] - ay
+                        f = min(max((acx * abx + acy * aby) / ab2, 0.0), 1.0)
+                        ox, oy = acx - f * abx, acy - f * aby
+                        if ox * ox + oy * oy > near2:
+                            continue
+                        if fill:
+                            pair_of[count], occ[count] = p, o
+                        count += 1
+    return pair_of, occ
+
+
+@kernel
 def blocked_face_links(
     units_xy,
     centre,
@@ -293,15 +355,19 @@ def occluded_links(
 
     ``v`` holds the present vehicles at the step's k instants (k m rows, instant-major; pair
     vehicles at positions ``e_pos``, ``g_pos`` of each instant's block), ``units_xyz`` their
-    unit positions. Occluder candidates of each pair come from one neighbour query at the
-    step's last instant (its four links lie within the hull of the two faces; radius widened
-    by ``margin_m`` for the step's motion); each instant then tests its own segments against
-    its own boxes."""
+    unit positions. Occluder candidates of each pair come from the vehicles near it at the
+    step's last instant (its four links lie within the hull of the two faces; distances widened
+    by ``margin_m`` for the step's motion: :func:`occluder_candidates`); each instant then tests
+    its own segments against its own boxes."""
     m, n = len(v.x_m) // k, len(ps.ego)
     units = units_xyz[..., :2]  # (k m, face, unit, 2)
     centres, heading = v.centre_xy(), v.heading
     last = (k - 1) * m
-    rx_l, tx_l = units[last + e_pos, ps.ego_face], units[last + g_pos, ps.target_face]
+    face_units = units.reshape(-1, 2, 2)  # (vehicle, face) rows
+    rx_l, tx_l = (
+        face_units.take(2 * (last + e_pos) + ps.ego_face, 0),
+        face_units.take(2 * (last + g_pos) + ps.target_face, 0),
+    )
     rx_mid, tx_mid = 0.5 * (rx_l[:, 0] + rx_l[:, 1]), 0.5 * (tx_l[:, 0] + tx_l[:, 1])
     mid = 0.5 * (rx_mid + tx_mid)
     seg = tx_l[:, None, :, :] - rx_l[:, :, None, :]
@@ -310,25 +376,15 @@ def occluded_links(
     known = np.flatnonzero(np.isfinite(centres[last:]).all(-1))  # vehicles with a pose at the end
     if n == 0 or known.size == 0:
         return np.zeros((k * n, 2, 2), bool)
-    # every (pair, vehicle) within the largest radius as arrays (no per-pair Python lists), then
-    # each pair's own radius
-    near_mid = cKDTree(mid).sparse_distance_matrix(
-        cKDTree(centres[last:][known]), float(radius.max()), output_type="ndarray"
-    )
-    inside = near_mid["v"] <= radius[near_mid["i"]]
-    pair_of = near_mid["i"][inside].astype(np.int64)
-    occ = known[near_mid["j"][inside]]
-    # a box can only cross a link if its centre is near the line between the two face centres
-    # (the links stay within half a face width of it; the margin covers the step's motion)
-    a, b = rx_mid[pair_of], tx_mid[pair_of]
-    ab, ac = b - a, centres[last + occ] - a
-    f = np.clip((ac[:, 0] * ab[:, 0] + ac[:, 1] * ab[:, 1]) / np.maximum(ab[:, 0] ** 2 + ab[:, 1] ** 2, 1e-12), 0, 1)
-    off = np.hypot(ac[:, 0] - f * ab[:, 0], ac[:, 1] - f * ab[:, 1])
-    near = off <= half_diag + 0.5 * float(np.max(v.width_m)) + margin_m
-    keep = near & (occ != e_pos[pair_of]) & (occ != g_pos[pair_of])
-    pair_of, occ = pair_of[keep], occ[keep]
-    blocked = np.zeros(k * n * 4, bool)
+    # a box can only cross a link if its centre is within the pair's radius of the middle and
+    # near the line between the two face centres (the links stay within half a face width of
+    # it; the margin covers the step's motion)
+    near_m = half_diag + 0.5 * float(np.max(v.width_m)) + margin_m
     f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
+    pair_of, occ = occluder_candidates(
+        f(mid), f(radius), f(rx_mid), f(tx_mid), f(centres[last:]), known, near_m, e_pos, g_pos
+    )
+    blocked = np.zeros(k * n * 4, bool)
     blocked_face_links(
         f(units),
         f(centres),
