@@ -175,3 +175,16 @@ def test_physics_noise_level_anchored_to_hand_derived_numbers():
     for key, value in expected.items():
         assert got[key] == pytest.approx(value, rel=1e-6, abs=0), key
     np.testing.assert_allclose(lb.quadrant_power_w[0], lb.power_w[0] / 4, rtol=1e-12)
+
+
+def test_lambertian_intensity_from_the_boresight_cosine_equals_the_angles_formula():
+    """Eq. 3 from cos phi along the boresight (the channel's path) equals cos h cos v of the
+    lamp-frame angles, for TXs ahead of, beside and behind the lamp, above and below."""
+    rng = np.random.default_rng(3)
+    tx = rng.uniform([-30, 0.5, -2], [30, 80, 2], (500, 3))
+    angle = rng.uniform(-np.pi, np.pi, 500)
+    geom = LinkGeometry(tx, np.column_stack([np.sin(angle), -np.cos(angle)]))
+    h, v = geom.tx_frame_angles_rad()
+    fast, slow = PHYS.pattern.intensity_toward(geom), PHYS.pattern.intensity_w_per_sr(h, v)
+    assert (slow == 0).sum() > 50 and (slow > 0).sum() > 50  # both sides of the lamp
+    np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=0)

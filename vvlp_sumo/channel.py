@@ -90,6 +90,13 @@ class LinkGeometry:
         return np.arctan2(lat, fwd), np.arctan2(-t[..., 2], np.hypot(lat, fwd))
 
     @property
+    def boresight_cos(self) -> np.ndarray:
+        """cos phi of the TX->RX direction off the TX's (horizontal) boresight: its component
+        along the boresight over the distance (= cos h cos v of :meth:`tx_frame_angles_rad`)."""
+        t, b = self.tx_xyz_m, self.tx_boresight_xy
+        return -(t[..., 0] * b[..., 0] + t[..., 1] * b[..., 1]) / self.distance_m
+
+    @property
     def tx_heading_from_y_rad(self) -> np.ndarray:
         """Target heading relative to the face normal, from +y toward +x [rad]: the angle of the
         TX's *back* direction (-boresight). 0 for a parallel leading vehicle's tail light."""
@@ -140,8 +147,7 @@ def received_power_w(geom: LinkGeometry, model: ChannelModel) -> tuple[np.ndarra
         h, _ = geom.tx_frame_angles_rad()
         power = np.where(np.abs(h) < np.pi / 2, power, 0.0)
     else:
-        h, v = geom.tx_frame_angles_rad()
-        intensity = pattern.intensity_w_per_sr(h, v)
+        intensity = pattern.intensity_toward(geom)
         d = geom.distance_m
         power = intensity * cfg.qrx.aperture_area_m2 * np.clip(geom.incidence_cos, 0.0, None) / d**2
     power = np.where(front, power, 0.0)

@@ -41,10 +41,20 @@ class LambertianPattern:
     order: float
 
     def intensity_w_per_sr(self, h_rad: np.ndarray, v_rad: np.ndarray) -> np.ndarray:
+        # the angle phi off the boresight: cos phi = cos h cos v; |h| > 90 deg (behind the lamp)
+        # makes cos h < 0; |v| <= 90 deg always.
         cos_phi = np.cos(h_rad) * np.cos(v_rad)
-        # |h| > 90 deg (behind the lamp) makes cos h < 0; |v| <= 90 deg always.
-        cos_phi = np.where((np.abs(h_rad) < np.pi / 2) & (cos_phi > 0.0), cos_phi, 0.0)
+        return self.intensity_at_cos(np.where(np.abs(h_rad) < np.pi / 2, cos_phi, 0.0))
+
+    def intensity_at_cos(self, cos_phi: np.ndarray) -> np.ndarray:
+        """I [W/sr] at cos phi of the angle off the boresight; 0 at and beyond 90 deg."""
+        cos_phi = np.where(cos_phi > 0.0, cos_phi, 0.0)
         return self.power_w * (self.order + 1.0) / (2.0 * np.pi) * cos_phi**self.order
+
+    def intensity_toward(self, geom) -> np.ndarray:
+        """I [W/sr] toward the receivers of ``geom`` (a channel.LinkGeometry): Eq. 3 needs only
+        cos phi, the TX->RX direction along the boresight (no angles)."""
+        return self.intensity_at_cos(geom.boresight_cos)
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,6 +79,10 @@ class TabulatedPattern:
             bounds_error=False,
             fill_value=0.0,
         )
+
+    def intensity_toward(self, geom) -> np.ndarray:
+        """I [W/sr] toward the receivers of ``geom`` (a channel.LinkGeometry), at its (h, v)."""
+        return self.intensity_w_per_sr(*geom.tx_frame_angles_rad())
 
     def intensity_w_per_sr(self, h_rad: np.ndarray, v_rad: np.ndarray) -> np.ndarray:
         interp = self._interpolator
