@@ -189,7 +189,7 @@ class SumoRun:
         #: with availability (and out_dir): a relations table at every step's last VLP instant
         self.availability = availability and out_dir is not None
         self.plugin.keep_unseen = self.availability
-        self._min_gap_m: dict[str, float] = {}
+        self._min_gap_m: list[float] = []  # SUMO's minGap of each registered vehicle [m]
         self._next_k = 0
         self.t_s = 0.0
         self.pairs_per_instant: list[int] = []
@@ -512,13 +512,14 @@ class SumoRun:
                     self._equipped(vid, type_id),
                     *self._lights(vid, type_id),
                 )
+                self._min_gap_m.append(veh.getMinGap(vid))  # a vType constant: read once
 
     def _poses(self, ids) -> tuple[np.ndarray, np.ndarray]:
         """(registry indices, (n, 4) x, y, angle [rad], speed) of vehicles ``ids`` now."""
         veh = self._sumo.vehicle
         # map() over the ids: the per-vehicle reads without a Python frame per vehicle
         idx = np.fromiter(map(self.registry.index.__getitem__, ids), int, len(ids))
-        xy = np.array(list(map(veh.getPosition, ids)), float).reshape(-1, 2)
+        xy = np.fromiter(itertools.chain.from_iterable(map(veh.getPosition, ids)), float, 2 * len(ids)).reshape(-1, 2)
         angle = np.radians(np.fromiter(map(veh.getAngle, ids), float, len(ids)))
         speeds = np.fromiter(map(veh.getSpeed, ids), float, len(ids))
         if self.replay is not None:  # moved vehicles: the recorded speed (SUMO's is from displacement)
@@ -555,13 +556,12 @@ class SumoRun:
         # SUMO's leader on the lane ahead and the bumper-to-bumper gap to it (getLeader's distance
         # excludes the follower's minGap: SUMO's TraCI vehicle reference)
         leader, leader_gap = np.full(n, -1), np.full(n, np.nan)
-        reach_m = self.cfg.qrx.max_range_m
-        for vid, k, found in zip(ids, idx.tolist(), map(veh.getLeader, ids, itertools.repeat(reach_m))):
-            if found and found[0] in index:
-                leader[k] = index[found[0]]
-                if vid not in self._min_gap_m:  # a vType constant: read once per vehicle
-                    self._min_gap_m[vid] = veh.getMinGap(vid)
-                leader_gap[k] = found[1] + self._min_gap_m[vid]
+        found = list(map(veh.getLeader, ids, itertools.repeat(self.cfg.qrx.max_range_m)))
+        lead = np.fromiter((index.get(f[0], -1) if f else -1 for f in found), int, len(found))
+        has = np.flatnonzero(lead >= 0)
+        leader[idx[has]] = lead[has]
+        distance_m = np.fromiter((found[j][1] for j in has.tolist()), float, has.size)
+        leader_gap[idx[has]] = distance_m + np.asarray(self._min_gap_m)[idx[has]]
         equipped = np.asarray(self.registry.equipped, bool)[idx]
         return (
             idx,
