@@ -535,6 +535,10 @@ class SumoRun:
         return idx, np.column_stack([xy, angle, speeds])
 
     def _snapshot(self):
+        """Read SUMO's vehicles now into the history; returns (registry indices present, their
+        equipment, the SUMO context of the rows: speeds, lanes, edges, leaders and gaps, by
+        registry index). The context is read only when a table takes it (output files or the
+        relations table); without, it is empty."""
         veh = self._sumo.vehicle
         ids = veh.getIDList()
         index = self.registry.index
@@ -545,6 +549,9 @@ class SumoRun:
             ids = [v for v, ok in zip(ids, placed) if ok]
             idx, state = idx[placed], state[placed]
         self.history.push(Snapshot(self.t_s, idx, *state.T))
+        equipped = np.asarray(self.registry.equipped, bool)[idx]
+        if not (self.plugin.keep_rows or self.availability):
+            return idx, equipped, {}  # no table takes the SUMO context: lanes and leaders not read
         n = len(self.registry.ids)
         speed = np.full(n, np.nan)
         speed[idx] = state[:, 3]
@@ -562,7 +569,6 @@ class SumoRun:
         leader[idx[has]] = lead[has]
         distance_m = np.fromiter((found[j][1] for j in has.tolist()), float, has.size)
         leader_gap[idx[has]] = distance_m + np.asarray(self._min_gap_m)[idx[has]]
-        equipped = np.asarray(self.registry.equipped, bool)[idx]
         return (
             idx,
             equipped,
