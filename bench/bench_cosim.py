@@ -2,14 +2,15 @@
 
 For each vehicle count: the highway scenario lengthened to hold that many vehicles at the
 shipped highway's density (bench/long_highway.py), SUMO alone over [begin, begin + duration]
-after the same warm-up, then the same span with the VLP plugin (analytic fidelity, 100 Hz, all
+after the same warm-up (measured again before each fidelity), then the same span with the VLP
+plugin (analytic fidelity, 100 Hz, all
 methods, no output files; VLP starts one SUMO step earlier, untimed, to load the compiled
 kernels). Prints wall times, their ratio, vehicles and pairs per instant, the
 plugin's cost per face-pair instant and the real-time factor, for each fidelity asked for
 (``--fidelities analytic,bound:every,bound:sampled``: the same span, one after the other, in the
 same process; ``bound:X`` sets ``measure.bound_instants``). The cost per face-pair instant is
 always the plugin's wall time over the face-pair instants of the 100 Hz stream, also where
-``bound:sampled`` evaluates only two of each step's instants (the column "evaluated").
+``bound:sampled`` evaluates only the last of each step's instants (the column "evaluated").
 
     python bench/bench_cosim.py [--vehicles 100,1000,3000] [--begin 20] [--duration 2] [--methods all]
         [--fidelities analytic]
@@ -69,8 +70,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for target in (int(s) for s in a.vehicles.split(",")):
             path = write_scenario(target, Path(tmp) / str(target))
-            alone = sumo_alone_s(path, a.begin, a.duration)
             for fidelity in a.fidelities.split(","):
+                # the baseline right before each timed span: this machine's speed drifts by up
+                # to 1.4x within minutes, and the plugin's cost is the difference of the two
+                alone = sumo_alone_s(path, a.begin, a.duration)
                 time_plugin(path, target, alone, fidelity, a)
 
 
