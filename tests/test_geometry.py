@@ -145,20 +145,29 @@ def test_face_frame_round_trip():
     )
 
 
-def test_occluder_candidates_are_every_vehicle_within_both_distances():
+@pytest.mark.parametrize("link_m,width_m", [(60.0, 40.0), (3.0, 2000.0)])
+def test_occluder_candidates_are_every_vehicle_within_both_distances(link_m, width_m):
     """The grid search of occluder candidates finds exactly the (pair, vehicle) combinations a
     brute-force test over all of them finds (within the pair's radius of its middle, within
     near_m of its face-centre segment, not its own ego or target), wherever the pairs lie
-    relative to the grid (middles outside the vehicles' bounding box included)."""
+    relative to the grid (middles outside the vehicles' bounding box included), with cells set
+    by the largest radius (long links on a road) or by the area per vehicle (short links spread
+    over a wide network)."""
     rng = np.random.default_rng(5)
-    centres = np.column_stack([rng.uniform(-300, 900, 400), rng.uniform(-40, 40, 400)])
+    centres = np.column_stack([rng.uniform(-300, 900, 400), rng.uniform(-width_m, width_m, 400)])
     known = np.sort(rng.choice(400, 350, replace=False))
     e, g = rng.integers(0, 400, 120), rng.integers(0, 400, 120)
     rx_mid = centres[e] + rng.normal(0, 1, (120, 2))
-    tx_mid = rx_mid + rng.uniform(-60, 60, (120, 2))
+    tx_mid = rx_mid + rng.uniform(-link_m, link_m, (120, 2))
     rx_mid[:5] += [1500.0, 0.0]  # pairs beyond the vehicles' extent: only what is near them
     tx_mid[:5] += [1500.0, 0.0]
     mid = 0.5 * (rx_mid + tx_mid)
+    # and vehicles along some of the pairs' lines, out to their ends (short links have
+    # neighbours too, long ones near their far ends)
+    p, f = rng.integers(0, 120, 200), rng.uniform(-0.1, 1.1, (200, 1))
+    along = rx_mid[p] + f * (tx_mid[p] - rx_mid[p]) + rng.normal(0, 2, (200, 2))
+    centres = np.concatenate([centres, along])
+    known = np.concatenate([known, 400 + np.arange(200)])
     radius = 0.5 * np.hypot(*(tx_mid - rx_mid).T) + rng.uniform(2, 8, 120)
     near_m = 4.0
     pair_of, occ = occluder_candidates(mid, radius, rx_mid, tx_mid, centres, known, near_m, e, g)

@@ -158,13 +158,18 @@ def occluder_candidates(mid, radius, rx_mid, tx_mid, centres, known, near_m, e_p
     """(pair, vehicle) candidates of :func:`occluded_links`: the vehicles ``known`` (positions
     in ``centres``) whose centre lies within ``radius[p]`` of ``mid[p]`` and within ``near_m``
     of the segment rx_mid[p] -> tx_mid[p], other than the pair's own ego and target. The
-    vehicles are binned on a square grid with cells of the largest radius, so each pair looks
-    at the 3 x 3 cells around its middle (work proportional to the pairs and their neighbours)."""
+    vehicles are binned on a square grid with cells at least the largest radius, so each pair
+    looks at the 3 x 3 cells around its middle (work proportional to the pairs and their
+    neighbours)."""
     n, nk = mid.shape[0], known.size
-    cell, near2 = max(radius.max(), 1e-9), near_m * near_m  # (squared distances: no square roots)
-    x0, y0 = np.inf, np.inf
+    near2 = near_m * near_m  # (squared distances: no square roots)
+    x0, y0, x1, y1 = np.inf, np.inf, -np.inf, -np.inf
     for q in range(nk):
         x0, y0 = min(x0, centres[known[q], 0]), min(y0, centres[known[q], 1])
+        x1, y1 = max(x1, centres[known[q], 0]), max(y1, centres[known[q], 1])
+    # cells no smaller than one vehicle's share of the area either: at most ~nk cells however
+    # large the network (a city of 20 km x 20 km would otherwise hold millions)
+    cell = max(radius.max(), np.sqrt((x1 - x0) * (y1 - y0) / nk), 1e-9)
     gx, gy = np.empty(nk, np.int64), np.empty(nk, np.int64)
     for q in range(nk):
         gx[q] = int((centres[known[q], 0] - x0) / cell)
