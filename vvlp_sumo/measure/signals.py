@@ -21,6 +21,7 @@ import numpy as np
 
 from ..channel import ChannelModel, LinkBudget, LinkGeometry, link_budget, per_sample_noise_variance_a2
 from ..containers import row_sum
+from ..jit import kernel
 from ..reasons import combine
 
 
@@ -46,35 +47,65 @@ class LinkSignals:
         return max(1, int(round(self.window_s * self.adc_rate_hz)))
 
     @cached_property
+    def _moments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(amplitude_mid_a, amplitude_total_a, lockin_var_per_component_a2,
+        range_lockin_var_per_component_a2), all four in one compiled pass over the links."""
+        n = self.amplitude_a.shape[0]
+        mid, total, var, var_range = np.empty((n, 4)), np.empty(n), np.empty((n, 4)), np.empty(n)
+        _moments_kernel(
+            np.ascontiguousarray(self.amplitude_a, float),
+            np.ascontiguousarray(self.noise_var_per_sample_a2, float),
+            float(self.n_samples),
+            mid,
+            total,
+            var,
+            var_range,
+        )
+        return mid, total, var, var_range
+
+    @property
     def amplitude_mid_a(self) -> np.ndarray:
         """(n, 4) window-average quadrant amplitude (exact for a linear ramp)."""
-        return 0.5 * (self.amplitude_a[:, 0] + self.amplitude_a[:, 1])
+        return self._moments[0]
 
-    @cached_property
+    @property
     def amplitude_total_a(self) -> np.ndarray:
         """(n,) window-average tone amplitude of the summed quadrants."""
-        return row_sum(self.amplitude_mid_a)
+        return self._moments[1]
 
     @cached_property
     def phase_mid_rad(self) -> np.ndarray:
         """(n,) window-average round-trip phase 4 pi f_e tau."""
         return 2 * np.pi * self.tone_frequency_hz * (self.delay_s[:, 0] + self.delay_s[:, 1])
 
-    @cached_property
+    @property
     def lockin_var_per_component_a2(self) -> np.ndarray:
         """(n, 4) variance of each I/Q component of a quadrant's lock-in amplitude estimate:
         2 sigma_s^2 / N (= N0 / T for sigma_s^2 = N0 f_s / 2, PHYSICS.md 4)."""
-        return 2 * self.noise_var_per_sample_a2 / self.n_samples
+        return self._moments[2]
 
-    @cached_property
+    @property
     def range_lockin_var_per_component_a2(self) -> np.ndarray:
         """(n,) the same for the summed quadrants (independent noise: variances add)."""
-        return row_sum(self.lockin_var_per_component_a2)
+        return self._moments[3]
 
     @property
     def single_lockin_var_per_component_a2(self) -> np.ndarray:
         """(n,) the same for one front end carrying the whole link power (single_channel)."""
         return 2 * self.single_noise_var_per_sample_a2 / self.n_samples
+
+
+@kernel
+def _moments_kernel(amplitude_a, noise_var, n_samples, mid, total, var, var_range):
+    """Per link i: mid[i, q] = (a_start + a_end) / 2 of quadrant q, total[i] their sum,
+    var[i, q] = 2 sigma_q^2 / N, var_range[i] their sum (the formulas of the LinkSignals
+    properties, in numpy's order of operations: the same numbers)."""
+    for i in range(amplitude_a.shape[0]):
+        for q in range(4):
+            mid[i, q] = 0.5 * (amplitude_a[i, 0, q] + amplitude_a[i, 1, q])
+            var[i, q] = 2.0 * noise_var[i, q] / n_samples
+        total[i] = mid[i, 0] + mid[i, 1] + mid[i, 2] + mid[i, 3]
+        var_range[i] = var[i, 0] + var[i, 1] + var[i, 2] + var[i, 3]
 
 
 def link_signals(
