@@ -239,6 +239,50 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "occluder_grid_too_narrow",
+        "occluder candidates searched in 2 x 3 grid cells instead of 3 x 3 (misses neighbours)",
+        (
+            (
+                "vvlp_sumo/geometry.py",
+                "for ix in range(max(cx - 1, 0), min(cx + 2, nx)):",
+                "for ix in range(max(cx - 1, 0), min(cx + 1, nx)):",
+            ),
+        ),
+    ),
+    Mutation(
+        "candidates_reverse_faces_unswapped",
+        "candidate pairs in the order (j, i) reuse the (i, j) face test without swapping the faces",
+        (
+            (
+                "vvlp_sumo/geometry.py",
+                "np.concatenate([keep_ij, keep_ij.transpose(0, 2, 1)])",
+                "np.concatenate([keep_ij, keep_ij])",
+            ),
+        ),
+    ),
+    Mutation(
+        "boresight_cos_sign",
+        "Lambertian intensity from cos phi with the boresight's sign flipped",
+        (
+            (
+                "vvlp_sumo/channel.py",
+                "return -(t[..., 0] * b[..., 0] + t[..., 1] * b[..., 1]) / self.distance_m",
+                "return (t[..., 0] * b[..., 0] + t[..., 1] * b[..., 1]) / self.distance_m",
+            ),
+        ),
+    ),
+    Mutation(
+        "context_skipped_with_output",
+        "the SUMO context (lanes, leaders) skipped also in runs with output files",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                "if not (self.plugin.keep_rows or self.availability):",
+                "if not self.availability:",
+            ),
+        ),
+    ),
+    Mutation(
         "motion_margin_zero",
         "motion margin of the step's pair search zero",
         (
