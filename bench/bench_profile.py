@@ -164,11 +164,7 @@ def main() -> None:
             pairs = sum(run.pairs_per_instant[-a.steps * 10 :]) / (a.steps * 10)
             run.close()
             print(f"{a.fidelity}, {a.vehicles} vehicles, {pairs:.0f} face pairs per instant, {a.steps} steps, clocks")
-            print("| stage | ms per step | share of the step |\n|---|---|---|")
-            total = spent["step"]
-            for label, _, fn in STAGES:
-                print(f"| {label} | {1000 * spent.get(fn, 0.0) / a.steps:.1f} | {spent.get(fn, 0.0) / total:.0%} |")
-            print(f"| whole step | {1000 * total / a.steps:.1f} | 100% |")
+            stage_table({fn: spent.get(fn, 0.0) for _, _, fn in STAGES}, spent["step"], a.steps)
             return
         prof = cProfile.Profile()
         prof.enable()
@@ -180,11 +176,16 @@ def main() -> None:
     stats = pstats.Stats(prof).stats
     total = sum(v[3] for (f, _, name), v in stats.items() if f.endswith("runner.py") and name == "step")
     print(f"{a.fidelity}, {a.vehicles} vehicles, {pairs:.0f} face pairs per instant, {a.steps} steps under cProfile")
+    cum = {fn: sum(v[3] for (f, _, n), v in stats.items() if f.endswith(sfx) and n == fn) for _, sfx, fn in STAGES}
+    stage_table(cum, total, a.steps)
+
+
+def stage_table(seconds: dict[str, float], total_s: float, steps: int) -> None:
+    """Print the STAGES table: each stage's seconds (by function name) per step and share."""
     print("| stage | ms per step | share of the step |\n|---|---|---|")
-    for label, suffix, fn in STAGES:
-        cum = sum(v[3] for (f, _, name), v in stats.items() if f.endswith(suffix) and name == fn)
-        print(f"| {label} | {1000 * cum / a.steps:.1f} | {cum / total:.0%} |")
-    print(f"| whole step | {1000 * total / a.steps:.1f} | 100% |")
+    for label, _, fn in STAGES:
+        print(f"| {label} | {1000 * seconds[fn] / steps:.1f} | {seconds[fn] / total_s:.0%} |")
+    print(f"| whole step | {1000 * total_s / steps:.1f} | 100% |")
 
 
 if __name__ == "__main__":
