@@ -194,6 +194,8 @@ def occluder_candidates(mid, radius, rx_mid, tx_mid, centres, known, near_m, e_p
             count = 0
         for p in range(n):
             mx, my, r2 = mid[p, 0], mid[p, 1], radius[p] * radius[p]
+            if not (np.isfinite(mx) and np.isfinite(my) and np.isfinite(r2)):
+                continue  # a pair without a pose has no occluder (NaN would not fail the tests below)
             ax, ay = rx_mid[p, 0], rx_mid[p, 1]
             abx, aby = tx_mid[p, 0] - ax, tx_mid[p, 1] - ay
             ab2 = max(abx * abx + aby * aby, 1e-12)
