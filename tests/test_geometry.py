@@ -170,7 +170,7 @@ def test_occluder_candidates_are_every_vehicle_within_both_distances(link_m, wid
     known = np.concatenate([known, 400 + np.arange(200)])
     radius = 0.5 * np.hypot(*(tx_mid - rx_mid).T) + rng.uniform(2, 8, 120)
     near_m = 4.0
-    mid[7] = np.nan  # a pair without a pose: no candidates (and no search over every cell)
+    mid[7] = radius[8] = np.nan  # pairs without a pose: no candidates (and no search over every cell)
     pair_of, occ = occluder_candidates(mid, radius, rx_mid, tx_mid, centres, known, near_m, e, g)
     ab, ac = tx_mid[:, None] - rx_mid[:, None], centres[known][None] - rx_mid[:, None]
     f = np.clip((ac * ab).sum(-1) / (ab * ab).sum(-1), 0, 1)

@@ -169,7 +169,11 @@ def occluder_candidates(mid, radius, rx_mid, tx_mid, centres, known, near_m, e_p
         x1, y1 = max(x1, centres[known[q], 0]), max(y1, centres[known[q], 1])
     # cells no smaller than one vehicle's share of the area either: at most ~nk cells however
     # large the network (a city of 20 km x 20 km would otherwise hold millions)
-    cell = max(radius.max(), np.sqrt((x1 - x0) * (y1 - y0) / nk), 1e-9)
+    r_max = 0.0
+    for p in range(n):
+        if np.isfinite(radius[p]):
+            r_max = max(r_max, radius[p])
+    cell = max(r_max, np.sqrt((x1 - x0) * (y1 - y0) / nk), 1e-9)
     gx, gy = np.empty(nk, np.int64), np.empty(nk, np.int64)
     for q in range(nk):
         gx[q] = int((centres[known[q], 0] - x0) / cell)
