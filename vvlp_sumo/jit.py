@@ -7,7 +7,8 @@ outputs are plain arrays with the same units and frames as the surrounding modul
 
 Settings: ``cache=True`` (compiled once per machine, then loaded from ``__pycache__``, or numba's
 user-wide cache where the package folder is read-only); no ``fastmath``, so NaN and infinity keep
-IEEE semantics, which the reason codes rely on.
+IEEE semantics, which the reason codes rely on; numpy's error model (a division by zero gives
+an infinity or NaN, as numpy's arrays do, instead of raising).
 """
 
 from __future__ import annotations
@@ -17,4 +18,10 @@ import numba
 
 def kernel(fn):
     """Compile ``fn`` in nopython mode with the project's settings (see module docstring)."""
-    return numba.njit(cache=True, nogil=True)(fn)
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+
+
+def inline_kernel(fn):
+    """:func:`kernel` for a small per-element helper that other kernels call: inlined into each
+    caller (a compiled call passes its arrays with reference counting, ~60 ns per call)."""
+    return numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(fn)

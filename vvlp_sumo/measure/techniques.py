@@ -22,8 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..channel import ChannelModel
-from ..jit import kernel
-from ..reasons import Reason, combine
+from ..jit import inline_kernel, kernel
+from ..optics.qrx import angle_at, slope_at
+from ..reasons import Reason
 from .lockin import analytic_lockin, waveform_lockin
 from .signals import LinkSignals
 
@@ -61,123 +62,206 @@ def range_component_var_a2(sig: LinkSignals, single_channel: bool) -> np.ndarray
 def predicted_stds(
     sig: LinkSignals, model: ChannelModel, single_channel: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(bearing_std_rad, range_std_m) to first order in noise, from the true amplitudes."""
-    a = sig.amplitude_mid_a
-    var_c = sig.lockin_var_per_component_a2
-    total = sig.amplitude_total_a
-    var_range = range_component_var_a2(sig, single_channel)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        range_std = range_per_rad_m(sig) * np.sqrt(var_range) / total
-        left, right = a[:, 0] + a[:, 1], a[:, 2] + a[:, 3]
-        total2 = total * total  # (numpy's power is ~10x a multiplication)
-        var_left, var_right = var_c[:, 0] + var_c[:, 1], var_c[:, 2] + var_c[:, 3]
-        var_phi = 4 / (total2 * total2) * (left**2 * var_right + right**2 * var_left)
-        bearing_std = np.sqrt(var_phi) / model.qrx.slope_per_rad(sig.bearing_true_rad)
+    """(bearing_std_rad, range_std_m) to first order in noise, from the true amplitudes, of
+    every link (also those not in view; :func:`_predicted_stds_at`)."""
+    n = sig.amplitude_a.shape[0]
+    bearing_std, range_std = np.empty(n), np.empty(n)
+    _predicted_stds(
+        sig.amplitude_mid_a,
+        sig.amplitude_total_a,
+        sig.lockin_var_per_component_a2,
+        range_component_var_a2(sig, single_channel),
+        np.ascontiguousarray(sig.bearing_true_rad, float),
+        range_per_rad_m(sig),
+        model.qrx.tables,
+        bearing_std,
+        range_std,
+    )
     return bearing_std, range_std
 
 
-def expected_snr_db(sig: LinkSignals, single_channel: bool) -> np.ndarray:
-    """(n,) the range signal's post-integration SNR without noise: |A|^2 / (noise variance per
-    I/Q component of the lock-in amplitude) [dB]."""
-    with np.errstate(divide="ignore"):
-        return 10 * np.log10(sig.amplitude_total_a**2 / range_component_var_a2(sig, single_channel))
+@inline_kernel
+def _predicted_stds_at(mid, total, var_c, var_range, bearing_true, range_per_rad, qrx_tables):
+    """(bearing std [rad], range std [m]) of one link: the range from the summed signal's phase
+    std sqrt(var_range) / |A|; the bearing from the imbalance phi_h = (R - L) / (R + L) (R, L
+    the right and left quadrant pairs' amplitudes), var phi_h = 4 (L^2 var_R + R^2 var_L) /
+    |A|^4, through the response's slope at the true bearing. ``mid`` (4,), ``var_c`` (4,)."""
+    range_std = range_per_rad * np.sqrt(var_range) / total
+    left, right = mid[0] + mid[1], mid[2] + mid[3]
+    total2 = total * total
+    var_left, var_right = var_c[0] + var_c[1], var_c[2] + var_c[3]
+    var_phi = 4 / (total2 * total2) * (left * left * var_right + right * right * var_left)
+    return np.sqrt(var_phi) / slope_at(bearing_true, qrx_tables), range_std
 
 
-def expected_reason(sig: LinkSignals, model: ChannelModel, snr_db: np.ndarray | None = None) -> np.ndarray:
-    """(n,) whether a link is in view: its channel reason, then BELOW_THRESHOLD where its expected
-    SNR misses ``measure.detection_snr_db``. Deterministic (no noise), so every fidelity has the
-    same links in view; a window's noise may still miss a detection (``range_reason``)."""
-    m = model.cfg.measure
-    if snr_db is None:
-        snr_db = expected_snr_db(sig, m.range_input == "single_channel")
-    return combine(sig.reason, np.where(snr_db >= m.detection_snr_db, Reason.OK, Reason.BELOW_THRESHOLD))
-
-
-def bound_links(sig: LinkSignals, model: ChannelModel) -> LinkMeasurements:
-    """The ``bound`` fidelity: no noise drawn. Each link in view (:func:`expected_reason`) gets
-    its noise-free values (true bearing, the range its true delay gives) and predicted stds;
-    the bearing only inside the usable FoV, as for the other fidelities."""
-    single = model.cfg.measure.range_input == "single_channel"
-    snr_db = expected_snr_db(sig, single)
-    detected = expected_reason(sig, model, snr_db)
-    usable = np.where(model.qrx.in_fov(sig.bearing_true_rad), Reason.OK, Reason.OUT_OF_FOV)
-    bearing_reason = combine(detected, usable)
-    bearing_std, range_std = predicted_stds(sig, model, single)
-    phase = np.mod(sig.phase_mid_rad + PHASE_WRAP_LOW_RAD, 2 * np.pi) - PHASE_WRAP_LOW_RAD
-    ok_b, ok_r = bearing_reason == Reason.OK, detected == Reason.OK
-    return LinkMeasurements(
-        bearing_rad=np.where(ok_b, sig.bearing_true_rad, np.nan),
-        bearing_std_rad=np.where(ok_b, bearing_std, np.nan),
-        bearing_reason=bearing_reason,
-        range_m=np.where(ok_r, range_per_rad_m(sig) * phase, np.nan),
-        range_std_m=np.where(ok_r, range_std, np.nan),
-        range_reason=detected,
-        snr_window_db=np.where(sig.reason == Reason.OK, snr_db, np.nan),
-        expected_reason=detected,
-    )
+@kernel
+def _predicted_stds(mid, total, var_c, var_range, bearing_true, range_per_rad, qrx_tables, bearing_std, range_std):
+    for i in range(total.size):
+        bearing_std[i], range_std[i] = _predicted_stds_at(
+            mid[i], total[i], var_c[i], var_range[i], bearing_true[i], range_per_rad, qrx_tables
+        )
 
 
 def measure_links(
     sig: LinkSignals, model: ChannelModel, rng: np.random.Generator | None, fidelity: str | None = None
 ) -> LinkMeasurements:
-    """Direct bearing and DFT direct range of every link, at the configured fidelity (``bound``:
-    :func:`bound_links`, no noise, ``rng`` unused)."""
+    """Direct bearing and DFT direct range of every link, at the configured fidelity.
+
+    ``bound``: no noise drawn (``rng`` unused); each link in view (:func:`_link_measurements`'s
+    expected reason) gets its noise-free values (the true bearing, the range its true delay
+    gives) and predicted stds, the bearing only inside the usable FoV as for the other
+    fidelities. ``analytic`` and ``waveform``: the lock-in estimates of
+    :mod:`~vvlp_sumo.measure.lockin`, the range phase -angle(zeta_range) (analytic: the
+    mean-of-angles estimator equals the ML one to first order) or the waveform's mean of angles.
+
+    The transcendental functions run here as numpy array operations (SIMD: ~4-8 ns per value
+    against ~25-50 ns for a compiled scalar call), the rest in one compiled pass."""
     m = model.cfg.measure
     fidelity = fidelity or m.fidelity
-    if fidelity == "bound":
-        return bound_links(sig, model)
     single = m.range_input == "single_channel"
+    n = sig.amplitude_a.shape[0]
+    zq, zr, phase = np.empty((0, 4), complex), np.empty(0, complex), sig.phase_mid_rad
     if fidelity == "waveform":
         zq, zr, moa = waveform_lockin(sig, rng, single, m.phase_estimator == "mean_of_angles")
         phase = moa if m.phase_estimator == "mean_of_angles" else -np.angle(zr)
-    else:  # analytic: the mean-of-angles estimator equals the ML one to first order
+    elif fidelity != "bound":
         zq, zr = analytic_lockin(sig, rng, single)
         phase = -np.angle(zr)
-    phase = np.mod(phase + PHASE_WRAP_LOW_RAD, 2 * np.pi) - PHASE_WRAP_LOW_RAD
-    range_m = range_per_rad_m(sig) * phase
-
-    var_range = range_component_var_a2(sig, single)
-    with np.errstate(divide="ignore"):
-        snr_db = 10 * np.log10(np.abs(zr) ** 2 / var_range)
-    detected = combine(sig.reason, np.where(snr_db >= m.detection_snr_db, Reason.OK, Reason.BELOW_THRESHOLD))
-
-    # coherent amplitudes Re(zq exp(j ref)): the reference is the true mid-window phase (genie)
-    # or the measured one, exp(-j angle(zr)) = conj(zr) / |zr|
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ref = np.exp(1j * sig.phase_mid_rad) if m.bearing_reference == "genie" else np.conj(zr) / np.abs(zr)
-    amp = np.empty(zq.shape)
-    _project(zq, ref, amp)
-    if m.bearing_reference == "genie":
-        amp = np.abs(amp)  # SURVEY_PRESET.md 8: |mean(v sin(...))|
-    left, right = amp[:, 0] + amp[:, 1], amp[:, 2] + amp[:, 3]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        imbalance = (right - left) / (right + left)
-    bearing, fov_reason = model.qrx.angle_of(np.where(np.isfinite(imbalance), imbalance, 2.0))
-    # a link beyond the usable FoV (the response saturates there) has no bearing even where noise
-    # pulls its saturated imbalance back inside the table (the link budget keeps such links to
-    # the lens's FoV for their range; before, it cut them, bearing and range, at the usable FoV)
-    usable = np.where(model.qrx.in_fov(sig.bearing_true_rad), Reason.OK, Reason.OUT_OF_FOV)
-    bearing_reason = combine(detected, usable, fov_reason)
-    bearing_std, range_std = predicted_stds(sig, model, single)
-    ok_b, ok_r = bearing_reason == Reason.OK, detected == Reason.OK
+    genie = m.bearing_reference == "genie" and zr.size > 0
+    ref_re, ref_im = (np.cos(sig.phase_mid_rad), np.sin(sig.phase_mid_rad)) if genie else (np.empty(0), np.empty(0))
+    out = {k: np.empty(n) for k in ("bearing", "bearing_std", "range", "range_std", "snr")}
+    reasons = {k: np.empty(n, np.int8) for k in ("bearing", "range", "expected")}
+    _link_measurements(
+        sig.amplitude_mid_a,
+        sig.amplitude_total_a,
+        sig.lockin_var_per_component_a2,
+        range_component_var_a2(sig, single),
+        np.ascontiguousarray(sig.bearing_true_rad, float),
+        np.ascontiguousarray(sig.reason, np.int8),
+        zq,
+        zr,
+        np.ascontiguousarray(phase, float),
+        ref_re,
+        ref_im,
+        range_per_rad_m(sig),
+        10.0 ** (m.detection_snr_db / 10.0),
+        model.qrx.tables,
+        out["bearing"],
+        out["bearing_std"],
+        reasons["bearing"],
+        out["range"],
+        out["range_std"],
+        reasons["range"],
+        out["snr"],
+        reasons["expected"],
+    )
+    np.log10(out["snr"], out=out["snr"])
+    out["snr"] *= 10.0
     return LinkMeasurements(
-        bearing_rad=np.where(ok_b, bearing, np.nan),
-        bearing_std_rad=np.where(ok_b, bearing_std, np.nan),
-        bearing_reason=bearing_reason,
-        range_m=np.where(ok_r, range_m, np.nan),
-        range_std_m=np.where(ok_r, range_std, np.nan),
-        range_reason=detected,
-        snr_window_db=np.where(sig.reason == Reason.OK, snr_db, np.nan),
-        expected_reason=expected_reason(sig, model),
+        bearing_rad=out["bearing"],
+        bearing_std_rad=out["bearing_std"],
+        bearing_reason=reasons["bearing"],
+        range_m=out["range"],
+        range_std_m=out["range_std"],
+        range_reason=reasons["range"],
+        snr_window_db=out["snr"],
+        expected_reason=reasons["expected"],
     )
 
 
+#: reason codes as plain ints (compile-time constants of the kernels)
+_BELOW_THRESHOLD, _OUT_OF_FOV = int(Reason.BELOW_THRESHOLD), int(Reason.OUT_OF_FOV)
+
+
+@inline_kernel
+def _first_not_ok(a, b, c):
+    """The first non-OK of three reason codes (:func:`~vvlp_sumo.reasons.combine`)."""
+    return a if a != 0 else (b if b != 0 else c)
+
+
 @kernel
-def _project(zq, ref, out):
-    """out[i, q] = Re(zq[i, q] ref[i]) (the quadrant amplitudes on a unit reference phasor)."""
-    for i in range(zq.shape[0]):
-        for q in range(zq.shape[1]):
-            out[i, q] = zq[i, q].real * ref[i].real - zq[i, q].imag * ref[i].imag
+def _link_measurements(
+    mid,
+    total,
+    var_c,
+    var_range,
+    bearing_true,
+    reason,
+    zq,
+    zr,
+    phase,
+    ref_re,
+    ref_im,
+    range_per_rad,
+    detection_snr,
+    qrx_tables,
+    bearing,
+    bearing_std,
+    bearing_reason,
+    range_m,
+    range_std,
+    range_reason,
+    snr_window,
+    expected_reason,
+):
+    """Every link's measurements in one pass (NaN plus a reason where a link has none).
+
+    * expected reason: the channel's, then BELOW_THRESHOLD where the noise-free SNR |A|^2 /
+      var_range (the range signal's noise variance per I/Q component) misses
+      ``detection_snr`` (linear): deterministic, so every fidelity has the same links in view;
+    * range from ``phase`` (wrapped into [-PHASE_WRAP_LOW_RAD, 2 pi - PHASE_WRAP_LOW_RAD), d = c
+      phi / (4 pi f_e)) where detected: by the window's SNR |zeta|^2 / var_range, by the
+      expected one without lock-in estimates (``zr`` empty: the bound fidelity, whose bearing
+      is the true one);
+    * bearing where also inside the usable FoV at the true bearing (the response saturates
+      beyond: noise cannot bring a saturated link back) and, measured, where the imbalance of
+      the coherent quadrant amplitudes Re(zeta_q ref) lies in the usable table; the reference
+      phasor is ``ref_re + j ref_im`` where given (the survey's genie: the true mid-window
+      phase, amplitudes taken as |.|, SURVEY_PRESET.md 8), else the measured conj(zeta) / |zeta|;
+    * predicted stds (:func:`_predicted_stds_at`) with the bearing's and range's availability;
+    * ``snr_window``: the window's SNR (linear) wherever the channel has a link, else NaN."""
+    two_pi = 2 * np.pi
+    measured, genie = zr.size > 0, ref_re.size > 0
+    _, _, _, a_use, f_use, c_use, buckets, fov_rad = qrx_tables
+    for i in range(total.size):
+        channel = reason[i]
+        expected_snr = total[i] * total[i] / var_range[i]
+        expected = channel if channel != 0 else (0 if expected_snr >= detection_snr else _BELOW_THRESHOLD)
+        b_std, r_std = _predicted_stds_at(
+            mid[i], total[i], var_c[i], var_range[i], bearing_true[i], range_per_rad, qrx_tables
+        )
+        detected, snr, theta, in_table = expected, expected_snr, bearing_true[i], 0
+        if measured:
+            z = zr[i]
+            magnitude2 = z.real * z.real + z.imag * z.imag
+            snr = magnitude2 / var_range[i]
+            detected = channel if channel != 0 else (0 if snr >= detection_snr else _BELOW_THRESHOLD)
+            if genie:
+                rr, ri = ref_re[i], ref_im[i]
+            else:
+                magnitude = np.sqrt(magnitude2)
+                rr, ri = z.real / magnitude, -z.imag / magnitude
+            a0 = zq[i, 0].real * rr - zq[i, 0].imag * ri
+            a1 = zq[i, 1].real * rr - zq[i, 1].imag * ri
+            a2 = zq[i, 2].real * rr - zq[i, 2].imag * ri
+            a3 = zq[i, 3].real * rr - zq[i, 3].imag * ri
+            if genie:
+                a0, a1, a2, a3 = abs(a0), abs(a1), abs(a2), abs(a3)
+            left, right = a0 + a1, a2 + a3
+            theta = angle_at((right - left) / (right + left), a_use, f_use, c_use, buckets)  # NaN outside the table
+            in_table = 0 if np.isfinite(theta) else _OUT_OF_FOV
+        # the phase shifted by the wrap, modulo 2 pi (the divisor's sign, as numpy's mod)
+        shifted = phase[i] + PHASE_WRAP_LOW_RAD
+        shifted -= two_pi * np.floor(shifted / two_pi)
+        usable = 0 if abs(bearing_true[i]) <= fov_rad else _OUT_OF_FOV
+        b_reason = _first_not_ok(detected, usable, in_table)
+        bearing_reason[i], range_reason[i], expected_reason[i] = b_reason, detected, expected
+        ok_b, ok_r = b_reason == 0, detected == 0
+        bearing[i] = theta if ok_b else np.nan
+        bearing_std[i] = b_std if ok_b else np.nan
+        range_m[i] = range_per_rad * (shifted - PHASE_WRAP_LOW_RAD) if ok_r else np.nan
+        range_std[i] = r_std if ok_r else np.nan
+        snr_window[i] = snr if channel == 0 else np.nan
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from ..errors import VvlpError
-from ..jit import kernel
+from ..jit import inline_kernel, kernel
 from ..reasons import Reason
 
 SHIPPED_TABLES = {"plano_convex_survey2023": "qrx_plano_convex_survey2023.csv"}
@@ -47,53 +47,72 @@ class QrxResponse:
 
     @cached_property
     def _cubics(self) -> np.ndarray:
-        """(4, m - 1) PCHIP coefficients of every table interval (in theta - angle_rad[j])."""
+        """(4, m - 1) coefficients of every table interval as a cubic in theta - angle_rad[j]:
+        PCHIP's, or for linear interpolation (0, 0, secant slope, left value)."""
+        if self.interpolation == "linear":
+            slope = np.diff(self.imbalance) / np.diff(self.angle_rad)
+            zero = np.zeros_like(slope)
+            return np.ascontiguousarray(np.stack([zero, zero, slope, self.imbalance[:-1]]))
         return np.ascontiguousarray(self._pchip.c)
+
+    @cached_property
+    def _usable_cubics(self) -> np.ndarray:
+        """(4, m - 1) the coefficients of the intervals inside the usable FoV (``_usable``)."""
+        first = int(np.searchsorted(self.angle_rad, self._usable[0][0]))
+        return np.ascontiguousarray(self._cubics[:, first:])
+
+    @cached_property
+    def _usable_buckets(self) -> np.ndarray:
+        """For :func:`angle_at`'s interval search: the usable imbalance range cut into 4 buckets
+        per table interval, each bucket's first interval (the one holding its lower end)."""
+        f = self._usable[1]
+        starts = f[0] + (f[-1] - f[0]) * np.arange(4 * (f.size - 1)) / (4 * (f.size - 1))
+        return np.clip(np.searchsorted(f, starts, side="right") - 1, 0, f.size - 2).astype(np.int64)
+
+    @cached_property
+    def tables(self) -> tuple:
+        """What the compiled kernels take (:func:`slope_at`, :func:`angle_at`): (angle_rad,
+        cubics, slope_left_closed, usable angle_rad, usable imbalance, usable cubics,
+        usable buckets, usable_fov_rad). A linear table's slope at a break is its left
+        interval's (as a searchsorted lookup gives it); PCHIP's is continuous there."""
+        a, f = self._usable
+        return (
+            self.angle_rad,
+            self._cubics,
+            self.interpolation != "linear",
+            a,
+            f,
+            self._usable_cubics,
+            self._usable_buckets,
+            self.usable_fov_rad,
+        )
 
     def imbalance_of(self, theta_rad: np.ndarray) -> np.ndarray:
         """phi_h = f(theta_h); clamped to the table's end values outside the table."""
         theta = np.clip(np.asarray(theta_rad, float), self.angle_rad[0], self.angle_rad[-1])
         if self.interpolation == "linear":
             return np.interp(theta, self.angle_rad, self.imbalance)
-        return _eval_cubics(theta, self.angle_rad, self._cubics, 0)
+        return _eval_cubics(theta, self.angle_rad, self._cubics, 0, True)
 
     def slope_per_rad(self, theta_rad: np.ndarray) -> np.ndarray:
-        """d phi_h / d theta_h [1/rad] (for error propagation to the bearing)."""
+        """d phi_h / d theta_h [1/rad] (for error propagation to the bearing); the end
+        intervals' slopes outside the table."""
         theta = np.clip(np.asarray(theta_rad, float), self.angle_rad[0], self.angle_rad[-1])
-        if self.interpolation == "linear":
-            idx = np.clip(np.searchsorted(self.angle_rad, theta) - 1, 0, self.angle_rad.size - 2)
-            return (self.imbalance[idx + 1] - self.imbalance[idx]) / (self.angle_rad[idx + 1] - self.angle_rad[idx])
-        return _eval_cubics(theta, self.angle_rad, self._cubics, 1)
+        return _eval_cubics(theta, self.angle_rad, self._cubics, 1, self.interpolation != "linear")
 
     def in_fov(self, theta_rad: np.ndarray) -> np.ndarray:
         """True where |theta_h| is inside the usable FoV."""
         return np.abs(theta_rad) <= self.usable_fov_rad
 
-    @cached_property
-    def _usable_cubics(self) -> np.ndarray:
-        """(4, m - 1) PCHIP coefficients of the intervals inside the usable FoV (``_usable``)."""
-        first = int(np.searchsorted(self.angle_rad, self._usable[0][0]))
-        return np.ascontiguousarray(self._cubics[:, first:])
-
     def angle_of(self, imbalance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """theta_h = f^-1(phi_h) inside the usable FoV; NaN with OUT_OF_FOV outside.
-
-        Linear interpolation is inverted exactly by swapping the axes. PCHIP: the table interval
-        holding phi (f is strictly increasing there), then Newton steps on that interval's cubic
-        from the linear start, kept inside the interval, until converged (``_pchip_inverse``).
-        """
-        phi = np.asarray(imbalance, float)
-        a, f = self._usable
-        ok = (phi >= f[0]) & (phi <= f[-1])
-        if self.interpolation != "pchip":
-            theta = np.interp(np.where(ok, phi, 0.0), f, a)
-        else:
-            theta = np.empty_like(phi, dtype=float)
-            _pchip_inverse(
-                np.ascontiguousarray(phi, float).ravel(), ok.ravel(), f, a, self._usable_cubics, theta.reshape(-1)
-            )
-        reason = np.where(ok, Reason.OK, Reason.OUT_OF_FOV).astype(np.int8)
-        return np.where(ok, theta, np.nan), reason
+        """theta_h = f^-1(phi_h) inside the usable FoV; NaN with OUT_OF_FOV outside
+        (:func:`angle_at`)."""
+        phi = np.ascontiguousarray(imbalance, float)
+        theta = np.empty(phi.shape)
+        _, _, _, a, f, c, buckets, _ = self.tables
+        _angles(phi.reshape(-1), a, f, c, buckets, theta.reshape(-1))
+        reason = np.where(np.isnan(theta), Reason.OUT_OF_FOV, Reason.OK).astype(np.int8)
+        return (theta, reason) if theta.ndim else (theta[()], reason[()])
 
     def quadrant_shares(self, theta_rad: np.ndarray) -> np.ndarray:
         """Shares of the link power on quadrants (A, B, C, D), shape (..., 4), summing to 1."""
@@ -111,62 +130,99 @@ class QrxResponse:
         return out
 
 
-def _eval_cubics(x: np.ndarray, breaks: np.ndarray, c: np.ndarray, derivative: int) -> np.ndarray:
+def _eval_cubics(x: np.ndarray, breaks: np.ndarray, c: np.ndarray, derivative: int, left_closed: bool) -> np.ndarray:
     """The piecewise cubic (breaks, c) or its first derivative at x (inside [breaks[0],
-    breaks[-1]]), same shape as x."""
-    x = np.asarray(x, float)
+    breaks[-1]]), same shape as x (:func:`cubic_at`)."""
+    x = np.ascontiguousarray(x, float)
     out = np.empty(x.shape)
-    _eval_cubics_kernel(np.ascontiguousarray(x).reshape(-1), breaks, c, derivative, out.reshape(-1))
+    _eval_cubics_kernel(x.reshape(-1), breaks, c, derivative, left_closed, out.reshape(-1))
     return out if out.ndim else out[()]
 
 
 @kernel
-def _eval_cubics_kernel(x, breaks, c, derivative, out):
-    """Interval j with breaks[j] <= x < breaks[j + 1] (the last interval holds its right end),
-    found from a uniform-spacing guess moved to the right interval (one step on a uniform table,
-    any increasing table works), then Horner on c[:, j] in (x - breaks[j])."""
+def _eval_cubics_kernel(x, breaks, c, derivative, left_closed, out):
+    for k in range(x.size):
+        out[k] = cubic_at(x[k], breaks, c, derivative, left_closed)
+
+
+@inline_kernel
+def cubic_at(v, breaks, c, derivative, left_closed):
+    """The piecewise cubic (breaks, c) (coefficients (4, m) in v - breaks[j]) or its first
+    derivative at v (inside [breaks[0], breaks[-1]]; NaN for NaN). Interval j with breaks[j]
+    <= v < breaks[j + 1] (``left_closed``; the last interval holds its right end) or breaks[j]
+    < v <= breaks[j + 1] (the first holds its left end), found from a uniform-spacing guess
+    moved to the right interval (one step on a uniform table, any increasing table works), then
+    Horner on c[:, j]."""
+    if not np.isfinite(v):
+        return np.nan
     m = breaks.size - 1
     x0, step = breaks[0], (breaks[m] - breaks[0]) / m
-    for k in range(x.size):
-        v = x[k]
-        if not np.isfinite(v):
-            out[k] = np.nan
-            continue
-        j = min(max(int((v - x0) / step), 0), m - 1)
+    j = min(max(int((v - x0) / step), 0), m - 1)
+    if left_closed:
         while j > 0 and v < breaks[j]:
             j -= 1
         while j < m - 1 and v >= breaks[j + 1]:
             j += 1
-        t = v - breaks[j]
-        if derivative == 0:
-            out[k] = ((c[0, j] * t + c[1, j]) * t + c[2, j]) * t + c[3, j]
-        else:
-            out[k] = (3.0 * c[0, j] * t + 2.0 * c[1, j]) * t + c[2, j]
+    else:
+        while j > 0 and v <= breaks[j]:
+            j -= 1
+        while j < m - 1 and v > breaks[j + 1]:
+            j += 1
+    t = v - breaks[j]
+    if derivative == 0:
+        return ((c[0, j] * t + c[1, j]) * t + c[2, j]) * t + c[3, j]
+    return (3.0 * c[0, j] * t + 2.0 * c[1, j]) * t + c[2, j]
+
+
+@inline_kernel
+def slope_at(theta, tables):
+    """d phi_h / d theta_h at ``theta`` [rad] from :attr:`QrxResponse.tables` (clamped to the
+    table: the end intervals' slopes outside it), as :meth:`QrxResponse.slope_per_rad`."""
+    breaks, c, left_closed = tables[0], tables[1], tables[2]
+    v = min(max(theta, breaks[0]), breaks[breaks.size - 1]) if np.isfinite(theta) else theta
+    return cubic_at(v, breaks, c, 1, left_closed)
+
+
+@inline_kernel
+def angle_at(p, a, f, c, buckets):
+    """theta = f^-1(p) [rad] on the usable table (angles ``a``, imbalances ``f`` strictly
+    increasing, cubics ``c``, ``buckets`` of :attr:`QrxResponse.tables`), NaN outside [f[0],
+    f[-1]] (or for NaN).
+
+    The interval j holding p (f[j] <= p < f[j + 1]: from its bucket's first interval);
+    a linear piece (no quadratic or cubic term) is inverted exactly as linear interpolation with
+    the axes swapped; a cubic one by Newton steps on its cubic from the linear start, kept
+    inside the interval, until a step moves theta by at most 1e-15 of the interval (at most 6;
+    monotone and smooth: 3-4 steps)."""
+    m = len(f)
+    if not (p >= f[0] and p <= f[m - 1]):
+        return np.nan
+    if p == f[m - 1]:
+        return a[m - 1]
+    k = min(int((p - f[0]) / (f[m - 1] - f[0]) * buckets.size), buckets.size - 1)
+    j = buckets[k]
+    while j > 0 and p < f[j]:  # (the bucket's rounding)
+        j -= 1
+    while j < m - 2 and p >= f[j + 1]:
+        j += 1
+    h = a[j + 1] - a[j]
+    c0, c1, c2, c3 = c[0, j], c[1, j], c[2, j], c[3, j]
+    if c0 == 0.0 and c1 == 0.0:
+        return h / (f[j + 1] - f[j]) * (p - f[j]) + a[j]
+    dx = (p - f[j]) / (f[j + 1] - f[j]) * h
+    for _ in range(6):
+        new = min(max(dx - (((c0 * dx + c1) * dx + c2) * dx + c3 - p) / ((3 * c0 * dx + 2 * c1) * dx + c2), 0.0), h)
+        converged = abs(new - dx) <= 1e-15 * h
+        dx = new
+        if converged:
+            break
+    return a[j] + dx
 
 
 @kernel
-def _pchip_inverse(phi, ok, f, a, c, out):
-    """theta = f^-1(phi) where ``ok``: the interval j of the table (a, f) holding phi (f strictly
-    increasing), then Newton steps on that interval's cubic c[:, j] in (theta - a[j]) from the
-    linear start, kept inside the interval, until a step moves theta by at most 1e-15 of the
-    interval (at most 6; monotone and smooth: 3-4 steps)."""
-    m = len(f)
+def _angles(phi, a, f, c, buckets, out):
     for k in range(phi.size):
-        if not ok[k]:
-            out[k] = np.nan
-            continue
-        p = phi[k]
-        j = min(max(np.searchsorted(f, p, side="right") - 1, 0), m - 2)
-        h = a[j + 1] - a[j]
-        c0, c1, c2, c3 = c[0, j], c[1, j], c[2, j], c[3, j]
-        dx = (p - f[j]) / (f[j + 1] - f[j]) * h
-        for _ in range(6):
-            new = min(max(dx - (((c0 * dx + c1) * dx + c2) * dx + c3 - p) / ((3 * c0 * dx + 2 * c1) * dx + c2), 0.0), h)
-            converged = abs(new - dx) <= 1e-15 * h
-            dx = new
-            if converged:
-                break
-        out[k] = a[j] + dx
+        out[k] = angle_at(phi[k], a, f, c, buckets)
 
 
 def read_response_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
