@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Estimator, Fix, PairMeasurements
-from .jacobians import bearing_gradient, difference_gradient, fisher_crlb, range_gradient
+from .jacobians import BEARING, RANGE, differential_crlb_xy
 
 
 def _missing(a: np.ndarray) -> np.ndarray:
@@ -38,14 +38,7 @@ class DifferentialBearing(Estimator):
         return Fix.from_xy(u * y, y, _missing(b), ~(v > 0))
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
-        x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
-        s = m.bearing_std_rad
-        return fisher_crlb(
-            difference_gradient(bearing_gradient(x, y, 0.0), bearing_gradient(x, y, L)),
-            difference_gradient(bearing_gradient(x + L, y, 0.0), bearing_gradient(x + L, y, L)),
-            s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2,
-            s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2,
-        )
+        return differential_crlb_xy(BEARING, tx1_xy, m.rx_separation_m, m.bearing_std_rad)
 
 
 class DifferentialRange(Estimator):
@@ -64,11 +57,4 @@ class DifferentialRange(Estimator):
         return Fix.from_xy(x, y, _missing(d), ~(disc > 0) | ~(r > 0))
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
-        x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
-        s = m.range_std_m
-        return fisher_crlb(
-            difference_gradient(range_gradient(x, y, 0.0), range_gradient(x, y, L)),
-            difference_gradient(range_gradient(x + L, y, 0.0), range_gradient(x + L, y, L)),
-            s[:, 0, 0] ** 2 + s[:, 1, 0] ** 2,
-            s[:, 0, 1] ** 2 + s[:, 1, 1] ** 2,
-        )
+        return differential_crlb_xy(RANGE, tx1_xy, m.rx_separation_m, m.range_std_m)

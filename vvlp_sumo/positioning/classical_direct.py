@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Estimator, Fix, PairMeasurements
-from .jacobians import bearing_gradient, fisher_crlb, range_gradient
+from .jacobians import BEARING, RANGE, direct_crlb_xy
 
 
 def triangulate(theta_1: np.ndarray, theta_2: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -44,9 +44,8 @@ class DirectBearing(Estimator):
         return Fix.from_xy(x, y, ~np.isfinite(th1) | ~np.isfinite(th2), deg)
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
-        x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.bearing_std_rad
-        return fisher_crlb(bearing_gradient(x, y, 0.0), bearing_gradient(x, y, L), s[:, 0, 0] ** 2, s[:, 1, 0] ** 2)
+        return direct_crlb_xy(BEARING, tx1_xy, m.rx_separation_m, s[:, 0, 0], s[:, 1, 0])
 
 
 class DirectRange(Estimator):
@@ -60,9 +59,8 @@ class DirectRange(Estimator):
         return Fix.from_xy(x, y, ~np.isfinite(d1) | ~np.isfinite(d2), deg)
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
-        x, y, L = tx1_xy[:, 0], tx1_xy[:, 1], m.rx_separation_m
         s = m.range_std_m
-        return fisher_crlb(range_gradient(x, y, 0.0), range_gradient(x, y, L), s[:, 0, 0] ** 2, s[:, 1, 0] ** 2)
+        return direct_crlb_xy(RANGE, tx1_xy, m.rx_separation_m, s[:, 0, 0], s[:, 1, 0])
 
 
 class Hybrid(Estimator):

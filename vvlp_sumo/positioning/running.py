@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Estimator, Fix, PairMeasurements
-from .jacobians import bearing_gradient, fisher_crlb, range_gradient
+from .jacobians import BEARING, RANGE, running_crlb_xy
 
 
 def _displacement(m: PairMeasurements) -> tuple[np.ndarray, np.ndarray]:
@@ -43,13 +43,7 @@ class RunningBearing(Estimator):
         )
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
-        x, y = tx1_xy[:, 0], tx1_xy[:, 1]
-        dx, dy = _displacement(m)
-        rows = bearing_gradient(x - dx, y - dy, 0.0), bearing_gradient(x, y, 0.0)
-        # the previous measurement's std is taken equal to the current one's (same geometry to
-        # first order over one 10 ms period)
-        s = m.bearing_std_rad[:, 0, 0]
-        return fisher_crlb(*rows, s**2, s**2)
+        return running_crlb_xy(BEARING, tx1_xy, *_displacement(m), m.bearing_std_rad[:, 0, 0])
 
 
 class RunningRange(Estimator):
@@ -81,8 +75,4 @@ class RunningRange(Estimator):
         return Fix.from_xy(x, y, missing, no_meet | ~(dd > 0) | _no_baseline(m))
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
-        x, y = tx1_xy[:, 0], tx1_xy[:, 1]
-        dx, dy = _displacement(m)
-        rows = range_gradient(x - dx, y - dy, 0.0), range_gradient(x, y, 0.0)
-        s = m.range_std_m[:, 0, 0]
-        return fisher_crlb(*rows, s**2, s**2)
+        return running_crlb_xy(RANGE, tx1_xy, *_displacement(m), m.range_std_m[:, 0, 0])
