@@ -217,11 +217,11 @@ def per_sample_noise_variance_a2(quadrant_power_w: np.ndarray, background_a: flo
     ``psd``: N0 f_s / 2 with N0 = sigma^2(Eq. 5) / B_eff (PHYSICS.md 4).
     ``survey_per_sample``: K_P P + K_0 (SURVEY_PRESET.md 7); P is the quadrant's total power.
     Both are affine in P, evaluated as a P + b (one pass over the array)."""
-    per_watt, floor = _per_sample_terms(background_a, cfg)
+    per_watt, floor = per_sample_noise_terms(background_a, cfg)
     return per_watt * np.asarray(quadrant_power_w) + floor
 
 
-def _per_sample_terms(background_a: float, cfg: Config) -> tuple[float, float]:
+def per_sample_noise_terms(background_a: float, cfg: Config) -> tuple[float, float]:
     """:func:`per_sample_noise_variance_a2` = a P + b: (a [A^2/W], b [A^2])."""
     if cfg.noise.model == "survey_per_sample":
         t = cfg.noise.temperature_k

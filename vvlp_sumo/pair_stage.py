@@ -34,6 +34,7 @@ from . import metrics
 from .config import Config
 from .containers import take_rows
 from .errors import VvlpError
+from .jit import kernel
 from .positioning import Estimator, Fix, PairMeasurements, Tracked
 from .positioning.tracking import PairTracks
 from .reasons import Reason
@@ -141,20 +142,38 @@ def running_fix_inputs(
 #: a target they saw (a legitimate fix at the range limit is off by at most a few metres).
 IMPLAUSIBLE_RANGE_MARGIN_M = 10.0
 IMPLAUSIBLE_FOV_MARGIN_DEG = 10.0
+_IMPLAUSIBLE = int(Reason.IMPLAUSIBLE)  # (a compile-time constant of the gate kernel)
 
 
 def gate_implausible(cfg: Config, fix: Fix, rx_separation_m: np.ndarray) -> Fix:
     """``fix`` with IMPLAUSIBLE where an OK fix lies beyond the gate (coordinates kept, so the
     tables still show where it was; it does not count as a fix)."""
-    x, y, L = fix.x_m, fix.y_m, np.asarray(rx_separation_m, float)
+    n = len(fix.reason)
+    reason = np.array(fix.reason, np.int8)
     fov = np.radians(cfg.qrx.usable_fov_deg + IMPLAUSIBLE_FOV_MARGIN_DEG)
-    with np.errstate(invalid="ignore"):
-        far = np.hypot(x, y) > cfg.qrx.max_range_m + IMPLAUSIBLE_RANGE_MARGIN_M
-        unseen = (np.abs(np.arctan2(x, y)) > fov) & (np.abs(np.arctan2(x - L, y)) > fov)
-    bad = (fix.reason == Reason.OK) & (far | unseen)
-    if not bad.any():
+    L = np.broadcast_to(np.asarray(rx_separation_m, float), (n,))
+    r_max = cfg.qrx.max_range_m + IMPLAUSIBLE_RANGE_MARGIN_M
+    if not _gate(np.asarray(fix.x_m, float), np.asarray(fix.y_m, float), L, r_max, np.cos(fov), reason):
         return fix
-    return Fix(fix.x_m, fix.y_m, np.where(bad, np.int8(Reason.IMPLAUSIBLE), fix.reason).astype(np.int8))
+    return Fix(fix.x_m, fix.y_m, reason)
+
+
+@kernel
+def _gate(x, y, L, r_max, cos_fov, reason):
+    """Mark IMPLAUSIBLE in ``reason`` the OK rows beyond ``r_max`` from RX 1 or outside both
+    receivers' field of view: |atan2(x - rx, y)| > fov, i.e. y < |p - rx| cos(fov) (cos is
+    decreasing on [0, pi]: no angle needed); return how many."""
+    marked = 0
+    for i in range(x.size):
+        if reason[i] != 0:
+            continue
+        r1 = np.sqrt(x[i] * x[i] + y[i] * y[i])
+        dx = x[i] - L[i]
+        r2 = np.sqrt(dx * dx + y[i] * y[i])
+        if r1 > r_max or (y[i] < r1 * cos_fov and y[i] < r2 * cos_fov):
+            reason[i] = _IMPLAUSIBLE
+            marked += 1
+    return marked
 
 
 def fixes_and_bounds(

@@ -19,10 +19,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ..channel import ChannelModel, LinkBudget, LinkGeometry, link_budget, per_sample_noise_variance_a2
-from ..containers import row_sum
+from ..channel import ChannelModel, LinkBudget, LinkGeometry, link_budget, per_sample_noise_terms
 from ..jit import kernel
-from ..reasons import combine
 
 
 @dataclass(frozen=True)
@@ -150,28 +148,75 @@ def signals_from_budgets(
     daylight: str | None = None,
     other_quadrant_power_w: np.ndarray | None = None,
 ) -> LinkSignals:
-    """:func:`link_signals` from the two budgets of :func:`window_budgets`."""
+    """:func:`link_signals` from the two budgets of :func:`window_budgets` (one compiled pass,
+    :func:`_signal_arrays`, and the true bearing's arctan2 as a numpy array operation)."""
     cfg = model.cfg
-    gamma = cfg.qrx.responsivity_a_per_w
-    amp = np.empty((len(lb0.reason), 2, 4))
-    np.multiply(lb0.quadrant_power_w, gamma / 2, out=amp[:, 0])
-    np.multiply(lb1.quadrant_power_w, gamma / 2, out=amp[:, 1])
-    amp[lb0.reason != 0] = 0.0  # no channel: no tone (a masked multiply costs ~5x this)
-    q_power_mid = 0.5 * (lb0.quadrant_power_w + lb1.quadrant_power_w)
-    if other_quadrant_power_w is not None:
-        q_power_mid = q_power_mid + other_quadrant_power_w
-    bg = cfg.daylight.background_a(daylight)
-    mid_xyz = 0.5 * (geom_start.tx_xyz_m + geom_end.tx_xyz_m)
+    n = len(lb0.reason)
+    per_watt, floor = per_sample_noise_terms(cfg.daylight.background_a(daylight), cfg)
+    other = np.empty((0, 4)) if other_quadrant_power_w is None else np.asarray(other_quadrant_power_w, float)
+    amp, noise_var, single_var = np.empty((n, 2, 4)), np.empty((n, 4)), np.empty(n)
+    delay, mid_xy, distance, reason = np.empty((n, 2)), np.empty((2, n)), np.empty(n), np.empty(n, np.int8)
+    _signal_arrays(
+        lb0.quadrant_power_w,
+        lb1.quadrant_power_w,
+        lb0.delay_s,
+        lb1.delay_s,
+        np.asarray(lb0.reason, np.int8),
+        np.asarray(lb1.reason, np.int8),
+        geom_start.tx_xyz_m,
+        geom_end.tx_xyz_m,
+        cfg.qrx.responsivity_a_per_w / 2,
+        per_watt,
+        floor,
+        other,
+        amp,
+        delay,
+        noise_var,
+        single_var,
+        mid_xy,
+        distance,
+        reason,
+    )
     return LinkSignals(
         amplitude_a=amp,
-        delay_s=np.stack([lb0.delay_s, lb1.delay_s], axis=1),
-        noise_var_per_sample_a2=per_sample_noise_variance_a2(q_power_mid, bg, cfg),
-        single_noise_var_per_sample_a2=per_sample_noise_variance_a2(row_sum(q_power_mid), bg, cfg),
-        bearing_true_rad=np.arctan2(mid_xyz[:, 0], mid_xyz[:, 1]),
-        distance_true_m=np.sqrt(mid_xyz[:, 0] ** 2 + mid_xyz[:, 1] ** 2 + mid_xyz[:, 2] ** 2),
-        reason=combine(lb0.reason, lb1.reason),
+        delay_s=delay,
+        noise_var_per_sample_a2=noise_var,
+        single_noise_var_per_sample_a2=single_var,
+        bearing_true_rad=np.arctan2(mid_xy[0], mid_xy[1]),
+        distance_true_m=distance,
+        reason=reason,
         window_s=cfg.timing.window_length_s(),
         tone_frequency_hz=cfg.tx.tone_frequency_hz,
         adc_rate_hz=cfg.noise.adc_rate_hz,
         speed_of_light_m_per_s=cfg.timing.speed_of_light_m_per_s,
     )
+
+
+@kernel
+def _signal_arrays(
+    q0, q1, delay0, delay1, r0, r1, tx0, tx1, half_gamma, per_watt, floor, other,  # inputs
+    amp, delay, noise_var, single_var, mid_xy, distance, reason,  # outputs
+):  # fmt: skip
+    """Per link i: the quadrant tone amplitudes gamma P_q / 2 at the window's ends (0 where the
+    start has no channel: no tone), the delays side by side, the per-sample noise variance
+    a P + b of each quadrant's window-average power plus ``other``'s (when it has rows) and of
+    their sum (one front end with the whole power, :func:`per_sample_noise_terms`), the TX's
+    mid-window (x, y) and 3-D distance, and the first non-OK of the two channel reasons."""
+    has_other = other.shape[0] > 0
+    for i in range(q0.shape[0]):
+        none = r0[i] != 0
+        reason[i] = r0[i] if none else r1[i]
+        delay[i, 0], delay[i, 1] = delay0[i], delay1[i]
+        total = 0.0
+        for q in range(4):
+            amp[i, 0, q] = 0.0 if none else q0[i, q] * half_gamma
+            amp[i, 1, q] = 0.0 if none else q1[i, q] * half_gamma
+            p = 0.5 * (q0[i, q] + q1[i, q])
+            if has_other:
+                p = p + other[i, q]
+            noise_var[i, q] = per_watt * p + floor
+            total = p if q == 0 else total + p
+        single_var[i] = per_watt * total + floor
+        x, y, z = 0.5 * (tx0[i, 0] + tx1[i, 0]), 0.5 * (tx0[i, 1] + tx1[i, 1]), 0.5 * (tx0[i, 2] + tx1[i, 2])
+        mid_xy[0, i], mid_xy[1, i] = x, y
+        distance[i] = np.sqrt(x * x + y * y + z * z)

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..jit import kernel
 from ..reasons import Reason
 
 
@@ -50,12 +51,30 @@ class Fix:
     def from_xy(cls, x: np.ndarray, y: np.ndarray, missing: np.ndarray, degenerate: np.ndarray) -> "Fix":
         """NaN with NO_SECOND_LINK where inputs are missing, DEGENERATE_GEOMETRY where the
         formula has no solution (non-finite, or behind the face: y <= 0)."""
-        bad = degenerate | ~np.isfinite(x) | ~np.isfinite(y) | (y <= 0)
-        reason = np.where(missing, Reason.NO_SECOND_LINK, np.where(bad, Reason.DEGENERATE_GEOMETRY, Reason.OK)).astype(
-            np.int8
-        )
-        ok = reason == Reason.OK
-        return cls(np.where(ok, x, np.nan), np.where(ok, y, np.nan), reason)
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        n = x.shape[0]
+        out_x, out_y, reason = np.empty(n), np.empty(n), np.empty(n, np.int8)
+        flags = lambda a: np.broadcast_to(np.asarray(a, bool), (n,))  # noqa: E731
+        _from_xy(x, y, flags(missing), flags(degenerate), out_x, out_y, reason)
+        return cls(out_x, out_y, reason)
+
+
+_NO_SECOND_LINK, _DEGENERATE = int(Reason.NO_SECOND_LINK), int(Reason.DEGENERATE_GEOMETRY)
+
+
+@kernel
+def _from_xy(x, y, missing, degenerate, out_x, out_y, reason):
+    """:meth:`Fix.from_xy` row by row."""
+    for i in range(x.size):
+        if missing[i]:
+            reason[i] = _NO_SECOND_LINK
+        elif degenerate[i] or not np.isfinite(x[i]) or not (np.isfinite(y[i]) and y[i] > 0):
+            reason[i] = _DEGENERATE
+        else:
+            reason[i] = 0
+        ok = reason[i] == 0
+        out_x[i] = x[i] if ok else np.nan
+        out_y[i] = y[i] if ok else np.nan
 
 
 class Estimator:
