@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .jit import kernel
+from .jit import inline_kernel, kernel
 
 FRONT, REAR = 0, 1
 FACE_NAMES = ("front", "rear")
@@ -130,7 +130,7 @@ def _dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
 
 
-@kernel
+@inline_kernel
 def segment_hits_box(p0x, p0y, p1x, p1y, cx, cy, ux, uy, half_len, half_wid):
     """Whether the 2-D segment p0 -> p1 crosses the rectangle centred at c with unit long axis u
     and half sizes (half_len, half_wid): Liang-Barsky clipping in the box frame. False where any

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..containers import take_rows
-from ..jit import kernel
+from ..jit import inline_kernel, kernel
 from ..reasons import Reason
 from .base import Estimator, Fix, PairMeasurements
 from .classical_direct import DirectBearing, DirectRange, Hybrid
@@ -106,7 +106,7 @@ def _first_fix(m: PairMeasurements) -> Fix:
     return fix
 
 
-@kernel
+@inline_kernel
 def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residual):
     """Fill ``info`` (4, 4) = J^T W J + priors and ``grad`` (4,) = J^T W res + priors of pair i
     at p = (x, y, psi, W), from its 4 bearings ``b[i]`` and 4 ranges ``r[i]`` in (rx, tx) order
@@ -178,7 +178,7 @@ def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residua
     return 0.5 * (chi2 + (psi / PRIOR_HEADING_STD_RAD) ** 2 + ((w - PRIOR_SEPARATION_M) / PRIOR_SEPARATION_STD_M) ** 2)
 
 
-@kernel
+@inline_kernel
 def _solve4(a_in, rhs, out, a):
     """out = a_in^-1 rhs for a 4 x 4 system (Gaussian elimination with partial pivoting; ``a``
     (4, 5): scratch)."""
