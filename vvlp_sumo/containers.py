@@ -9,14 +9,25 @@ import numpy as np
 
 
 def take_rows(container, idx):
-    """A copy of a dataclass of per-row arrays keeping rows ``idx`` (scalar fields as they are)."""
+    """A copy of a dataclass of per-row arrays keeping rows ``idx`` (scalar fields as they are;
+    a slice keeps views)."""
     return type(container)(
         **{
-            f.name: (v[idx] if np.ndim(v) else v)
+            f.name: (rows(v, idx) if np.ndim(v) else v)
             for f in dataclasses.fields(container)
             for v in [getattr(container, f.name)]
         }
     )
+
+
+def rows(a: np.ndarray, idx) -> np.ndarray:
+    """``a[idx]`` along the first axis; integer indices by ``np.take`` (numpy's fancy indexing
+    of an (n, 2, 2) array costs ~5x a take of the same rows), a mask by ``np.compress``."""
+    if isinstance(idx, np.ndarray) and a.ndim > 1:
+        if idx.dtype == bool:
+            return np.compress(idx, a, axis=0)
+        return np.take(a, idx, axis=0)
+    return a[idx]
 
 
 def row_sum(a: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ import pandas as pd
 from .. import pair_stage, schema
 from ..channel import ChannelModel
 from ..config import Config
-from ..containers import take_rows
+from ..containers import rows, take_rows
 from ..face_pairs import blank_links, face_budgets, measure_from_budgets
 from ..geometry import (
     PairSet,
@@ -210,7 +210,7 @@ class VlpPlugin:
         pm, rows_ps, m = take_rows(pm, sel), take_rows(rep, sel), take_rows(m, sel)
         if self.keep_links:
             self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
-        fixes, crlb, velocity = self.stage.fixes(pm, tx_mid[sel], keys[sel], t_rows[sel])
+        fixes, crlb, velocity = self.stage.fixes(pm, rows(tx_mid, sel), keys[sel], t_rows[sel])
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
         pick = (lambda c: c) if last.size == sel.size else (lambda c: take_rows(c, last))  # noqa: E731
         self.current.update(pairs=pick(rows_ps), measurements=pick(m), fixes={k: pick(f) for k, f in fixes.items()})
@@ -223,7 +223,7 @@ class VlpPlugin:
                 "fixes": fixes,
                 "crlb": crlb,
                 "velocity": velocity,
-                "mobility_m": pair_stage.mobility_error_m(self.cfg, tx1_velocity[sel]),
+                "mobility_m": pair_stage.mobility_error_m(self.cfg, rows(tx1_velocity, sel)),
                 "ctx": schema.row_context(context or {}, rows_ps),
             }
         )
