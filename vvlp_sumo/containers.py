@@ -21,9 +21,11 @@ def take_rows(container, idx):
 
 
 def rows(a: np.ndarray, idx) -> np.ndarray:
-    """``a[idx]`` along the first axis; integer indices by ``np.take`` (numpy's fancy indexing
-    of an (n, 2, 2) array costs ~5x a take of the same rows), a mask by ``np.compress``."""
-    if isinstance(idx, np.ndarray) and a.ndim > 1:
+    """``a[idx]`` along the first axis; for a C-contiguous array integer indices by ``np.take``
+    (numpy's fancy indexing of an (n, 2, 2) array costs ~5x a take of the same rows), a mask by
+    ``np.compress`` (on a non-contiguous view, e.g. reversed, ``take`` first copies the whole
+    array: fancy indexing there)."""
+    if isinstance(idx, np.ndarray) and a.ndim > 1 and a.flags.c_contiguous:
         if idx.dtype == bool:
             return np.compress(idx, a, axis=0)
         return np.take(a, idx, axis=0)

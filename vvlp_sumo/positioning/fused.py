@@ -107,10 +107,30 @@ def _first_fix(m: PairMeasurements) -> Fix:
 
 
 @inline_kernel
+def _bearing_residual(sin_m, cos_m, rel_x, rel_y):
+    """The measured bearing m less atan2(rel_x, rel_y), in (-pi, pi], from sin m and cos m: the
+    angle from rel to the measured direction, atan2(|rel| sin res, |rel| cos res). A small one
+    (|tan res| <= 1/8, nearly every residual once the iteration is near the fix) by the
+    arctangent's series to z^17 (the first term left out below 3e-18 relative), else arctan2:
+    a scalar arctan2 costs ~50 ns here, the series ~10."""
+    num = sin_m * rel_y - cos_m * rel_x
+    den = cos_m * rel_y + sin_m * rel_x
+    if den > 0.0 and abs(num) <= 0.125 * den:
+        z = num / den
+        z2 = z * z
+        series = 1.0 / 15.0 - z2 / 17.0
+        for k in (13.0, 11.0, 9.0, 7.0, 5.0, 3.0, 1.0):  # alternating: 1/k - z2 (previous)
+            series = 1.0 / k - z2 * series
+        return z * series
+    return np.arctan2(num, den)
+
+
+@inline_kernel
 def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residual):
     """Fill ``info`` (4, 4) = J^T W J + priors and ``grad`` (4,) = J^T W res + priors of pair i
-    at p = (x, y, psi, W), from its 4 bearings ``b[i]`` and 4 ranges ``r[i]`` in (rx, tx) order
-    (r0 t0, r0 t1, r1 t0, r1 t1; NaN where missing: weight 0) with predicted stds ``bs``, ``rs``;
+    at p = (x, y, psi, W), from its 4 bearings ``b[i]`` (as (sin, cos) pairs) and 4 ranges
+    ``r[i]`` in (rx, tx) order (r0 t0, r0 t1, r1 t0, r1 t1; NaN where missing: weight 0) with
+    predicted stds ``bs``, ``rs``;
     return half the chi-square res^T W res + priors (the negative log-likelihood up to a
     constant; meaningful with ``with_residual``).
 
@@ -131,8 +151,8 @@ def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residua
         # d rel / d psi = (-W s, -W c), d rel / d W = (c, -s) for TX 2 rows (0 for TX 1 rows)
         dpx, dpy, dwx, dwy = (-w * s, -w * c, c, -s) if tx2 else (0.0, 0.0, 0.0, 0.0)
         for kind in range(2):  # 0: bearing, 1: range
-            if kind == 0:
-                meas, std = b[i, j], bs[i, j]
+            if kind == 0:  # the bearing as (sin, cos)
+                meas, std = b[i, j, 0], bs[i, j]
             else:
                 meas, std = r[i, j], rs[i, j]
             if not np.isfinite(meas):
@@ -140,11 +160,7 @@ def _normal_equations(x, y, psi, w, L, b, bs, r, rs, i, info, grad, with_residua
             wt = 1.0 / (std * std)
             if kind == 0:  # bearing = atan2(rel_x, rel_y): gradient (rel_y, -rel_x) / |rel|^2
                 gx, gy = rel_y * inv_r2, -rel_x * inv_r2
-                res = meas - np.arctan2(rel_x, rel_y) if with_residual else 0.0
-                if res > np.pi:  # wrapped into [-pi, pi] (both angles lie in (-pi, pi])
-                    res -= 2 * np.pi
-                elif res < -np.pi:
-                    res += 2 * np.pi
+                res = _bearing_residual(b[i, j, 0], b[i, j, 1], rel_x, rel_y) if with_residual else 0.0
             else:  # range = |rel|: gradient rel / |rel|
                 gx, gy = rel_x * inv_d, rel_y * inv_d
                 res = meas - d
@@ -290,10 +306,12 @@ def _crlb_xy(p, b, bs, r, rs, L, out_x, out_y):
 
 
 def _links(m: PairMeasurements):
-    """The kernels' (n, 4) link arrays in (rx, tx) order and L (n,)."""
+    """The kernels' (n, 4) link arrays in (rx, tx) order (the bearings as (n, 4, 2) sines and
+    cosines: numpy's are SIMD, a compiled scalar pair ~40 ns) and L (n,)."""
     f = lambda a: np.ascontiguousarray(np.asarray(a, float).reshape(-1, 4))  # noqa: E731
+    bearing = f(m.bearing_rad)
     return (
-        f(m.bearing_rad),
+        np.stack([np.sin(bearing), np.cos(bearing)], -1),
         f(m.bearing_std_rad),
         f(m.range_m),
         f(m.range_std_m),
