@@ -27,7 +27,8 @@ import numpy as np
 from .config import Config
 from .constants import BOLTZMANN_J_PER_K, ELEMENTARY_CHARGE_C
 from .errors import ConfigError
-from .optics.qrx import QrxResponse, make_qrx_response
+from .jit import kernel
+from .optics.qrx import QrxResponse, cubic_at, make_qrx_response
 from .optics.tx_patterns import LambertianPattern, TabulatedPattern, make_pattern
 from .reasons import Reason, combine
 
@@ -291,26 +292,122 @@ def link_budget(
     geom: LinkGeometry, model: ChannelModel, weather: str | None = None, daylight: str | None = None
 ) -> LinkBudget:
     """Everything the measurement stage needs about each link, for one weather x daylight
-    (default: the configured conditions)."""
+    (default: the configured conditions).
+
+    Two compiled passes (:func:`_geometry_arrays`, :func:`_budget_arrays`) around the numpy
+    array operations that are SIMD there (the bearing's arctan2, the pattern's cos^m): the same
+    numbers as the formulas of :func:`received_power_w`, :func:`attenuation_factor`,
+    :meth:`QrxResponse.quadrant_powers` and :func:`propagation_delay_s`."""
     cfg, qrx = model.cfg, model.qrx
-    raw_power, reason = received_power_w(geom, model)
-    d = geom.distance_m
-    power = raw_power * attenuation_factor(d, cfg.weather.attenuation_db_per_m(weather))
-    theta = geom.bearing_rad
-    reason = combine(
-        np.where(d <= cfg.qrx.max_range_m, Reason.OK, Reason.OUT_OF_RANGE),
+    tx = np.asarray(geom.tx_xyz_m, float)
+    n = tx.shape[0]
+    distance, boresight_cos, xy = np.empty(n), np.empty(n), np.empty((2, n))
+    _geometry_arrays(tx, np.asarray(geom.tx_boresight_xy, float), distance, boresight_cos, xy)
+    theta = np.arctan2(xy[0], xy[1])
+    planar = cfg.qrx.power_model == "survey_planar_corners"
+    if planar:  # the raw power itself (SURVEY_PRESET.md 3), behind the lamp zero
+        h, _ = geom.tx_frame_angles_rad()
+        source = np.where(
+            np.abs(h) < np.pi / 2,
+            _survey_planar_power_w(geom, cfg.tx.power_w, model.pattern.order, cfg.qrx.detector_side_m),
+            0.0,
+        )
+    elif isinstance(model.pattern, LambertianPattern):
+        source = model.pattern.intensity_at_cos(boresight_cos)
+    else:
+        source = model.pattern.intensity_toward(geom)
+    power, q_power, delay, reason = np.empty(n), np.empty((n, 4)), np.empty(n), np.empty(n, np.int8)
+    breaks, cubics = qrx.angle_rad, qrx._cubics
+    _budget_arrays(
+        tx,
+        distance,
+        theta,
+        np.asarray(source, float),
+        planar,
+        cfg.qrx.aperture_area_m2,
+        cfg.weather.attenuation_db_per_m(weather),
+        cfg.qrx.max_range_m,
+        np.radians(cfg.qrx.lens_fov_deg),
+        cfg.timing.delay_geometry == "3d",
+        cfg.timing.speed_of_light_m_per_s,
+        breaks,
+        cubics,
+        qrx.imbalance[-1] if qrx.interpolation == "linear" else np.nan,
+        power,
+        q_power,
+        delay,
         reason,
-        # the lens's FoV: outside it no power (the bearing's narrower usable FoV is the measurement's)
-        np.where(np.abs(theta) <= np.radians(cfg.qrx.lens_fov_deg), Reason.OK, Reason.OUT_OF_FOV),
     )
-    q_power = qrx.quadrant_powers(power, theta)
     return LinkBudget(
-        distance_m=d,
+        distance_m=distance,
         bearing_rad=theta,
         power_w=power,
         quadrant_power_w=q_power,
-        delay_s=propagation_delay_s(geom, cfg),
+        delay_s=delay,
         reason=reason,
         cfg=cfg,
         background_a=cfg.daylight.background_a(daylight),
     )
+
+
+@kernel
+def _geometry_arrays(tx, bore, distance, boresight_cos, xy):
+    """Per link: the 3-D distance, cos phi off the TX's boresight (:attr:`LinkGeometry.boresight_cos`)
+    and the TX's (x, y) as two contiguous rows (for numpy's arctan2)."""
+    for i in range(tx.shape[0]):
+        x, y, z = tx[i, 0], tx[i, 1], tx[i, 2]
+        d = np.sqrt(x * x + y * y + z * z)
+        distance[i] = d
+        boresight_cos[i] = -(x * bore[i, 0] + y * bore[i, 1]) / d
+        xy[0, i], xy[1, i] = x, y
+
+
+_BEHIND, _PATTERN_ZERO = int(Reason.BEHIND_RECEIVER), int(Reason.PATTERN_ZERO)
+_OUT_OF_RANGE, _OUT_OF_FOV = int(Reason.OUT_OF_RANGE), int(Reason.OUT_OF_FOV)
+
+
+@kernel
+def _budget_arrays(
+    tx, distance, theta, source, planar, aperture_m2, attenuation_db_per_m, max_range_m, lens_fov_rad,
+    delay_3d, speed_of_light, breaks, cubics, right_end_imbalance,  # inputs
+    power, q_power, delay, reason,  # outputs
+):  # fmt: skip
+    """Per link, paper Eq. 3 and PHYSICS.md 2: the received power P = I A_rx cos(psi) / d^2 from
+    the intensity toward the receiver (``source``; with ``planar`` the survey's raw power
+    itself), zero behind the receiver (BEHIND_RECEIVER) or without light (PATTERN_ZERO); the
+    weather factor 10^(-a d / 10); the reason OUT_OF_RANGE beyond ``max_range_m``, OUT_OF_FOV
+    outside the lens's FoV (earlier reasons win); the quadrant powers P (1 -+ phi_h) / 4 of
+    the response at the clamped bearing (a linear table's right end exactly its last value,
+    ``right_end_imbalance``, as linear interpolation gives it; NaN for PCHIP); the delay d / c
+    (3-D or horizontal distance, paper Eq. 4)."""
+    first, last = breaks[0], breaks[breaks.size - 1]
+    for i in range(tx.shape[0]):
+        d, y = distance[i], tx[i, 1]
+        if planar:
+            p = source[i]
+        else:
+            p = source[i] * aperture_m2 * max(y / d, 0.0) / (d * d)
+        front = y > 0.0
+        if not front:
+            p = 0.0
+        code = 0 if front else _BEHIND
+        if code == 0 and not p > 0.0:
+            code = _PATTERN_ZERO
+        if attenuation_db_per_m != 0.0:
+            p = p * 10.0 ** (-attenuation_db_per_m * d / 10.0)
+        if not d <= max_range_m:
+            code = _OUT_OF_RANGE
+        elif code == 0 and not abs(theta[i]) <= lens_fov_rad:
+            code = _OUT_OF_FOV
+        power[i], reason[i] = p, code
+        t = min(max(theta[i], first), last)
+        if t == last and np.isfinite(right_end_imbalance):
+            phi = right_end_imbalance
+        else:
+            phi = cubic_at(t, breaks, cubics, 0, True)
+        q_power[i, 0] = p * (1.0 - phi) / 4.0
+        q_power[i, 1] = q_power[i, 0]
+        q_power[i, 2] = p * (1.0 + phi) / 4.0
+        q_power[i, 3] = q_power[i, 2]
+        horizontal = d if delay_3d else np.hypot(tx[i, 0], y)
+        delay[i] = horizontal / speed_of_light

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .channel import ChannelModel, LinkBudget, LinkGeometry, link_budget
+from .jit import kernel
 from .measure import measure_links
 from .measure.signals import signals_from_budgets, window_budgets
 from .reasons import Reason
@@ -38,13 +39,29 @@ def heading_boresight(heading_rad: np.ndarray) -> np.ndarray:
 
 
 def face_link_geometry(tx_xyz_m: np.ndarray, boresight_xy: np.ndarray, rx_separation_m: np.ndarray) -> LinkGeometry:
-    """The 4 links (rx, tx) of n face pairs, flattened in (pair, rx, tx) order."""
+    """The 4 links (rx, tx) of n face pairs, flattened in (pair, rx, tx) order: each TX relative
+    to RX 1 at the origin or RX 2 at (L, 0, 0), with its face's boresight."""
     n = tx_xyz_m.shape[0]
-    rx = np.zeros((n, 2, 3))
-    rx[:, 1, 0] = rx_separation_m
-    rel = tx_xyz_m[:, None, :, :] - rx[:, :, None, :]  # (n, rx, tx, 3)
-    bore = np.broadcast_to(boresight_xy[:, None, None, :], (n, 2, 2, 2))
+    rel, bore = np.empty((n, 2, 2, 3)), np.empty((n, 2, 2, 2))
+    _face_links(
+        np.asarray(tx_xyz_m, float),
+        np.asarray(boresight_xy, float),
+        np.broadcast_to(np.asarray(rx_separation_m, float), (n,)),
+        rel,
+        bore,
+    )
     return LinkGeometry(rel.reshape(-1, 3), bore.reshape(-1, 2))
+
+
+@kernel
+def _face_links(tx, boresight, L, rel, bore):
+    for i in range(tx.shape[0]):
+        for r in range(2):
+            for t in range(2):
+                rel[i, r, t, 0] = tx[i, t, 0] - (L[i] if r == 1 else 0.0)
+                rel[i, r, t, 1] = tx[i, t, 1] - 0.0
+                rel[i, r, t, 2] = tx[i, t, 2] - 0.0
+                bore[i, r, t, 0], bore[i, r, t, 1] = boresight[i, 0], boresight[i, 1]
 
 
 def measure_face_pairs(
