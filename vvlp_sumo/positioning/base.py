@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..jit import kernel
+from ..jit import inline_kernel, kernel
 from ..reasons import Reason
 
 
@@ -62,16 +62,22 @@ class Fix:
 _NO_SECOND_LINK, _DEGENERATE = int(Reason.NO_SECOND_LINK), int(Reason.DEGENERATE_GEOMETRY)
 
 
+@inline_kernel
+def fix_reason_at(x, y, missing, degenerate):
+    """:meth:`Fix.from_xy`'s reason of one row: NO_SECOND_LINK where inputs are missing,
+    DEGENERATE_GEOMETRY where the formula has no solution (non-finite, or y <= 0), else OK."""
+    if missing:
+        return _NO_SECOND_LINK
+    if degenerate or not np.isfinite(x) or not (np.isfinite(y) and y > 0):
+        return _DEGENERATE
+    return 0
+
+
 @kernel
 def _from_xy(x, y, missing, degenerate, out_x, out_y, reason):
     """:meth:`Fix.from_xy` row by row."""
     for i in range(x.size):
-        if missing[i]:
-            reason[i] = _NO_SECOND_LINK
-        elif degenerate[i] or not np.isfinite(x[i]) or not (np.isfinite(y[i]) and y[i] > 0):
-            reason[i] = _DEGENERATE
-        else:
-            reason[i] = 0
+        reason[i] = fix_reason_at(x[i], y[i], missing[i], degenerate[i])
         ok = reason[i] == 0
         out_x[i] = x[i] if ok else np.nan
         out_y[i] = y[i] if ok else np.nan

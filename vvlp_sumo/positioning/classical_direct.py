@@ -12,25 +12,69 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Estimator, Fix, PairMeasurements
+from ..jit import inline_kernel, kernel
+from .base import Estimator, Fix, PairMeasurements, fix_reason_at
 from .jacobians import BEARING, RANGE, direct_crlb_xy
 
 
-def triangulate(theta_1: np.ndarray, theta_2: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(x, y, degenerate) from bearings at (0, 0) and (L, 0)."""
-    t1, t2 = np.tan(theta_1), np.tan(theta_2)
-    denom = t1 - t2
-    degenerate = np.abs(denom) < 1e-9  # parallel bearings
-    with np.errstate(divide="ignore", invalid="ignore"):
-        y = L / denom
-    return y * t1, y, degenerate
+@inline_kernel
+def bearing_fix_at(tan_1, tan_2, L):
+    """(x, y, reason) of triangulation from the bearings' tangents at (0, 0) and (L, 0):
+    x = y tan theta_1, x - L = y tan theta_2; DEGENERATE_GEOMETRY for parallel bearings
+    (|tan_1 - tan_2| < 1e-9) or a fix not in front; NaN coordinates unless OK."""
+    denom = tan_1 - tan_2
+    y = L / denom
+    x = y * tan_1
+    reason = fix_reason_at(x, y, not (np.isfinite(tan_1) and np.isfinite(tan_2)), abs(denom) < 1e-9)
+    return (x, y, reason) if reason == 0 else (np.nan, np.nan, reason)
 
 
-def trilaterate(d_1: np.ndarray, d_2: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(x, y, degenerate) from ranges to (0, 0) and (L, 0); y > 0 root."""
-    x = (d_1**2 - d_2**2 + L**2) / (2 * L)
-    disc = d_1**2 - x**2
-    return x, np.sqrt(np.where(disc > 0, disc, np.nan)), disc <= 0
+@inline_kernel
+def range_fix_at(d_1, d_2, L):
+    """(x, y, reason) of trilateration from the ranges to (0, 0) and (L, 0), the y > 0 root:
+    x = (d_1^2 - d_2^2 + L^2) / (2 L), y = sqrt(d_1^2 - x^2); NaN coordinates unless OK."""
+    x = (d_1 * d_1 - d_2 * d_2 + L * L) / (2 * L)
+    disc = d_1 * d_1 - x * x
+    y = np.sqrt(disc) if disc > 0 else np.nan
+    reason = fix_reason_at(x, y, not (np.isfinite(d_1) and np.isfinite(d_2)), disc <= 0)
+    return (x, y, reason) if reason == 0 else (np.nan, np.nan, reason)
+
+
+@inline_kernel
+def hybrid_fix_at(x_b, reason_b, y_r, reason_r, missing):
+    """(x, y, reason) of the hybrid: x of the bearing fix, y of the range fix (their reasons
+    ``reason_b``, ``reason_r``); ``missing`` unless all four of TX 1's links are there."""
+    reason = fix_reason_at(x_b, y_r, missing, reason_b != 0 or reason_r != 0)
+    return (x_b, y_r, reason) if reason == 0 else (np.nan, np.nan, reason)
+
+
+@kernel
+def _direct_fixes(method, tan_b, d, L, out_x, out_y, reason):
+    """Row by row, TX 1's fix of ``method`` (0 direct bearing, 1 direct range, 2 hybrid) from
+    the bearings' tangents ``tan_b`` and ranges ``d`` (n, 2) [rx] of TX 1."""
+    for i in range(L.size):
+        if method == 0:
+            out_x[i], out_y[i], reason[i] = bearing_fix_at(tan_b[i, 0], tan_b[i, 1], L[i])
+        elif method == 1:
+            out_x[i], out_y[i], reason[i] = range_fix_at(d[i, 0], d[i, 1], L[i])
+        else:
+            xb, _, rb = bearing_fix_at(tan_b[i, 0], tan_b[i, 1], L[i])
+            _, yr, rr = range_fix_at(d[i, 0], d[i, 1], L[i])
+            missing = not (
+                np.isfinite(tan_b[i, 0]) and np.isfinite(tan_b[i, 1]) and np.isfinite(d[i, 0]) and np.isfinite(d[i, 1])
+            )
+            out_x[i], out_y[i], reason[i] = hybrid_fix_at(xb, rb, yr, rr, missing)
+
+
+def _direct(method: int, m: PairMeasurements) -> Fix:
+    """:func:`_direct_fixes` of TX 1 (the tangents by numpy: SIMD)."""
+    n = len(m.bearing_rad)
+    tan_b = np.tan(m.bearing_rad[:, :, 0]) if method != 1 else np.empty((n, 2))
+    d = np.asarray(m.range_m[:, :, 0], float) if method != 0 else np.empty((n, 2))
+    L = np.broadcast_to(np.asarray(m.rx_separation_m, float), (n,))
+    out_x, out_y, reason = np.empty(n), np.empty(n), np.empty(n, np.int8)
+    _direct_fixes(method, tan_b, d, L, out_x, out_y, reason)
+    return Fix(out_x, out_y, reason)
 
 
 class DirectBearing(Estimator):
@@ -39,9 +83,7 @@ class DirectBearing(Estimator):
     needs = "bearing of TX 1 at both RXs"
 
     def estimate(self, m: PairMeasurements) -> Fix:
-        th1, th2 = m.bearing_rad[:, 0, 0], m.bearing_rad[:, 1, 0]
-        x, y, deg = triangulate(th1, th2, m.rx_separation_m)
-        return Fix.from_xy(x, y, ~np.isfinite(th1) | ~np.isfinite(th2), deg)
+        return _direct(0, m)
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         s = m.bearing_std_rad
@@ -54,9 +96,7 @@ class DirectRange(Estimator):
     needs = "range of TX 1 at both RXs"
 
     def estimate(self, m: PairMeasurements) -> Fix:
-        d1, d2 = m.range_m[:, 0, 0], m.range_m[:, 1, 0]
-        x, y, deg = trilaterate(d1, d2, m.rx_separation_m)
-        return Fix.from_xy(x, y, ~np.isfinite(d1) | ~np.isfinite(d2), deg)
+        return _direct(1, m)
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         s = m.range_std_m
@@ -69,16 +109,7 @@ class Hybrid(Estimator):
     needs = "bearing and range of TX 1 at both RXs"
 
     def estimate(self, m: PairMeasurements) -> Fix:
-        return self.combine(DirectBearing().estimate(m), DirectRange().estimate(m), m)
-
-    @staticmethod
-    def combine(fb: Fix, fr: Fix, m: PairMeasurements) -> Fix:
-        """The hybrid fix from the direct-bearing and direct-range fixes of the same pairs."""
-        b, r = m.bearing_rad, m.range_m
-        missing = ~(
-            np.isfinite(b[:, 0, 0]) & np.isfinite(b[:, 1, 0]) & np.isfinite(r[:, 0, 0]) & np.isfinite(r[:, 1, 0])
-        )
-        return Fix.from_xy(fb.x_m, fr.y_m, missing, (fb.reason != 0) | (fr.reason != 0))
+        return _direct(2, m)
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         """Per axis, the bound of the method each coordinate comes from."""

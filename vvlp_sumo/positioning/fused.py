@@ -19,11 +19,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..containers import take_rows
 from ..jit import inline_kernel, kernel
 from ..reasons import Reason
-from .base import Estimator, Fix, PairMeasurements
-from .classical_direct import DirectBearing, DirectRange, Hybrid
+from .base import Estimator, Fix, PairMeasurements, fix_reason_at
+from .classical_direct import bearing_fix_at, hybrid_fix_at, range_fix_at
 
 PRIOR_HEADING_STD_RAD = np.radians(30.0)
 PRIOR_SEPARATION_M = 1.6
@@ -39,39 +38,21 @@ ARMIJO = 1e-4
 STEP_SIGMA2 = 1e-2
 
 
-def _swap_tx(m: PairMeasurements) -> PairMeasurements:
-    """The same measurements with TX 1 and TX 2 exchanged (to fix TX 2 with the TX 1 methods)."""
-    f = lambda a: a[:, :, ::-1]  # noqa: E731
-    return PairMeasurements(
-        f(m.bearing_rad),
-        f(m.bearing_std_rad),
-        f(m.range_m),
-        f(m.range_std_m),
-        m.rx_separation_m,
-        f(m.prev_bearing_rad),
-        f(m.prev_range_m),
-        m.displacement_m,
-        m.displacement_angle_rad,
-    )
-
-
-def bearing_range_fix(m: PairMeasurements, rx_bearing: int, rx_range: int) -> Fix:
-    """TX 1 from its bearing at one RX and its range at one RX (the same or the other): the
-    point on the bearing's ray from RX ``rx_bearing`` at distance d from RX ``rx_range``.
+@inline_kernel
+def bearing_range_fix_at(sin_b, cos_b, d, x_b, x_r):
+    """(x, y, reason) of a TX from its bearing (sine, cosine) at the RX at (x_b, 0) and its range
+    d from the RX at (x_r, 0) (the same or the other): the point on the bearing's ray at
+    distance d from RX_r; NaN coordinates unless OK.
 
     With the ray p = (x_b + t sin theta, t cos theta) and delta = x_b - x_r, |p - RX_r| = d gives
     t = -delta sin theta + sqrt(d^2 - delta^2 cos^2 theta) (the far root: the only one ahead of
     RX_b whenever d > |delta|, i.e. a target farther than the RX separation); t = d for one RX."""
-    L = np.asarray(m.rx_separation_m, float)
-    theta, d = m.bearing_rad[:, rx_bearing, 0], m.range_m[:, rx_range, 0]
-    x_b = L * rx_bearing
-    delta = x_b - L * rx_range
-    s, c = np.sin(theta), np.cos(theta)
-    disc = d**2 - (delta * c) ** 2
-    with np.errstate(invalid="ignore"):
-        t = -delta * s + np.sqrt(np.where(disc >= 0, disc, np.nan))
-    missing = ~np.isfinite(theta) | ~np.isfinite(d)
-    return Fix.from_xy(x_b + t * s, t * c, missing, ~(disc >= 0) | ~(t > 0))
+    delta = x_b - x_r
+    disc = d * d - (delta * cos_b) * (delta * cos_b)
+    t = -delta * sin_b + (np.sqrt(disc) if disc >= 0 else np.nan)
+    x, y = x_b + t * sin_b, t * cos_b
+    reason = fix_reason_at(x, y, not (np.isfinite(sin_b) and np.isfinite(d)), not (disc >= 0) or not (t > 0))
+    return (x, y, reason) if reason == 0 else (np.nan, np.nan, reason)
 
 
 #: Single-link-pair starting fixes, tried in this order where the closed forms have none:
@@ -79,31 +60,47 @@ def bearing_range_fix(m: PairMeasurements, rx_bearing: int, rx_range: int) -> Fi
 _BEARING_RANGE_PAIRS = ((0, 0), (1, 1), (0, 1), (1, 0))
 
 
-def _first_fix(m: PairMeasurements) -> Fix:
-    """Hybrid where it exists, else direct bearing, else direct range, else one bearing and one
-    range of TX 1 (:func:`bearing_range_fix`): a start from any subset of TX 1's links that
-    determines it."""
-    fb, fr = DirectBearing().estimate(m), DirectRange().estimate(m)
-    fix = Hybrid.combine(fb, fr, m)
-    for alt in (fb, fr):
-        use = ~np.isfinite(fix.x_m) & np.isfinite(alt.x_m)
-        x, y, reason = (
-            np.where(use, alt.x_m, fix.x_m),
-            np.where(use, alt.y_m, fix.y_m),
-            np.where(use, alt.reason, fix.reason),
-        )
-        fix = Fix(x, y, reason)
-    # the single-bearing-and-range starts only for the rows still without one (few)
-    rows = np.flatnonzero(~np.isfinite(fix.x_m))
-    if rows.size:
-        sub = take_rows(m, rows)
-        x, y, reason = fix.x_m[rows], fix.y_m[rows], fix.reason[rows]
-        for i, j in _BEARING_RANGE_PAIRS:
-            alt = bearing_range_fix(sub, i, j)
-            use = ~np.isfinite(x) & np.isfinite(alt.x_m)
-            x, y, reason = np.where(use, alt.x_m, x), np.where(use, alt.y_m, y), np.where(use, alt.reason, reason)
-        fix.x_m[rows], fix.y_m[rows], fix.reason[rows] = x, y, reason
-    return fix
+@kernel
+def _start_fixes(tan_b, sin_b, cos_b, r, L, tx, out_x, out_y, reason):
+    """Each row's start for TX ``tx``: the hybrid fix where it exists, else direct bearing, else
+    direct range, else one bearing and one range (:func:`bearing_range_fix_at`, in the order of
+    ``_BEARING_RANGE_PAIRS``): a start from any subset of the TX's links that determines it;
+    the hybrid's reason where none does. Bearings as tangents, sines and cosines (n, 2, 2)
+    [rx, tx], ranges ``r`` (n, 2, 2)."""
+    for i in range(L.size):
+        t1, t2, d1, d2 = tan_b[i, 0, tx], tan_b[i, 1, tx], r[i, 0, tx], r[i, 1, tx]
+        xb, yb, rb = bearing_fix_at(t1, t2, L[i])
+        xr, yr, rr = range_fix_at(d1, d2, L[i])
+        missing = not (np.isfinite(t1) and np.isfinite(t2) and np.isfinite(d1) and np.isfinite(d2))
+        x, y, code = hybrid_fix_at(xb, rb, yr, rr, missing)
+        if not np.isfinite(x) and np.isfinite(xb):
+            x, y, code = xb, yb, rb
+        if not np.isfinite(x) and np.isfinite(xr):
+            x, y, code = xr, yr, rr
+        if not np.isfinite(x):
+            for rx_b, rx_r in _BEARING_RANGE_PAIRS:
+                xa, ya, ra = bearing_range_fix_at(
+                    sin_b[i, rx_b, tx], cos_b[i, rx_b, tx], r[i, rx_r, tx], L[i] * rx_b, L[i] * rx_r
+                )
+                if not np.isfinite(x) and np.isfinite(xa):
+                    x, y, code = xa, ya, ra
+        out_x[i], out_y[i], reason[i] = x, y, code
+
+
+def _start(m: PairMeasurements, sin_cos: np.ndarray) -> tuple[Fix, Fix]:
+    """The starting fixes of TX 1 and TX 2 (:func:`_start_fixes`); ``sin_cos`` (n, 4, 2) the
+    bearings' sines and cosines of :func:`_links`."""
+    n = len(m.bearing_rad)
+    L = np.broadcast_to(np.asarray(m.rx_separation_m, float), (n,))
+    tan_b = np.tan(np.asarray(m.bearing_rad, float))
+    r = np.asarray(m.range_m, float)
+    sc = sin_cos.reshape(n, 2, 2, 2)
+    fixes = []
+    for tx in (0, 1):
+        out_x, out_y, reason = np.empty(n), np.empty(n), np.empty(n, np.int8)
+        _start_fixes(tan_b, sc[..., 0], sc[..., 1], r, L, tx, out_x, out_y, reason)
+        fixes.append(Fix(out_x, out_y, reason))
+    return fixes[0], fixes[1]
 
 
 @inline_kernel
@@ -307,16 +304,25 @@ def _crlb_xy(p, b, bs, r, rs, L, out_x, out_y):
 
 def _links(m: PairMeasurements):
     """The kernels' (n, 4) link arrays in (rx, tx) order (the bearings as (n, 4, 2) sines and
-    cosines: numpy's are SIMD, a compiled scalar pair ~40 ns) and L (n,)."""
+    cosines: numpy's are SIMD, a compiled scalar pair ~40 ns) and L (n,). The last
+    measurements' arrays are kept: the estimate and the bound of the same rows share them."""
+    global _LAST_LINKS
+    if _LAST_LINKS is not None and _LAST_LINKS[0] is m:
+        return _LAST_LINKS[1]
     f = lambda a: np.ascontiguousarray(np.asarray(a, float).reshape(-1, 4))  # noqa: E731
     bearing = f(m.bearing_rad)
-    return (
+    links = (
         np.stack([np.sin(bearing), np.cos(bearing)], -1),
         f(m.bearing_std_rad),
         f(m.range_m),
         f(m.range_std_m),
         np.ascontiguousarray(np.broadcast_to(np.asarray(m.rx_separation_m, float), (len(m.bearing_rad),))),
     )
+    _LAST_LINKS = (m, links)
+    return links
+
+
+_LAST_LINKS: tuple | None = None
 
 
 class Fused(Estimator):
@@ -326,14 +332,15 @@ class Fused(Estimator):
 
     def estimate_full(self, m: PairMeasurements) -> tuple[Fix, np.ndarray, np.ndarray]:
         """(fix of TX 1, relative heading psi [rad], TX separation W [m])."""
-        f1, f2 = _first_fix(m), _first_fix(_swap_tx(m))
+        links = _links(m)
+        f1, f2 = _start(m, links[0])
         have2 = np.isfinite(f2.x_m) & np.isfinite(f1.x_m)
         psi0 = np.where(have2, np.arctan2(-(f2.y_m - f1.y_m), f2.x_m - f1.x_m), 0.0)
         w0 = np.where(have2, np.hypot(f2.x_m - f1.x_m, f2.y_m - f1.y_m), PRIOR_SEPARATION_M)
         p = np.stack([f1.x_m, f1.y_m, psi0, w0], -1)
         ok = np.isfinite(f1.x_m)
         p[~ok] = [0.0, 5.0, 0.0, PRIOR_SEPARATION_M]  # placeholder start for rows reported as NaN
-        _gauss_newton(p, ok, *_links(m), GN_ITERATIONS, STEP_SIGMA2)
+        _gauss_newton(p, ok, *links, GN_ITERATIONS, STEP_SIGMA2)
         fix = Fix.from_xy(p[:, 0], p[:, 1], ~ok, np.zeros(len(p), bool))
         fix = Fix(fix.x_m, fix.y_m, np.where(ok, fix.reason, f1.reason).astype(np.int8))
         good = fix.reason == Reason.OK
