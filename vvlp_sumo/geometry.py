@@ -296,17 +296,40 @@ def face_pair_geometry(
 ):
     """TX positions (n, 2, 3) and target boresight (n, 2) in the ego face frames, rx separation,
     from the vehicles' unit positions (m, face, unit, 3) and face normals (m, face, 2)."""
-    # rows of (vehicle, face) taken by one flat index (numpy's indexing by two index arrays is
-    # several times slower)
     ef, gf = 2 * pairs_ego_pos + ps.ego_face, 2 * pairs_tgt_pos + ps.target_face
-    face_units, face_normal = units.reshape(-1, 2, 3), normals.reshape(-1, 2)
-    rx_units, n_e = face_units.take(ef, axis=0), face_normal.take(ef, axis=0)
-    tx_world = face_units.take(gf, axis=0)[:, ::-1]  # TX_ORDER (1, 0): the face's units reversed
-    tx = to_face_frame(tx_world, rx_units[:, 0], n_e)
-    bore = vector_to_face_frame(face_normal.take(gf, axis=0), n_e)
-    gap = rx_units[:, 1, :2] - rx_units[:, 0, :2]
-    sep = np.hypot(gap[:, 0], gap[:, 1])
+    n = len(ef)
+    tx, bore, sep = np.empty((n, 2, 3)), np.empty((n, 2)), np.empty(n)
+    _face_pair_geometry(
+        np.ascontiguousarray(units, float).reshape(-1, 2, 3),
+        np.ascontiguousarray(normals, float).reshape(-1, 2),
+        np.asarray(ef, np.int64),
+        np.asarray(gf, np.int64),
+        tx,
+        bore,
+        sep,
+    )
     return tx, bore, sep
+
+
+@kernel
+def _face_pair_geometry(face_units, face_normal, ef, gf, tx, bore, sep):
+    """Per pair i, ego (vehicle, face) row ef[i], target row gf[i]: the target's units in
+    TX_ORDER relative to RX 1 in the ego face frame (:func:`to_face_frame`), the target face's
+    normal in it (:func:`vector_to_face_frame`) and the RX separation, in those functions'
+    order of operations."""
+    for i in range(ef.size):
+        e, g = ef[i], gf[i]
+        nx, ny = face_normal[e, 0], face_normal[e, 1]
+        rx, ry = ny, -nx  # the face's right: normal x z_up
+        for t in range(2):
+            u = TX_ORDER[t]
+            dx = face_units[g, u, 0] - face_units[e, 0, 0]
+            dy = face_units[g, u, 1] - face_units[e, 0, 1]
+            dz = face_units[g, u, 2] - face_units[e, 0, 2]
+            tx[i, t, 0], tx[i, t, 1], tx[i, t, 2] = dx * rx + dy * ry, dx * nx + dy * ny, dz
+        bx, by = face_normal[g, 0], face_normal[g, 1]
+        bore[i, 0], bore[i, 1] = bx * rx + by * ry, bx * nx + by * ny
+        sep[i] = np.hypot(face_units[e, 1, 0] - face_units[e, 0, 0], face_units[e, 1, 1] - face_units[e, 0, 1])
 
 
 def candidate_face_pairs(

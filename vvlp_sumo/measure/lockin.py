@@ -35,19 +35,7 @@ def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: 
     n = sig.amplitude_a.shape[0]
     noise_re, noise_im = rng.standard_normal((n, 4)), rng.standard_normal((n, 4))
     zq, zr = np.empty((n, 4), complex), np.empty(n, complex)
-    # the rotation exp(-j phase) and the stds as numpy array operations (SIMD, ~5x cheaper than
-    # compiled scalar calls)
-    phase = sig.phase_mid_rad
-    _draw_quadrants(
-        sig.amplitude_mid_a,
-        np.cos(phase),
-        np.sin(phase),
-        np.sqrt(sig.lockin_var_per_component_a2),
-        noise_re,
-        noise_im,
-        zq,
-        zr,
-    )
+    _draw_quadrants(sig.amplitude_mid_a, sig.phase_mid_rad, sig.lockin_var_per_component_a2, noise_re, noise_im, zq, zr)
     if not single_channel:
         return zq, zr
     sd1 = np.sqrt(sig.single_lockin_var_per_component_a2)
@@ -59,14 +47,14 @@ def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: 
 
 
 @kernel
-def _draw_quadrants(amp_a, cos_phase, sin_phase, sd_a, noise_re, noise_im, zq, zr):
-    """zq[i, q] = amp[i, q] exp(-j phase[i]) + sd[i, q] (noise_re + j noise_im)[i, q];
+def _draw_quadrants(amp_a, phase_rad, var_a2, noise_re, noise_im, zq, zr):
+    """zq[i, q] = amp[i, q] exp(-j phase[i]) + sqrt(var[i, q]) (noise_re + j noise_im)[i, q];
     zr[i] = sum_q zq[i, q] (the summed range signal)."""
     for i in range(amp_a.shape[0]):
-        rot = complex(cos_phase[i], -sin_phase[i])
+        rot = complex(np.cos(phase_rad[i]), -np.sin(phase_rad[i]))
         total = 0j
         for q in range(4):
-            sd = sd_a[i, q]
+            sd = np.sqrt(var_a2[i, q])
             z = amp_a[i, q] * rot + complex(noise_re[i, q] * sd, noise_im[i, q] * sd)
             zq[i, q] = z
             total += z

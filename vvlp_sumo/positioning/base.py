@@ -8,6 +8,7 @@ Frame: the receiver-face frame of the ego's face (PHYSICS.md 1): origin at RX 1,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -37,6 +38,14 @@ class PairMeasurements:
     displacement_std_m: float = 0.0
     #: running range fix's root (config positioning.running_range_root)
     running_range_root: str = "larger_y"
+
+    @cached_property
+    def displacement_xy_m(self) -> tuple[np.ndarray, np.ndarray]:
+        """The reported displacement as (dx, dy) [m] in the face frame: d_v (cos alpha_v, sin
+        alpha_v), once per set of measurements (both running fixes and their bounds use it)."""
+        return self.displacement_m * np.cos(self.displacement_angle_rad), self.displacement_m * np.sin(
+            self.displacement_angle_rad
+        )
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from .jacobians import BEARING, RANGE, running_crlb_xy
 
 
 def _displacement(m: PairMeasurements) -> tuple[np.ndarray, np.ndarray]:
-    return m.displacement_m * np.cos(m.displacement_angle_rad), m.displacement_m * np.sin(m.displacement_angle_rad)
+    return m.displacement_xy_m
 
 
 def _no_baseline(m: PairMeasurements) -> np.ndarray:
