@@ -15,7 +15,6 @@ d = c phi / (4 pi f_e). The range ambiguity is c / (2 f_e) = 150 m at 1 MHz.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
@@ -34,6 +33,17 @@ class LinkSignals:
     bearing_true_rad: np.ndarray  # (n,) horizontal AoA at mid-window [rad]
     distance_true_m: np.ndarray  # (n,) 3-D distance at mid-window [m]
     reason: np.ndarray  # (n,) channel reason (OK where a link exists)
+    #: (n, 4) window-average quadrant amplitude (exact for a linear ramp) [A]
+    amplitude_mid_a: np.ndarray
+    #: (n,) window-average tone amplitude of the summed quadrants [A]
+    amplitude_total_a: np.ndarray
+    #: (n,) window-average round-trip phase 4 pi f_e tau [rad]
+    phase_mid_rad: np.ndarray
+    #: (n, 4) variance of each I/Q component of a quadrant's lock-in amplitude estimate:
+    #: 2 sigma_s^2 / N (= N0 / T for sigma_s^2 = N0 f_s / 2, PHYSICS.md 4) [A^2]
+    lockin_var_per_component_a2: np.ndarray
+    #: (n,) the same for the summed quadrants (independent noise: variances add) [A^2]
+    range_lockin_var_per_component_a2: np.ndarray
     window_s: float
     tone_frequency_hz: float
     adc_rate_hz: float
@@ -42,50 +52,7 @@ class LinkSignals:
     @property
     def n_samples(self) -> int:
         """ADC samples per window (the window holds a whole number of samples)."""
-        return max(1, int(round(self.window_s * self.adc_rate_hz)))
-
-    @cached_property
-    def _moments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(amplitude_mid_a, amplitude_total_a, lockin_var_per_component_a2,
-        range_lockin_var_per_component_a2), all four in one compiled pass over the links."""
-        n = self.amplitude_a.shape[0]
-        mid, total, var, var_range = np.empty((n, 4)), np.empty(n), np.empty((n, 4)), np.empty(n)
-        _moments_kernel(
-            np.ascontiguousarray(self.amplitude_a, float),
-            np.ascontiguousarray(self.noise_var_per_sample_a2, float),
-            float(self.n_samples),
-            mid,
-            total,
-            var,
-            var_range,
-        )
-        return mid, total, var, var_range
-
-    @property
-    def amplitude_mid_a(self) -> np.ndarray:
-        """(n, 4) window-average quadrant amplitude (exact for a linear ramp)."""
-        return self._moments[0]
-
-    @property
-    def amplitude_total_a(self) -> np.ndarray:
-        """(n,) window-average tone amplitude of the summed quadrants."""
-        return self._moments[1]
-
-    @cached_property
-    def phase_mid_rad(self) -> np.ndarray:
-        """(n,) window-average round-trip phase 4 pi f_e tau."""
-        return 2 * np.pi * self.tone_frequency_hz * (self.delay_s[:, 0] + self.delay_s[:, 1])
-
-    @property
-    def lockin_var_per_component_a2(self) -> np.ndarray:
-        """(n, 4) variance of each I/Q component of a quadrant's lock-in amplitude estimate:
-        2 sigma_s^2 / N (= N0 / T for sigma_s^2 = N0 f_s / 2, PHYSICS.md 4)."""
-        return self._moments[2]
-
-    @property
-    def range_lockin_var_per_component_a2(self) -> np.ndarray:
-        """(n,) the same for the summed quadrants (independent noise: variances add)."""
-        return self._moments[3]
+        return samples_per_window(self.window_s, self.adc_rate_hz)
 
     @property
     def single_lockin_var_per_component_a2(self) -> np.ndarray:
@@ -93,17 +60,9 @@ class LinkSignals:
         return 2 * self.single_noise_var_per_sample_a2 / self.n_samples
 
 
-@kernel
-def _moments_kernel(amplitude_a, noise_var, n_samples, mid, total, var, var_range):
-    """Per link i: mid[i, q] = (a_start + a_end) / 2 of quadrant q, total[i] their sum,
-    var[i, q] = 2 sigma_q^2 / N, var_range[i] their sum (the formulas of the LinkSignals
-    properties, in numpy's order of operations: the same numbers)."""
-    for i in range(amplitude_a.shape[0]):
-        for q in range(4):
-            mid[i, q] = 0.5 * (amplitude_a[i, 0, q] + amplitude_a[i, 1, q])
-            var[i, q] = 2.0 * noise_var[i, q] / n_samples
-        total[i] = mid[i, 0] + mid[i, 1] + mid[i, 2] + mid[i, 3]
-        var_range[i] = var[i, 0] + var[i, 1] + var[i, 2] + var[i, 3]
+def samples_per_window(window_s: float, adc_rate_hz: float) -> int:
+    """ADC samples per window (at least one; the window holds a whole number of samples)."""
+    return max(1, int(round(window_s * adc_rate_hz)))
 
 
 def link_signals(
@@ -154,8 +113,10 @@ def signals_from_budgets(
     n = len(lb0.reason)
     per_watt, floor = per_sample_noise_terms(cfg.daylight.background_a(daylight), cfg)
     other = np.empty((0, 4)) if other_quadrant_power_w is None else np.asarray(other_quadrant_power_w, float)
+    window_s, adc_rate_hz = cfg.timing.window_length_s(), cfg.noise.adc_rate_hz
     amp, noise_var, single_var = np.empty((n, 2, 4)), np.empty((n, 4)), np.empty(n)
     delay, mid_xy, distance, reason = np.empty((n, 2)), np.empty((2, n)), np.empty(n), np.empty(n, np.int8)
+    mid, total, phase, var, var_range = np.empty((n, 4)), np.empty(n), np.empty(n), np.empty((n, 4)), np.empty(n)
     _signal_arrays(
         lb0.quadrant_power_w,
         lb1.quadrant_power_w,
@@ -169,6 +130,8 @@ def signals_from_budgets(
         per_watt,
         floor,
         other,
+        float(samples_per_window(window_s, adc_rate_hz)),
+        2 * np.pi * cfg.tx.tone_frequency_hz,
         amp,
         delay,
         noise_var,
@@ -176,6 +139,11 @@ def signals_from_budgets(
         mid_xy,
         distance,
         reason,
+        mid,
+        total,
+        phase,
+        var,
+        var_range,
     )
     return LinkSignals(
         amplitude_a=amp,
@@ -185,23 +153,31 @@ def signals_from_budgets(
         bearing_true_rad=np.arctan2(mid_xy[0], mid_xy[1]),
         distance_true_m=distance,
         reason=reason,
-        window_s=cfg.timing.window_length_s(),
+        amplitude_mid_a=mid,
+        amplitude_total_a=total,
+        phase_mid_rad=phase,
+        lockin_var_per_component_a2=var,
+        range_lockin_var_per_component_a2=var_range,
+        window_s=window_s,
         tone_frequency_hz=cfg.tx.tone_frequency_hz,
-        adc_rate_hz=cfg.noise.adc_rate_hz,
+        adc_rate_hz=adc_rate_hz,
         speed_of_light_m_per_s=cfg.timing.speed_of_light_m_per_s,
     )
 
 
 @kernel
 def _signal_arrays(
-    q0, q1, delay0, delay1, r0, r1, tx0, tx1, half_gamma, per_watt, floor, other,  # inputs
-    amp, delay, noise_var, single_var, mid_xy, distance, reason,  # outputs
+    q0, q1, delay0, delay1, r0, r1, tx0, tx1, half_gamma, per_watt, floor, other, n_samples, two_pi_f,  # inputs
+    amp, delay, noise_var, single_var, mid_xy, distance, reason, mid, total_a, phase, var, var_range,  # outputs
 ):  # fmt: skip
     """Per link i: the quadrant tone amplitudes gamma P_q / 2 at the window's ends (0 where the
     start has no channel: no tone), the delays side by side, the per-sample noise variance
     a P + b of each quadrant's window-average power plus ``other``'s (when it has rows) and of
     their sum (one front end with the whole power, :func:`per_sample_noise_terms`), the TX's
-    mid-window (x, y) and 3-D distance, and the first non-OK of the two channel reasons."""
+    mid-window (x, y) and 3-D distance, and the first non-OK of the two channel reasons; the
+    window moments: each quadrant's mean amplitude (a_start + a_end) / 2, their sum, the lock-in
+    variance 2 sigma_q^2 / N per I/Q component and its sum over the quadrants, and the
+    mid-window phase 2 pi f_e (tau_start + tau_end)."""
     has_other = other.shape[0] > 0
     for i in range(q0.shape[0]):
         none = r0[i] != 0
@@ -217,6 +193,12 @@ def _signal_arrays(
             noise_var[i, q] = per_watt * p + floor
             total = p if q == 0 else total + p
         single_var[i] = per_watt * total + floor
+        for q in range(4):
+            mid[i, q] = 0.5 * (amp[i, 0, q] + amp[i, 1, q])
+            var[i, q] = 2.0 * noise_var[i, q] / n_samples
+        total_a[i] = mid[i, 0] + mid[i, 1] + mid[i, 2] + mid[i, 3]
+        var_range[i] = var[i, 0] + var[i, 1] + var[i, 2] + var[i, 3]
+        phase[i] = two_pi_f * (delay0[i] + delay1[i])
         x, y, z = 0.5 * (tx0[i, 0] + tx1[i, 0]), 0.5 * (tx0[i, 1] + tx1[i, 1]), 0.5 * (tx0[i, 2] + tx1[i, 2])
         mid_xy[0, i], mid_xy[1, i] = x, y
         distance[i] = np.sqrt(x * x + y * y + z * z)
