@@ -111,9 +111,8 @@ def measure_from_budgets(
     and end (4 n links in (pair, rx, tx) order), the background light of ``daylight``."""
     n = lb0.power_w.shape[0] // 4
     # the other light of link (rx i, tx j) is link (i, 1-j) of the same pair: its window-average
-    # quadrant power, with the TX axis swapped
-    other = (0.5 * (lb0.quadrant_power_w + lb1.quadrant_power_w)).reshape(n, 2, 2, 4)[:, :, ::-1]
-    sig = signals_from_budgets(lb0, lb1, g0, g1, model, daylight, other_quadrant_power_w=other.reshape(-1, 4))
+    # quadrant power adds its shot noise
+    sig = signals_from_budgets(lb0, lb1, g0, g1, model, daylight, partner_light=True)
     m = measure_links(sig, model, rng)
     s = (n, 2, 2)
     return FaceMeasurements(

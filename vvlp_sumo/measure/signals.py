@@ -106,9 +106,14 @@ def signals_from_budgets(
     model: ChannelModel,
     daylight: str | None = None,
     other_quadrant_power_w: np.ndarray | None = None,
+    partner_light: bool = False,
 ) -> LinkSignals:
     """:func:`link_signals` from the two budgets of :func:`window_budgets` (one compiled pass,
-    :func:`_signal_arrays`, and the true bearing's arctan2 as a numpy array operation)."""
+    :func:`_signal_arrays`, and the true bearing's arctan2 as a numpy array operation).
+
+    ``partner_light``: the links are face pairs' in (pair, rx, tx) order and each link's other
+    light is its pair's other TX at the same receiver (link i ^ 1), window-averaged (instead of
+    ``other_quadrant_power_w``)."""
     cfg = model.cfg
     n = len(lb0.reason)
     per_watt, floor = per_sample_noise_terms(cfg.daylight.background_a(daylight), cfg)
@@ -130,6 +135,7 @@ def signals_from_budgets(
         per_watt,
         floor,
         other,
+        partner_light,
         float(samples_per_window(window_s, adc_rate_hz)),
         2 * np.pi * cfg.tx.tone_frequency_hz,
         amp,
@@ -167,12 +173,13 @@ def signals_from_budgets(
 
 @kernel
 def _signal_arrays(
-    q0, q1, delay0, delay1, r0, r1, tx0, tx1, half_gamma, per_watt, floor, other, n_samples, two_pi_f,  # inputs
-    amp, delay, noise_var, single_var, mid_xy, distance, reason, mid, total_a, phase, var, var_range,  # outputs
+    q0, q1, delay0, delay1, r0, r1, tx0, tx1, half_gamma, per_watt, floor, other, partner, n_samples, two_pi_f,  # in
+    amp, delay, noise_var, single_var, mid_xy, distance, reason, mid, total_a, phase, var, var_range,  # out
 ):  # fmt: skip
     """Per link i: the quadrant tone amplitudes gamma P_q / 2 at the window's ends (0 where the
     start has no channel: no tone), the delays side by side, the per-sample noise variance
-    a P + b of each quadrant's window-average power plus ``other``'s (when it has rows) and of
+    a P + b of each quadrant's window-average power plus ``other``'s (when it has rows; with
+    ``partner`` the window-average power of link i ^ 1) and of
     their sum (one front end with the whole power, :func:`per_sample_noise_terms`), the TX's
     mid-window (x, y) and 3-D distance, and the first non-OK of the two channel reasons; the
     window moments: each quadrant's mean amplitude (a_start + a_end) / 2, their sum, the lock-in
@@ -190,6 +197,8 @@ def _signal_arrays(
             p = 0.5 * (q0[i, q] + q1[i, q])
             if has_other:
                 p = p + other[i, q]
+            elif partner:
+                p = p + 0.5 * (q0[i ^ 1, q] + q1[i ^ 1, q])
             noise_var[i, q] = per_watt * p + floor
             total = p if q == 0 else total + p
         single_var[i] = per_watt * total + floor
