@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.fft as sp_fft
 
-from ..jit import kernel
+from ..jit import inline_kernel, kernel
 from .signals import LinkSignals
 
 #: Largest number of (link x channel x sample) noise values drawn at once [values] (4 M float32:
@@ -26,14 +26,21 @@ from .signals import LinkSignals
 _WAVEFORM_CHUNK_VALUES = 4_000_000
 
 
+def analytic_noise(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The standard normals of n links' quadrant lock-in estimates: (real parts (n, 4),
+    imaginary parts (n, 4)), drawn in that order."""
+    return rng.standard_normal((n, 4)), rng.standard_normal((n, 4))
+
+
 def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Draw (zeta_quadrants (n, 4), zeta_range (n,)) from their sampling distribution.
+    """Draw (zeta_quadrants (n, 4), zeta_range (n,)) from their sampling distribution
+    (:func:`quadrant_estimate_at`; the measurement stage draws the same inside its own pass).
 
     ``zeta_range`` is the sum over quadrants, or with ``single_channel`` an independent front end
     that carries the whole link amplitude (the survey's ES1 set-up).
     """
     n = sig.amplitude_a.shape[0]
-    noise_re, noise_im = rng.standard_normal((n, 4)), rng.standard_normal((n, 4))
+    noise_re, noise_im = analytic_noise(rng, n)
     zq, zr = np.empty((n, 4), complex), np.empty(n, complex)
     _draw_quadrants(sig.amplitude_mid_a, sig.phase_mid_rad, sig.lockin_var_per_component_a2, noise_re, noise_im, zq, zr)
     if not single_channel:
@@ -46,19 +53,27 @@ def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: 
     return zq, z1
 
 
+@inline_kernel
+def quadrant_estimate_at(amp_a, cos_phase, sin_phase, var_a2, noise_re, noise_im):
+    """One quadrant's lock-in estimate zeta = amp exp(-j phase) + sqrt(var) (noise_re + j
+    noise_im) as (real, imaginary) [A]: window-average amplitude and phase, independent
+    Gaussian noise of variance ``var`` per component."""
+    sd = np.sqrt(var_a2)
+    return amp_a * cos_phase + noise_re * sd, amp_a * -sin_phase + noise_im * sd
+
+
 @kernel
 def _draw_quadrants(amp_a, phase_rad, var_a2, noise_re, noise_im, zq, zr):
-    """zq[i, q] = amp[i, q] exp(-j phase[i]) + sqrt(var[i, q]) (noise_re + j noise_im)[i, q];
-    zr[i] = sum_q zq[i, q] (the summed range signal)."""
+    """zq[i, q] = :func:`quadrant_estimate_at`; zr[i] = sum_q zq[i, q] (the summed range signal)."""
     for i in range(amp_a.shape[0]):
-        rot = complex(np.cos(phase_rad[i]), -np.sin(phase_rad[i]))
-        total = 0j
+        c, s = np.cos(phase_rad[i]), np.sin(phase_rad[i])
+        total_re = total_im = 0.0
         for q in range(4):
-            sd = np.sqrt(var_a2[i, q])
-            z = amp_a[i, q] * rot + complex(noise_re[i, q] * sd, noise_im[i, q] * sd)
-            zq[i, q] = z
-            total += z
-        zr[i] = total
+            re, im = quadrant_estimate_at(amp_a[i, q], c, s, var_a2[i, q], noise_re[i, q], noise_im[i, q])
+            zq[i, q] = complex(re, im)
+            total_re += re
+            total_im += im
+        zr[i] = complex(total_re, total_im)
 
 
 def waveform_lockin(

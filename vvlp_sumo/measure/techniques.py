@@ -21,11 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..angles import atan2_near_zero
 from ..channel import ChannelModel
 from ..jit import inline_kernel, kernel
 from ..optics.qrx import angle_at, slope_at
 from ..reasons import Reason
-from .lockin import analytic_lockin, waveform_lockin
+from .lockin import analytic_lockin, analytic_noise, quadrant_estimate_at, waveform_lockin
 from .signals import LinkSignals
 
 #: Range phases are wrapped into [-PHASE_WRAP_LOW, 2 pi - PHASE_WRAP_LOW) so that noise on a
@@ -114,21 +115,24 @@ def measure_links(
     :mod:`~vvlp_sumo.measure.lockin`, the range phase -angle(zeta_range) (analytic: the
     mean-of-angles estimator equals the ML one to first order) or the waveform's mean of angles.
 
-    The transcendental functions run here as numpy array operations (SIMD: ~4-8 ns per value
-    against ~25-50 ns for a compiled scalar call), the rest in one compiled pass."""
+    One compiled pass (:func:`_link_measurements`) draws the analytic estimates
+    (:func:`~vvlp_sumo.measure.lockin.quadrant_estimate_at`, the normals drawn before it in
+    :func:`~vvlp_sumo.measure.lockin.analytic_noise`'s order) and measures them; the waveform's
+    estimates (and the survey's separate range front end) come in as arrays."""
     m = model.cfg.measure
     fidelity = fidelity or m.fidelity
     single = m.range_input == "single_channel"
     n = sig.amplitude_a.shape[0]
-    zq, zr, phase = np.empty((0, 4), complex), np.empty(0, complex), sig.phase_mid_rad
+    none = np.empty((0, 4))
+    noise_re, noise_im, zq, zr, phase = none, none, none.astype(complex), np.empty(0, complex), np.empty(0)
     if fidelity == "waveform":
         zq, zr, moa = waveform_lockin(sig, rng, single, m.phase_estimator == "mean_of_angles")
         phase = moa if m.phase_estimator == "mean_of_angles" else -np.angle(zr)
-    elif fidelity != "bound":
+    elif fidelity != "bound" and single:  # the survey's separate range front end (ES1)
         zq, zr = analytic_lockin(sig, rng, single)
         phase = -np.angle(zr)
-    genie = m.bearing_reference == "genie" and zr.size > 0
-    ref_re, ref_im = (np.cos(sig.phase_mid_rad), np.sin(sig.phase_mid_rad)) if genie else (np.empty(0), np.empty(0))
+    elif fidelity != "bound":  # drawn inside the pass
+        noise_re, noise_im = analytic_noise(rng, n)
     out = {k: np.empty(n) for k in ("bearing", "bearing_std", "range", "range_std", "snr")}
     reasons = {k: np.empty(n, np.int8) for k in ("bearing", "range", "expected")}
     _link_measurements(
@@ -136,13 +140,15 @@ def measure_links(
         sig.amplitude_total_a,
         sig.lockin_var_per_component_a2,
         range_component_var_a2(sig, single),
+        sig.phase_mid_rad,
         np.ascontiguousarray(sig.bearing_true_rad, float),
         np.ascontiguousarray(sig.reason, np.int8),
+        noise_re,
+        noise_im,
         zq,
         zr,
         np.ascontiguousarray(phase, float),
-        ref_re,
-        ref_im,
+        m.bearing_reference == "genie",
         range_per_rad_m(sig),
         10.0 ** (m.detection_snr_db / 10.0),
         model.qrx.tables,
@@ -181,47 +187,34 @@ def _first_not_ok(a, b, c):
 
 @kernel
 def _link_measurements(
-    mid,
-    total,
-    var_c,
-    var_range,
-    bearing_true,
-    reason,
-    zq,
-    zr,
-    phase,
-    ref_re,
-    ref_im,
-    range_per_rad,
-    detection_snr,
-    qrx_tables,
-    bearing,
-    bearing_std,
-    bearing_reason,
-    range_m,
-    range_std,
-    range_reason,
-    snr_window,
-    expected_reason,
-):
+    mid, total, var_c, var_range, phase_mid, bearing_true, reason,  # the window's signals
+    noise_re, noise_im, zq, zr, phase_given,  # the lock-in estimates: drawn here, or given
+    genie, range_per_rad, detection_snr, qrx_tables,  # settings
+    bearing, bearing_std, bearing_reason, range_m, range_std, range_reason, snr_window, expected_reason,  # out
+):  # fmt: skip
     """Every link's measurements in one pass (NaN plus a reason where a link has none).
 
+    * the lock-in estimates: drawn here from ``noise_re``, ``noise_im`` (analytic,
+      :func:`~vvlp_sumo.measure.lockin.quadrant_estimate_at`, their sum the range signal, its
+      phase -angle(zeta) as phase_mid - angle(zeta e^{j phase_mid}): a small angle,
+      :func:`~vvlp_sumo.angles.atan2_near_zero`), or given (``zq``, ``zr`` and their range
+      phase ``phase_given``), or none (both empty: the bound fidelity, noise-free values);
     * expected reason: the channel's, then BELOW_THRESHOLD where the noise-free SNR |A|^2 /
       var_range (the range signal's noise variance per I/Q component) misses
       ``detection_snr`` (linear): deterministic, so every fidelity has the same links in view;
-    * range from ``phase`` (wrapped into [-PHASE_WRAP_LOW_RAD, 2 pi - PHASE_WRAP_LOW_RAD), d = c
+    * range from the phase (wrapped into [-PHASE_WRAP_LOW_RAD, 2 pi - PHASE_WRAP_LOW_RAD), d = c
       phi / (4 pi f_e)) where detected: by the window's SNR |zeta|^2 / var_range, by the
-      expected one without lock-in estimates (``zr`` empty: the bound fidelity, whose bearing
-      is the true one);
+      expected one without estimates (then with the true bearing and phase);
     * bearing where also inside the usable FoV at the true bearing (the response saturates
       beyond: noise cannot bring a saturated link back) and, measured, where the imbalance of
       the coherent quadrant amplitudes Re(zeta_q ref) lies in the usable table; the reference
-      phasor is ``ref_re + j ref_im`` where given (the survey's genie: the true mid-window
-      phase, amplitudes taken as |.|, SURVEY_PRESET.md 8), else the measured conj(zeta) / |zeta|;
+      phasor is the true mid-window phase with ``genie`` (the survey's, amplitudes taken as |.|,
+      SURVEY_PRESET.md 8), else the measured conj(zeta) / |zeta|;
     * predicted stds (:func:`_predicted_stds_at`) with the bearing's and range's availability;
     * ``snr_window``: the window's SNR (linear) wherever the channel has a link, else NaN."""
     two_pi = 2 * np.pi
-    measured, genie = zr.size > 0, ref_re.size > 0
+    drawn = noise_re.shape[0] > 0
+    measured = drawn or zr.size > 0
     _, _, _, a_use, f_use, c_use, buckets, fov_rad = qrx_tables
     for i in range(total.size):
         channel = reason[i]
@@ -230,28 +223,40 @@ def _link_measurements(
         b_std, r_std = _predicted_stds_at(
             mid[i], total[i], var_c[i], var_range[i], bearing_true[i], range_per_rad, qrx_tables
         )
-        detected, snr, theta, in_table = expected, expected_snr, bearing_true[i], 0
+        detected, snr, theta, in_table, phase = expected, expected_snr, bearing_true[i], 0, phase_mid[i]
         if measured:
-            z = zr[i]
-            magnitude2 = z.real * z.real + z.imag * z.imag
+            if drawn or genie:
+                c, s = np.cos(phase_mid[i]), np.sin(phase_mid[i])
+            if drawn:
+                z0r, z0i = quadrant_estimate_at(mid[i, 0], c, s, var_c[i, 0], noise_re[i, 0], noise_im[i, 0])
+                z1r, z1i = quadrant_estimate_at(mid[i, 1], c, s, var_c[i, 1], noise_re[i, 1], noise_im[i, 1])
+                z2r, z2i = quadrant_estimate_at(mid[i, 2], c, s, var_c[i, 2], noise_re[i, 2], noise_im[i, 2])
+                z3r, z3i = quadrant_estimate_at(mid[i, 3], c, s, var_c[i, 3], noise_re[i, 3], noise_im[i, 3])
+                zr_re, zr_im = 0.0 + z0r + z1r + z2r + z3r, 0.0 + z0i + z1i + z2i + z3i
+                # -angle(zeta) = phase_mid - angle(zeta e^{j phase_mid})
+                phase = phase_mid[i] - atan2_near_zero(zr_re * s + zr_im * c, zr_re * c - zr_im * s)
+            else:
+                z0r, z0i, z1r, z1i = zq[i, 0].real, zq[i, 0].imag, zq[i, 1].real, zq[i, 1].imag
+                z2r, z2i, z3r, z3i = zq[i, 2].real, zq[i, 2].imag, zq[i, 3].real, zq[i, 3].imag
+                zr_re, zr_im = zr[i].real, zr[i].imag
+                phase = phase_given[i]
+            magnitude2 = zr_re * zr_re + zr_im * zr_im
             snr = magnitude2 / var_range[i]
             detected = channel if channel != 0 else (0 if snr >= detection_snr else _BELOW_THRESHOLD)
             if genie:
-                rr, ri = ref_re[i], ref_im[i]
+                rr, ri = c, s
             else:
                 magnitude = np.sqrt(magnitude2)
-                rr, ri = z.real / magnitude, -z.imag / magnitude
-            a0 = zq[i, 0].real * rr - zq[i, 0].imag * ri
-            a1 = zq[i, 1].real * rr - zq[i, 1].imag * ri
-            a2 = zq[i, 2].real * rr - zq[i, 2].imag * ri
-            a3 = zq[i, 3].real * rr - zq[i, 3].imag * ri
+                rr, ri = zr_re / magnitude, -zr_im / magnitude
+            a0, a1 = z0r * rr - z0i * ri, z1r * rr - z1i * ri
+            a2, a3 = z2r * rr - z2i * ri, z3r * rr - z3i * ri
             if genie:
                 a0, a1, a2, a3 = abs(a0), abs(a1), abs(a2), abs(a3)
             left, right = a0 + a1, a2 + a3
             theta = angle_at((right - left) / (right + left), a_use, f_use, c_use, buckets)  # NaN outside the table
             in_table = 0 if np.isfinite(theta) else _OUT_OF_FOV
         # the phase shifted by the wrap, modulo 2 pi (the divisor's sign, as numpy's mod)
-        shifted = phase[i] + PHASE_WRAP_LOW_RAD
+        shifted = phase + PHASE_WRAP_LOW_RAD
         shifted -= two_pi * np.floor(shifted / two_pi)
         usable = 0 if abs(bearing_true[i]) <= fov_rad else _OUT_OF_FOV
         b_reason = _first_not_ok(detected, usable, in_table)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..angles import atan2_near_zero
 from ..jit import inline_kernel, kernel
 from ..reasons import Reason
 from .base import Estimator, Fix, PairMeasurements, fix_reason_at
@@ -106,20 +107,9 @@ def _start(m: PairMeasurements, sin_cos: np.ndarray) -> tuple[Fix, Fix]:
 @inline_kernel
 def _bearing_residual(sin_m, cos_m, rel_x, rel_y):
     """The measured bearing m less atan2(rel_x, rel_y), in (-pi, pi], from sin m and cos m: the
-    angle from rel to the measured direction, atan2(|rel| sin res, |rel| cos res). A small one
-    (|tan res| <= 1/8, nearly every residual once the iteration is near the fix) by the
-    arctangent's series to z^17 (the first term left out below 3e-18 relative), else arctan2:
-    a scalar arctan2 costs ~50 ns here, the series ~10."""
-    num = sin_m * rel_y - cos_m * rel_x
-    den = cos_m * rel_y + sin_m * rel_x
-    if den > 0.0 and abs(num) <= 0.125 * den:
-        z = num / den
-        z2 = z * z
-        series = 1.0 / 15.0 - z2 / 17.0
-        for k in (13.0, 11.0, 9.0, 7.0, 5.0, 3.0, 1.0):  # alternating: 1/k - z2 (previous)
-            series = 1.0 / k - z2 * series
-        return z * series
-    return np.arctan2(num, den)
+    angle from rel to the measured direction, atan2(|rel| sin res, |rel| cos res) (small once
+    the iteration is near the fix: :func:`~vvlp_sumo.angles.atan2_near_zero`)."""
+    return atan2_near_zero(sin_m * rel_y - cos_m * rel_x, cos_m * rel_y + sin_m * rel_x)
 
 
 @inline_kernel
