@@ -60,15 +60,40 @@ def face_normals(v: Vehicles) -> np.ndarray:
 
 def unit_positions(v: Vehicles) -> np.ndarray:
     """(n, 2 faces, 2 units, 3) world positions of the VLC units in receiver order: the four
-    points of :func:`unit_xy` at the light height (its frame taken once for all four)."""
+    points of :func:`unit_xy` at the light height (its frame taken once for all four; one
+    compiled pass, :func:`_unit_positions`)."""
     n = len(v.x_m)
-    frame = _vehicle_frame(v)
     out = np.empty((n, 2, 2, 3))
-    for face in (FRONT, REAR):
-        for unit in (0, 1):
-            out[:, face, unit, :2] = _unit_xy(v, *frame, np.full(n, face == REAR), np.full(n, unit))
-    out[..., 2] = v.light_height_m[:, None, None]
+    f = lambda a: np.asarray(a, float)  # noqa: E731
+    angle = f(v.angle_rad)
+    _unit_positions(
+        f(v.x_m),
+        f(v.y_m),
+        np.sin(angle),
+        np.cos(angle),
+        f(v.length_m),
+        f(v.width_m),
+        f(v.light_inset_m),
+        f(v.light_height_m),
+        out,
+    )
     return out
+
+
+@kernel
+def _unit_positions(x, y, sin_a, cos_a, length, width, inset, height, out):
+    """:func:`_unit_xy` of every face and unit, in its order of operations (heading (sin, cos),
+    left (-cos, sin)), at the light height."""
+    for i in range(x.size):
+        for face in range(2):
+            back = length[i] if face == REAR else 0.0
+            bx, by = x[i] - sin_a[i] * back, y[i] - cos_a[i] * back
+            for unit in range(2):
+                side = (-1.0 if face == REAR else 1.0) * (1.0 if unit == 0 else -1.0)
+                off = side * (width[i] / 2 - inset[i])
+                out[i, face, unit, 0] = bx + off * -cos_a[i]
+                out[i, face, unit, 1] = by + off * sin_a[i]
+                out[i, face, unit, 2] = height[i]
 
 
 def unit_xy(v: Vehicles, face: np.ndarray, unit: np.ndarray) -> np.ndarray:
