@@ -218,6 +218,10 @@ def _link_measurements(
     _, _, _, a_use, f_use, c_use, buckets, fov_rad = qrx_tables
     for i in range(total.size):
         channel = reason[i]
+        if channel != 0:  # no link: nothing measured, whatever the noise
+            bearing[i] = bearing_std[i] = range_m[i] = range_std[i] = snr_window[i] = np.nan
+            bearing_reason[i] = range_reason[i] = expected_reason[i] = channel
+            continue
         expected_snr = total[i] * total[i] / var_range[i]
         expected = channel if channel != 0 else (0 if expected_snr >= detection_snr else _BELOW_THRESHOLD)
         b_std, r_std = _predicted_stds_at(
