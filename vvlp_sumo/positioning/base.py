@@ -40,6 +40,12 @@ class PairMeasurements:
     running_range_root: str = "larger_y"
 
     @cached_property
+    def bearing_tan(self) -> np.ndarray:
+        """(n, 2, 2) tan of the bearings, once per set of measurements (the direct-bearing and
+        hybrid fixes and the fused estimator's start all triangulate)."""
+        return np.tan(np.asarray(self.bearing_rad, float))
+
+    @cached_property
     def displacement_xy_m(self) -> tuple[np.ndarray, np.ndarray]:
         """The reported displacement as (dx, dy) [m] in the face frame: d_v (cos alpha_v, sin
         alpha_v), once per set of measurements (both running fixes and their bounds use it)."""

@@ -67,9 +67,9 @@ def _direct_fixes(method, tan_b, d, L, out_x, out_y, reason):
 
 
 def _direct(method: int, m: PairMeasurements) -> Fix:
-    """:func:`_direct_fixes` of TX 1 (the tangents by numpy: SIMD)."""
+    """:func:`_direct_fixes` of TX 1."""
     n = len(m.bearing_rad)
-    tan_b = np.tan(m.bearing_rad[:, :, 0]) if method != 1 else np.empty((n, 2))
+    tan_b = m.bearing_tan[:, :, 0] if method != 1 else np.empty((n, 2))
     d = np.asarray(m.range_m[:, :, 0], float) if method != 0 else np.empty((n, 2))
     L = np.broadcast_to(np.asarray(m.rx_separation_m, float), (n,))
     out_x, out_y, reason = np.empty(n), np.empty(n), np.empty(n, np.int8)

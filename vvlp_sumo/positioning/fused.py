@@ -93,7 +93,7 @@ def _start(m: PairMeasurements, sin_cos: np.ndarray) -> tuple[Fix, Fix]:
     bearings' sines and cosines of :func:`_links`."""
     n = len(m.bearing_rad)
     L = np.broadcast_to(np.asarray(m.rx_separation_m, float), (n,))
-    tan_b = np.tan(np.asarray(m.bearing_rad, float))
+    tan_b = m.bearing_tan
     r = np.asarray(m.range_m, float)
     sc = sin_cos.reshape(n, 2, 2, 2)
     fixes = []
