@@ -114,8 +114,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/measure/techniques.py",
-                "imbalance = (right - left) / (right + left)",
-                "imbalance = (left - right) / (right + left)",
+                "theta = angle_at((right - left) / (right + left),",
+                "theta = angle_at((left - right) / (right + left),",
             ),
         ),
     ),
@@ -136,20 +136,26 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/channel.py",
-                "return SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale * np.asarray(quadrant_power_w) + k0",
-                "return 2 * (SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale * np.asarray(quadrant_power_w) + k0)",
+                "return SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale, k0",
+                "return 2 * SURVEY_K_P_A2_PER_W * cfg.noise.signal_shot_scale, 2 * k0",
             ),
             (
                 "vvlp_sumo/channel.py",
-                "return noise_psd_a2_per_hz(quadrant_power_w, background_a, cfg) * cfg.noise.adc_rate_hz / 2",
-                "return noise_psd_a2_per_hz(quadrant_power_w, background_a, cfg) * cfg.noise.adc_rate_hz",
+                "return per_watt * to_sample, floor * to_sample",
+                "return 2 * per_watt * to_sample, 2 * floor * to_sample",
             ),
         ),
     ),
     Mutation(
         "incidence_cosine_dropped",
         "incidence cosine dropped from the received power (Eq. 3)",
-        (("vvlp_sumo/channel.py", "np.clip(geom.incidence_cos, 0.0, None)", "1.0"),),
+        (
+            (
+                "vvlp_sumo/channel.py",
+                "source * aperture_m2 * max(y / d, 0.0) / (d * d)",
+                "source * aperture_m2 / (d * d)",
+            ),
+        ),
     ),
     Mutation(
         "occlusion_disabled",
@@ -157,8 +163,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/face_pairs.py",
-                "    occ = np.int8(reason)\n",
-                "    return m\n    occ = np.int8(reason)\n",
+                "    if not blocked.any():\n",
+                "    if True:\n",
             ),
         ),
     ),
@@ -168,8 +174,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/channel.py",
-                "np.where(np.abs(theta) <= np.radians(cfg.qrx.lens_fov_deg), Reason.OK, Reason.OUT_OF_FOV)",
-                "Reason.OK",
+                "elif code == 0 and not abs(theta[i]) <= lens_fov_rad:",
+                "elif False:",
             ),
         ),
     ),
@@ -190,8 +196,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/channel.py",
-                "power = raw_power * attenuation_factor(d, cfg.weather.attenuation_db_per_m(weather))",
-                "power = raw_power",
+                "p = p * attenuation_at(d, attenuation_db_per_m)",
+                "p = p",
             ),
         ),
     ),
@@ -221,9 +227,9 @@ MUTATIONS = (
         "running-fix displacement sign flipped",
         (
             (
-                "vvlp_sumo/positioning/running.py",
-                "    return m.displacement_m * np.cos(m.displacement_angle_rad), m.displacement_m * np.sin(",
-                "    return -m.displacement_m * np.cos(m.displacement_angle_rad), -m.displacement_m * np.sin(",
+                "vvlp_sumo/positioning/base.py",
+                "return self.displacement_m * np.cos(self.displacement_angle_rad), self.displacement_m * np.sin(",
+                "return -self.displacement_m * np.cos(self.displacement_angle_rad), -self.displacement_m * np.sin(",
             ),
         ),
     ),
@@ -299,8 +305,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/measure/techniques.py",
-                "bearing_reason = combine(detected, usable, fov_reason)",
-                "bearing_reason = combine(detected, fov_reason)",
+                "b_reason = _first_not_ok(detected, usable, in_table)",
+                "b_reason = _first_not_ok(detected, 0, in_table)",
             ),
         ),
     ),

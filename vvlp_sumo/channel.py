@@ -27,10 +27,10 @@ import numpy as np
 from .config import Config
 from .constants import BOLTZMANN_J_PER_K, ELEMENTARY_CHARGE_C
 from .errors import ConfigError
-from .jit import kernel
+from .jit import inline_kernel, kernel
 from .optics.qrx import QrxResponse, cubic_at, make_qrx_response
 from .optics.tx_patterns import LambertianPattern, TabulatedPattern, make_pattern
-from .reasons import Reason, combine
+from .reasons import Reason
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,36 +137,98 @@ def _survey_planar_power_w(geom: LinkGeometry, power_w: float, order: float, sid
 
 
 def received_power_w(geom: LinkGeometry, model: ChannelModel) -> tuple[np.ndarray, np.ndarray]:
-    """Optical power at the receiver aperture before weather attenuation [W], and a reason.
+    """Optical power at the receiver aperture before weather attenuation [W], and a reason
+    (:func:`received_power_at`).
 
     Reasons: BEHIND_RECEIVER (y <= 0), PATTERN_ZERO (no light toward the receiver).
     """
-    cfg, pattern = model.cfg, model.pattern
-    front = geom.tx_xyz_m[..., 1] > 0.0
-    if cfg.qrx.power_model == "survey_planar_corners":
-        power = _survey_planar_power_w(geom, cfg.tx.power_w, pattern.order, cfg.qrx.detector_side_m)
-        h, _ = geom.tx_frame_angles_rad()
-        power = np.where(np.abs(h) < np.pi / 2, power, 0.0)
-    else:
-        intensity = pattern.intensity_toward(geom)
-        d = geom.distance_m
-        power = intensity * cfg.qrx.aperture_area_m2 * np.clip(geom.incidence_cos, 0.0, None) / d**2
-    power = np.where(front, power, 0.0)
-    reason = combine(
-        np.where(front, Reason.OK, Reason.BEHIND_RECEIVER), np.where(power > 0.0, Reason.OK, Reason.PATTERN_ZERO)
+    tx = np.asarray(geom.tx_xyz_m, float).reshape(-1, 3)
+    distance = np.asarray(geom.distance_m, float).reshape(-1)
+    source, planar = _source(geom, model, None)
+    power, reason = np.empty(len(tx)), np.empty(len(tx), np.int8)
+    _received_powers(
+        tx, distance, np.asarray(source, float).reshape(-1), planar, model.cfg.qrx.aperture_area_m2, power, reason
     )
-    return power, reason
+    shape = np.shape(geom.tx_xyz_m)[:-1]
+    return power.reshape(shape), reason.reshape(shape)
+
+
+def _source(geom: LinkGeometry, model: ChannelModel, boresight_cos: np.ndarray | None):
+    """(what the TX sends toward each receiver, planar): the intensity [W/sr] (Eq. 3, from
+    ``boresight_cos`` where given), or with the survey's planar corner model its raw power [W]
+    itself (SURVEY_PRESET.md 3; zero behind the lamp)."""
+    cfg = model.cfg
+    if cfg.qrx.power_model == "survey_planar_corners":
+        h, _ = geom.tx_frame_angles_rad()
+        power = _survey_planar_power_w(geom, cfg.tx.power_w, model.pattern.order, cfg.qrx.detector_side_m)
+        return np.where(np.abs(h) < np.pi / 2, power, 0.0), True
+    if isinstance(model.pattern, LambertianPattern):
+        return model.pattern.intensity_at_cos(geom.boresight_cos if boresight_cos is None else boresight_cos), False
+    return model.pattern.intensity_toward(geom), False
+
+
+_BEHIND, _PATTERN_ZERO = int(Reason.BEHIND_RECEIVER), int(Reason.PATTERN_ZERO)
+_OUT_OF_RANGE, _OUT_OF_FOV = int(Reason.OUT_OF_RANGE), int(Reason.OUT_OF_FOV)
+
+
+@inline_kernel
+def received_power_at(source, y, d, planar, aperture_m2):
+    """(P [W], reason) of one link, paper Eq. 3 / PHYSICS.md 2: P = I A_rx cos(psi) / d^2 from
+    the intensity I toward the receiver (``planar``: ``source`` is the power itself), cos(psi)
+    = y / d clipped at 0; zero with BEHIND_RECEIVER for y <= 0, PATTERN_ZERO without light."""
+    p = source if planar else source * aperture_m2 * max(y / d, 0.0) / (d * d)
+    if not y > 0.0:
+        return 0.0, _BEHIND
+    return p, (0 if p > 0.0 else _PATTERN_ZERO)
+
+
+@inline_kernel
+def attenuation_at(d, attenuation_db_per_m):
+    """Weather power factor 10^(-a d / 10) (paper Table 'Attenuation', ref. fograin); 1 in clear
+    weather (a = 0)."""
+    return 1.0 if attenuation_db_per_m == 0.0 else 10.0 ** (-attenuation_db_per_m * d / 10.0)
+
+
+@inline_kernel
+def delay_at(x, y, d, delay_3d, speed_of_light):
+    """One-way delay tau = d / c [s] (paper Eq. 4); d the 3-D distance or, not ``delay_3d``, the
+    horizontal one."""
+    return (d if delay_3d else np.hypot(x, y)) / speed_of_light
+
+
+@kernel
+def _received_powers(tx, distance, source, planar, aperture_m2, power, reason):
+    for i in range(tx.shape[0]):
+        power[i], reason[i] = received_power_at(source[i], tx[i, 1], distance[i], planar, aperture_m2)
+
+
+@kernel
+def _attenuations(d, attenuation_db_per_m, out):
+    for i in range(d.size):
+        out[i] = attenuation_at(d[i], attenuation_db_per_m)
+
+
+@kernel
+def _delays(tx, distance, delay_3d, speed_of_light, out):
+    for i in range(distance.size):
+        out[i] = delay_at(tx[i, 0], tx[i, 1], distance[i], delay_3d, speed_of_light)
 
 
 def attenuation_factor(distance_m: np.ndarray, attenuation_db_per_m: float) -> np.ndarray:
-    """Weather power factor 10^(-a d / 10) (paper Table 'Attenuation', ref. fograin)."""
-    return 10.0 ** (-attenuation_db_per_m * np.asarray(distance_m) / 10.0)
+    """Weather power factor 10^(-a d / 10) (:func:`attenuation_at`)."""
+    d = np.ascontiguousarray(distance_m, float)
+    out = np.empty(d.shape)
+    _attenuations(d.reshape(-1), float(attenuation_db_per_m), out.reshape(-1))
+    return out
 
 
 def propagation_delay_s(geom: LinkGeometry, cfg: Config) -> np.ndarray:
-    """One-way delay tau = d / c (paper Eq. 4); d 3-D or horizontal per timing.delay_geometry."""
-    d = geom.distance_m if cfg.timing.delay_geometry == "3d" else geom.horizontal_distance_m
-    return d / cfg.timing.speed_of_light_m_per_s
+    """One-way delay tau = d / c (:func:`delay_at`); d 3-D or horizontal per timing.delay_geometry."""
+    tx = np.asarray(geom.tx_xyz_m, float).reshape(-1, 3)
+    out = np.empty(len(tx))
+    delay_3d = cfg.timing.delay_geometry == "3d"
+    _delays(tx, np.asarray(geom.distance_m, float).reshape(-1), delay_3d, cfg.timing.speed_of_light_m_per_s, out)
+    return out.reshape(np.shape(geom.tx_xyz_m)[:-1])
 
 
 #: mean over peak optical power of the tone (P(t) = P_peak (1 + sin) / 2)
@@ -294,28 +356,17 @@ def link_budget(
     """Everything the measurement stage needs about each link, for one weather x daylight
     (default: the configured conditions).
 
-    Two compiled passes (:func:`_geometry_arrays`, :func:`_budget_arrays`) around the numpy
-    array operations that are SIMD there (the bearing's arctan2, the pattern's cos^m): the same
-    numbers as the formulas of :func:`received_power_w`, :func:`attenuation_factor`,
-    :meth:`QrxResponse.quadrant_powers` and :func:`propagation_delay_s`."""
+    Two compiled passes (:func:`_geometry_arrays`, :func:`_budget_arrays`, with the per-link
+    helpers :func:`received_power_at`, :func:`attenuation_at` and :func:`delay_at` that the
+    array functions above loop over too) around the numpy array operations that are SIMD there
+    (the bearing's arctan2, the pattern's cos^m)."""
     cfg, qrx = model.cfg, model.qrx
     tx = np.asarray(geom.tx_xyz_m, float)
     n = tx.shape[0]
     distance, boresight_cos, xy = np.empty(n), np.empty(n), np.empty((2, n))
     _geometry_arrays(tx, np.asarray(geom.tx_boresight_xy, float), distance, boresight_cos, xy)
     theta = np.arctan2(xy[0], xy[1])
-    planar = cfg.qrx.power_model == "survey_planar_corners"
-    if planar:  # the raw power itself (SURVEY_PRESET.md 3), behind the lamp zero
-        h, _ = geom.tx_frame_angles_rad()
-        source = np.where(
-            np.abs(h) < np.pi / 2,
-            _survey_planar_power_w(geom, cfg.tx.power_w, model.pattern.order, cfg.qrx.detector_side_m),
-            0.0,
-        )
-    elif isinstance(model.pattern, LambertianPattern):
-        source = model.pattern.intensity_at_cos(boresight_cos)
-    else:
-        source = model.pattern.intensity_toward(geom)
+    source, planar = _source(geom, model, boresight_cos)
     power, q_power, delay, reason = np.empty(n), np.empty((n, 4)), np.empty(n), np.empty(n, np.int8)
     breaks, cubics = qrx.angle_rad, qrx._cubics
     _budget_arrays(
@@ -362,39 +413,23 @@ def _geometry_arrays(tx, bore, distance, boresight_cos, xy):
         xy[0, i], xy[1, i] = x, y
 
 
-_BEHIND, _PATTERN_ZERO = int(Reason.BEHIND_RECEIVER), int(Reason.PATTERN_ZERO)
-_OUT_OF_RANGE, _OUT_OF_FOV = int(Reason.OUT_OF_RANGE), int(Reason.OUT_OF_FOV)
-
-
 @kernel
 def _budget_arrays(
     tx, distance, theta, source, planar, aperture_m2, attenuation_db_per_m, max_range_m, lens_fov_rad,
     delay_3d, speed_of_light, breaks, cubics, right_end_imbalance,  # inputs
     power, q_power, delay, reason,  # outputs
 ):  # fmt: skip
-    """Per link, paper Eq. 3 and PHYSICS.md 2: the received power P = I A_rx cos(psi) / d^2 from
-    the intensity toward the receiver (``source``; with ``planar`` the survey's raw power
-    itself), zero behind the receiver (BEHIND_RECEIVER) or without light (PATTERN_ZERO); the
-    weather factor 10^(-a d / 10); the reason OUT_OF_RANGE beyond ``max_range_m``, OUT_OF_FOV
+    """Per link: the received power (:func:`received_power_at`) times the weather factor
+    (:func:`attenuation_at`); the reason OUT_OF_RANGE beyond ``max_range_m``, OUT_OF_FOV
     outside the lens's FoV (earlier reasons win); the quadrant powers P (1 -+ phi_h) / 4 of
     the response at the clamped bearing (a linear table's right end exactly its last value,
-    ``right_end_imbalance``, as linear interpolation gives it; NaN for PCHIP); the delay d / c
-    (3-D or horizontal distance, paper Eq. 4)."""
+    ``right_end_imbalance``, as linear interpolation gives it; NaN for PCHIP); the delay
+    (:func:`delay_at`)."""
     first, last = breaks[0], breaks[breaks.size - 1]
     for i in range(tx.shape[0]):
         d, y = distance[i], tx[i, 1]
-        if planar:
-            p = source[i]
-        else:
-            p = source[i] * aperture_m2 * max(y / d, 0.0) / (d * d)
-        front = y > 0.0
-        if not front:
-            p = 0.0
-        code = 0 if front else _BEHIND
-        if code == 0 and not p > 0.0:
-            code = _PATTERN_ZERO
-        if attenuation_db_per_m != 0.0:
-            p = p * 10.0 ** (-attenuation_db_per_m * d / 10.0)
+        p, code = received_power_at(source[i], y, d, planar, aperture_m2)
+        p = p * attenuation_at(d, attenuation_db_per_m)
         if not d <= max_range_m:
             code = _OUT_OF_RANGE
         elif code == 0 and not abs(theta[i]) <= lens_fov_rad:
@@ -409,5 +444,4 @@ def _budget_arrays(
         q_power[i, 1] = q_power[i, 0]
         q_power[i, 2] = p * (1.0 + phi) / 4.0
         q_power[i, 3] = q_power[i, 2]
-        horizontal = d if delay_3d else np.hypot(tx[i, 0], y)
-        delay[i] = horizontal / speed_of_light
+        delay[i] = delay_at(tx[i, 0], y, d, delay_3d, speed_of_light)
