@@ -368,7 +368,7 @@ def link_budget(
     theta = np.arctan2(xy[0], xy[1])
     source, planar = _source(geom, model, boresight_cos)
     power, q_power, delay, reason = np.empty(n), np.empty((n, 4)), np.empty(n), np.empty(n, np.int8)
-    breaks, cubics = qrx.angle_rad, qrx._cubics
+    breaks, cubics = qrx.tables[:2]
     _budget_arrays(
         tx,
         distance,
