@@ -272,8 +272,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/channel.py",
-                "return -(t[..., 0] * b[..., 0] + t[..., 1] * b[..., 1]) / self.distance_m",
-                "return (t[..., 0] * b[..., 0] + t[..., 1] * b[..., 1]) / self.distance_m",
+                "boresight_cos[i] = -(x * bore[i, 0] + y * bore[i, 1]) / d",
+                "boresight_cos[i] = (x * bore[i, 0] + y * bore[i, 1]) / d",
             ),
         ),
     ),

@@ -28,7 +28,7 @@ from .config import Config
 from .constants import BOLTZMANN_J_PER_K, ELEMENTARY_CHARGE_C
 from .errors import ConfigError
 from .jit import inline_kernel, kernel
-from .optics.qrx import QrxResponse, cubic_at, make_qrx_response
+from .optics.qrx import QrxResponse, cubic_at, make_qrx_response, quadrant_split_at
 from .optics.tx_patterns import LambertianPattern, TabulatedPattern, make_pattern
 from .reasons import Reason
 
@@ -62,24 +62,26 @@ class LinkGeometry:
     tx_boresight_xy: np.ndarray
 
     @cached_property
-    def distance_m(self) -> np.ndarray:
-        """3-D TX-RX distance [m] (computed once per geometry: every stage asks for it)."""
-        t = self.tx_xyz_m
-        return np.sqrt(t[..., 0] ** 2 + t[..., 1] ** 2 + t[..., 2] ** 2)
+    def _frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(distance, boresight_cos, bearing) in one compiled pass (:func:`_geometry_arrays`)
+        and numpy's arctan2 (SIMD), once per geometry: every stage asks for them."""
+        tx = np.asarray(self.tx_xyz_m, float)
+        shape = tx.shape[:-1]
+        bore = np.broadcast_to(np.asarray(self.tx_boresight_xy, float), shape + (2,)).reshape(-1, 2)
+        n = bore.shape[0]
+        distance, boresight_cos, xy = np.empty(n), np.empty(n), np.empty((2, n))
+        _geometry_arrays(tx.reshape(-1, 3), bore, distance, boresight_cos, xy)
+        return distance.reshape(shape), boresight_cos.reshape(shape), np.arctan2(xy[0], xy[1]).reshape(shape)
 
     @property
-    def horizontal_distance_m(self) -> np.ndarray:
-        return np.hypot(self.tx_xyz_m[..., 0], self.tx_xyz_m[..., 1])
+    def distance_m(self) -> np.ndarray:
+        """3-D TX-RX distance [m]."""
+        return self._frame[0]
 
     @property
     def bearing_rad(self) -> np.ndarray:
         """Horizontal angle of arrival theta = atan2(x, y) [rad] (paper Eq. 4)."""
-        return np.arctan2(self.tx_xyz_m[..., 0], self.tx_xyz_m[..., 1])
-
-    @property
-    def incidence_cos(self) -> np.ndarray:
-        """cos(psi) of the incidence angle at the receiver aperture (normal +y)."""
-        return self.tx_xyz_m[..., 1] / self.distance_m
+        return self._frame[2]
 
     def tx_frame_angles_rad(self) -> tuple[np.ndarray, np.ndarray]:
         """(h, v) of the TX->RX direction in the lamp's H-V frame (see optics.tx_patterns)."""
@@ -94,8 +96,7 @@ class LinkGeometry:
     def boresight_cos(self) -> np.ndarray:
         """cos phi of the TX->RX direction off the TX's (horizontal) boresight: its component
         along the boresight over the distance (= cos h cos v of :meth:`tx_frame_angles_rad`)."""
-        t, b = self.tx_xyz_m, self.tx_boresight_xy
-        return -(t[..., 0] * b[..., 0] + t[..., 1] * b[..., 1]) / self.distance_m
+        return self._frame[1]
 
     @property
     def tx_heading_from_y_rad(self) -> np.ndarray:
@@ -144,7 +145,7 @@ def received_power_w(geom: LinkGeometry, model: ChannelModel) -> tuple[np.ndarra
     """
     tx = np.asarray(geom.tx_xyz_m, float).reshape(-1, 3)
     distance = np.asarray(geom.distance_m, float).reshape(-1)
-    source, planar = _source(geom, model, None)
+    source, planar = _source(geom, model)
     power, reason = np.empty(len(tx)), np.empty(len(tx), np.int8)
     _received_powers(
         tx, distance, np.asarray(source, float).reshape(-1), planar, model.cfg.qrx.aperture_area_m2, power, reason
@@ -153,17 +154,15 @@ def received_power_w(geom: LinkGeometry, model: ChannelModel) -> tuple[np.ndarra
     return power.reshape(shape), reason.reshape(shape)
 
 
-def _source(geom: LinkGeometry, model: ChannelModel, boresight_cos: np.ndarray | None):
-    """(what the TX sends toward each receiver, planar): the intensity [W/sr] (Eq. 3, from
-    ``boresight_cos`` where given), or with the survey's planar corner model its raw power [W]
-    itself (SURVEY_PRESET.md 3; zero behind the lamp)."""
+def _source(geom: LinkGeometry, model: ChannelModel):
+    """(what the TX sends toward each receiver, planar): the intensity [W/sr] (Eq. 3), or with
+    the survey's planar corner model its raw power [W] itself (SURVEY_PRESET.md 3; zero behind
+    the lamp)."""
     cfg = model.cfg
     if cfg.qrx.power_model == "survey_planar_corners":
         h, _ = geom.tx_frame_angles_rad()
         power = _survey_planar_power_w(geom, cfg.tx.power_w, model.pattern.order, cfg.qrx.detector_side_m)
         return np.where(np.abs(h) < np.pi / 2, power, 0.0), True
-    if isinstance(model.pattern, LambertianPattern):
-        return model.pattern.intensity_at_cos(geom.boresight_cos if boresight_cos is None else boresight_cos), False
     return model.pattern.intensity_toward(geom), False
 
 
@@ -356,17 +355,15 @@ def link_budget(
     """Everything the measurement stage needs about each link, for one weather x daylight
     (default: the configured conditions).
 
-    Two compiled passes (:func:`_geometry_arrays`, :func:`_budget_arrays`, with the per-link
-    helpers :func:`received_power_at`, :func:`attenuation_at` and :func:`delay_at` that the
-    array functions above loop over too) around the numpy array operations that are SIMD there
-    (the bearing's arctan2, the pattern's cos^m)."""
+    Two compiled passes (the geometry's :func:`_geometry_arrays`, :func:`_budget_arrays` with
+    the per-link helpers :func:`received_power_at`, :func:`attenuation_at` and :func:`delay_at`
+    that the array functions above loop over too) around the numpy array operations that are
+    SIMD there (the bearing's arctan2, the pattern's cos^m)."""
     cfg, qrx = model.cfg, model.qrx
     tx = np.asarray(geom.tx_xyz_m, float)
     n = tx.shape[0]
-    distance, boresight_cos, xy = np.empty(n), np.empty(n), np.empty((2, n))
-    _geometry_arrays(tx, np.asarray(geom.tx_boresight_xy, float), distance, boresight_cos, xy)
-    theta = np.arctan2(xy[0], xy[1])
-    source, planar = _source(geom, model, boresight_cos)
+    distance, theta = geom.distance_m, geom.bearing_rad
+    source, planar = _source(geom, model)
     power, q_power, delay, reason = np.empty(n), np.empty((n, 4)), np.empty(n), np.empty(n, np.int8)
     breaks, cubics = qrx.tables[:2]
     _budget_arrays(
@@ -403,8 +400,9 @@ def link_budget(
 
 @kernel
 def _geometry_arrays(tx, bore, distance, boresight_cos, xy):
-    """Per link: the 3-D distance, cos phi off the TX's boresight (:attr:`LinkGeometry.boresight_cos`)
-    and the TX's (x, y) as two contiguous rows (for numpy's arctan2)."""
+    """Per link: the 3-D distance sqrt(x^2 + y^2 + z^2), cos phi off the TX's boresight (the
+    TX->RX direction -tx along the boresight over the distance) and the TX's (x, y) as two
+    contiguous rows (for numpy's arctan2)."""
     for i in range(tx.shape[0]):
         x, y, z = tx[i, 0], tx[i, 1], tx[i, 2]
         d = np.sqrt(x * x + y * y + z * z)
@@ -440,8 +438,6 @@ def _budget_arrays(
             phi = right_end_imbalance
         else:
             phi = cubic_at(t, breaks, cubics, 0, True)
-        q_power[i, 0] = p * (1.0 - phi) / 4.0
-        q_power[i, 1] = q_power[i, 0]
-        q_power[i, 2] = p * (1.0 + phi) / 4.0
-        q_power[i, 3] = q_power[i, 2]
+        q_power[i, 0], q_power[i, 2] = quadrant_split_at(p, phi)
+        q_power[i, 1], q_power[i, 3] = q_power[i, 0], q_power[i, 2]
         delay[i] = delay_at(tx[i, 0], y, d, delay_3d, speed_of_light)

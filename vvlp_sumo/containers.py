@@ -30,12 +30,3 @@ def rows(a: np.ndarray, idx) -> np.ndarray:
             return np.compress(idx, a, axis=0)
         return np.take(a, idx, axis=0)
     return a[idx]
-
-
-def row_sum(a: np.ndarray) -> np.ndarray:
-    """Sum over a short last axis (2-4 entries), written out: numpy's reduction over such an
-    axis costs several times the additions themselves."""
-    out = a[..., 0] + a[..., 1]
-    for k in range(2, a.shape[-1]):
-        out += a[..., k]
-    return out

@@ -7,8 +7,6 @@ and their names are documented in docs/schema.md.
 
 from enum import IntEnum
 
-import numpy as np
-
 
 class Reason(IntEnum):
     OK = 0
@@ -39,13 +37,3 @@ class Reason(IntEnum):
     #: A fix whose predicted error (std plus mobility-induced error) is not below the survey's
     #: cm-level 10 cm (availability tables only).
     NOT_CM_LEVEL = 12
-
-
-def combine(*codes: np.ndarray) -> np.ndarray:
-    """Element-wise first non-OK reason of several reason arrays (earlier arguments win)."""
-    shape = np.broadcast_shapes(*(np.shape(c) for c in codes))
-    out = np.array(np.broadcast_to(np.asarray(codes[-1], dtype=np.int8), shape))
-    for code in reversed(codes[:-1]):
-        code = np.asarray(code, dtype=np.int8)
-        out = np.where(code != Reason.OK, code, out)
-    return out

@@ -181,7 +181,7 @@ _BELOW_THRESHOLD, _OUT_OF_FOV = int(Reason.BELOW_THRESHOLD), int(Reason.OUT_OF_F
 
 @inline_kernel
 def _first_not_ok(a, b, c):
-    """The first non-OK of three reason codes (:func:`~vvlp_sumo.reasons.combine`)."""
+    """The first non-OK of three reason codes (earlier arguments win)."""
     return a if a != 0 else (b if b != 0 else c)
 
 

@@ -121,13 +121,25 @@ class QrxResponse:
     def quadrant_powers(self, power: np.ndarray | float, theta_rad: np.ndarray) -> np.ndarray:
         """``power`` (same shape as theta, or a scalar) split over the quadrants (A, B, C, D):
         power times :meth:`quadrant_shares`, shape (..., 4)."""
-        phi = self.imbalance_of(theta_rad)
-        out = np.empty(np.shape(phi) + (4,))
-        out[..., 0] = power * (1.0 - phi) / 4.0  # (a power of 2: the same as the shares times power)
-        out[..., 1] = out[..., 0]
-        out[..., 2] = power * (1.0 + phi) / 4.0
-        out[..., 3] = out[..., 2]
+        phi = np.asarray(self.imbalance_of(theta_rad), float)
+        p = np.broadcast_to(np.asarray(power, float), phi.shape)
+        out = np.empty(phi.shape + (4,))
+        _quadrant_split(np.ascontiguousarray(p).reshape(-1), phi.reshape(-1), out.reshape(-1, 4))
         return out
+
+
+@inline_kernel
+def quadrant_split_at(power, phi):
+    """(A = B, C = D) of ``power`` with horizontal imbalance phi_h: power (1 -+ phi) / 4
+    (SURVEY_PRESET.md 6; /4 a power of 2: the same as the shares times the power)."""
+    return power * (1.0 - phi) / 4.0, power * (1.0 + phi) / 4.0
+
+
+@kernel
+def _quadrant_split(power, phi, out):
+    for i in range(phi.size):
+        out[i, 0], out[i, 2] = quadrant_split_at(power[i], phi[i])
+        out[i, 1], out[i, 3] = out[i, 0], out[i, 2]
 
 
 def _eval_cubics(x: np.ndarray, breaks: np.ndarray, c: np.ndarray, derivative: int, left_closed: bool) -> np.ndarray:

@@ -46,6 +46,13 @@ class PairMeasurements:
         return np.tan(np.asarray(self.bearing_rad, float))
 
     @cached_property
+    def bearing_sin_cos(self) -> np.ndarray:
+        """(n, 2, 2, 2) sin and cos of the bearings [rx, tx, (sin, cos)], once per set of
+        measurements (the fused estimate and its bound both take them)."""
+        bearing = np.asarray(self.bearing_rad, float)
+        return np.stack([np.sin(bearing), np.cos(bearing)], -1)
+
+    @cached_property
     def displacement_xy_m(self) -> tuple[np.ndarray, np.ndarray]:
         """The reported displacement as (dx, dy) [m] in the face frame: d_v (cos alpha_v, sin
         alpha_v), once per set of measurements (both running fixes and their bounds use it)."""

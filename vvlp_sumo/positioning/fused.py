@@ -88,14 +88,13 @@ def _start_fixes(tan_b, sin_b, cos_b, r, L, tx, out_x, out_y, reason):
         out_x[i], out_y[i], reason[i] = x, y, code
 
 
-def _start(m: PairMeasurements, sin_cos: np.ndarray) -> tuple[Fix, Fix]:
-    """The starting fixes of TX 1 and TX 2 (:func:`_start_fixes`); ``sin_cos`` (n, 4, 2) the
-    bearings' sines and cosines of :func:`_links`."""
+def _start(m: PairMeasurements) -> tuple[Fix, Fix]:
+    """The starting fixes of TX 1 and TX 2 (:func:`_start_fixes`)."""
     n = len(m.bearing_rad)
     L = np.broadcast_to(np.asarray(m.rx_separation_m, float), (n,))
     tan_b = m.bearing_tan
     r = np.asarray(m.range_m, float)
-    sc = sin_cos.reshape(n, 2, 2, 2)
+    sc = m.bearing_sin_cos
     fixes = []
     for tx in (0, 1):
         out_x, out_y, reason = np.empty(n), np.empty(n), np.empty(n, np.int8)
@@ -293,26 +292,18 @@ def _crlb_xy(p, b, bs, r, rs, L, out_x, out_y):
 
 
 def _links(m: PairMeasurements):
-    """The kernels' (n, 4) link arrays in (rx, tx) order (the bearings as (n, 4, 2) sines and
-    cosines: numpy's are SIMD, a compiled scalar pair ~40 ns) and L (n,). The last
-    measurements' arrays are kept: the estimate and the bound of the same rows share them."""
-    global _LAST_LINKS
-    if _LAST_LINKS is not None and _LAST_LINKS[0] is m:
-        return _LAST_LINKS[1]
+    """The kernels' link arrays in (rx, tx) order: the bearings as (n, 4, 2) sines and cosines
+    (numpy's, once per set of measurements: :attr:`PairMeasurements.bearing_sin_cos`), their
+    stds, the ranges and their stds (n, 4), and L (n,)."""
     f = lambda a: np.ascontiguousarray(np.asarray(a, float).reshape(-1, 4))  # noqa: E731
-    bearing = f(m.bearing_rad)
-    links = (
-        np.stack([np.sin(bearing), np.cos(bearing)], -1),
+    n = len(m.bearing_rad)
+    return (
+        np.ascontiguousarray(m.bearing_sin_cos).reshape(n, 4, 2),
         f(m.bearing_std_rad),
         f(m.range_m),
         f(m.range_std_m),
-        np.ascontiguousarray(np.broadcast_to(np.asarray(m.rx_separation_m, float), (len(m.bearing_rad),))),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(m.rx_separation_m, float), (n,))),
     )
-    _LAST_LINKS = (m, links)
-    return links
-
-
-_LAST_LINKS: tuple | None = None
 
 
 class Fused(Estimator):
@@ -323,7 +314,7 @@ class Fused(Estimator):
     def estimate_full(self, m: PairMeasurements) -> tuple[Fix, np.ndarray, np.ndarray]:
         """(fix of TX 1, relative heading psi [rad], TX separation W [m])."""
         links = _links(m)
-        f1, f2 = _start(m, links[0])
+        f1, f2 = _start(m)
         have2 = np.isfinite(f2.x_m) & np.isfinite(f1.x_m)
         psi0 = np.where(have2, np.arctan2(-(f2.y_m - f1.y_m), f2.x_m - f1.x_m), 0.0)
         w0 = np.where(have2, np.hypot(f2.x_m - f1.x_m, f2.y_m - f1.y_m), PRIOR_SEPARATION_M)
