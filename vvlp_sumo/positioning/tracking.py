@@ -8,7 +8,7 @@ instant, so between estimates the ego uses a moving prediction instead of a stal
 Model: state (x, y, v_x, v_y) in the receiver-face frame, white-noise acceleration with std
 ``accel_std_m_s2`` per axis (default 10 m/s^2: emergency braking, and the kinks of lane-change
 paths, source: ordinary vehicle dynamics; not fitted to any scenario), measurement noise the
-fix's per-axis CRLB. Missing fixes (NaN) only predict. Vectorised over pairs; one Python step per
+fix's per-axis CRLB. Missing fixes (NaN) only predict. One compiled filter step per track and
 estimate.
 """
 
@@ -16,10 +16,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..jit import inline_kernel, kernel
+
 DEFAULT_ACCEL_STD_M_S2 = 10.0
 #: Initial velocity uncertainty [m/s] (relative speeds of vehicles in view).
 INITIAL_SPEED_STD_M_S = 20.0
 
+#: One axis's (pos, vel, p11, p12, p22) of a track without a fix yet [m, m/s, m^2, m^2/s, m^2/s^2].
+EMPTY_TRACK = (np.nan, 0.0, np.inf, 0.0, INITIAL_SPEED_STD_M_S**2)
 
 #: A track whose last fix is older than this is dropped: the next fix starts a new one (ours;
 #: 0.5 s of coasting at the default acceleration noise already grows the position std to
@@ -27,37 +31,49 @@ INITIAL_SPEED_STD_M_S = 20.0
 TRACK_RESET_GAP_S = 0.5
 
 
-def _cv_step(pos, vel, p11, p12, p22, dt, z, r, q):
-    """One constant-velocity filter step of one axis for arrays of tracks: predict by ``dt``
-    (white acceleration of variance q), then update with the fix z (variance r) where z is
-    finite; a track without a position (NaN) starts at the fix."""
+@inline_kernel
+def _cv_step_at(pos, vel, p11, p12, p22, dt, z, r, q):
+    """One constant-velocity filter step of one axis of one track: predict by ``dt`` (white
+    acceleration of variance q), then update with the fix z (variance r) if z is finite; a track
+    without a position (NaN) starts at the fix. Returns (pos, vel, p11, p12, p22)."""
     pos = pos + dt * vel
     p11, p12, p22 = (
         p11 + 2 * dt * p12 + dt**2 * p22 + q * dt**4 / 4,
         p12 + dt * p22 + q * dt**3 / 2,
         p22 + q * dt**2,
     )
-    have = np.isfinite(z)
-    first = have & ~np.isfinite(pos)
-    pos = np.where(first, z, pos)
-    p11 = np.where(first, r, p11)
-    upd = have & ~first
+    if not np.isfinite(z):
+        return pos, vel, p11, p12, p22
+    if not np.isfinite(pos):
+        return z, vel, r, p12, p22
     s = p11 + r
-    with np.errstate(invalid="ignore", divide="ignore"):  # inf / inf where a track has no fix: unused
-        k1, k2 = p11 / s, p12 / s
-    innov = np.where(upd, z - pos, 0.0)
-    pos, vel = pos + np.where(upd, k1 * innov, 0.0), vel + np.where(upd, k2 * innov, 0.0)
-    p11, p12, p22 = (
-        np.where(upd, (1 - k1) * p11, p11),
-        np.where(upd, (1 - k1) * p12, p12),
-        np.where(upd, p22 - k2 * p12, p22),
-    )
-    return pos, vel, p11, p12, p22
+    k1, k2 = p11 / s, p12 / s
+    innov = z - pos
+    return pos + k1 * innov, vel + k2 * innov, (1 - k1) * p11, (1 - k1) * p12, p22 - k2 * p12
 
 
-def _new_tracks(n: int) -> tuple[np.ndarray, ...]:
-    """(pos, vel, p11, p12, p22) of n tracks without a fix yet."""
-    return np.full(n, np.nan), np.zeros(n), np.full(n, np.inf), np.zeros(n), np.full(n, INITIAL_SPEED_STD_M_S**2)
+@kernel
+def _cv_step(state, dt, z, r, q):
+    """:func:`_cv_step_at` in place for tracks ``state`` (n, 5) (pos, vel, p11, p12, p22) of
+    one axis, each with its own ``dt``, fix z and variance r (n,)."""
+    for i in range(state.shape[0]):
+        state[i, 0], state[i, 1], state[i, 2], state[i, 3], state[i, 4] = _cv_step_at(
+            state[i, 0], state[i, 1], state[i, 2], state[i, 3], state[i, 4], dt[i], z[i], r[i], q
+        )
+
+
+@kernel
+def _cv_filter(t_s, z, r, q, pos_out, vel_out):
+    """:func:`_cv_step_at` over the fixes z (n, k) with variances r (n, k) at the times t_s
+    (k,), each row one track started empty; its positions and velocities (NaN before the first
+    fix) to ``pos_out`` and ``vel_out`` (n, k)."""
+    for i in range(z.shape[0]):
+        pos, vel, p11, p12, p22 = EMPTY_TRACK
+        for k in range(z.shape[1]):
+            dt = t_s[k] - t_s[k - 1] if k else 0.0
+            pos, vel, p11, p12, p22 = _cv_step_at(pos, vel, p11, p12, p22, dt, z[i, k], r[i, k], q)
+            pos_out[i, k] = pos
+            vel_out[i, k] = vel if np.isfinite(pos) else np.nan
 
 
 def track_constant_velocity(
@@ -76,14 +92,15 @@ def track_constant_velocity(
     out = []
     q = accel_std_m_s2**2
     for z, r in ((x_m, var_x_m2), (y_m, var_y_m2)):
-        n, k_total = z.shape
-        r = np.broadcast_to(r, z.shape)
-        state = _new_tracks(n)
-        pos_out, vel_out = np.full(z.shape, np.nan), np.full(z.shape, np.nan)
-        for k in range(k_total):
-            dt = t_s[k] - t_s[k - 1] if k else 0.0
-            state = _cv_step(*state, dt, z[:, k], r[:, k], q)
-            pos_out[:, k], vel_out[:, k] = state[0], np.where(np.isfinite(state[0]), state[1], np.nan)
+        pos_out, vel_out = np.empty(z.shape), np.empty(z.shape)
+        _cv_filter(
+            np.asarray(t_s, float),
+            np.asarray(z, float),
+            np.broadcast_to(np.asarray(r, float), z.shape),
+            q,
+            pos_out,
+            vel_out,
+        )
         out += [pos_out, vel_out]
     return out[0], out[2], out[1], out[3]
 
@@ -108,7 +125,7 @@ class PairTracks:
         (pos, vel, p11, p12, p22); position NaN where a pair has no track."""
         n = len(keys)
         t_s = np.broadcast_to(np.asarray(t_s, float), (n,))
-        state = np.stack([np.stack(_new_tracks(n), -1)] * 2, 1)
+        state = np.tile(EMPTY_TRACK, (n, 2, 1))
         dt, t_fix = np.zeros(n), np.full(n, -np.inf)
         match = np.zeros(n, bool)
         if len(self.keys):
@@ -119,7 +136,9 @@ class PairTracks:
             dt[live] = t_s[live] - self.t_s[j[live]]
             t_fix[live] = self.t_fix_s[j[live]]
         for axis, (z, r) in enumerate(((x_m, var_x_m2), (y_m, var_y_m2))):
-            state[:, axis] = np.stack(_cv_step(*state[:, axis].T, dt, z, r, self.q), -1)
+            one_axis = np.ascontiguousarray(state[:, axis])
+            _cv_step(one_axis, dt, *(np.broadcast_to(np.asarray(a, float), (n,)) for a in (z, r)), self.q)
+            state[:, axis] = one_axis
         t_fix = np.where(np.isfinite(x_m) & np.isfinite(y_m), t_s, t_fix)
         # merge: the stepped tracks replace their old entries; the others stay until they expire
         keep = np.ones(len(self.keys), bool)
