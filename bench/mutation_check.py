@@ -377,6 +377,38 @@ MUTATIONS = (
         "lanelet centre line kept in point order (driving direction from 'left' ignored)",
         (("interaction_import/lanelet_map.py", "        centre = centre[::-1]  # 'left' lies", "        pass  # "),),
     ),
+    Mutation(
+        "waveform_sums_share_uncorrected",
+        "waveform: the quadrants' noise sums not made independent of the summed range noise",
+        (
+            (
+                "vvlp_sumo/measure/lockin.py",
+                "noise_c += share * (sd_range[i] * nc - uc_sum)",
+                "noise_c += share * sd_range[i] * nc",
+            ),
+            (
+                "vvlp_sumo/measure/lockin.py",
+                "noise_s += share * (sd_range[i] * ns - us_sum)",
+                "noise_s += share * sd_range[i] * ns",
+            ),
+        ),
+    ),
+    Mutation(
+        "waveform_equal_noise_shares",
+        "waveform: each quadrant takes a quarter of the summed range noise, whatever its variance",
+        (("vvlp_sumo/measure/lockin.py", "share = var_q[i, q] / total_var if total_var > 0 else 0.0", "share = 0.25"),),
+    ),
+    Mutation(
+        "waveform_amplitude_ramp_dropped",
+        "waveform: the quadrant amplitude held at the window's start (its ramp dropped)",
+        (
+            (
+                "vvlp_sumo/measure/lockin.py",
+                "acc_c = amp_a[i, 0, q] * tc + da_q * fc + noise_c",
+                "acc_c = amp_a[i, 0, q] * tc + noise_c",
+            ),
+        ),
+    ),
 )
 
 
