@@ -15,6 +15,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from . import __version__
+from .allocator import keep_freed_memory
 from .config import DAYLIGHTS, PRESETS, WEATHERS, check_choice, resolve, to_toml, tomllib
 from .errors import VvlpError
 from .paper import EXPERIMENTS
@@ -517,6 +518,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not hasattr(args, "func"):
         parser.print_help()
         return 0
+    keep_freed_memory()  # every command allocates and frees large arrays over and over
     # SIGTERM (a scheduler, `kill`) ends a run like Ctrl-C: finished parts kept, resumable
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:

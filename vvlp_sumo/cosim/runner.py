@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from .. import __version__, relations, schema
+from ..allocator import keep_freed_memory
 from ..config import Config
 from ..errors import VvlpError
 from ..positioning import Estimator
@@ -249,6 +250,7 @@ class SumoRun:
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
+        keep_freed_memory()  # the steps' arrays reused instead of faulted in afresh
         self.plugin.keep_rows = self.recorder is not None  # rows only for the output files
         if not self.sumocfg.is_file():
             raise VvlpError(f"{self.sumocfg}: no such SUMO configuration file")
