@@ -378,6 +378,17 @@ MUTATIONS = (
         (("interaction_import/lanelet_map.py", "        centre = centre[::-1]  # 'left' lies", "        pass  # "),),
     ),
     Mutation(
+        "allocator_mmap_threshold_kept",
+        "freed-memory reuse sets only the trim threshold (large arrays still mmapped afresh)",
+        (
+            (
+                "vvlp_sumo/allocator.py",
+                "mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)",
+                "mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES)",
+            ),
+        ),
+    ),
+    Mutation(
         "waveform_sums_share_uncorrected",
         "waveform: the quadrants' noise sums not made independent of the summed range noise",
         (
