@@ -181,6 +181,13 @@ def hilbert_transform(x: np.ndarray) -> np.ndarray:
     return sp_fft.irfft(spectrum, n, axis=-1)
 
 
+@inline_kernel
+def _noise_sums_at(sd, gram_chol, z0, z1):
+    """(sum_k n_k cos_k, sum_k n_k sin_k) of white noise of std ``sd`` per sample, from two
+    standard normals: sd L (z0, z1) with L the Gram matrix's Cholesky factor (l00, l10, l11)."""
+    return sd * gram_chol[0] * z0, sd * (gram_chol[1] * z0 + gram_chol[2] * z1)
+
+
 @kernel
 def _synthesise(
     amp_a, delay_s, var_q, sd_range, w, cos_wt, sin_wt, frac, gram_chol,  # the window's signals
@@ -213,7 +220,6 @@ def _synthesise(
       (var_q / V) sum_r u_r, which has exactly that covariance and the same sum as S's."""
     n = frac.shape[0]
     keep = r_range.shape[0] > 0
-    l00, l10, l11 = gram_chol[0], gram_chol[1], gram_chol[2]
     for i in range(amp_a.shape[0]):
         p0, p1 = 2 * w * delay_s[i, 0], 2 * w * delay_s[i, 1]
         step = (p1 - p0) * (frac[1] - frac[0]) if n > 1 else 0.0
@@ -239,19 +245,16 @@ def _synthesise(
                 ns += z * sin_wt[k]
             c, s_ = c * cd - s_ * sd_step, s_ * cd + c * sd_step
         if not keep:
-            nc = l00 * sums_noise[i, 4, 0]
-            ns = l10 * sums_noise[i, 4, 0] + l11 * sums_noise[i, 4, 1]
+            nc, ns = _noise_sums_at(1.0, gram_chol, sums_noise[i, 4, 0], sums_noise[i, 4, 1])
         total_var = 0.0
         uc_sum = us_sum = 0.0
         for q in range(4):
             total_var += var_q[i, q]
-            sd_q = np.sqrt(var_q[i, q])
-            uc_sum += sd_q * l00 * sums_noise[i, q, 0]
-            us_sum += sd_q * (l10 * sums_noise[i, q, 0] + l11 * sums_noise[i, q, 1])
+            uc, us = _noise_sums_at(np.sqrt(var_q[i, q]), gram_chol, sums_noise[i, q, 0], sums_noise[i, q, 1])
+            uc_sum += uc
+            us_sum += us
         for q in range(4):
-            sd_q = np.sqrt(var_q[i, q])
-            noise_c = sd_q * l00 * sums_noise[i, q, 0]
-            noise_s = sd_q * (l10 * sums_noise[i, q, 0] + l11 * sums_noise[i, q, 1])
+            noise_c, noise_s = _noise_sums_at(np.sqrt(var_q[i, q]), gram_chol, sums_noise[i, q, 0], sums_noise[i, q, 1])
             if not single:
                 share = var_q[i, q] / total_var if total_var > 0 else 0.0
                 noise_c += share * (sd_range[i] * nc - uc_sum)
