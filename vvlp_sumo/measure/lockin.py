@@ -220,6 +220,7 @@ def _synthesise(
       (var_q / V) sum_r u_r, which has exactly that covariance and the same sum as S's."""
     n = frac.shape[0]
     keep = r_range.shape[0] > 0
+    u = np.empty((4, 2))  # the quadrants' independent noise sums (cos, sin) of one link
     for i in range(amp_a.shape[0]):
         p0, p1 = 2 * w * delay_s[i, 0], 2 * w * delay_s[i, 1]
         step = (p1 - p0) * (frac[1] - frac[0]) if n > 1 else 0.0
@@ -250,11 +251,11 @@ def _synthesise(
         uc_sum = us_sum = 0.0
         for q in range(4):
             total_var += var_q[i, q]
-            uc, us = _noise_sums_at(np.sqrt(var_q[i, q]), gram_chol, sums_noise[i, q, 0], sums_noise[i, q, 1])
-            uc_sum += uc
-            us_sum += us
+            u[q, 0], u[q, 1] = _noise_sums_at(np.sqrt(var_q[i, q]), gram_chol, sums_noise[i, q, 0], sums_noise[i, q, 1])
+            uc_sum += u[q, 0]
+            us_sum += u[q, 1]
         for q in range(4):
-            noise_c, noise_s = _noise_sums_at(np.sqrt(var_q[i, q]), gram_chol, sums_noise[i, q, 0], sums_noise[i, q, 1])
+            noise_c, noise_s = u[q, 0], u[q, 1]
             if not single:
                 share = var_q[i, q] / total_var if total_var > 0 else 0.0
                 noise_c += share * (sd_range[i] * nc - uc_sum)
