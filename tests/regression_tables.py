@@ -103,9 +103,12 @@ def write_golden() -> None:
 
 def compare_golden() -> None:
     import numpy as np
+    from test_regression import differences
 
     for name, table in all_tables().items():
         got, gold = sort_rows(table), pd.read_parquet(GOLDEN / f"{name}.parquet")
+        for line in differences(got, gold):
+            print(f"{name}: beyond the regression test's tolerance: {line}")
         if len(got) != len(gold) or list(got.columns) != list(gold.columns):
             print(f"{name}: rows {len(gold)} -> {len(got)}, columns {list(gold.columns) != list(got.columns)}")
             continue
