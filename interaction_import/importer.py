@@ -77,6 +77,9 @@ def import_interaction(
     pairs_spec = parse_pairs(pairs) if pairs is not None else None
     tracks = read_tracks(list(track_files))
     lanelets = read_lanelet_map(map_file) if map_file is not None else None
+    warnings = list(tracks.warnings)
+    if lanelets is not None:
+        warnings += check_map_covers(tracks.table, lanelets, map_file)
     out_dir = Path(out_dir)
     stem = Path(track_files[0]).stem
     cases = [case] if case is not None else (tracks.cases or [None])
@@ -85,7 +88,46 @@ def import_interaction(
         part = tracks.select(c, start_ms, end_ms)
         name = stem if c is None else f"{stem}_case{c:g}"
         done.append(_write_one(part, out_dir, name, lanelets, pairs_spec, background_veh_h))
-    return done, tracks.warnings
+    return done, warnings
+
+
+#: A vehicle sample farther than this from every lanelet's centre line is off the map [m]: half
+#: of the widest lane a Lanelet2 map draws (~5 m) plus half a bus length (~6 m), rounded up.
+OFF_MAP_M = 12.0
+
+
+def check_map_covers(table: pd.DataFrame, lanelets, map_file) -> list[str]:
+    """The vehicles' samples against the map: an error when none is on it (a map of another
+    place or frame), a warning with the share off it otherwise (pedestrians are not checked:
+    walkways are not road lanelets)."""
+    import numpy as np
+    from scipy.spatial import cKDTree
+
+    vehicles = table[table["lights"].to_numpy(bool)]
+    if vehicles.empty:
+        return []
+    centres = np.concatenate([lane.centre_m for lane in lanelets])
+    xy = vehicles[["x_m", "y_m"]].to_numpy(float)
+    dist, _ = cKDTree(centres).query(xy, distance_upper_bound=OFF_MAP_M)
+    off = ~np.isfinite(dist)
+    if not off.any():
+        return []
+    lo, hi = centres.min(axis=0), centres.max(axis=0)
+    where = (
+        f"(tracks at x {xy[:, 0].min():.0f}..{xy[:, 0].max():.0f} m, y {xy[:, 1].min():.0f}..{xy[:, 1].max():.0f} m; "
+        f"map at x {lo[0]:.0f}..{hi[0]:.0f} m, y {lo[1]:.0f}..{hi[1]:.0f} m)"
+    )
+    if off.all():
+        raise VvlpError(
+            f"{map_file}: no vehicle sample lies within {OFF_MAP_M:g} m of its lanelets {where}: "
+            "a map of another recording or frame?"
+        )
+    tracks_off = vehicles["agent"][off].nunique()
+    return [
+        f"{map_file}: {100 * off.mean():.1f} % of the vehicle samples ({int(off.sum())} of {off.size}, "
+        f"{tracks_off} of {vehicles['agent'].nunique()} tracks) lie more than {OFF_MAP_M:g} m from every lanelet "
+        f"{where}; SUMO places them off the network"
+    ]
 
 
 def _write_one(tracks: Tracks, out_dir: Path, name: str, lanelets, pairs_spec, background_veh_h) -> ImportedScenario:

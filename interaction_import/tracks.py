@@ -17,8 +17,10 @@ counter-clockwise from +x in (-pi, pi], length, width [m], 10 Hz frames with
 Validation names the file, the line (1 = header) and the column: missing columns, a wrong number
 of fields, non-numeric values, duplicate (case, track, frame) rows, timestamps that are not
 ``100 * frame_id``, time not increasing along a track, psi outside (-pi, pi] (by more than the
-rounding of the printed value), non-positive sizes. Jumps implying impossible speeds are
-warnings, not errors (recordings have glitches; the replay keeps them).
+rounding of the printed value), non-positive sizes, coordinates beyond ``MAX_COORDINATE_M`` and
+velocities beyond ``MAX_VELOCITY_M_S`` (no road frame is that large: a unit or column mix-up).
+Jumps implying impossible speeds are warnings, not errors (recordings have glitches; the replay
+keeps them).
 """
 
 from __future__ import annotations
@@ -54,6 +56,11 @@ PEDESTRIAN_TYPES = ("pedestrian/bicycle", "pedestrian", "bicycle")
 #: A displacement faster than this between two samples is reported as a jump [m/s] (the same
 #: bound as the plugin's "a vehicle that moved faster jumped": 360 km/h, above any road vehicle).
 MAX_PLAUSIBLE_SPEED_M_S = 100.0
+#: Largest |x|, |y| accepted [m]: UTM northings stay below 1e7 m (the equator-to-pole distance),
+#: and the dataset's map frames are local, a few km at most; beyond it a file is not in metres.
+MAX_COORDINATE_M = 1.0e7
+#: Largest |vx|, |vy| accepted [m/s]: ten times the jump warning's bound, far above any vehicle.
+MAX_VELOCITY_M_S = 10.0 * MAX_PLAUSIBLE_SPEED_M_S
 #: Footprint given to pedestrians/bicycles, which the files give no size [m]: SUMO's default
 #: pedestrian vType (length 0.215 m, width 0.478 m; SUMO documentation, "Vehicle Type Parameter
 #: Defaults") rounded up to a 0.5 m square, since the class also holds cyclists seen end-on.
@@ -185,6 +192,17 @@ def read_track_file(path: str | Path) -> Tracks:
     num = {}
     for name in ("frame_id", "timestamp_ms", "x", "y", "vx", "vy"):
         num[name] = _numbers(path, rows, col[name], name)[0]
+    for name, limit, unit in (
+        ("x", MAX_COORDINATE_M, "m"),
+        ("y", MAX_COORDINATE_M, "m"),
+        ("vx", MAX_VELOCITY_M_S, "m/s"),
+        ("vy", MAX_VELOCITY_M_S, "m/s"),
+    ):
+        beyond = np.flatnonzero(np.abs(num[name]) > limit)
+        if beyond.size:
+            i = int(beyond[0])
+            shown = rows[i][col[name]].strip()
+            raise _fail(path, i + 2, name, f"{shown!r} {unit}: expected |{name}| <= {limit:g} {unit}")
     if "case_id" in col:
         num["case_id"] = _numbers(path, rows, col["case_id"], "case_id")[0]
     else:

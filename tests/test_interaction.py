@@ -27,9 +27,11 @@ DEVKIT_MAP = DATA / "devkit" / "TestScenarioForScripts.osm"
 
 def replay_poses(sumocfg: Path, methods: str = "hybrid", sumo_args: tuple = ()) -> pd.DataFrame:
     """Every vehicle's box centre, heading, speed and lane as SUMO has them after each step of a
-    run of ``sumocfg`` (front bumper and SUMO angle converted back)."""
+    run of ``sumocfg`` (front bumper and SUMO angle converted back), from SUMO's first step
+    (``begin_s=0``: not the recorded span's first sample, which a replay's VLP starts at)."""
     rows = []
-    with SumoRun(sumocfg, resolve(None, None, {}), get_methods(methods), duration_s=1000.0, sumo_args=sumo_args) as run:
+    cfg, methods = resolve(None, None, {}), get_methods(methods)
+    with SumoRun(sumocfg, cfg, methods, duration_s=1000.0, sumo_args=sumo_args, begin_s=0.0) as run:
         while not run.finished:
             run.step()
             snap = run.history.snaps[-1]

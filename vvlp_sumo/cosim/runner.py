@@ -121,7 +121,7 @@ class SumoRun:
         sumo_args: tuple[str, ...] = (),
         gui: "bool | GuiOptions" = False,
         manifest_extra: dict | None = None,
-        begin_s: float = 0.0,
+        begin_s: float | None = None,
         overwrite: bool = False,
         chunk_rows: int = 200_000,
         measurements: bool = False,
@@ -134,8 +134,18 @@ class SumoRun:
             raise VvlpError(f"--duration {duration_s:g}: expected a positive, finite number of seconds")
         if not chunk_rows >= 1:
             raise VvlpError(f"--chunk-rows {chunk_rows}: expected at least 1 row per part")
-        if not begin_s >= 0:
+        if begin_s is not None and not begin_s >= 0:
             raise VvlpError(f"--begin {begin_s:g}: expected a non-negative time in seconds")
+        #: recorded trajectories replayed exactly (a .replay.parquet beside the .sumocfg), or None
+        self.replay = Replay.beside(self.sumocfg)
+        #: "recorded" when the VLP span is a replay's recorded span (neither begin nor duration given)
+        self.span = None
+        if self.replay is not None and begin_s is None and duration_s is None:
+            self.span = "recorded"
+            begin_s, duration_s = self.replay.first_s, max(self.replay.end_s - self.replay.first_s, 0.0) or None
+        elif self.replay is not None and begin_s is None:
+            begin_s = self.replay.first_s  # a recording starts at any time: its first sample
+        begin_s = 0.0 if begin_s is None else begin_s
         self.begin_s = begin_s
         self.cfg, self.methods, self.seed = cfg, methods, seed
         self.penetration, self.duration_s = penetration, duration_s
@@ -148,8 +158,6 @@ class SumoRun:
         self.history = PoseHistory(self.registry, keep=64)
         self.plugin = VlpPlugin(cfg, methods, self.history, seed, keep_links=measurements and out_dir is not None)
         self.period_s = period
-        #: recorded trajectories replayed exactly (a .replay.parquet beside the .sumocfg), or None
-        self.replay = Replay.beside(self.sumocfg)
         if self.replay is not None:
             replay = self.replay
             self.plugin.pair_filter = lambda t, ego, target: replay.allowed(
@@ -169,6 +177,7 @@ class SumoRun:
                     "config": cfg.to_dict(),
                     "numpy_version": np.__version__,
                     "begin_s": begin_s,
+                    "span": self.span,
                     "sumocfg_resolved": str(self.sumocfg.resolve()),
                     "sumo_args": list(self.sumo_args),
                     "measurements": bool(measurements),

@@ -339,12 +339,14 @@ def _summary_text(manifest: dict, cfg, stats: dict, methods: list[str], report_s
     wall = manifest.get("wall_s", {})
     sumo_s, vlp_s = wall.get("sumo", float("nan")), wall.get("vlp", float("nan"))
     resumed = bool(manifest.get("resumed_unix_s"))
-    session = "this session (resumed: the last session's span)" if resumed else "the run"
+    session = "the last span (the run was resumed: SUMO and VLP since the resume)" if resumed else "the run"
     rate = (end - begin) / (sumo_s + vlp_s) if (sumo_s + vlp_s) > 0 and not resumed else float("nan")
     lines = [
         f"# vvlp-sumo run: {manifest.get('sumocfg', '?')}",
         "",
-        f"status: {manifest.get('status')}; VLP from {begin:.1f} s to {end:.1f} s of SUMO time; "
+        f"status: {manifest.get('status')}; VLP from {begin:.1f} s to {end:.1f} s of SUMO time"
+        + (" (the recording's span)" if manifest.get("span") == "recorded" else "")
+        + "; "
         f"preset {cfg.preset}, {cfg.weather.condition} weather, "
         f"{cfg.daylight.condition.replace('_', ' ')}; seed {manifest.get('seed')}",
         "",
