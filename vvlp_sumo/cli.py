@@ -191,7 +191,12 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+#: ``run --duration`` when not given, for scenarios that are not replays [s]
+DEFAULT_DURATION_S = 20.0
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    from .cosim.replay import replay_path
     from .cosim.runner import SumoRun
     from .cosim.scenarios import resolve_scenario
     from .positioning import get_methods
@@ -212,6 +217,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     cfg = resolve(args.preset, args.config, overrides)
     methods = get_methods(args.methods)
     sumocfg = resolve_scenario(args.scenario)
+    duration = args.duration
+    if duration is None and not replay_path(Path(sumocfg)).is_file():
+        duration = DEFAULT_DURATION_S  # a replay's default is its recorded span (SumoRun)
     sumo_args = ["--scale", str(args.demand_scale)] if args.demand_scale is not None else []
     if args.sumo_args:
         import shlex
@@ -237,7 +245,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         methods,
         seed=args.seed,
         penetration=args.penetration,
-        duration_s=args.duration,
+        duration_s=duration,
         out_dir=args.out,
         sumo_args=tuple(sumo_args),
         gui=gui,
@@ -248,7 +256,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         measurements=args.measurements,
         availability=args.availability,
     )
-    return _run_with_progress(run, args.duration, Path(sumocfg).stem, args.quiet, args.out)
+    return _run_with_progress(run, run.duration_s or 0.0, Path(sumocfg).stem, args.quiet, args.out)
 
 
 def _run_with_progress(run, total_s: float, name: str, quiet: bool, out) -> int:
@@ -419,13 +427,18 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument(
         "--out", required=True, metavar="DIR", help="output folder (parquet parts, manifest, summary, figures)"
     )
-    rn.add_argument("--duration", type=float, default=20.0, help="simulated seconds with VLP (default 20)")
+    rn.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="simulated seconds with VLP (default 20; a replay: to its last recorded sample)",
+    )
     rn.add_argument(
         "--begin",
         type=float,
-        default=0.0,
+        default=None,
         metavar="S",
-        help="run SUMO alone (warm-up) until S seconds, then start VLP (default 0)",
+        help="run SUMO alone (warm-up) until S seconds, then start VLP (default 0; a replay: its first sample)",
     )
     rn.add_argument("--overwrite", action="store_true", help="replace a previous run in --out")
     rn.add_argument("--chunk-rows", type=int, default=200_000, help="rows per parquet part (default 200000)")
@@ -447,7 +460,11 @@ def build_parser() -> argparse.ArgumentParser:
         default="all",
         help="comma-separated method names, all (default: the eight instant methods) and/or <method>_tracked",
     )
-    rn.add_argument("--fidelity", default=None, help="analytic (default) or waveform")
+    rn.add_argument(
+        "--fidelity",
+        default=None,
+        help="analytic (default), waveform (sampled signals) or bound (CRLBs only, no estimator: docs/availability.md)",
+    )
     rn.add_argument("--seed", type=int, default=0, help="random seed for SUMO and the noise (default 0)")
     rn.add_argument(
         "--penetration",
@@ -534,6 +551,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:  # a folder or file the command cannot create, write or read
+        where = exc.filename if exc.filename is not None else "file system"
+        print(f"vvlp-sumo: error: {where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     finally:
         signal.signal(signal.SIGTERM, previous)
 

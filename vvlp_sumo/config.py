@@ -523,11 +523,15 @@ def load_toml(path: str | Path, preset_name: str | None = None) -> Config:
 
 
 def resolve(
-    preset_name: str | None = None, config_file: str | Path | None = None, overrides: Mapping[str, Any] | None = None
+    preset_name: str | None = None,
+    config_file: str | Path | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    origin: str = "command line",
 ) -> Config:
-    """Preset, then the TOML file, then explicit overrides (CLI flags), in that order."""
+    """Preset, then the TOML file, then explicit overrides (CLI flags, or a study file's keys:
+    ``origin`` names where they came from in errors), in that order."""
     cfg = load_toml(config_file, preset_name) if config_file else preset(preset_name or "physics")
-    return cfg.replace(overrides, origin="command line") if overrides else cfg
+    return cfg.replace(overrides, origin=origin) if overrides else cfg
 
 
 def to_toml(cfg: Config) -> str:

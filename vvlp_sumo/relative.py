@@ -62,10 +62,18 @@ class RelativeTrajectory:
     ) -> "RelativeTrajectory":
         """Load the survey's format (``x_RL, y_RL, x_RR, y_RR, hdg`` in m and deg)."""
         path = Path(path)
+        expected = f"expected a NumPy .npz archive with arrays {', '.join(TRAJECTORY_KEYS)}"
         try:
-            data = np.load(path)
-        except (OSError, ValueError) as exc:
-            raise VvlpError(f"{path}: cannot read relative trajectory ({exc})") from None
+            with path.open("rb") as fh:
+                magic = fh.read(4)
+        except OSError as exc:
+            raise VvlpError(f"{path}: cannot read relative trajectory ({exc.strerror or exc})") from None
+        if magic != b"PK\x03\x04":  # an .npz is a zip archive; np.load would try to unpickle anything else
+            raise VvlpError(f"{path}: {'empty file' if not magic else 'not an .npz archive'}; {expected}")
+        try:
+            data = np.load(path, allow_pickle=False)
+        except (OSError, ValueError, EOFError) as exc:
+            raise VvlpError(f"{path}: cannot read relative trajectory ({exc}); {expected}") from None
         missing = [k for k in TRAJECTORY_KEYS if k not in data]
         if missing:
             raise VvlpError(f"{path}: missing array(s) {', '.join(missing)}; expected {', '.join(TRAJECTORY_KEYS)}")

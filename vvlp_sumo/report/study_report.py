@@ -52,14 +52,30 @@ def _relations_in(table: pd.DataFrame) -> list[str]:
 def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[str, list[Path]]:
     """summary.md and four figures in the study folder; returns (summary text, paths)."""
     out = Path(out_dir)
+    if not (out / "runs.csv").is_file() and (out / "study.toml").is_file():
+        # a study killed before its first aggregation: aggregate the runs that finished
+        from ..study.driver import aggregate
+        from ..study.spec import load_study
+
+        aggregate(out, load_study(out / "study.toml"))
     try:
         summary = pd.read_parquet(out / "availability.parquet")
         runs = pd.read_csv(out / "runs.csv")
     except FileNotFoundError:
-        raise VvlpError(f"{out}: not a study folder (no availability.parquet / runs.csv; run 'vvlp-sumo study run')")
+        raise VvlpError(f"{out}: not a study folder (no study.toml / runs.csv; run 'vvlp-sumo study run')") from None
     n_ok = int((runs["status"] == "complete").sum())
-    lines = [f"# vvlp-sumo study: {out}", "", f"{len(runs)} runs: {n_ok} complete"]
-    failed = runs[runs["status"] != "complete"]
+    missing = runs["status"] == "missing"
+    lines = [
+        f"# vvlp-sumo study: {out}",
+        "",
+        f"{len(runs)} runs: {n_ok} complete"
+        + (
+            f", {int(missing.sum())} not finished (the study was stopped; 'vvlp-sumo study run' runs them)"
+            if missing.any()
+            else ""
+        ),
+    ]
+    failed = runs[(runs["status"] != "complete") & ~missing]
     for _, r in failed.iterrows():
         lines.append(f"- run {r['run_id']} {r['status']}: {r['error']}")
     if len(summary) == 0:

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from ..config import resolve
-from ..errors import ConfigError, VvlpError
+from ..errors import VvlpError
 
 try:  # Python >= 3.11
     import tomllib
@@ -264,11 +264,9 @@ def _run_spec(path: Path, base: dict, overrides: dict, axes: dict) -> RunSpec:
             overrides=cfg_over,
             axes=dict(axes),
         )
-        spec.config()  # validates every override (ConfigError names the key)
-    except ConfigError as exc:
-        raise VvlpError(f"{path}: {exc}") from None
-    except VvlpError as exc:
-        raise VvlpError(f"{path}: {exc}") from None
+        resolve(spec.preset, None, spec.overrides, origin=str(path))  # every override checked, named by its key
+    except VvlpError as exc:  # ConfigError included; the scenario and methods lookups do not know the file
+        raise VvlpError(str(exc) if str(exc).startswith(f"{path}: ") else f"{path}: {exc}") from None
     return spec
 
 
