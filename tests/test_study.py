@@ -72,6 +72,20 @@ def test_run_ids_follow_the_content_not_the_spelling(tmp_path):
     c = load_study(write(tmp_path, "[study]\nscenario='platoon'\n[grid]\ndaylight=['night']\nseed=[2]\n", "c.toml"))
     assert a.runs[0].run_id == b.runs[0].run_id
     assert a.runs[0].run_id != c.runs[0].run_id
+    # the scenario file's bytes, not its name: a copy is the same run, an edited copy another
+    shipped = Path(a.runs[0].scenario)
+    for name, text in (("same", shipped.read_text()), ("edited", shipped.read_text() + "<!-- edited -->\n")):
+        (tmp_path / name).mkdir()
+        for f in shipped.parent.glob(shipped.stem + "*"):
+            (tmp_path / name / f.name).write_bytes(f.read_bytes())
+        (tmp_path / name / shipped.name).write_text(text)
+    ids = {}
+    for name in ("same", "edited"):
+        path = tmp_path / name / shipped.name
+        study = write(tmp_path, f"[study]\nscenario='{path}'\n[grid]\ndaylight=['night']\nseed=[1]\n", f"{name}.toml")
+        ids[name] = load_study(study).runs[0].run_id
+    assert ids["same"] == a.runs[0].run_id
+    assert ids["edited"] != a.runs[0].run_id
 
 
 @pytest.mark.parametrize(
@@ -130,19 +144,58 @@ def _study_cmd(study: Path, out: Path) -> list[str]:
     return [sys.executable, "-m", "vvlp_sumo", "study", "run", str(study), "--out", str(out), "--processes", "1"]
 
 
+def _descendants(pid: int) -> set[int]:
+    """Every living process below ``pid`` (from /proc: each process's parent id)."""
+    parents = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents[int(stat.parent.name)] = int(fields[1])
+    out, frontier = set(), {pid}
+    while frontier:
+        frontier = {p for p, parent in parents.items() if parent in frontier} - out
+        out |= frontier
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to list the study's processes")
 def test_a_killed_study_reruns_only_its_missing_runs(tmp_path):
+    """SIGKILL on the study driver alone: its worker processes end with it (none left 10 s
+    later); the half-done folder reports its finished runs; a rerun runs only the missing ones
+    and its tables equal an uninterrupted study's."""
     study = write(tmp_path, SMALL)
     out = tmp_path / "killed"
-    proc = subprocess.Popen(
-        _study_cmd(study, out) + ["--quiet"], cwd=tmp_path, start_new_session=True, stderr=subprocess.DEVNULL
-    )
+    cmd = _study_cmd(study, out)
+    cmd[cmd.index("--processes") + 1] = "2"
+    proc = subprocess.Popen(cmd + ["--quiet"], cwd=tmp_path, start_new_session=True, stderr=subprocess.DEVNULL)
     deadline = time.time() + 240
     while time.time() < deadline and len(list(out.glob("runs/*/meta.json"))) < 1:
         time.sleep(0.1)
-    os.killpg(proc.pid, signal.SIGKILL)  # the driver and its worker, at once
+    workers = _descendants(proc.pid)
+    proc.send_signal(signal.SIGKILL)  # the driver only: a scheduler's kill, the OOM killer
     proc.wait()
+    assert workers, "the study should have had worker processes"
+    deadline = time.time() + 10
+    while time.time() < deadline and any(_alive(p) for p in workers):
+        time.sleep(0.2)
+    left = [p for p in workers if _alive(p)]
+    for p in left:  # (not to leave them to the rest of the suite)
+        os.kill(p, signal.SIGKILL)
+    assert not left, f"study processes still running 10 s after the driver was killed: {left}"
     finished = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("runs/*/meta.json")}
     assert 1 <= len(finished) < 3, "the study should be killed part-way"
+    report = cli("study", "report", str(out))
+    assert report.returncode == 0, report.stderr
+    assert f"3 runs: {len(finished)} complete, {3 - len(finished)} not finished" in report.stdout
     again = subprocess.run(_study_cmd(study, out), cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     assert f"3 runs, {len(finished)} finished before, {3 - len(finished)} to run" in again.stderr

@@ -8,7 +8,7 @@ driver (:mod:`.driver`) writes the results, so workers need no access to the stu
   simulation at a time (closed before its next run: the start-up of a fresh interpreter, ~5 s
   with vvlp-sumo's imports, is paid once per worker, not per run). A worker that dies (a crash
   inside SUMO) breaks the pool; its unfinished runs are retried in a new pool up to ``retries``
-  times.
+  times. Workers die with the driver, however it ends (SIGKILL included): :func:`die_with_parent`.
 * ``ray``: Ray tasks with ``max_calls=1`` (a new worker process per run) and Ray's own
   ``max_retries`` for workers that die; without ``address`` a local Ray instance with
   ``processes`` CPUs, else the cluster at ``address`` (docs/studies.md).
@@ -17,6 +17,11 @@ driver (:mod:`.driver`) writes the results, so workers need no access to the stu
 from __future__ import annotations
 
 import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Iterator
@@ -33,13 +38,40 @@ def failed(spec: RunSpec, error: str) -> dict:
     return {"run_id": spec.run_id, "status": "failed", "error": error, "tables": {}, "wall_s": float("nan")}
 
 
+#: how often a worker checks that its driver is still there where the kernel cannot tell it [s]
+PARENT_POLL_S = 1.0
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """A worker's initializer: end this process when the driver ``parent_pid`` ends. On Linux the
+    kernel sends SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``, which also ends
+    the libsumo simulation inside it); everywhere a daemon thread polls the parent id as well
+    (a driver killed before the prctl call, other systems)."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # 1: PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
 def local_results(specs: list[RunSpec], processes: int, scratch_dir: str, retries: int = 1) -> Iterator[dict]:
     """Results of ``specs`` from ``processes`` local worker processes, as they finish."""
     pending, attempt = list(specs), 0
     ctx = multiprocessing.get_context("spawn")  # clean interpreters: no SUMO state inherited from the driver
     while pending:
         broken: list[RunSpec] = []
-        with ProcessPoolExecutor(max_workers=processes, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(
+            max_workers=processes, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),)
+        ) as pool:
             futures = {pool.submit(execute_run, spec, scratch_dir): spec for spec in pending}
             for fut in as_completed(futures):
                 spec = futures[fut]
