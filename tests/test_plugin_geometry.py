@@ -286,3 +286,22 @@ def test_previous_instants_found_alike_in_regular_and_shuffled_batches():
     stage._previous(keys, np.full(3, 0.01), np.zeros((3, 2, 2)), np.zeros((3, 2, 2)), np.zeros((3, 2)))
     pb, _, _ = stage._previous(keys, np.full(3, 0.03), np.ones((3, 2, 2)), np.ones((3, 2, 2)), np.ones((3, 2)))
     assert np.isnan(pb).all()
+
+
+def test_pose_history_knows_a_vehicle_at_its_last_and_first_snapshot():
+    """A vehicle present in one snapshot only (its last before it leaves, its first after it
+    enters) has its pose at that snapshot's time, NaN strictly between the snapshots where it is
+    missing, and NaN outside the history (a + (b - a) f with b NaN was NaN even at f = 0)."""
+    from vvlp_sumo.cosim.history import PoseHistory, Registry, Snapshot
+
+    reg = Registry()
+    for vid in ("stays", "leaves", "enters"):
+        reg.add(vid, 4.5, 1.8, 0.7, 0.2, True)
+    hist = PoseHistory(reg, keep=4)
+    snap = lambda t, idx, x: Snapshot(
+        t, np.array(idx), np.array(x, float), np.zeros(len(idx)), np.zeros(len(idx)), np.ones(len(idx))
+    )  # noqa: E731
+    hist.push(snap(0.0, [0, 1], [0.0, 10.0]))
+    hist.push(snap(0.1, [0, 2], [1.0, 20.0]))
+    st = hist.state_at(np.array([0.0, 0.0, 0.05, 0.1, 0.1, 0.05, 0.1]), np.array([1, 0, 1, 2, 0, 2, 1]))
+    np.testing.assert_array_equal(st[:, 0], [10.0, 0.0, np.nan, 20.0, 1.0, np.nan, np.nan])

@@ -377,3 +377,25 @@ def test_running_range_roots_physics_and_survey():
     r1 = miss.range_m[0, 0, 0]
     assert clipped.reason[0] == Reason.OK and np.isclose(np.hypot(clipped.x_m[0], clipped.y_m[0]), r1)
     assert abs(clipped.x_m[0] * u[1] - clipped.y_m[0] * u[0]) < 1e-9  # on the displacement line
+
+
+def test_a_fix_without_a_finite_bound_does_not_count():
+    """Rows whose bound is not finite (here a bearing known to no precision, std infinite: the
+    Fisher information of direct bearing is singular) keep their coordinates but are marked
+    DEGENERATE_GEOMETRY by the pair stage, so that reason OK always carries a finite bound; the
+    other rows are untouched."""
+    from vvlp_sumo.config import preset
+    from vvlp_sumo.pair_stage import fixes_and_bounds, sqrt_crlb_m
+
+    tx1 = TX1
+    pm = exact_measurements(tx1, tx1 + [1.6, 0.0])
+    std = pm.bearing_std_rad.copy()
+    std[1] = np.inf  # row 1: no information in its bearings
+    pm = dataclasses.replace(pm, bearing_std_rad=std)
+    tx_mid = np.concatenate([np.stack([tx1, tx1 + [1.6, 0.0]], axis=1), np.zeros((len(tx1), 2, 1))], axis=-1)
+    fixes, bounds = fixes_and_bounds(preset("physics"), pm, get_methods("direct_bearing"), tx_mid)
+    fix, bound = fixes["direct_bearing"], sqrt_crlb_m(bounds["direct_bearing"])
+    assert not np.isfinite(bound[1]) and np.isfinite(fix.x_m[1]) and fix.reason[1] == Reason.DEGENERATE_GEOMETRY
+    others = np.arange(len(tx1)) != 1
+    assert (fix.reason[others] == Reason.OK).all() and np.isfinite(bound[others]).all()
+    np.testing.assert_allclose(np.column_stack([fix.x_m, fix.y_m]), tx1, atol=1e-9)

@@ -192,7 +192,22 @@ def fixes_and_bounds(
     pm_bound = pm if bound_rows is None else take_rows(pm, bound_rows)
     fixes = {est.name: gate_implausible(cfg, est.estimate(pm), pm.rx_separation_m) for est in methods}
     bounds = {est.name: est.crlb_xy_m2(tx_mid_xyz_m[:, 0, :2], pm_bound, tx_mid_xyz_m[:, 1, :2]) for est in methods}
+    if bound_rows is None:  # (repeated geometry: the paper's Monte-Carlo tables keep every draw)
+        fixes = {name: undetermined_unbounded(fix, bounds[name]) for name, fix in fixes.items()}
     return fixes, bounds
+
+
+def undetermined_unbounded(fix: Fix, bound: tuple[np.ndarray, np.ndarray]) -> Fix:
+    """``fix`` with DEGENERATE_GEOMETRY where an OK fix has no finite bound: the Fisher
+    information of its measurements is singular at this geometry, or so nearly that round-off
+    made var x + var y negative or infinite (a target almost on a receiver's axis at arm's
+    length, a running fix over a vanishing displacement); the measurements do not determine
+    TX 1, so the estimate's coordinates are kept but it does not count as a fix."""
+    with np.errstate(invalid="ignore"):
+        unbounded = (fix.reason == Reason.OK) & ~np.isfinite(sqrt_crlb_m(bound))
+    if not unbounded.any():
+        return fix
+    return Fix(fix.x_m, fix.y_m, np.where(unbounded, Reason.DEGENERATE_GEOMETRY, fix.reason).astype(np.int8))
 
 
 def predicted_fixes(bounds: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Fix]:

@@ -22,7 +22,8 @@ class Reason(IntEnum):
     BEHIND_RECEIVER = 5
     #: A method needs a second link (second RX, second TX or previous measurement) that is missing.
     NO_SECOND_LINK = 6
-    #: The geometry makes the estimate undefined (parallel bearings, negative discriminant).
+    #: The geometry makes the estimate undefined (parallel bearings, negative discriminant), or
+    #: the method's CRLB is not finite there (singular Fisher information: coordinates kept).
     DEGENERATE_GEOMETRY = 7
     #: Beyond the configured maximum range.
     OUT_OF_RANGE = 8

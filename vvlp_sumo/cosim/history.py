@@ -137,6 +137,11 @@ class PoseHistory:
         out = a + (b - a) * f[:, None]
         d_ang = np.mod(b[:, 2] - a[:, 2] + np.pi, 2 * np.pi) - np.pi  # shortest turn
         out[:, 2] = a[:, 2] + d_ang * f
+        # at a snapshot's own time its pose is known even where the other snapshot has none (a
+        # vehicle's last instant before it leaves, its first after it enters): a + (b - a) 0 is
+        # NaN for b NaN
+        at_a, at_b = f == 0.0, f == 1.0
+        out[at_a], out[at_b] = a[at_a], b[at_b]
         out[outside] = np.nan
         return out
 
