@@ -420,6 +420,108 @@ MUTATIONS = (
             ),
         ),
     ),
+    Mutation(
+        "tracker_process_noise_zero",
+        "tracker: process noise set to zero (the filter trusts constant velocity)",
+        (("vvlp_sumo/positioning/tracking.py", "        self.q = accel_std_m_s2**2", "        self.q = 0.0"),),
+    ),
+    Mutation(
+        "tracker_coast_from_last_fix",
+        "tracker: the prediction after a coast runs from the last fix instead of the last state",
+        (
+            (
+                "vvlp_sumo/positioning/tracking.py",
+                "dt[live] = t_s[live] - self.t_s[j[live]]",
+                "dt[live] = t_s[live] - self.t_fix_s[j[live]]",
+            ),
+        ),
+    ),
+    Mutation(
+        "run_id_ignores_scenario_bytes",
+        "a study run id that no longer hashes the scenario file's bytes",
+        (
+            (
+                "vvlp_sumo/study/spec.py",
+                'content["scenario_sha256"] = hashlib.sha256(Path(self.scenario).read_bytes()).hexdigest()',
+                'content["scenario_sha256"] = ""',
+            ),
+        ),
+    ),
+    Mutation(
+        "run_ignores_seed",
+        "`run` ignores --seed",
+        (("vvlp_sumo/cli.py", "        seed=args.seed,", "        seed=0,"),),
+    ),
+    Mutation(
+        "resume_after_latest_table",
+        "`resume` continues after the latest table's last instant instead of the earliest",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                "last = None if None in lasts else min(lasts)",
+                "last = None if None in lasts else max(lasts)",
+            ),
+        ),
+    ),
+    Mutation(
+        "channel_tx_only_y",
+        "`channel --tx x,y,z` keeps only y",
+        (
+            (
+                "vvlp_sumo/cli.py",
+                "points = np.array([xyz + [0.0] * (3 - len(xyz))])",
+                "points = np.array([[0.0, xyz[1], 0.0]])",
+            ),
+        ),
+    ),
+    Mutation(
+        "history_pose_nan_at_own_snapshot",
+        "pose history: a leaving vehicle's pose at its last snapshot is a + (b - a) 0 = NaN",
+        (("vvlp_sumo/cosim/history.py", "out[at_a], out[at_b] = a[at_a], b[at_b]", "pass"),),
+    ),
+    Mutation(
+        "unbounded_fixes_counted",
+        "fixes without a finite bound keep reason OK",
+        (
+            (
+                "vvlp_sumo/pair_stage.py",
+                "fixes = {name: undetermined_unbounded(fix, bounds[name]) for name, fix in fixes.items()}",
+                "pass",
+            ),
+        ),
+    ),
+    Mutation(
+        "study_workers_orphaned",
+        "study workers do not die with their driver (no initializer)",
+        (
+            (
+                "vvlp_sumo/study/executors.py",
+                "initializer=die_with_parent, initargs=(os.getpid(),)",
+                "initializer=None",
+            ),
+        ),
+    ),
+    Mutation(
+        "replay_span_from_zero",
+        "a replay's default VLP span starts at 0 s, not at the recording's first sample",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                "begin_s, duration_s = self.replay.first_s, max(",
+                "begin_s, duration_s = 0.0, max(",
+            ),
+        ),
+    ),
+    Mutation(
+        "map_coverage_unchecked",
+        "tracks off the given map import without an error or warning",
+        (("interaction_import/importer.py", "warnings += check_map_covers(tracks.table, lanelets, map_file)", "pass"),),
+    ),
+    Mutation(
+        "regression_tolerance_blind_to_estimates",
+        "the golden comparison's estimate tolerance a whole bound (1e7 x)",
+        (("tests/test_regression.py", "TAU_ESTIMATE = DELTA * SNR_MAX", "TAU_ESTIMATE = 1.0"),),
+    ),
 )
 
 

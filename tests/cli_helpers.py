@@ -25,8 +25,8 @@ def spawn(*args, **kw):
     return subprocess.Popen([sys.executable, "-m", "vvlp_sumo", *args], **kw)
 
 
-def wait_for_parts(out, n: int = 2, timeout_s: float = 120.0, poll_s: float = 0.1) -> None:
-    """Wait until a running run in ``out`` has written ``n`` estimates parts (or the timeout)."""
+def wait_for_parts(out, n: int = 2, timeout_s: float = 120.0, poll_s: float = 0.1, table: str = "estimates") -> None:
+    """Wait until a running run in ``out`` has written ``n`` parts of ``table`` (or the timeout)."""
     deadline = time.time() + timeout_s
-    while time.time() < deadline and len(list((out / "estimates").glob("part-*.parquet"))) < n:
+    while time.time() < deadline and len(list((out / table).glob("part-*.parquet"))) < n:
         time.sleep(poll_s)

@@ -26,10 +26,25 @@ def test_channel_sweep_table_csv_and_plot(tmp_path, capsys):
     assert "snr_db" in capsys.readouterr().out
 
 
-def test_channel_single_point_off_axis(capsys):
-    assert main(["channel", "--tx", "1.5,8,0.3", "--weather", "fog", "--daylight", "night"]) == 0
-    out = capsys.readouterr().out
-    assert "fog" in out and "OK" in out
+def test_channel_single_point_off_axis(tmp_path):
+    """--tx x,y,z is the TX position in the receiver-face frame, every coordinate of it: the row
+    equals the link budget computed here at that point, and its distance and bearing are the
+    point's (bearing atan2(x, y), the QRX's lateral angle)."""
+    import numpy as np
+
+    from vvlp_sumo.config import preset
+    from vvlp_sumo.report.link_budget import link_budget_table
+
+    csv = tmp_path / "one.csv"
+    assert main(["channel", "--tx", "1.5,8,0.3", "--weather", "fog", "--daylight", "night", "--csv", str(csv)]) == 0
+    row = pd.read_csv(csv)
+    assert len(row) == 1 and row.loc[0, "weather"] == "fog" and row.loc[0, "reason"] == "OK"
+    assert (row.loc[0, "x_m"], row.loc[0, "y_m"], row.loc[0, "z_m"]) == (1.5, 8.0, 0.3)
+    assert row.loc[0, "distance_m"] == pytest.approx(np.sqrt(1.5**2 + 8**2 + 0.3**2), rel=1e-12)
+    assert row.loc[0, "bearing_deg"] == pytest.approx(np.degrees(np.arctan2(1.5, 8.0)), rel=1e-12)
+    expected = link_budget_table(preset("physics"), np.array([[1.5, 8.0, 0.3]]), ["fog"], ["night"])
+    for col in ("power_uw", "power_a_uw", "power_c_uw", "snr_db", "delay_ns"):
+        assert row.loc[0, col] == pytest.approx(expected.loc[0, col], rel=1e-12), col
 
 
 @pytest.mark.parametrize(

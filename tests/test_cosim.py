@@ -203,18 +203,20 @@ def _sorted(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
-    """Kill a run (SIGKILL) after some parts are written, resume it: all three tables are identical,
-    row for row, to the same run done in one go (noise depends only on seed and step; the last
-    written step is recomputed to restore the running fixes' state)."""
+    """Kill a run (SIGKILL) once every table has parts on disk, resume it: all three tables are
+    identical, row for row, to the same run done in one go (noise depends only on seed and step;
+    the last written step is recomputed to restore the running fixes' state). The tables end at
+    different instants when killed (estimates flush more often than relations): the resume must
+    continue after the earliest of them."""
     args = [
         "run",
         "platoon",
         "--duration",
-        "3",
+        "4",
         "--methods",
         "all",
         "--chunk-rows",
-        "2000",
+        "60",
         "--measurements",
         "--availability",
         "--quiet",
@@ -222,15 +224,18 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     assert cli(*args, "--out", str(whole)).returncode == 0
     proc = spawn(*args, "--out", str(killed))
-    wait_for_parts(killed, 2, poll_s=0.05)
+    wait_for_parts(killed, 1, poll_s=0.02, table="relations")
+    wait_for_parts(killed, 2, poll_s=0.02)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert json.loads((killed / "manifest.json").read_text())["status"] == "running"
     written = read_table(killed, "estimates")
     assert 0 < len(written) < len(read_table(whole, "estimates"))  # killed part-way
+    lasts = {t: read_table(killed, t)["time_s"].max() for t in ("estimates", "links", "relations")}
+    assert len(set(lasts.values())) > 1, lasts  # what makes the earliest one matter
     r = cli("resume", str(killed), "--quiet")
     assert r.returncode == 0, r.stderr
-    assert "resuming" in r.stderr
+    assert f"resuming {killed} after t = {min(lasts.values()):.2f} s" in r.stderr, (lasts, r.stderr)
     manifest = json.loads((killed / "manifest.json").read_text())
     assert manifest["status"] == "complete" and len(manifest["resumed_unix_s"]) == 1
     for table in ("estimates", "links", "relations"):
@@ -334,3 +339,30 @@ def test_lane_change_under_survey2023_follows_the_survey_conventions(tmp_path):
         expected = a[rows] + 0.4 * (a[rows + 1] - a[rows])
         np.testing.assert_allclose(hs[axis].to_numpy()[rows], expected, rtol=0, atol=1e-4)
     assert np.abs(hs.y_true_m.to_numpy()[rows] - he.y_true_m.to_numpy()[rows]).max() > 1e-3  # it moved
+
+
+def test_run_flags_seed_and_weather_reach_the_run(tmp_path):
+    """`run --seed` changes the noise draws (same rows, other estimates; the same seed again gives
+    the same table) and `run --weather fog` the channel (every bound of the same rows larger:
+    fog attenuates, so each link's SNR falls)."""
+    base = ["run", "platoon", "--duration", "1", "--methods", "hybrid", "--quiet"]
+    tables = {}
+    for name, extra in {
+        "s0": ["--seed", "0"],
+        "s0b": ["--seed", "0"],
+        "s1": ["--seed", "1"],
+        "fog": ["--seed", "0", "--weather", "fog"],
+    }.items():
+        r = cli(*base, *extra, "--out", str(tmp_path / name))
+        assert r.returncode == 0, r.stderr
+        tables[name] = _sorted(read_table(tmp_path / name, "estimates"))
+    s0, s1, fog = tables["s0"], tables["s1"], tables["fog"]
+    pd.testing.assert_frame_equal(s0, tables["s0b"])
+    keys = ["time_s", "ego", "target", "ego_face", "target_face", "method"]
+    pd.testing.assert_frame_equal(s0[keys], s1[keys])
+    ok = (s0.reason == Reason.OK) & (s1.reason == Reason.OK)
+    assert ok.sum() > 50 and (s0.x_est_m[ok] != s1.x_est_m[ok]).all()
+    pd.testing.assert_series_equal(s0.sqrt_crlb_m, s1.sqrt_crlb_m)  # the bound is the geometry's
+    pd.testing.assert_frame_equal(s0[keys], fog[keys])
+    both = np.isfinite(s0.sqrt_crlb_m) & np.isfinite(fog.sqrt_crlb_m)
+    assert both.sum() > 50 and (fog.sqrt_crlb_m[both] > s0.sqrt_crlb_m[both]).all()
