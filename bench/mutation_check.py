@@ -518,6 +518,28 @@ MUTATIONS = (
         (("interaction_import/importer.py", "warnings += check_map_covers(tracks.table, lanelets, map_file)", "pass"),),
     ),
     Mutation(
+        "truncate_drops_the_cut_instant",
+        "a resume's cut drops the rows of the instant it continues after",
+        (
+            (
+                "vvlp_sumo/recorder.py",
+                'keep = frame[frame["time_s"] <= time_s + 1e-9]',
+                'keep = frame[frame["time_s"] < time_s]',
+            ),
+        ),
+    ),
+    Mutation(
+        "sigterm_resume_skips_a_step",
+        "a resume after SIGTERM skips the first step after the cut",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                "recorder.truncate_after(table, -np.inf if last is None else last)",
+                "recorder.truncate_after(table, -np.inf if last is None else last - 0.1)",
+            ),
+        ),
+    ),
+    Mutation(
         "regression_tolerance_blind_to_estimates",
         "the golden comparison's estimate tolerance a whole bound (1e7 x)",
         (("tests/test_regression.py", "TAU_ESTIMATE = DELTA * SNR_MAX", "TAU_ESTIMATE = 1.0"),),

@@ -48,7 +48,7 @@ def platoon(tmp_path: Path, params: dict[str, dict[str, str]] | None = None) -> 
     return tmp_path / "p.sumocfg"
 
 
-def run_platoon(tmp_path, params=None, penetration=1.0, overrides=None, methods="hybrid"):
+def run_platoon(tmp_path, params=None, penetration=1.0, overrides=None, methods="hybrid", measurements=False):
     cfg = preset("physics").replace(overrides or {})
     out = tmp_path / "run"
     with SumoRun(
@@ -59,6 +59,7 @@ def run_platoon(tmp_path, params=None, penetration=1.0, overrides=None, methods=
         duration_s=3.0,
         out_dir=out,
         availability=True,
+        measurements=measurements,
     ) as run:
         run.run()
     table, sample_s = av.run_availability(out)
@@ -93,12 +94,42 @@ def test_relations_of_the_platoon_are_the_hand_computed_ones(tmp_path):
 
 def test_the_hybrid_prediction_at_the_platoon_gap_is_cm_level(tmp_path):
     """The premise of the hand computation: at 10 m, straight behind, night, the hybrid's
-    predicted std (from its CRLB in the run) is far below 10 cm, and the mobility error 0."""
-    _, _, out = run_platoon(tmp_path)
-    est = pd.read_parquet(out / "estimates")
-    lead = est[(est["ego_face"] == "front") & (est["target_face"] == "rear")]
+    predicted std (from its CRLB in the run) is far below 10 cm, and the mobility error 0.
+
+    The std is checked both ways against the bound written out here: TX 1 at (0, 10 m) from RX 1
+    (the cars are identical and aligned), RX 2 at (L, 0) with L = 1.8 - 2 x 0.15 m (width, light
+    inset); x from the two bearings (gradient (y, -x) / r^2 each, the link's bearing std), y from
+    the two ranges (gradient (x, y) / r each, its range std), each the inverse Fisher matrix's
+    entry; sqrt(var x + var y) against the run's sqrt_crlb_m to 1e-6 (SUMO's poses of the aligned
+    cars, exact far below that)."""
+    _, _, out = run_platoon(tmp_path, measurements=True)
+    est = read_table(out, "estimates")
+    lead = est[(est["ego_face"] == "front") & (est["target_face"] == "rear") & (est["method"] == "hybrid")]
     assert lead["sqrt_crlb_m"].max() < 0.01
     assert lead["mobility_error_m"].max() < 1e-6
+    links = read_table(out, "links")
+    links = links[(links["ego_face"] == "front") & (links["target_face"] == "rear") & (links["tx"] == 1)]
+    by = links.pivot_table(index=["time_s", "ego"], columns="rx", values=["bearing_std_rad", "range_std_m"])
+    L = 1.8 - 2 * 0.15
+    rel = np.array([[0.0, 10.0], [0.0 - L, 10.0]])  # TX 1 from RX 1 and RX 2
+    r = np.hypot(rel[:, 0], rel[:, 1])
+    g_bearing = np.column_stack([rel[:, 1], -rel[:, 0]]) / r[:, None] ** 2
+    g_range = rel / r[:, None]
+
+    def inverse_fisher(grad, stds):
+        fisher = sum(np.outer(grad[k], grad[k]) / stds[k] ** 2 for k in range(2))
+        return np.linalg.inv(fisher)
+
+    want = {
+        key: np.sqrt(
+            inverse_fisher(g_bearing, [row[("bearing_std_rad", 1)], row[("bearing_std_rad", 2)]])[0, 0]
+            + inverse_fisher(g_range, [row[("range_std_m", 1)], row[("range_std_m", 2)]])[1, 1]
+        )
+        for key, row in by.iterrows()
+    }
+    got = lead.set_index(["time_s", "ego"])["sqrt_crlb_m"]
+    assert len(got) > 50 and set(got.index) <= set(want)
+    np.testing.assert_allclose(got.to_numpy(), [want[k] for k in got.index], rtol=1e-6)
 
 
 def test_a_car_with_its_lights_off_removes_the_links_to_it(tmp_path):
@@ -236,13 +267,43 @@ def test_bound_fidelity_has_the_same_links_in_view_as_analytic(highway_by_fideli
 
 
 def test_bound_fidelity_cm_level_availability_within_2_points_of_analytic(highway_by_fidelity):
-    shares = {}
+    """The bound fidelity's cm-level shares against the analytic run's, where the analytic run
+    has any (running and differential methods have none on this highway by day: 0 against 0
+    says nothing, so they are left out and at least two methods must remain). Both decide with
+    the same bound, so the bound itself is checked against what the analytic fixes did: the
+    bound fidelity writes the analytic run's bound on the rows they share, and the efficient
+    methods' fixes meet it (mean of (error / bound)^2 is 1 for an efficient unbiased estimator;
+    measured 0.86-0.98 here, heavy tails and the window's motion included; a bound off by a
+    factor sqrt(2) or more in std leaves [0.5, 2])."""
+    shares, est = {}, {}
     for f, d in highway_by_fidelity.items():
         table, _ = av.run_availability(d)
         shares[f] = av.fleet_summary(table).set_index(["relation", "method"])
-    diff = (shares["bound"]["cm_level"] - shares["analytic"]["cm_level"]).abs()
+        est[f] = read_table(d, "estimates")
+    informative = shares["analytic"]["cm_level"] > 0
+    assert informative.groupby(level="method").any().sum() >= 2, shares["analytic"]["cm_level"]
+    diff = (shares["bound"]["cm_level"] - shares["analytic"]["cm_level"]).abs()[informative]
     assert diff.max() <= 0.02, diff.sort_values().tail()
-    assert shares["analytic"]["cm_level"].max() > 0.05  # the comparison is not 0 against 0
+    keys = ["time_s", "ego", "target", "ego_face", "target_face", "method"]
+    both = est["analytic"].merge(est["bound"], on=keys, suffixes=("", "_bound"))
+    assert len(both) > 1000
+    # the closed-form bounds depend on the geometry and the noise model only: equal on the rows
+    # both have (the running methods' take the reported displacement, with odometry noise in
+    # the analytic run and from the truth in the bound fidelity; the fused bound the links its
+    # estimate used); a bound exists in one fidelity only where the analytic run lost a link's
+    # measurement to its noise (below threshold, a bearing pushed outside the usable FoV)
+    closed = both[both["method"].isin(["direct_bearing", "direct_range", "differential_bearing",
+                                        "differential_range", "hybrid"])]  # fmt: skip
+    mismatch = np.isfinite(closed["sqrt_crlb_m_bound"]) != np.isfinite(closed["sqrt_crlb_m"])
+    assert mismatch.mean() < 0.02, mismatch.mean()  # measured 0.3 %
+    same = closed[~mismatch]
+    np.testing.assert_allclose(same["sqrt_crlb_m_bound"], same["sqrt_crlb_m"], rtol=1e-9, equal_nan=True)
+    a = est["analytic"]
+    ok = a[(a["reason"] == Reason.OK) & (a["mobility_error_m"] < 0.1 * a["sqrt_crlb_m"])]
+    for method in ("direct_bearing", "direct_range", "fused"):
+        rows = ok[ok["method"] == method]
+        ratio = float(np.mean((rows["error_m"] / rows["sqrt_crlb_m"]) ** 2))
+        assert len(rows) > 1000 and 0.5 <= ratio <= 2.0, (method, len(rows), ratio)
 
 
 def test_bound_fidelity_refuses_tracked_methods():

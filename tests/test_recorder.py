@@ -36,6 +36,24 @@ def test_reopen_cuts_rows_after_a_time_and_continues_numbering(tmp_path):
     assert len(manifest["resumed_unix_s"]) == 1 and manifest["seed"] == 1
 
 
+def test_truncate_at_an_instant_keeps_all_of_its_rows(tmp_path):
+    """A resume cuts at the last instant every table has: that instant's rows (several pairs per
+    instant) stay, whichever part they are in and whatever the round-off of the time given
+    (0.1 + 0.04 is 0.14000000000000001), and every row after it goes."""
+    rec = Recorder(tmp_path, {}, chunk_rows=7)
+    times = np.repeat(np.round(0.01 * np.arange(20), 10), 3)  # 3 rows per instant, parts of 7 rows
+    for t in np.unique(times):
+        rec.add("estimates", pd.DataFrame({"time_s": times[times == t], "ego": ["a", "b", "c"]}))
+    rec.flush()
+    again = Recorder.reopen(tmp_path)
+    again.truncate_after("estimates", 0.1 + 0.04)
+    table = read_table(tmp_path, "estimates")
+    assert len(table) == 3 * 15 and again.rows["estimates"] == 45
+    np.testing.assert_array_equal(table.time_s, times[: 3 * 15])
+    again.truncate_after("estimates", 0.14 - 1e-3)  # between instants: 0.14 goes
+    assert len(read_table(tmp_path, "estimates")) == 3 * 14
+
+
 def test_reopen_refuses_complete_or_missing_runs(tmp_path):
     with pytest.raises(VvlpError, match="no manifest.json"):
         Recorder.reopen(tmp_path)

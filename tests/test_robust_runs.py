@@ -7,8 +7,11 @@ import signal
 import subprocess
 import time
 
+import pandas as pd
 import pytest
 from cli_helpers import cli, one_line_error, spawn, wait_for_parts
+
+from vvlp_sumo.recorder import read_table
 
 
 def manifest(folder):
@@ -112,31 +115,23 @@ def test_report_and_resume_on_a_corrupt_part(tmp_path, command):
 
 
 def test_sigterm_ends_a_run_like_ctrl_c_and_it_resumes(tmp_path):
-    out = tmp_path / "term"
-    args = [
-        "run",
-        "highway",
-        "--begin",
-        "60",
-        "--duration",
-        "30",
-        "--methods",
-        "hybrid",
-        "--chunk-rows",
-        "2000",
-        "--out",
-        str(out),
-        "--quiet",
-    ]
-    proc = spawn(*args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    wait_for_parts(out, 2, poll_s=0.2)
+    """SIGTERM mid-run: exit 130, the manifest says interrupted, the parts written are kept; the
+    resumed run's tables equal, row for row, those of the same run done in one go."""
+    args = ["run", "platoon", "--duration", "4", "--methods", "hybrid,fused", "--chunk-rows", "40", "--quiet"]
+    whole, out = tmp_path / "whole", tmp_path / "term"
+    assert cli(*args, "--out", str(whole)).returncode == 0
+    proc = spawn(*args, "--out", str(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_parts(out, 3, poll_s=0.02)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "Traceback" not in err and "resume" in err, err
     m = manifest(out)
-    assert m["status"] == "interrupted" and m["rows"]["estimates"] >= 2000
+    assert m["status"] == "interrupted" and 0 < m["rows"]["estimates"] < manifest(whole)["rows"]["estimates"]
     r = cli("resume", str(out), "--quiet", timeout=300)
     assert r.returncode == 0 and manifest(out)["status"] == "complete", r.stderr
+    keys = ["time_s", "ego", "target", "ego_face", "target_face", "method"]
+    a, b = (read_table(d, "estimates").sort_values(keys).reset_index(drop=True) for d in (whole, out))
+    pd.testing.assert_frame_equal(a, b)
 
 
 def test_ctrl_c_during_the_warm_up_leaves_an_interrupted_run(tmp_path):
