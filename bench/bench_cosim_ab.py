@@ -29,7 +29,7 @@ def one(tree: Path, a) -> dict[str, float]:
     script = tree / "bench" / "bench_cosim.py"
     cmd = [sys.executable, str(script), "--vehicles", str(a.vehicles), "--duration", str(a.duration)]
     cmd += ["--methods", a.methods]
-    # bench_cosim before the bound fidelity (#13) had no --fidelities and ran analytic only, its
+    # bench_cosim before the bound fidelity had no --fidelities and ran analytic only, its
     # rows starting with the vehicle target (us per face-pair instant in column 6, not 7)
     legacy = "--fidelities" not in script.read_text()
     if not legacy:

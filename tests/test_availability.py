@@ -1,4 +1,4 @@
-"""Fleet availability (issue #13) on a constructed case with known geometry: a platoon of four
+"""Fleet availability on a constructed case with known geometry: a platoon of four
 cars on a straight one-lane road (tests/data/straight), 10 m bumper gaps, all at 10 m/s, at
 night. Its relations are known by hand: v1, v2, v3 each have the car ahead as SUMO leader, v0,
 v1, v2 the car behind as follower; nobody is on an adjacent lane or oncoming. At 10 m and

@@ -1,4 +1,4 @@
-"""Fleet studies (issue #13): study files, content-derived run ids, the local and Ray executors
+"""Fleet studies: study files, content-derived run ids, the local and Ray executors
 on the shipped example study, restart after a kill, and a failing run among good ones."""
 
 import os

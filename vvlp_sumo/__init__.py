@@ -7,4 +7,4 @@ Data flow (one direction): traffic source -> geometry -> optical channel (:mod:`
 :mod:`vvlp_sumo.optics`) -> measurements -> positioning -> metrics/logs -> studies/reports.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

@@ -8,7 +8,7 @@ trims the heap's free top above 128 kB; every new array then costs a page fault 
 on first touch (~3 us each on the project's machine: the link signals' pass took 28 ms with
 fresh pages and 8 ms with reused ones). :func:`keep_freed_memory` raises both thresholds so
 freed arrays are reused by the next step. Peak RSS is the run's largest working set either
-way (docs/performance.md, "Tenth session"); memory stays with the process until it exits.
+way (docs/performance.md, "Memory"); memory stays with the process until it exits.
 
 Set the environment variable ``VVLP_SUMO_MALLOC=default`` to leave the allocator alone. Other
 C libraries (macOS, musl) are left alone too.

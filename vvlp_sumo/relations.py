@@ -1,5 +1,5 @@
 """Traffic relations between vehicles: which vehicle is whose leader, follower, adjacent-lane
-neighbour or oncoming vehicle (the cases a fleet availability study asks about, issue #13).
+neighbour or oncoming vehicle (the cases a fleet availability study asks about).
 
 Pure numpy on one instant's poses (no SUMO calls): the runner passes SUMO's own leader relation
 (``vehicle.getLeader`` within the receivers' range) and each vehicle's edge and lane index.

@@ -26,10 +26,12 @@ def plot_es5(table: pd.DataFrame, path) -> None:
     ax_s.set(title="(a) hybrid: std of the positioning error", xlabel=xlabel, ylabel="[m]")
     ax_m.set(title="(b) hybrid: mean of the positioning error", xlabel=xlabel, ylabel="[m]")
     mark_cm_level((ax_s, ax_m))
-    ax_s.legend(fontsize=7, ncol=2)
+    for ax in (ax_s, ax_m):  # the whole recording: instants without a fix show as gaps
+        ax.set_xlim(table.t_s.min(), table.t_s.max())
+    ax_m.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     fig.suptitle(
         f"ES5 - recorded collision threat ({table.trajectory.iloc[0]}), "
-        f"{table.preset.iloc[0]} preset, {int(table.iterations.iloc[0])} iterations; orange: 10 cm"
+        f"{table.preset.iloc[0]} preset, {int(table.iterations.iloc[0])} iterations"
     )
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -42,7 +42,7 @@ def plot_es6(table: pd.DataFrame, path) -> None:
         ax.legend(fontsize=7)
     fig.suptitle(
         f"ES6 - platooning at 0.25x-4x speed ({table.trajectory.iloc[0]}), clear night ({table.preset.iloc[0]} preset, "
-        f"{int(table.iterations.iloc[0])} iterations; orange: 10 cm)"
+        f"{int(table.iterations.iloc[0])} iterations)"
     )
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -35,7 +35,7 @@ def plot_es7(table: pd.DataFrame, path) -> None:
         ax.legend(fontsize=7)
     fig.suptitle(
         f"ES7 - TX patterns and heights ({table.trajectory.iloc[0]}, 1x), clear night "
-        f"({table.preset.iloc[0]} preset, {int(table.iterations.iloc[0])} iterations; orange: 10 cm)"
+        f"({table.preset.iloc[0]} preset, {int(table.iterations.iloc[0])} iterations)"
     )
     fig.savefig(path, dpi=110)
     plt.close(fig)

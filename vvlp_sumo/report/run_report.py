@@ -4,7 +4,7 @@ DIR`` regenerates them from the run's parquet parts). Schema: docs/schema.md.
 Memory does not grow with the run's length: the estimates are read one part at a time (only the
 columns needed), errors are accumulated in fixed log-spaced histograms (quantiles to within half
 a bin, 0.6 %), episodes are carried across parts and streamed to their parquet file, and the
-error-versus-time figure reads back only the rows of the three pairs it shows.
+error-versus-time figure reads back only the rows of the one pair it shows.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pyarrow as pa  # noqa: E402
@@ -381,12 +382,26 @@ def _summary_text(manifest: dict, cfg, stats: dict, methods: list[str], report_s
 
 
 #: Figure margins (fractions of the figure) that fit the two-line titles and the axis labels.
-_MARGINS = {"left": 0.11, "right": 0.97, "bottom": 0.11, "top": 0.87}
+#: figure margins (fixed: a layout engine costs ~40 % of the drawing); the legend stands in the
+#: right margin, off the data
+_MARGINS = {"left": 0.09, "right": 0.76, "bottom": 0.11, "top": 0.87}
+_FIGSIZE = (9, 4.5)
+#: the panels of the error-versus-time figure: the survey's method families, then ours (fused,
+#: tracked and registered methods)
+FAMILIES = {
+    "direct": ("direct_bearing", "direct_range", "hybrid"),
+    "differential": ("differential_bearing", "differential_range"),
+    "running": ("running_bearing", "running_range"),
+}
+
+
+def _legend_outside(ax) -> None:
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
 
 
 def _finish(fig, ax, path: Path, paths: list[Path]) -> None:
     ax.grid(True, which="major", alpha=0.3)
-    ax.legend(fontsize=7)
+    _legend_outside(ax)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     paths.append(path)
@@ -401,8 +416,8 @@ def _figures(
     drawn = [m for m in methods if m in stats and stats[m].max_error.sum()]
     if not drawn:
         return paths
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    fig.subplots_adjust(**_MARGINS)  # fixed margins: a layout engine costs ~40 % of the drawing
+    fig, ax = plt.subplots(figsize=_FIGSIZE)
+    fig.subplots_adjust(**_MARGINS)
     for m in drawn:
         h = stats[m].max_error
         cdf = np.cumsum(h) / h.sum()
@@ -412,8 +427,8 @@ def _figures(
     ax.set(xlabel=ERROR_LABEL, ylabel="CDF over the fixes", title=f"Error CDF per method\n{TX1_NOTE}")
     _finish(fig, ax, out / "error_cdf.png", paths)
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    fig.subplots_adjust(**_MARGINS)  # fixed margins: a layout engine costs ~40 % of the drawing
+    fig, ax = plt.subplots(figsize=_FIGSIZE)
+    fig.subplots_adjust(**_MARGINS)
     for m in drawn:
         bins = sorted(stats[m].by_distance)
         med = [_quantile(stats[m].by_distance[b], 0.5) for b in bins]
@@ -427,34 +442,51 @@ def _figures(
     )
     _finish(fig, ax, out / "error_vs_distance.png", paths)
 
-    top_keys = [k for k, _ in sorted(pair_rows.items(), key=lambda kv: -kv[1])[:3]]
-    bits = _KEY_BITS["method"]
-    names = episodes._columns(np.array(top_keys, np.int64) << bits) if top_keys else {}
-    top = [tuple(str(names[k][i]) for k in PAIR) for i in range(len(top_keys))]
-    if top:
-        sel = []
-        for path in _parts(run):
-            part = _read_part(path, PAIR_KEYS + ["time_s", "max_error_m", "reason"])
-            mask = np.isin(episodes._key(part) >> bits, top_keys)
-            sel.append(part[mask].assign(**{k: lambda f, k=k: f[k].astype(str) for k in PAIR_KEYS}))
-        rows = pd.concat(sel, ignore_index=True)
-        fig, axes = plt.subplots(len(top), 1, figsize=(8, 2.6 * len(top)), squeeze=False)
-        fig.subplots_adjust(left=0.09, right=0.98, bottom=0.2 / len(top), top=1 - 0.36 / len(top), hspace=0.55)
-        for ax, pair in zip(axes[:, 0], top):
-            mine = rows[(rows[PAIR] == pd.Series(pair, index=PAIR)).all(axis=1) & (rows.reason == Reason.OK)]
-            for m in drawn:
-                g = mine[mine.method == m].sort_values("time_s")
-                if len(g):
-                    ax.semilogy(g.time_s, g.max_error_m, lw=0.8, color=colours[m], label=m.replace("_", " "))
-            ax.axhline(CM_LEVEL_M, color="orange", lw=1, ls="--", label=CM_LABEL)
-            ax.set(
-                xlabel="t [s]", ylabel="paper's error [m]", title=f"{pair[0]} ({pair[2]}) sees {pair[1]} ({pair[3]})"
-            )
-            ax.grid(True, which="major", alpha=0.3)
-            ax.legend(fontsize=7, ncol=2)
-        title = f"Error versus time: the three pairs in view longest, every method of the run\n{TX1_NOTE}"
-        fig.suptitle(title, fontsize=9)
-        paths.append(out / "error_vs_time.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
+    top_keys = [k for k, _ in sorted(pair_rows.items(), key=lambda kv: -kv[1])[:1]]
+    if top_keys:
+        paths.append(_error_vs_time(run, episodes, top_keys[0], drawn, colours, out / "error_vs_time.png"))
     return paths
+
+
+def _error_vs_time(run: RunData, episodes: EpisodeStream, key: int, drawn: list[str], colours: dict, path: Path):
+    """The paper's error over time of the pair in view longest (most OK rows), one panel per
+    method family (:data:`FAMILIES`, then the others), so that no panel holds more than a few
+    lines; only this pair's rows are read back."""
+    bits = _KEY_BITS["method"]
+    names = episodes._columns(np.array([key], np.int64) << bits)
+    pair = tuple(str(names[k][0]) for k in PAIR)
+    sel = []
+    for part_path in _parts(run):
+        part = _read_part(part_path, PAIR_KEYS + ["time_s", "max_error_m", "reason"])
+        mask = (episodes._key(part) >> bits == key) & (part.reason.to_numpy() == Reason.OK)
+        sel.append(part[mask].assign(method=lambda f: f.method.astype(str)))
+    rows = pd.concat(sel, ignore_index=True)
+    known = {m for group in FAMILIES.values() for m in group}
+    panels = [(f, [m for m in drawn if m in group]) for f, group in FAMILIES.items()]
+    panels.append(("fused, tracked\nand others", [m for m in drawn if m not in known]))
+    panels = [(f, ms) for f, ms in panels if ms]
+    height = 1.9 * len(panels) + 1.1
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, height), sharex=True, squeeze=False)
+    fig.subplots_adjust(left=0.1, right=0.76, bottom=0.5 / height, top=1 - 0.8 / height, hspace=0.2)
+    for ax, (family, members) in zip(axes[:, 0], panels):
+        lo, hi = CM_LEVEL_M / 10, CM_LEVEL_M * 2  # at least the decade below the cm-level line
+        for m in members:
+            g = rows[rows.method == m].sort_values("time_s")
+            if len(g):
+                ax.semilogy(g.time_s, g.max_error_m, lw=0.8, color=colours[m], label=m.replace("_", " "))
+                lo, hi = min(lo, g.max_error_m.min()), max(hi, g.max_error_m.max())
+        ax.set_ylim(lo / 1.3, hi * 1.3)
+        ax.axhline(CM_LEVEL_M, color="orange", lw=1, ls="--", label=CM_LABEL)
+        ax.set_ylabel(f"{family}\nerror [m]", fontsize=8)
+        ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # decades only: the labels fit
+        ax.grid(True, which="major", alpha=0.3)
+        _legend_outside(ax)
+    axes[-1, 0].set_xlabel("SUMO time t [s]")
+    fig.suptitle(
+        "Paper's error (max over the following period) versus time, the pair in view longest:\n"
+        f"{pair[0]} ({pair[2]}) sees {pair[1]} ({pair[3]}); {TX1_NOTE}",
+        fontsize=9,
+    )
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
