@@ -518,6 +518,11 @@ MUTATIONS = (
         (("interaction_import/importer.py", "warnings += check_map_covers(tracks.table, lanelets, map_file)", "pass"),),
     ),
     Mutation(
+        "unscored_fixes_counted",
+        "fixes whose truth at the error reference is unknown keep reason OK",
+        (("vvlp_sumo/schema.py", 'cols["reason"][unscored] = Reason.NO_TRUTH', "pass"),),
+    ),
+    Mutation(
         "truncate_drops_the_cut_instant",
         "a resume's cut drops the rows of the instant it continues after",
         (

@@ -15,6 +15,22 @@ def test_help_and_version():
     assert out.returncode == 0 and __version__ in out.stdout
 
 
+def test_help_texts_say_the_defaults_the_code_has():
+    """`paper --help` names each experiment's default iterations, `run --help` every fidelity."""
+    import re
+
+    from vvlp_sumo.config import MeasureConfig
+    from vvlp_sumo.paper import EXPERIMENTS, get_experiment
+
+    text = " ".join(run("paper", "--help").stdout.split())
+    for name in EXPERIMENTS:
+        assert re.search(rf"\b{name} {get_experiment(name).default_iterations}\b", text), name
+    text = " ".join(run("run", "--help").stdout.split())
+    fidelity = next(f for f in MeasureConfig.__dataclass_fields__.values() if f.name == "fidelity")
+    for choice in fidelity.metadata["choices"]:
+        assert choice in text.rsplit("--fidelity", 1)[1][:300], choice  # its option text, not the usage
+
+
 def test_channel_sweep_table_csv_and_plot(tmp_path, capsys):
     csv, png = tmp_path / "lb.csv", tmp_path / "lb.png"
     assert main(["channel", "--range", "5:20:5", "--preset", "survey2023", "--csv", str(csv), "--plot", str(png)]) == 0

@@ -305,3 +305,24 @@ def test_pose_history_knows_a_vehicle_at_its_last_and_first_snapshot():
     hist.push(snap(0.1, [0, 2], [1.0, 20.0]))
     st = hist.state_at(np.array([0.0, 0.0, 0.05, 0.1, 0.1, 0.05, 0.1]), np.array([1, 0, 1, 2, 0, 2, 1]))
     np.testing.assert_array_equal(st[:, 0], [10.0, 0.0, np.nan, 20.0, 1.0, np.nan, np.nan])
+
+
+def test_a_fix_without_a_truth_is_not_counted():
+    """A pair-instant whose truth at the error reference is unknown (a vehicle left between the
+    fix and its error reference, 4 ms later under survey2023) keeps its fix's coordinates but is
+    NO_TRUTH, not OK; rows with a truth keep their reasons."""
+    from vvlp_sumo import schema
+    from vvlp_sumo.geometry import PairSet
+    from vvlp_sumo.positioning import Fix
+    from vvlp_sumo.reasons import Reason
+
+    ps = PairSet(np.array([0, 1]), np.array([1, 0]), np.array([0, 1]), np.array([1, 0]))
+    truth = np.array([[0.1, 10.0], [np.nan, np.nan]])
+    fix = Fix(np.array([0.12, -0.3]), np.array([9.9, 8.0]), np.array([Reason.OK, Reason.OK], np.int8))
+    other = Fix(np.array([np.nan, np.nan]), np.array([np.nan, np.nan]), np.full(2, Reason.OCCLUDED, np.int8))
+    two = np.zeros((2, 2))
+    frame = schema.estimates_frame(
+        np.array([1.0, 1.0]), ps, {"a": fix, "b": other}, truth, two, two, np.ones((2, 2)), two, {}, ["v0", "v1"]
+    )
+    assert list(frame["reason"]) == [Reason.OK, Reason.NO_TRUTH, Reason.OCCLUDED, Reason.OCCLUDED]
+    assert frame["x_est_m"].iloc[1] == -0.3

@@ -38,3 +38,6 @@ class Reason(IntEnum):
     #: A fix whose predicted error (std plus mobility-induced error) is not below the survey's
     #: cm-level 10 cm (availability tables only).
     NOT_CM_LEVEL = 12
+    #: The truth at the fix's error reference is not known: the ego or the target left the
+    #: simulation (or the run ended) before it. The fix is kept but cannot be scored.
+    NO_TRUTH = 13

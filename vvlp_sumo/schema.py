@@ -13,6 +13,7 @@ import pandas as pd
 
 from .config import DAYLIGHTS, WEATHERS
 from .geometry import FACE_NAMES, PairSet
+from .reasons import Reason
 
 #: Version of the tables and manifest layout; :func:`vvlp_sumo.recorder.read_run` refuses others.
 SCHEMA_VERSION = 1
@@ -176,6 +177,9 @@ def estimates_frame(
         "reason": np.concatenate([f.reason for f in fixes.values()]).astype(np.int8),
         "distance_m": tile(np.hypot(truth_xy_m[:, 0], truth_xy_m[:, 1])),
     }
+    # a fix counts only where it can be scored: OK rows without a truth become NO_TRUTH
+    unscored = (cols["reason"] == Reason.OK) & ~np.isfinite(cols["x_true_m"] + cols["y_true_m"])
+    cols["reason"][unscored] = Reason.NO_TRUTH
     cols.update({key: tile(val) for key, val in context.items()})
     return pd.DataFrame(cols | _names(cols, registry_ids))
 
