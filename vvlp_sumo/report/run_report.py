@@ -340,7 +340,7 @@ def _summary_text(manifest: dict, cfg, stats: dict, methods: list[str], report_s
     wall = manifest.get("wall_s", {})
     sumo_s, vlp_s = wall.get("sumo", float("nan")), wall.get("vlp", float("nan"))
     resumed = bool(manifest.get("resumed_unix_s"))
-    session = "the last span (the run was resumed: SUMO and VLP since the resume)" if resumed else "the run"
+    span = "the last span (the run was resumed: SUMO and VLP since the resume)" if resumed else "the run"
     rate = (end - begin) / (sumo_s + vlp_s) if (sumo_s + vlp_s) > 0 and not resumed else float("nan")
     lines = [
         f"# vvlp-sumo run: {manifest.get('sumocfg', '?')}",
@@ -352,7 +352,7 @@ def _summary_text(manifest: dict, cfg, stats: dict, methods: list[str], report_s
         f"{cfg.daylight.condition.replace('_', ' ')}; seed {manifest.get('seed')}",
         "",
         f"mean face pairs in view per VLP instant {manifest.get('mean_pairs_per_instant', float('nan')):.1f} "
-        f"({session}); wall time of {session}: SUMO {sumo_s:.1f} s, VLP {vlp_s:.1f} s"
+        f"({span}); wall time of {span}: SUMO {sumo_s:.1f} s, VLP {vlp_s:.1f} s"
         + (f" ({rate:.2g} simulated s per wall s)" if np.isfinite(rate) else "")
         + f"; report {report_s:.1f} s",
         "",
