@@ -22,18 +22,24 @@ LENS_FOV_DEG = preset("physics").qrx.lens_fov_deg
 MAX_RANGE_M = preset("physics").qrx.max_range_m
 
 
-def pipeline(vehicles, step_s=0.1, methods="direct_bearing", overrides=None):
+def pipeline(vehicles, step_s=0.1, methods="direct_bearing", overrides=None, z_m=None, slope_deg=None):
     """A plugin over vehicles given as (id, x, y, vx, vy) at t = 0 [m, m/s], all heading north
-    (angle 0) and moving at constant velocity over one SUMO step; returns (plugin, registry
+    (angle 0) and moving at constant velocity over one SUMO step, optionally at ground heights
+    ``z_m`` [m] on roads of slope ``slope_deg`` (a network with z); returns (plugin, registry
     indices, VLP instants of the step)."""
     reg = Registry()
     idx = np.array([reg.add(v[0], LENGTH_M, WIDTH_M, HEIGHT_M, INSET_M, True) for v in vehicles])
     hist = PoseHistory(reg, keep=8)
     xy0 = np.array([v[1:3] for v in vehicles], float)
     vel = np.array([v[3:5] for v in vehicles], float)
+    height = ()
+    if z_m is not None:
+        slope = np.radians(np.zeros(len(idx)) if slope_deg is None else np.asarray(slope_deg, float))
+        height = (np.asarray(z_m, float), slope)
     for t in (0.0, step_s):
         xy = xy0 + vel * t
-        hist.push(Snapshot(t, idx, xy[:, 0], xy[:, 1], np.zeros(len(idx)), np.hypot(vel[:, 0], vel[:, 1])))
+        speed = np.hypot(vel[:, 0], vel[:, 1])
+        hist.push(Snapshot(t, idx, xy[:, 0], xy[:, 1], np.zeros(len(idx)), speed, *height))
     cfg = preset("physics").replace({"daylight.condition": "night", **(overrides or {})})
     plugin = VlpPlugin(cfg, get_methods(methods), hist, seed=0)
     period = plugin.period_s
@@ -326,3 +332,50 @@ def test_a_fix_without_a_truth_is_not_counted():
     )
     assert list(frame["reason"]) == [Reason.OK, Reason.NO_TRUTH, Reason.OCCLUDED, Reason.OCCLUDED]
     assert frame["x_est_m"].iloc[1] == -0.3
+
+
+@pytest.mark.parametrize(
+    "dz_m,linked",
+    [(6.0, False), (-6.0, False), (2.0, True), (0.0, True)],
+    ids=["deck-above", "tunnel-below", "ramp", "flat"],
+)
+def test_vehicles_on_different_levels_have_no_link(dz_m, linked):
+    """A target 10 m ahead (bumper to bumper) 6 m above or below the ego (a bridge deck, a tunnel:
+    more than 4 m apart at 31 deg, steeper than any road) has no link; 2 m above (11 deg, a ramp)
+    it keeps its links, and the measured range is the 3-D distance (within 5 predicted stds)."""
+    cars = [("ego", 0.0, 0.0, 0.0, 0.0), ("target", 0.0, 10.0 + LENGTH_M, 0.0, 0.0)]
+    plugin, idx, times = pipeline(cars, z_m=[0.0, dz_m])
+    counts = plugin.estimate(times, idx, np.ones(2, bool))
+    if not linked:
+        assert counts == [0] * len(times)
+        return
+    assert counts == [2] * len(times)
+    ps, m = plugin.current["pairs"], plugin.current["measurements"]
+    row = int(np.flatnonzero(ps.ego == idx[0])[0])  # the ego's front receivers
+    for rx, rx_x in enumerate((-HALF_LIGHTS_M, HALF_LIGHTS_M)):
+        for tx, tx_x in enumerate((-HALF_LIGHTS_M, HALF_LIGHTS_M)):
+            d3 = np.sqrt((tx_x - rx_x) ** 2 + 10.0**2 + dz_m**2)
+            assert abs(m.range_m[row, rx, tx] - d3) < 5 * m.range_std_m[row, rx, tx], (rx, tx, d3)
+
+
+@pytest.mark.parametrize("occluder_z_m,blocked", [(7.0, False), (0.0, True)], ids=["on-a-deck-above", "same-road"])
+def test_an_occluder_on_another_level_hides_nothing(occluder_z_m, blocked):
+    """Ego and target 20 m apart on one road; a third vehicle between them blocks their links
+    when it is on their road, not when it drives on a deck 7 m above."""
+    cars = [("ego", 0.0, 0.0, 0.0, 0.0), ("target", 0.0, 25.0, 0.0, 0.0), ("occluder", 0.0, 15.0, 0.0, 0.0)]
+    plugin, idx, times = pipeline(cars, z_m=[0.0, 0.0, occluder_z_m])
+    counts = plugin.estimate(times, idx, np.array([True, True, False]))
+    assert counts == ([0] if blocked else [2]) * len(times)
+
+
+def test_the_rear_lights_follow_the_road_slope():
+    """On a 10 % uphill road (5.71 deg) the rear face of a 5 m car lies 5 sin(5.71 deg) = 0.497 m
+    below its front bumper's ground height; both faces' lights at the light height above it."""
+    from vvlp_sumo.geometry import FRONT, REAR, Vehicles, unit_positions
+
+    one = lambda x: np.array([x], float)  # noqa: E731
+    v = Vehicles(one(3.0), one(4.0), one(0.0), one(LENGTH_M), one(WIDTH_M), one(HEIGHT_M), one(INSET_M),
+                 one(12.0), one(np.arctan(0.1)))  # fmt: skip
+    z = unit_positions(v)[0, :, :, 2]
+    np.testing.assert_allclose(z[FRONT], 12.0 + HEIGHT_M, rtol=1e-15)
+    np.testing.assert_allclose(z[REAR], 12.0 + HEIGHT_M - LENGTH_M * np.sin(np.arctan(0.1)), rtol=1e-15)

@@ -22,6 +22,17 @@ from scipy.spatial import cKDTree
 
 from .jit import inline_kernel, kernel
 
+#: Levels of the road network (ours): two points more than ``LEVEL_SEPARATION_M`` apart in height
+#: at an elevation angle steeper than ``MAX_ROAD_GRADE_DEG`` cannot be on one road surface, so a
+#: deck or a tunnel's roof lies between them (SUMO's networks carry no 3D structure to test):
+#: a link between them has no line of sight, and a vehicle there occludes nothing of the other
+#: level. 4 m is a tunnel's or an underpass's clearance above the road (about the 4-4.5 m
+#: vehicle height limit of European and US roads); 14 deg (25 %) is steeper than public
+#: roads' ramps (motorway ramps up to ~6-8 %, the steepest streets ~20-25 %), so vehicles on one
+#: ramp or grade keep their links.
+LEVEL_SEPARATION_M = 4.0
+MAX_ROAD_GRADE_DEG = 14.0
+
 FRONT, REAR = 0, 1
 FACE_NAMES = ("front", "rear")
 #: Units of a face in TX order (TX 1, TX 2) for a viewer in front of the face.
@@ -39,6 +50,10 @@ class Vehicles:
     width_m: np.ndarray
     light_height_m: np.ndarray
     light_inset_m: np.ndarray
+    #: ground height at the front bumper (SUMO's z) [m] and the road's slope along the heading
+    #: (SUMO's, uphill positive) [rad]; None: a flat network at z = 0
+    ground_z_m: np.ndarray | None = None
+    slope_rad: np.ndarray | None = None
 
     @property
     def heading(self) -> np.ndarray:
@@ -58,13 +73,25 @@ def face_normals(v: Vehicles) -> np.ndarray:
     return np.stack([h, -h], axis=1)
 
 
+def face_heights_m(v: Vehicles) -> np.ndarray:
+    """(n, 2 faces) height of each face's lights [m]: the ground z under the face plus the light
+    height; the rear face lies length x sin(slope) below the front bumper on an uphill road (the
+    vehicle's pitch is the road's). A flat network (no z): the light height."""
+    height = np.asarray(v.light_height_m, float)
+    if v.ground_z_m is None:
+        return np.stack([height, height], -1)
+    z = np.asarray(v.ground_z_m, float) + height
+    drop = 0.0 if v.slope_rad is None else np.asarray(v.length_m, float) * np.sin(np.asarray(v.slope_rad, float))
+    return np.stack([z, z - drop], -1)
+
+
 def unit_positions(v: Vehicles) -> np.ndarray:
     """(n, 2 faces, 2 units, 3) world positions of the VLC units in receiver order: the four
-    points of :func:`unit_xy` at the light height (its frame taken once for all four; one
-    compiled pass, :func:`_unit_positions`)."""
+    points of :func:`unit_xy` at their face's height (:func:`face_heights_m`; the frame taken
+    once for all four; one compiled pass, :func:`_unit_positions`)."""
     n = len(v.x_m)
     out = np.empty((n, 2, 2, 3))
-    f = lambda a: np.asarray(a, float)  # noqa: E731
+    f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
     angle = f(v.angle_rad)
     _unit_positions(
         f(v.x_m),
@@ -74,16 +101,16 @@ def unit_positions(v: Vehicles) -> np.ndarray:
         f(v.length_m),
         f(v.width_m),
         f(v.light_inset_m),
-        f(v.light_height_m),
+        f(face_heights_m(v)),
         out,
     )
     return out
 
 
 @kernel
-def _unit_positions(x, y, sin_a, cos_a, length, width, inset, height, out):
+def _unit_positions(x, y, sin_a, cos_a, length, width, inset, face_z, out):
     """:func:`_unit_xy` of every face and unit, in its order of operations (heading (sin, cos),
-    left (-cos, sin)), at the light height."""
+    left (-cos, sin)), at its face's height ``face_z`` (n, 2)."""
     for i in range(x.size):
         for face in range(2):
             back = length[i] if face == REAR else 0.0
@@ -93,7 +120,7 @@ def _unit_positions(x, y, sin_a, cos_a, length, width, inset, height, out):
                 off = side * (width[i] / 2 - inset[i])
                 out[i, face, unit, 0] = bx + off * -cos_a[i]
                 out[i, face, unit, 1] = by + off * sin_a[i]
-                out[i, face, unit, 2] = height[i]
+                out[i, face, unit, 2] = face_z[i, face]
 
 
 def unit_xy(v: Vehicles, face: np.ndarray, unit: np.ndarray) -> np.ndarray:
@@ -443,6 +470,10 @@ def occluded_links(
     pair_of, occ = occluder_candidates(
         f(mid), f(radius), f(rx_mid), f(tx_mid), f(centres[last:]), known, near_m, e_pos, g_pos
     )
+    if v.ground_z_m is not None and pair_of.size:  # a vehicle on a deck above hides nothing below
+        z = np.asarray(v.ground_z_m, float)[last:]
+        keep = same_level(z[occ], 0.5 * (z[e_pos[pair_of]] + z[g_pos[pair_of]]))
+        pair_of, occ = pair_of[keep], occ[keep]
     blocked = np.zeros(k * n * 4, bool)
     blocked_face_links(
         f(units),
@@ -462,3 +493,28 @@ def occluded_links(
         blocked,
     )
     return blocked.reshape(-1, 2, 2)
+
+
+def separated_levels(tx_xyz_m: np.ndarray, rx_separation_m: np.ndarray) -> np.ndarray:
+    """(n, 2 rx, 2 tx) True where a link's ends lie on different levels of the road network
+    (:data:`LEVEL_SEPARATION_M`, :data:`MAX_ROAD_GRADE_DEG`): ``tx_xyz_m`` (n, 2 tx, 3) the TXs in
+    the receiver-face frame (origin RX 1, RX 2 at (L, 0, 0), z up), ``rx_separation_m`` (n,) L."""
+    tx = np.asarray(tx_xyz_m, float)
+    out = np.empty(tx.shape[:1] + (2, 2), bool)
+    for rx, x0 in enumerate((0.0, 1.0)):  # both receivers of a face share its height
+        dh = np.hypot(tx[..., 0] - x0 * np.asarray(rx_separation_m, float)[:, None], tx[..., 1])
+        out[:, rx] = different_levels(dh, tx[..., 2])
+    return out
+
+
+def different_levels(horizontal_m: np.ndarray, dz_m: np.ndarray) -> np.ndarray:
+    """Whether two points ``horizontal_m`` apart horizontally and ``dz_m`` in height lie on
+    different levels of the road network (:data:`LEVEL_SEPARATION_M`, :data:`MAX_ROAD_GRADE_DEG`)."""
+    dz = np.abs(np.asarray(dz_m, float))
+    return (dz > LEVEL_SEPARATION_M) & (dz > np.asarray(horizontal_m, float) * np.tan(np.radians(MAX_ROAD_GRADE_DEG)))
+
+
+def same_level(z_a_m: np.ndarray, z_b_m: np.ndarray) -> np.ndarray:
+    """Whether ground heights ``z_a_m`` and ``z_b_m`` [m] can be one level: within
+    :data:`LEVEL_SEPARATION_M` (an occluder counts for the links at its level only)."""
+    return np.abs(np.asarray(z_a_m, float) - np.asarray(z_b_m, float)) <= LEVEL_SEPARATION_M

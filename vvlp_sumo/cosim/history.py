@@ -83,6 +83,17 @@ class Snapshot:
     y_m: np.ndarray
     angle_rad: np.ndarray
     speed_m_s: np.ndarray
+    #: SUMO's z at the front bumper [m] and the road's slope along the heading [rad] (None: 0)
+    z_m: np.ndarray | None = None
+    slope_rad: np.ndarray | None = None
+
+    @property
+    def has_height(self) -> bool:
+        return self.z_m is not None
+
+
+#: the pose history's state columns
+STATE = ("x", "y", "angle", "speed", "z", "slope")
 
 
 class PoseHistory:
@@ -103,10 +114,13 @@ class PoseHistory:
         self._cache = None
 
     def _dense_all(self) -> tuple[np.ndarray, np.ndarray]:
-        """(times (k,), states (k, n, 4)), rebuilt once after each push."""
+        """(times (k,), states (k, n, c)), rebuilt once after each push: c = len(STATE) columns
+        where a snapshot carries heights, else the first four (a flat network: no z to carry)."""
         n = len(self.registry.ids)
         if self._cache is None or self._cache[1].shape[1] != n:
-            self._cache = (np.array([s.time_s for s in self.snaps]), np.stack([self._dense(s, n) for s in self.snaps]))
+            width = len(STATE) if self.has_height else 4
+            dense = np.stack([self._dense(s, n, width) for s in self.snaps])
+            self._cache = (np.array([s.time_s for s in self.snaps]), dense)
         return self._cache
 
     @property
@@ -118,16 +132,26 @@ class PoseHistory:
     def span_s(self) -> tuple[float, float]:
         return (self.snaps[0].time_s, self.snaps[-1].time_s) if self.snaps else (np.nan, np.nan)
 
-    def _dense(self, snap: Snapshot, n: int) -> np.ndarray:
-        out = np.full((n, 4), np.nan)
-        out[snap.idx] = np.column_stack([snap.x_m, snap.y_m, snap.angle_rad, snap.speed_m_s])
+    def _dense(self, snap: Snapshot, n: int, width: int) -> np.ndarray:
+        out = np.full((n, width), np.nan)
+        columns = [snap.x_m, snap.y_m, snap.angle_rad, snap.speed_m_s]
+        if width > 4:
+            zero = np.zeros(len(snap.idx))
+            columns += [zero if snap.z_m is None else snap.z_m, zero if snap.slope_rad is None else snap.slope_rad]
+        out[snap.idx] = np.column_stack(columns)
         return out
 
+    @property
+    def has_height(self) -> bool:
+        """Whether any snapshot held carries heights (a network with z)."""
+        return any(s.has_height for s in self.snaps)
+
     def state_at(self, t_s: np.ndarray, idx: np.ndarray, extrapolate_s: float = 0.0) -> np.ndarray:
-        """(m, 4) x, y, angle, speed of vehicles ``idx`` at times ``t_s`` (m,); NaN if unknown.
+        """(m, c) x, y, angle, speed (and, where the snapshots carry heights, z and slope:
+        :data:`STATE`) of vehicles ``idx`` at times ``t_s`` (m,); NaN if unknown.
         Up to ``extrapolate_s`` after the latest snapshot, poses continue along the last step's
         motion (for the survey's running-fix convention, which needs a pose just ahead)."""
-        times, dense = self._dense_all()  # (k,), (k, n, 4)
+        times, dense = self._dense_all()  # (k,), (k, n, c)
         t_s = np.broadcast_to(np.asarray(t_s, float), idx.shape)
         k = np.clip(np.searchsorted(times, t_s, side="right") - 1, 0, len(times) - 2)
         t0, t1 = times[k], times[k + 1]
@@ -148,4 +172,6 @@ class PoseHistory:
     def vehicles_at(self, t_s, idx: np.ndarray, extrapolate_s: float = 0.0) -> Vehicles:
         st = self.state_at(t_s, idx, extrapolate_s)
         length, width, height, inset = self.registry.arrays(idx)
-        return Vehicles(st[:, 0], st[:, 1], st[:, 2], length, width, height, inset)
+        if st.shape[1] == 4:
+            return Vehicles(st[:, 0], st[:, 1], st[:, 2], length, width, height, inset)
+        return Vehicles(st[:, 0], st[:, 1], st[:, 2], length, width, height, inset, st[:, 4], st[:, 5])

@@ -35,6 +35,7 @@ from ..geometry import (
     face_normals,
     face_pair_geometry,
     occluded_links,
+    separated_levels,
     tx1_in_face_frame,
     unit_positions,
 )
@@ -178,6 +179,8 @@ class VlpPlugin:
                 margin_m,
             )
             blocked[:, visible] = sub.reshape(k_n, visible.size, 2, 2)
+        if self.history.has_height:  # a deck or a tunnel roof between two levels of the network
+            blocked |= separated_levels(tx1, sep).reshape(k_n, n, 2, 2)
         m = blank_links(m, blocked.reshape(m_rows, 2, 2))
         # a fix describes its window's middle: TX positions there (SUMO's motion is linear within a
         # step, so the mean of the window's ends)

@@ -32,6 +32,7 @@ from .. import __version__, relations, schema
 from ..allocator import keep_freed_memory
 from ..config import Config
 from ..errors import VvlpError
+from ..geometry import different_levels
 from ..positioning import Estimator
 from ..reasons import Reason
 from ..recorder import Recorder
@@ -200,6 +201,8 @@ class SumoRun:
         self.availability = availability and out_dir is not None
         self.plugin.keep_unseen = self.availability
         self._min_gap_m: list[float] = []  # SUMO's minGap of each registered vehicle [m]
+        #: whether a vehicle has been seen above or below z = 0: the network has heights
+        self._network_has_height = False
         self._next_k = 0
         self.t_s = 0.0
         self.pairs_per_instant: list[int] = []
@@ -525,12 +528,22 @@ class SumoRun:
                 )
                 self._min_gap_m.append(veh.getMinGap(vid))  # a vType constant: read once
 
-    def _poses(self, ids) -> tuple[np.ndarray, np.ndarray]:
-        """(registry indices, (n, 4) x, y, angle [rad], speed) of vehicles ``ids`` now."""
+    def _poses(self, ids) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """(registry indices, (n, 4) x, y, angle [rad], speed, and (n, 2) z [m] and slope [rad]
+        or None on a flat network) of vehicles ``ids`` now."""
         veh = self._sumo.vehicle
         # map() over the ids: the per-vehicle reads without a Python frame per vehicle
         idx = np.fromiter(map(self.registry.index.__getitem__, ids), int, len(ids))
-        xy = np.fromiter(itertools.chain.from_iterable(map(veh.getPosition, ids)), float, 2 * len(ids)).reshape(-1, 2)
+        xyz = np.fromiter(itertools.chain.from_iterable(map(veh.getPosition3D, ids)), float, 3 * len(ids))
+        xyz = xyz.reshape(-1, 3)
+        xy = xyz[:, :2]
+        height = None
+        if self._network_has_height or np.any(xyz[:, 2] != 0.0):
+            # a network with z (tunnels, bridges, ramps): the heights and the road's slope,
+            # read from the first vehicle above z = 0 on
+            self._network_has_height = True
+            slope = np.radians(np.fromiter(map(veh.getSlope, ids), float, len(ids)))
+            height = np.column_stack([xyz[:, 2], slope])
         angle = np.radians(np.fromiter(map(veh.getAngle, ids), float, len(ids)))
         speeds = np.fromiter(map(veh.getSpeed, ids), float, len(ids))
         if self.replay is not None:  # moved vehicles: the recorded speed (SUMO's is from displacement)
@@ -543,7 +556,7 @@ class SumoRun:
                     if vid in self.replay.pose:
                         xf, yf, angle_deg = self.replay.pose[vid]
                         xy[j], angle[j] = (xf, yf), math.radians(angle_deg)
-        return idx, np.column_stack([xy, angle, speeds])
+        return idx, np.column_stack([xy, angle, speeds]), height
 
     def _snapshot(self):
         """Read SUMO's vehicles now into the history; returns (registry indices present, their
@@ -554,12 +567,13 @@ class SumoRun:
         ids = veh.getIDList()
         index = self.registry.index
         self._register(ids)
-        idx, state = self._poses(ids)
+        idx, state, height = self._poses(ids)
         placed = state[:, 0] != INVALID_POSITION_M
         if not placed.all():  # added in this step, placed at its end (GUI, mid-step): next step
             ids = [v for v, ok in zip(ids, placed) if ok]
             idx, state = idx[placed], state[placed]
-        self.history.push(Snapshot(self.t_s, idx, *state.T))
+            height = None if height is None else height[placed]
+        self.history.push(Snapshot(self.t_s, idx, *state.T, *(() if height is None else height.T)))
         equipped = np.asarray(self.registry.equipped, bool)[idx]
         if not (self.plugin.keep_rows or self.availability):
             return idx, equipped, {}  # no table takes the SUMO context: lanes and leaders not read
@@ -608,6 +622,10 @@ class SumoRun:
         lane_index = np.asarray(self._lane_index + [-1])[lane_codes]
         edge = np.asarray(ctx["edge"].codes)[idx]
         e, g, rel = relations.relation_pairs(centre, angle, edge, lane_index, leader_pos, self.cfg.qrx.max_range_m)
+        if snap.has_height:  # a vehicle on a deck above or in a tunnel below is no relation of the ego
+            z = snap.z_m[whole] - 0.5 * length * np.sin(snap.slope_rad[whole])  # at the vehicle's centre
+            level = ~different_levels(np.hypot(*(centre[e] - centre[g]).T), z[e] - z[g])
+            e, g, rel = e[level], g[level], rel[level]
         ego, target = idx[e], idx[g]
         gap = ctx["leader_gap_m"]
         gap_m = np.where(rel == relations.LEADER, gap[ego], np.where(rel == relations.FOLLOWER, gap[target], np.nan))
