@@ -182,6 +182,19 @@ def _cmd_import_interaction(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_build_most(args: argparse.Namespace) -> int:
+    from .cosim.most import build_most
+
+    classes = tuple(c.strip() for c in args.classes.split(",")) if args.classes else None
+    say = (lambda msg: None) if args.quiet else (lambda msg: print(msg, file=sys.stderr))
+    files = build_most(args.source, args.out, args.end, args.seed, args.state_at, classes, progress=say)
+    for role, path in files.items():
+        print(f"  {role:18s} {path}")
+    run_cfg = files.get("sumocfg_from_state", files["sumocfg"])
+    print(f"  run it:            vvlp-sumo run {run_cfg} --duration 10 --out RUN")
+    return 0
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     from .cosim.scenarios import SCENARIOS, routes_dir
 
@@ -417,6 +430,26 @@ def build_parser() -> argparse.ArgumentParser:
     )
     im.add_argument("--out", required=True, metavar="DIR", help="folder for the SUMO files")
     im.set_defaults(func=_cmd_import_interaction)
+
+    bm = sub.add_parser(
+        "build-most",
+        help="build the MoST (Monaco) city scenario from a MoST folder with SUMO's tools (docs/real_networks.md)",
+    )
+    bm.add_argument("source", metavar="MOST_DIR", help="a folder like MoST's: network.osm, most.netcfg, typemap/, ...")
+    bm.add_argument("--out", required=True, metavar="DIR", help="folder for the network, demand and .sumocfg")
+    bm.add_argument("--end", type=float, default=2400.0, metavar="S", help="last departure [s] (default 2400)")
+    bm.add_argument("--seed", type=int, default=0, help="random seed of the demand (default 0)")
+    bm.add_argument(
+        "--state-at", type=float, default=None, metavar="S", help="also save SUMO's state at S s (a warm start)"
+    )
+    bm.add_argument(
+        "--classes",
+        default=None,
+        metavar="C[,C]",
+        help="demand classes (default all: passenger, motorcycle, truck, bus, bicycle, pedestrian)",
+    )
+    bm.add_argument("--quiet", action="store_true", help="no progress messages")
+    bm.set_defaults(func=_cmd_build_most)
 
     sc = sub.add_parser("scenarios", help="list the shipped SUMO scenarios")
     sc.set_defaults(func=_cmd_scenarios)

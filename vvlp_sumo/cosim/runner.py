@@ -148,6 +148,7 @@ class SumoRun:
             begin_s = self.replay.first_s  # a recording starts at any time: its first sample
         begin_s = 0.0 if begin_s is None else begin_s
         self.begin_s = begin_s
+        self.vlp_begin_s = begin_s  # (SUMO's time at the end of the warm-up, set by start)
         self.cfg, self.methods, self.seed = cfg, methods, seed
         self.penetration, self.duration_s = penetration, duration_s
         self.sumo_args = tuple(sumo_args)
@@ -313,6 +314,8 @@ class SumoRun:
         self.t_s = api.simulation.getTime()
         while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP
             self._sumo_step()
+        # VLP starts here: at --begin, or later where the scenario starts later (a loaded state)
+        self.vlp_begin_s = self.t_s
         if self.recorder:
             self.recorder.manifest["vlp_begin_s"] = self.t_s
         self._snapshot()
@@ -377,7 +380,7 @@ class SumoRun:
     # ------------------------------------------------------------------ stepping
     @property
     def finished(self) -> bool:
-        over = self.duration_s is not None and self.t_s >= self.begin_s + self.duration_s - 1e-9
+        over = self.duration_s is not None and self.t_s >= self.vlp_begin_s + self.duration_s - 1e-9
         return over or not self._traffic_left()
 
     def _traffic_left(self) -> bool:

@@ -1,0 +1,62 @@
+"""A real city: MoST (Monaco) built from its own OSM extract with SUMO's tools
+(``vvlp-sumo build-most``), run from a saved state. Needs ``../shared/data/most`` (GPL-3.0 inputs,
+never copied into the package): skipped with the reason when it is absent."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from cli_helpers import cli, one_line_error
+from table_checks import check_run_folder
+
+from vvlp_sumo.recorder import read_table
+
+MOST = Path(__file__).resolve().parents[2] / "shared" / "data" / "most"
+needs_most = pytest.mark.skipif(not (MOST / "network.osm").is_file(), reason=f"no MoST inputs at {MOST}")
+
+
+@pytest.fixture(scope="module")
+def most(tmp_path_factory):
+    """MoST with a small demand (passenger cars, motorcycles and pedestrians departing over the
+    first 150 s), its state saved at 120 s."""
+    out = tmp_path_factory.mktemp("most")
+    r = cli("build-most", str(MOST), "--out", str(out), "--end", "150", "--state-at", "120",
+            "--classes", "passenger,motorcycle,pedestrian", "--quiet")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+@needs_most
+def test_most_builds_with_heights_and_a_warm_start(most):
+    """The network's lanes carry heights (MoST's osm.elevation: Monaco's relief of tens of metres),
+    and the warm-start configuration loads the saved state and begins at its time."""
+    import re
+
+    net = (most / "most.net.xml").read_text()
+    heights = np.array([float(z) for z in re.findall(r"-?[\d.]+,-?[\d.]+,(-?[\d.]+)", net)])
+    assert heights.size > 1000 and np.ptp(heights) > 20.0
+    assert (most / "most.state.xml.gz").stat().st_size > 1000
+    cfg = (most / "most_from_state.sumocfg").read_text()
+    assert 'load-state value="most.state.xml.gz"' in cfg and '<begin value="120"/>' in cfg
+
+
+@needs_most
+def test_a_warm_started_city_run_holds_the_tables_invariants(most, tmp_path):
+    """A bound run with relations from the saved state: VLP starts at the state's time without
+    a warm-up, there are vehicles and links, every OK row has a finite truth and bound, and no
+    relation pairs vehicles on different levels of the network."""
+    out = tmp_path / "run"
+    r = cli("run", str(most / "most_from_state.sumocfg"), "--duration", "1", "--fidelity", "bound",
+            "--availability", "--out", str(out), "--quiet")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "VLP from 120.0 s to 121.0 s" in r.stdout
+    est = read_table(out, "estimates")
+    assert len(est) > 1000 and (est["reason"] == 0).sum() > 100
+    assert check_run_folder(out) == {}
+
+
+def test_build_most_needs_a_most_folder(tmp_path):
+    one_line_error(cli("build-most", str(tmp_path), "--out", str(tmp_path / "o")), "not a MoST folder")
+    if (MOST / "network.osm").is_file():
+        r = cli("build-most", str(MOST), "--out", str(tmp_path / "o"), "--classes", "tram")
+        one_line_error(r, "--classes tram")
