@@ -13,8 +13,9 @@ results into the output folder:
 - ``<class>.rou.xml``: one random demand per vehicle class, SUMO's ``randomTrips.py --validate
   --fringe-factor 5`` with MoST's vType distributions (:data:`DEMAND`), departures over
   [0, ``end_s``);
-- ``most.sumocfg``: the network and the demand (each route file with the MoST vTypes it uses), step 0.25 s and the sub-lane model
-  (``lateral-resolution`` 0.3 m) as MoST's own configuration has them;
+- ``most.sumocfg``: the network and the demand (each route file with the MoST vTypes it uses),
+  step 0.25 s and the sub-lane model (``lateral-resolution`` 0.3 m) as MoST's own configuration
+  has them;
 - with ``state_s``: ``most.state.xml.gz``, SUMO alone run to that time and its state saved
   (``--save-state.times``), and ``most_from_state.sumocfg``, which loads it and begins there (a
   warm start: a run of it needs no warm-up).
