@@ -523,6 +523,54 @@ MUTATIONS = (
         (("vvlp_sumo/schema.py", 'cols["reason"][unscored] = Reason.NO_TRUTH', "pass"),),
     ),
     Mutation(
+        "levels_not_separated",
+        "links between levels of the road network kept (no deck or tunnel roof between)",
+        (("vvlp_sumo/cosim/plugin.py", "blocked |= separated_levels(tx1, sep).reshape(k_n, n, 2, 2)", "pass"),),
+    ),
+    Mutation(
+        "occluders_on_every_level",
+        "a vehicle on a deck above occludes the links below",
+        (
+            (
+                "vvlp_sumo/geometry.py",
+                "keep = same_level(z[occ], 0.5 * (z[e_pos[pair_of]] + z[g_pos[pair_of]]))",
+                "keep = np.ones(occ.size, bool)",
+            ),
+        ),
+    ),
+    Mutation(
+        "rear_face_ignores_slope",
+        "the rear lights at the front bumper's height on a grade",
+        (
+            (
+                "vvlp_sumo/geometry.py",
+                "drop = 0.0 if v.slope_rad is None else",
+                "drop = 0.0 if True else",
+            ),
+        ),
+    ),
+    Mutation(
+        "teleport_poses_kept",
+        "a teleported vehicle's poses before the jump kept (motion interpolated over it)",
+        (("vvlp_sumo/cosim/history.py", "        if idx.size == 0 or len(self.snaps) < 2:", "        if True:"),),
+    ),
+    Mutation(
+        "teleport_pair_state_kept",
+        "a teleported vehicle's running-fix inputs and tracks kept",
+        (("vvlp_sumo/pair_stage.py", "        if vehicles.size == 0:\n            return", "        return"),),
+    ),
+    Mutation(
+        "duration_from_zero",
+        "a run of a configuration beginning after 0 counts --duration from 0 (ends at once)",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                "self.t_s >= self.vlp_begin_s + self.duration_s - 1e-9",
+                "self.t_s >= self.begin_s + self.duration_s - 1e-9",
+            ),
+        ),
+    ),
+    Mutation(
         "truncate_drops_the_cut_instant",
         "a resume's cut drops the rows of the instant it continues after",
         (

@@ -379,3 +379,45 @@ def test_the_rear_lights_follow_the_road_slope():
     z = unit_positions(v)[0, :, :, 2]
     np.testing.assert_allclose(z[FRONT], 12.0 + HEIGHT_M, rtol=1e-15)
     np.testing.assert_allclose(z[REAR], 12.0 + HEIGHT_M - LENGTH_M * np.sin(np.arctan(0.1)), rtol=1e-15)
+
+
+def test_a_teleport_breaks_off_the_motion_and_the_pair_state():
+    """A vehicle SUMO teleported in the latest step: its earlier poses are dropped (nothing is
+    interpolated over the jump; the others keep theirs), and the pair stage forgets the running
+    fix inputs and tracks of its pairs, not of the others."""
+    from vvlp_sumo import pair_stage
+
+    reg = Registry()
+    for vid in ("a", "b", "c"):
+        reg.add(vid, LENGTH_M, WIDTH_M, HEIGHT_M, INSET_M, True)
+    hist = PoseHistory(reg, keep=4)
+    idx = np.arange(3)
+    for t, x in ((0.0, 0.0), (0.1, 1.0), (0.2, 40.0)):  # "b" jumps 39 m in the last step
+        xs = np.array([x if k == 1 else 5.0 * k for k in range(3)])
+        hist.push(Snapshot(t, idx, xs, np.zeros(3), np.zeros(3), np.ones(3)))
+    hist.forget_before_latest(np.array([1]))
+    st = hist.state_at(np.array([0.05, 0.15, 0.2, 0.15]), np.array([1, 1, 1, 2]))
+    assert np.isnan(st[:2, 0]).all() and st[2, 0] == 40.0 and st[3, 0] == 10.0
+
+    stage = pair_stage.PairStage(preset("physics"), get_methods("hybrid_tracked"))
+    keys = pair_stage.pair_keys(np.array([0, 1, 2]), np.array([2, 2, 0]), np.zeros(3, int), np.ones(3, int))
+    t = np.full(3, 0.2)
+    z = np.zeros((3, 2, 2))
+    stage.running_inputs(keys, t, z, z + 1e-3, z + 10.0, z + 1e-3, np.full(3, 1.5), np.zeros((3, 2)), None)
+    tracks = stage.tracks["hybrid_tracked"]
+    tracks.step(keys, t, np.zeros(3), np.ones(3), np.full(3, 1e-4), np.full(3, 1e-4))
+    stage.forget(np.array([1]))
+    ego, target = pair_stage.key_vehicles(stage._last[0])
+    assert sorted(zip(ego.tolist(), target.tolist())) == [(0, 2), (2, 0)]
+    assert sorted(tracks.keys.tolist()) == sorted([keys[0], keys[2]])
+
+
+@pytest.mark.parametrize("ego,target", [(0, 2), (2**29 + 5, 7), (12, 2**30 - 1)])
+def test_pair_keys_decode_to_their_vehicles(ego, target):
+    from vvlp_sumo import pair_stage
+
+    for ef in (0, 1):
+        for tf in (0, 1):
+            key = pair_stage.pair_keys(np.array([ego]), np.array([target]), np.array([ef]), np.array([tf]))
+            e, g = pair_stage.key_vehicles(key)
+            assert (int(e[0]), int(g[0])) == (ego, target)

@@ -307,6 +307,12 @@ def pair_keys(ego: np.ndarray, target: np.ndarray, ego_face: np.ndarray, target_
     )
 
 
+def key_vehicles(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(ego, target) vehicle indices of :func:`pair_keys`."""
+    keys = np.asarray(keys, np.int64)
+    return keys >> 32, (keys >> 2) & ((1 << 30) - 1)
+
+
 class PairStage:
     """The pair stage of one source with its per-pair state, carried across calls: each pair's
     previous instant (running fixes) and one track per tracked method.
@@ -400,6 +406,24 @@ class PairStage:
             self.tracks[trk.name].expire(float(np.max(t_s)))
         names = [m.name for m in self.methods]
         return {k: found[k] for k in names}, {k: bounds[k] for k in names}, velocity
+
+    def forget(self, vehicles: np.ndarray) -> None:
+        """Forget the per-pair state of every pair with one of ``vehicles`` (vehicle indices as in
+        the keys): its previous instant (no running fix across the break) and its tracks (they
+        restart at the next fix). For vehicles whose motion broke off: a teleport."""
+        vehicles = np.asarray(vehicles, np.int64)
+        if vehicles.size == 0:
+            return
+
+        def unaffected(keys: np.ndarray) -> np.ndarray:
+            ego, target = key_vehicles(keys)
+            return ~(np.isin(ego, vehicles) | np.isin(target, vehicles))
+
+        if self._last is not None:
+            keep = unaffected(self._last[0])
+            self._last = tuple(a[keep] for a in self._last)
+        for tracks in self.tracks.values():
+            tracks.keep(unaffected(tracks.keys))
 
     def _previous(self, keys, t_s, bearing, range_m, pos):
         """(bearing, range, displacement position) of each row's previous instant (NaN where

@@ -7,6 +7,7 @@ a pose at time t only if it was present in both bracketing snapshots.
 
 from __future__ import annotations
 
+import dataclasses
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -111,6 +112,26 @@ class PoseHistory:
 
     def push(self, snap: Snapshot) -> None:
         self.snaps.append(snap)
+        self._cache = None
+
+    def forget_before_latest(self, idx: np.ndarray) -> None:
+        """Drop vehicles ``idx`` from every snapshot but the latest: their motion broke off
+        there (a teleport), so no pose between an earlier snapshot and the latest one is known
+        and nothing is interpolated across the jump."""
+        idx = np.asarray(idx)
+        if idx.size == 0 or len(self.snaps) < 2:
+            return
+        latest = self.snaps[-1]
+        kept = []
+        for snap in list(self.snaps)[:-1]:
+            keep = ~np.isin(snap.idx, idx)
+            fields = {f: getattr(snap, f) for f in ("x_m", "y_m", "angle_rad", "speed_m_s", "z_m", "slope_rad")}
+            kept.append(
+                dataclasses.replace(
+                    snap, idx=snap.idx[keep], **{f: (None if a is None else a[keep]) for f, a in fields.items()}
+                )
+            )
+        self.snaps = deque(kept + [latest], maxlen=self.snaps.maxlen)
         self._cache = None
 
     def _dense_all(self) -> tuple[np.ndarray, np.ndarray]:

@@ -204,6 +204,8 @@ class SumoRun:
         self._min_gap_m: list[float] = []  # SUMO's minGap of each registered vehicle [m]
         #: whether a vehicle has been seen above or below z = 0: the network has heights
         self._network_has_height = False
+        #: teleports SUMO reported while VLP ran (each breaks off a vehicle's motion)
+        self.teleports = 0
         self._next_k = 0
         self.t_s = 0.0
         self.pairs_per_instant: list[int] = []
@@ -346,6 +348,7 @@ class SumoRun:
                 wall_s=self.wall_s,
                 mean_pairs_per_instant=float(np.mean(self.pairs_per_instant)) if self.pairs_per_instant else 0.0,
                 vehicles_seen=len(self.registry.ids),
+                teleports=self.teleports,
                 vehicle_s=self.vehicle_s,
                 equipped_vehicles=int(np.sum(self.registry.equipped)),
                 **({"error": error} if error else {}),
@@ -577,6 +580,7 @@ class SumoRun:
             idx, state = idx[placed], state[placed]
             height = None if height is None else height[placed]
         self.history.push(Snapshot(self.t_s, idx, *state.T, *(() if height is None else height.T)))
+        self._break_off_teleports()
         equipped = np.asarray(self.registry.equipped, bool)[idx]
         if not (self.plugin.keep_rows or self.availability):
             return idx, equipped, {}  # no table takes the SUMO context: lanes and leaders not read
@@ -602,6 +606,20 @@ class SumoRun:
             equipped,
             {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap},
         )
+
+    def _break_off_teleports(self) -> None:
+        """Vehicles SUMO teleported in the latest step (its own lists: a jam's teleport moves a
+        vehicle along its route in one step) have no motion across it: their poses before the
+        latest snapshot are dropped (no link, fix or relation interpolated over the jump) and
+        their pairs' running-fix inputs and tracks restart."""
+        sim = self._sumo.simulation
+        moved = set(sim.getStartingTeleportIDList()) | set(sim.getEndingTeleportIDList())
+        index = self.registry.index
+        idx = np.array(sorted(index[v] for v in moved if v in index), int)
+        if idx.size:
+            self.teleports += idx.size
+            self.history.forget_before_latest(idx)
+            self.plugin.stage.forget(idx)
 
     def _relations(self, t_s: float, ctx: dict) -> pd.DataFrame:
         """The relations rows (docs/availability.md) of the latest snapshot's vehicles, sampled

@@ -154,7 +154,11 @@ class PairTracks:
 
     def expire(self, now_s: float) -> None:
         """Drop tracks whose last fix is older than the reset gap at ``now_s``."""
-        alive = now_s - self.t_fix_s <= self.reset_gap_s
+        self.keep(now_s - self.t_fix_s <= self.reset_gap_s)
+
+    def keep(self, alive: np.ndarray) -> None:
+        """Keep only the tracks where ``alive`` (a mask over :attr:`keys`); the others restart at
+        their pair's next fix."""
         self.keys, self.state, self.t_s, self.t_fix_s = (
             a[alive] for a in (self.keys, self.state, self.t_s, self.t_fix_s)
         )
