@@ -571,6 +571,27 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "single_light_sends_tx2",
+        "a motorcycle (one light per face) still sends a TX 2",
+        (("vvlp_sumo/cosim/plugin.py", "        if single.any():  # a single-light target", "        if False:  #"),),
+    ),
+    Mutation(
+        "single_light_is_an_ego",
+        "a vehicle with one light per face measures as an ego",
+        (
+            (
+                "vvlp_sumo/cosim/plugin.py",
+                "keep = np.flatnonzero(light_count[ps.ego] == 2)",
+                "keep = np.arange(len(ps.ego))",
+            ),
+        ),
+    ),
+    Mutation(
+        "parked_vehicles_take_part",
+        "parked vehicles keep their lights and receivers by default",
+        (("vvlp_sumo/cosim/runner.py", "            equipped &= ~self._parked[idx]", "            pass"),),
+    ),
+    Mutation(
         "truncate_drops_the_cut_instant",
         "a resume's cut drops the rows of the instant it continues after",
         (

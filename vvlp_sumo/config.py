@@ -238,6 +238,9 @@ class LightsConfig:
     daytime_running_lights: str = _choice(
         "front", LIGHTS_DAYTIME, source="EU Directive 2008/89/EC: daytime running lights at the front"
     )
+    #: a parked vehicle (SUMO's parking stop, off the lane): "off" takes no part in VLP (neither
+    #: sends nor receives, no relation; still an occluder), "on" keeps its lights and receivers
+    parked: str = _choice("off", ("off", "on"), source="ours: a parked car's lights are off")
 
 
 @dataclass(frozen=True)

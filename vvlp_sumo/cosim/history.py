@@ -31,6 +31,8 @@ class Registry:
     lights: list = field(default_factory=list)
     #: whether the vehicle's lights are set by vlp.lights (then also at night)
     lights_fixed: list = field(default_factory=list)
+    #: lights per face (vehicle_classes): 2 (ego and target), 1 (a target with TX 1 only), 0
+    light_count: list = field(default_factory=list)
     _lit: tuple | None = field(default=None, repr=False)
     _arrays: tuple | None = field(default=None, repr=False)
 
@@ -44,6 +46,7 @@ class Registry:
         equipped: bool,
         lights: tuple[bool, bool] = (True, True),
         lights_fixed: bool = False,
+        light_count: int = 2,
     ) -> int:
         if vid in self.index:
             return self.index[vid]
@@ -56,7 +59,12 @@ class Registry:
         self.equipped.append(equipped)
         self.lights.append(tuple(lights))
         self.lights_fixed.append(lights_fixed)
+        self.light_count.append(light_count)
         return self.index[vid]
+
+    def light_counts(self) -> np.ndarray:
+        """(n,) lights per face of every registered vehicle."""
+        return np.asarray(self.light_count, np.int8)
 
     def lit(self, night: bool) -> np.ndarray:
         """(n, 2 faces) bool: whether each vehicle's front / rear lights are on (at night all

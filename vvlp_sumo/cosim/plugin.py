@@ -131,6 +131,10 @@ class VlpPlugin:
         if self.pair_filter is not None and len(ps.ego):
             keep = np.flatnonzero(self.pair_filter(float(times_s[-1]), ps.ego, ps.target))
             ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
+        light_count = self.history.registry.light_counts()
+        if len(ps.ego) and (light_count < 2).any():  # receivers only where a face has two lights
+            keep = np.flatnonzero(light_count[ps.ego] == 2)
+            ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
         # the step's conditions (weather.schedule, daylight.schedule: they change between steps)
         weather, daylight = self.cfg.weather.at(times_s[-1]), self.cfg.daylight.at(times_s[-1])
         if len(ps.ego):  # a target face whose lights are off sends nothing (the lights policy)
@@ -163,6 +167,11 @@ class VlpPlugin:
         m = measure_from_budgets(
             take_rows(g, start), take_rows(lb, start), take_rows(g, end), take_rows(lb, end), self.model, rng, daylight
         )
+        single = light_count[rep.target] == 1
+        if single.any():  # a single-light target (a motorcycle) has no TX 2
+            absent = np.zeros((m_rows, 2, 2), bool)
+            absent[single, :, 1] = True
+            m = blank_links(m, absent, Reason.LIGHTS_OFF)
         # the instants themselves are the last k edges (window ends)
         at_times = slice((n_edges - k_n) * n_veh, None)
         # occlusion only matters for pairs with a link in view by its budget at some instant

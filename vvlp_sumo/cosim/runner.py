@@ -40,6 +40,7 @@ from .gui import GuiOptions, GuiView, close_gui, launch
 from .history import PoseHistory, Registry, Snapshot
 from .plugin import VlpPlugin
 from .replay import Replay
+from .vehicle_classes import lights_per_face
 
 #: What SUMO reports as the position of a vehicle not placed yet (TraCI INVALID_DOUBLE_VALUE)
 INVALID_POSITION_M = -1073741824.0
@@ -206,6 +207,8 @@ class SumoRun:
         self._network_has_height = False
         #: teleports SUMO reported while VLP ran (each breaks off a vehicle's motion)
         self.teleports = 0
+        #: which registered vehicles are parked at the latest snapshot
+        self._parked = np.zeros(0, bool)
         self._next_k = 0
         self.t_s = 0.0
         self.pairs_per_instant: list[int] = []
@@ -519,18 +522,21 @@ class SumoRun:
         for vid in ids:
             if vid not in index:
                 type_id = veh.getTypeID(vid)
+                width = veh.getWidth(vid)
+                count = lights_per_face(veh.getVehicleClass(vid), _param(ls, vid, type_id, "vlp.lightCount"), vid)
+                # a single light sits on the centre line (inset half the width)
+                inset = 0.5 * width if count == 1 else DEFAULT_LIGHT_INSET_M
                 self.registry.add(
                     vid,
                     veh.getLength(vid),
-                    veh.getWidth(vid),
+                    width,
                     _float_param(
                         _param(ls, vid, type_id, "vlp.lightHeight"), DEFAULT_LIGHT_HEIGHT_M, "vlp.lightHeight", vid
                     ),
-                    _float_param(
-                        _param(ls, vid, type_id, "vlp.lightInset"), DEFAULT_LIGHT_INSET_M, "vlp.lightInset", vid
-                    ),
-                    self._equipped(vid, type_id),
+                    _float_param(_param(ls, vid, type_id, "vlp.lightInset"), inset, "vlp.lightInset", vid),
+                    self._equipped(vid, type_id) and count > 0,
                     *self._lights(vid, type_id),
+                    count,
                 )
                 self._min_gap_m.append(veh.getMinGap(vid))  # a vType constant: read once
 
@@ -582,6 +588,9 @@ class SumoRun:
         self.history.push(Snapshot(self.t_s, idx, *state.T, *(() if height is None else height.T)))
         self._break_off_teleports()
         equipped = np.asarray(self.registry.equipped, bool)[idx]
+        self._parked = self._parked_now(ids, idx, state[:, 3])
+        if self.cfg.lights.parked == "off":
+            equipped &= ~self._parked[idx]
         if not (self.plugin.keep_rows or self.availability):
             return idx, equipped, {}  # no table takes the SUMO context: lanes and leaders not read
         n = len(self.registry.ids)
@@ -607,6 +616,16 @@ class SumoRun:
             {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap},
         )
 
+    def _parked_now(self, ids, idx: np.ndarray, speed_m_s: np.ndarray) -> np.ndarray:
+        """(registered vehicles,) bool: parked now (SUMO's parking stop: off the lane), asked of
+        SUMO for the vehicles standing still only."""
+        parked = np.zeros(len(self.registry.ids), bool)
+        still = np.flatnonzero(speed_m_s == 0.0)
+        if still.size:
+            veh = self._sumo.vehicle
+            parked[idx[still]] = np.fromiter(map(veh.isStoppedParking, (ids[j] for j in still)), bool, still.size)
+        return parked
+
     def _break_off_teleports(self) -> None:
         """Vehicles SUMO teleported in the latest step (its own lists: a jam's teleport moves a
         vehicle along its route in one step) have no motion across it: their poses before the
@@ -629,6 +648,10 @@ class SumoRun:
         # vehicles present over the whole window only (one inserted in this step has no
         # measurement yet: not a relation VLP could have served)
         whole = np.isfinite(self.history.vehicles_at(np.full(len(snap.idx), t_s - self.plugin.window_s), snap.idx).x_m)
+        if self.cfg.lights.parked == "off":  # a parked vehicle is no traffic VLP serves
+            whole &= ~self._parked[snap.idx]
+        light_count = reg.light_counts()
+        whole &= light_count[snap.idx] > 0  # bicycles, pedestrians: occluders, no relation
         idx, angle = snap.idx[whole], snap.angle_rad[whole]
         length = np.asarray(reg.length_m)[idx]
         x, y = snap.x_m[whole], snap.y_m[whole]
@@ -647,6 +670,8 @@ class SumoRun:
             z = snap.z_m[whole] - 0.5 * length * np.sin(snap.slope_rad[whole])  # at the vehicle's centre
             level = ~different_levels(np.hypot(*(centre[e] - centre[g]).T), z[e] - z[g])
             e, g, rel = e[level], g[level], rel[level]
+        receives = light_count[idx[e]] == 2  # an ego needs two receivers (a motorcycle is a target only)
+        e, g, rel = e[receives], g[receives], rel[receives]
         ego, target = idx[e], idx[g]
         gap = ctx["leader_gap_m"]
         gap_m = np.where(rel == relations.LEADER, gap[ego], np.where(rel == relations.FOLLOWER, gap[target], np.nan))
