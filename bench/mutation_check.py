@@ -592,6 +592,27 @@ MUTATIONS = (
         (("vvlp_sumo/cosim/runner.py", "            equipped &= ~self._parked[idx]", "            pass"),),
     ),
     Mutation(
+        "no_crossing_relation",
+        "crossing traffic at junctions belongs to no relation",
+        (
+            (
+                "vvlp_sumo/relations.py",
+                "crossing = ~adjacent & (turn >= lo) & (turn <= hi) & ahead",
+                "crossing = ahead & False",
+            ),
+        ),
+    ),
+    Mutation(
+        "oncoming_on_any_road",
+        "oncoming without the same-road lateral limit",
+        (("vvlp_sumo/relations.py", "& (np.abs(xy[:, 0]) <= ONCOMING_MAX_LATERAL_M)", ""),),
+    ),
+    Mutation(
+        "leaders_behind_kept",
+        "SUMO leaders behind the ego or far to its side kept as leaders",
+        (("vvlp_sumo/relations.py", "    has = has[faced]\n", ""),),
+    ),
+    Mutation(
         "truncate_drops_the_cut_instant",
         "a resume's cut drops the rows of the instant it continues after",
         (

@@ -387,3 +387,46 @@ def test_the_run_summary_reports_availability(tmp_path):
     section = text[text.index("Availability (--availability") :]
     leader = next(line for line in section.splitlines() if line.strip().startswith("leader"))
     assert leader.split()[-3:] == ["0.667", "0.667", "0.667"]  # in view, fix, cm-level: 2 of 3
+
+
+def _relations_of(poses, leader=None, edge=None, lane=None):
+    """relation_pairs of vehicles given as (x, y, SUMO angle deg) centres; as {(ego, target): name}."""
+    xy = np.array([p[:2] for p in poses], float)
+    angle = np.radians([p[2] for p in poses])
+    m = len(poses)
+    e, g, rel = relations.relation_pairs(
+        xy,
+        angle,
+        np.asarray(edge if edge is not None else np.arange(m)),  # each on its own road by default
+        np.asarray(lane if lane is not None else np.zeros(m, int)),
+        np.asarray(leader if leader is not None else np.full(m, -1)),
+        50.0,
+    )
+    return {(int(a), int(b)): relations.RELATIONS[r] for a, b, r in zip(e, g, rel)}
+
+
+def test_crossing_traffic_at_a_junction_is_a_relation():
+    """An ego heading north and a target 20 m ahead heading east (90 deg apart) cross; one 20 m
+    behind the ego does not (behind); at 45 deg apart it is neither crossing nor oncoming."""
+    rel = _relations_of([(0, 0, 0), (0, 20, 90), (0, -20, 90), (40, 30, 45)])
+    assert rel[(0, 1)] == "crossing" and (0, 2) not in rel and (0, 3) not in rel
+    assert (1, 0) not in rel  # seen from the east-bound car the ego is beside it, not ahead
+
+
+@pytest.mark.parametrize("lateral_m,oncoming", [(3.5, True), (11.5, True), (20.0, False)])
+def test_oncoming_is_on_the_same_road(lateral_m, oncoming):
+    """A car 30 m ahead driving the other way 3.5 m (the next lane) or 11.5 m (across a wide
+    road) to the side is oncoming; 20 m to the side it is on another road."""
+    rel = _relations_of([(0, 0, 0), (lateral_m, 30, 180)])
+    assert (rel.get((0, 1)) == "oncoming") is oncoming
+
+
+def test_a_sumo_leader_behind_or_beside_the_ego_is_no_leader():
+    """SUMO's leader along the lanes at a junction can be behind the ego or far to its side: no
+    leader (and no follower) relation; one ahead is."""
+    poses = [(0, 0, 0), (0, 15, 0), (0, -15, 0), (30, 10, 0)]
+    rel = _relations_of(poses, leader=[1, -1, -1, -1], edge=[0, 0, 0, 0])
+    assert rel[(0, 1)] == "leader" and rel[(1, 0)] == "follower"
+    for sumo_leader in (2, 3):  # behind; 71 deg to the side
+        rel = _relations_of(poses, leader=[sumo_leader, -1, -1, -1], edge=[0, 0, 0, 0])
+        assert rel.get((0, sumo_leader)) != "leader" and rel.get((sumo_leader, 0)) != "follower"

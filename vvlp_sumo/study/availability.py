@@ -34,8 +34,10 @@ import pandas as pd
 from ..metrics import CM_LEVEL_M  # the survey's cm-level: mean + std of the error < 10 cm
 from ..reasons import Reason
 
-#: Bins of the availability-versus-gap table [m] (the receivers' default range is 50 m).
-GAP_BINS_M = (0, 5, 10, 15, 20, 30, 40, 50)
+#: Bins of the availability-versus-gap table [m] (the receivers' default range is 50 m); the
+#: first, (-10, 0], holds leaders overlapping their follower (SUMO's negative gaps on junctions
+#: and in the sub-lane model; 10 m: the longest vehicles' length).
+GAP_BINS_M = (-10, 0, 5, 10, 15, 20, 30, 40, 50)
 #: Bins of the availability-versus-relative-bearing table [deg] (the target's centre seen from
 #: the ego's, 0 = straight ahead, positive to the right).
 BEARING_BINS_DEG = (-180, -135, -90, -60, -30, -10, 10, 30, 60, 90, 135, 180)

@@ -21,10 +21,11 @@ from ..errors import VvlpError
 from . import availability as av
 from .spec import RunSpec
 
-#: Bins of the availability map over the target's position relative to the ego [m]
-#: (x right, y ahead; the receivers' default range is 50 m).
-MAP_DX_BINS_M = tuple(range(-12, 13, 2))
-MAP_DY_BINS_M = tuple(range(-50, 51, 5))
+#: Bins of the availability map over the target's centre relative to the ego's [m] (x right,
+#: y ahead): every relation at the receivers' default range of 50 m (a leader's centre lies up
+#: to the range plus half the two lengths away: 60 m), in 5 m cells.
+MAP_DX_BINS_M = tuple(range(-60, 61, 5))
+MAP_DY_BINS_M = tuple(range(-60, 61, 5))
 RUN_TABLES = ("summary", "gap", "bearing", "map", "outages")
 
 
