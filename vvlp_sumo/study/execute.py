@@ -23,9 +23,10 @@ from .spec import RunSpec
 
 #: Bins of the availability map over the target's centre relative to the ego's [m] (x right,
 #: y ahead): every relation at the receivers' default range of 50 m (a leader's centre lies up
-#: to the range plus half the two lengths away: 60 m), in 5 m cells.
-MAP_DX_BINS_M = tuple(range(-60, 61, 5))
-MAP_DY_BINS_M = tuple(range(-60, 61, 5))
+#: to the range plus half the two lengths away: ~60 m behind a bus, 60.3 m measured on MoST),
+#: in 5 m cells.
+MAP_DX_BINS_M = tuple(range(-70, 71, 5))
+MAP_DY_BINS_M = tuple(range(-70, 71, 5))
 RUN_TABLES = ("summary", "gap", "bearing", "map", "outages")
 
 
