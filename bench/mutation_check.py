@@ -613,6 +613,11 @@ MUTATIONS = (
         (("vvlp_sumo/relations.py", "    has = has[faced]\n", ""),),
     ),
     Mutation(
+        "persons_not_occluders",
+        "SUMO's pedestrians are not read (they occlude nothing)",
+        (("vvlp_sumo/cosim/runner.py", "        if api.getIDCount() == 0:", "        if True:"),),
+    ),
+    Mutation(
         "truncate_drops_the_cut_instant",
         "a resume's cut drops the rows of the instant it continues after",
         (

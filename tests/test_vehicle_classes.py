@@ -91,3 +91,47 @@ def test_light_count_by_class_and_param():
     assert lights_per_face("bicycle", "1") == 1
     with pytest.raises(VvlpError, match="vlp.lightCount='3'"):
         lights_per_face("passenger", "3", "v7")
+
+
+@pytest.mark.parametrize("with_person", [True, False])
+def test_a_pedestrian_between_two_cars_occludes(tmp_path, with_person):
+    """A person standing on the road between two cars 20 m apart (SUMO's person domain, 0.48 m
+    wide on the centre line) blocks the two links that cross the centre line, not the two along
+    the sides (lights 0.75 m off it); without the person no link is blocked. Persons are no
+    vehicles in the tables."""
+    person = (
+        '<person id="walker" depart="0" departPos="40"><stop lane="road_0" endPos="40" duration="100"/></person>'
+        if with_person
+        else ""
+    )
+    (tmp_path / "p.rou.xml").write_text(
+        '<routes><vType id="car" length="5" width="1.8" maxSpeed="10" sigma="0"/><route id="r" edges="road"/>'
+        '<vehicle id="lead" type="car" route="r" depart="0" departPos="55" departSpeed="0">'
+        '<stop lane="road_0" endPos="55" duration="100"/></vehicle>'
+        '<vehicle id="car" type="car" route="r" depart="0" departPos="30" departSpeed="0">'
+        f'<stop lane="road_0" endPos="30" duration="100"/></vehicle>{person}</routes>'
+    )
+    (tmp_path / "p.sumocfg").write_text(
+        f'<configuration><input><net-file value="{NET}"/><route-files value="p.rou.xml"/></input>'
+        '<time><begin value="0"/><end value="60"/><step-length value="0.1"/></time></configuration>'
+    )
+    out = tmp_path / "run"
+    cfg = preset("physics").replace({"daylight.condition": "night"})
+    with SumoRun(tmp_path / "p.sumocfg", cfg, get_methods("hybrid"), begin_s=3.0, duration_s=0.5, out_dir=out,
+                 measurements=True) as r:  # fmt: skip
+        while not r.finished:
+            if with_person:  # SUMO stands a waiting person at the lane's edge: onto the centre line
+                r.sumo.person.moveToXY("walker", "", 40.0, -1.6, 90.0, keepRoute=2)
+            r.step()
+    links = read_table(out, "links")
+    # (from the second step on: moveToXY takes effect at the step after it is called)
+    pair = links[(links["ego"] == "car") & (links["target"] == "lead") & (links["time_s"] > 3.2 + 1e-9)]
+    assert len(pair) > 0
+    occluded = (pair["range_reason"] == Reason.OCCLUDED).groupby([pair["rx"], pair["tx"]]).mean()
+    if with_person:
+        assert occluded[(1, 2)] == 1.0 and occluded[(2, 1)] == 1.0  # across the centre line
+        assert occluded[(1, 1)] == 0.0 and occluded[(2, 2)] == 0.0  # along the sides
+    else:
+        assert (occluded == 0.0).all()
+    est = read_table(out, "estimates")
+    assert not est["ego"].astype(str).str.startswith("person:").any()

@@ -209,6 +209,8 @@ class SumoRun:
         self.teleports = 0
         #: which registered vehicles are parked at the latest snapshot
         self._parked = np.zeros(0, bool)
+        #: SUMO persons among the latest snapshot's present "vehicles" (occluders)
+        self.persons_present = 0
         self._next_k = 0
         self.t_s = 0.0
         self.pairs_per_instant: list[int] = []
@@ -350,7 +352,8 @@ class SumoRun:
                 vlp_end_s=vlp_end_s,
                 wall_s=self.wall_s,
                 mean_pairs_per_instant=float(np.mean(self.pairs_per_instant)) if self.pairs_per_instant else 0.0,
-                vehicles_seen=len(self.registry.ids),
+                vehicles_seen=sum(not vid.startswith("person:") for vid in self.registry.ids),
+                persons_seen=sum(vid.startswith("person:") for vid in self.registry.ids),
                 teleports=self.teleports,
                 vehicle_s=self.vehicle_s,
                 equipped_vehicles=int(np.sum(self.registry.equipped)),
@@ -426,7 +429,7 @@ class SumoRun:
         t_before = self.t_s
         self._sumo_step(finish=False)
         present, equipped, ctx = self._snapshot()
-        self.vehicle_s += len(present) * (self.t_s - t_before)
+        self.vehicle_s += (len(present) - self.persons_present) * (self.t_s - t_before)
         t1 = time.perf_counter()
         times = []
         while self._next_k * self.period_s <= self.t_s + 1e-9:
@@ -585,19 +588,28 @@ class SumoRun:
             ids = [v for v, ok in zip(ids, placed) if ok]
             idx, state = idx[placed], state[placed]
             height = None if height is None else height[placed]
+        # pedestrians (SUMO's person domain) occlude: present like vehicles without lights
+        p_idx, p_state, p_height = self._persons()
+        self._parked = self._parked_now(ids, idx, state[:, 3])
+        self.persons_present = p_idx.size
+        if p_idx.size:
+            if height is not None or self._network_has_height:
+                z = np.zeros((len(idx), 2)) if height is None else height
+                height = np.concatenate([z, p_height])
+            idx, state = np.concatenate([idx, p_idx]), np.concatenate([state, p_state])
         self.history.push(Snapshot(self.t_s, idx, *state.T, *(() if height is None else height.T)))
         self._break_off_teleports()
         equipped = np.asarray(self.registry.equipped, bool)[idx]
-        self._parked = self._parked_now(ids, idx, state[:, 3])
         if self.cfg.lights.parked == "off":
             equipped &= ~self._parked[idx]
         if not (self.plugin.keep_rows or self.availability):
             return idx, equipped, {}  # no table takes the SUMO context: lanes and leaders not read
         n = len(self.registry.ids)
+        v_idx = idx[: len(ids)]  # the vehicles (persons follow them): the context is theirs
         speed = np.full(n, np.nan)
         speed[idx] = state[:, 3]
         lane_codes = np.full(n, -1)
-        lane_codes[idx] = list(map(self._lane_code, map(veh.getLaneID, ids)))
+        lane_codes[v_idx] = list(map(self._lane_code, map(veh.getLaneID, ids)))
         lane_dtype, edge_dtype, edge_of_lane = self._lane_tables()
         lane = pd.Categorical.from_codes(lane_codes, dtype=lane_dtype)
         edge = pd.Categorical.from_codes(edge_of_lane[lane_codes], dtype=edge_dtype)
@@ -607,14 +619,37 @@ class SumoRun:
         found = list(map(veh.getLeader, ids, itertools.repeat(self.cfg.qrx.max_range_m)))
         lead = np.fromiter((index.get(f[0], -1) if f else -1 for f in found), int, len(found))
         has = np.flatnonzero(lead >= 0)
-        leader[idx[has]] = lead[has]
+        leader[v_idx[has]] = lead[has]
         distance_m = np.fromiter((found[j][1] for j in has.tolist()), float, has.size)
-        leader_gap[idx[has]] = distance_m + np.asarray(self._min_gap_m)[idx[has]]
+        leader_gap[v_idx[has]] = distance_m + np.asarray(self._min_gap_m)[v_idx[has]]
         return (
             idx,
             equipped,
             {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap},
         )
+
+    def _persons(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(registry indices, (k, 4) x, y, angle [rad], speed, (k, 2) z and slope 0) of SUMO's
+        persons now: registered as ``person:<id>`` with their SUMO length and width, no lights
+        (occluders only)."""
+        api = self._sumo.person
+        if api.getIDCount() == 0:
+            return np.zeros(0, int), np.zeros((0, 4)), np.zeros((0, 2))
+        pids = api.getIDList()
+        reg = self.registry
+        for pid in pids:
+            key = f"person:{pid}"
+            if key not in reg.index:
+                reg.add(key, api.getLength(pid), api.getWidth(pid), 0.0, 0.0, False, (False, False), True, 0)
+                self._min_gap_m.append(0.0)
+        idx = np.fromiter((reg.index[f"person:{pid}"] for pid in pids), int, len(pids))
+        xyz = np.fromiter(itertools.chain.from_iterable(map(api.getPosition3D, pids)), float, 3 * len(pids))
+        xyz = xyz.reshape(-1, 3)
+        angle = np.radians(np.fromiter(map(api.getAngle, pids), float, len(pids)))
+        speed = np.fromiter(map(api.getSpeed, pids), float, len(pids))
+        placed = xyz[:, 0] != INVALID_POSITION_M
+        state = np.column_stack([xyz[:, :2], angle, speed])[placed]
+        return idx[placed], state, np.column_stack([xyz[:, 2], np.zeros(len(pids))])[placed]
 
     def _parked_now(self, ids, idx: np.ndarray, speed_m_s: np.ndarray) -> np.ndarray:
         """(registered vehicles,) bool: parked now (SUMO's parking stop: off the lane), asked of
