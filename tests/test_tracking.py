@@ -55,16 +55,18 @@ def case():
     return times, x, y, var
 
 
+def tracked(times, x, y, var) -> np.ndarray:
+    """(n, 2 axes, 5) the states of one pair's track after each fix (NaN: none)."""
+    tracks, key = PairTracks(), np.array([42], np.int64)
+    one = lambda a, k: a[k : k + 1]  # noqa: E731
+    return np.array(
+        [tracks.step(key, t, one(x, k), one(y, k), one(var, k), one(var, k))[0] for k, t in enumerate(times)]
+    )
+
+
 def test_pair_tracks_equal_the_matrix_kalman_filter(case):
     times, x, y, var = case
-    tracks = PairTracks()
-    key = np.array([42], np.int64)
-    got = np.array(
-        [
-            tracks.step(key, t, x[k : k + 1], y[k : k + 1], var[k : k + 1], var[k : k + 1])[0]
-            for k, t in enumerate(times)
-        ]
-    )
+    got = tracked(times, x, y, var)
     for axis, z in enumerate((x, y)):
         want = reference(times, z, var)
         np.testing.assert_allclose(got[:, axis], want, rtol=1e-9, atol=1e-12, equal_nan=True)
@@ -72,14 +74,7 @@ def test_pair_tracks_equal_the_matrix_kalman_filter(case):
 
 def test_the_reset_restarts_at_the_fix_and_a_coast_grows_the_variance(case):
     times, x, y, var = case
-    tracks = PairTracks()
-    key = np.array([1], np.int64)
-    states = np.array(
-        [
-            tracks.step(key, t, x[k : k + 1], y[k : k + 1], var[k : k + 1], var[k : k + 1])[0]
-            for k, t in enumerate(times)
-        ]
-    )
+    states = tracked(times, x, y, var)
     first_after_reset = int(np.flatnonzero(times >= 1.10)[0])
     assert states[first_after_reset, 0, 0] == x[first_after_reset]  # a new track at the fix
     assert states[first_after_reset, 0, 2] == var[first_after_reset]
