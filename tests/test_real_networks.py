@@ -86,3 +86,24 @@ def test_sumo_teleports_are_taken_from_sumos_own_lists(tmp_path):
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["teleports"] >= 1, manifest
     assert check_run_folder(out) == {}
+
+
+def test_a_configuration_that_begins_late_counts_its_duration_from_there(tmp_path):
+    """A .sumocfg beginning at 5 s (as one loading a saved state does), run without --begin:
+    VLP starts at SUMO's first step and runs --duration from there."""
+    net = Path(__file__).parent / "data" / "straight" / "straight.net.xml"
+    (tmp_path / "l.rou.xml").write_text(
+        '<routes><vType id="car" length="5" width="1.8" maxSpeed="10" sigma="0"/><route id="r" edges="road"/>'
+        '<vehicle id="a" type="car" route="r" depart="5" departPos="40" departSpeed="10"/>'
+        '<vehicle id="b" type="car" route="r" depart="5" departPos="20" departSpeed="10"/></routes>'
+    )
+    (tmp_path / "l.sumocfg").write_text(
+        f'<configuration><input><net-file value="{net}"/><route-files value="l.rou.xml"/></input>'
+        '<time><begin value="5"/><end value="60"/><step-length value="0.1"/></time></configuration>'
+    )
+    out = tmp_path / "run"
+    r = cli("run", str(tmp_path / "l.sumocfg"), "--duration", "1", "--methods", "hybrid", "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "VLP from 5.0 s to 6.0 s" in r.stdout, r.stdout
+    est = read_table(out, "estimates")
+    assert est["time_s"].min() > 5.0 and est["time_s"].max() == pytest.approx(6.0, abs=1e-9)
