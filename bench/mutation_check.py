@@ -502,13 +502,14 @@ MUTATIONS = (
         ),
     ),
     Mutation(
-        "replay_span_from_zero",
-        "a replay's default VLP span starts at 0 s, not at the recording's first sample",
+        "replay_default_window_not_the_recording",
+        "a replay's default window is --begin 0 --duration 20, not the recorded span",
         (
+            ("vvlp_sumo/cosim/runner.py", '            self.span = "recorded"\n', ""),
             (
                 "vvlp_sumo/cosim/runner.py",
-                "begin_s, duration_s = self.replay.first_s, max(",
-                "begin_s, duration_s = 0.0, max(",
+                "begin_s, duration_s = self.replay.first_s, max(self.replay.end_s - self.replay.first_s, 0.0) or None",
+                "begin_s, duration_s = 0.0, 20.0",
             ),
         ),
     ),
