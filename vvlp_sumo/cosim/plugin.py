@@ -6,10 +6,13 @@ Pure numpy on poses (no SUMO calls here, so it is testable with synthetic poses)
 
 1. candidate face pairs of the equipped vehicles from the step's last poses
    (:func:`vvlp_sumo.geometry.candidate_face_pairs`: k-d tree, faces facing each other, a margin
-   for the step's motion; a vehicle that jumped takes part in no pair);
+   for the step's motion; a vehicle that jumped takes part in no pair); an ego needs two lights
+   per face (its receivers: :mod:`.vehicle_classes`);
 2. their four links in the ego face's receiver frame at every window edge (edges shared between
-   back-to-back windows), link budgets and measurements (:mod:`vvlp_sumo.face_pairs`); links
-   another vehicle's footprint crosses are OCCLUDED (:func:`vvlp_sumo.geometry.occluded_links`);
+   back-to-back windows), link budgets and measurements (:mod:`vvlp_sumo.face_pairs`); a
+   single-light target's TX 2 is LIGHTS_OFF; links another vehicle's footprint crosses on its
+   level, or that join two levels of the network, are OCCLUDED
+   (:func:`vvlp_sumo.geometry.occluded_links`, :func:`vvlp_sumo.geometry.separated_levels`);
    pairs with no measured link are dropped (not in view);
 3. the SUMO-free pair stage (:class:`vvlp_sumo.pair_stage.PairStage`: running-fix inputs, every
    method, tracked ones included, and their bounds, with per-pair state carried across steps).
