@@ -203,8 +203,9 @@ def undetermined_unbounded(fix: Fix, bound: tuple[np.ndarray, np.ndarray]) -> Fi
     made var x + var y negative or infinite (a target almost on a receiver's axis at arm's
     length, a running fix over a vanishing displacement); the measurements do not determine
     TX 1, so the estimate's coordinates are kept but it does not count as a fix."""
+    total = bound[0] + bound[1]  # (sqrt_crlb_m is finite exactly where this is finite and >= 0)
     with np.errstate(invalid="ignore"):
-        unbounded = (fix.reason == Reason.OK) & ~np.isfinite(sqrt_crlb_m(bound))
+        unbounded = (fix.reason == Reason.OK) & ~(np.isfinite(total) & (total >= 0))
     if not unbounded.any():
         return fix
     return Fix(fix.x_m, fix.y_m, np.where(unbounded, Reason.DEGENERATE_GEOMETRY, fix.reason).astype(np.int8))
