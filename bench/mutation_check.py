@@ -590,7 +590,13 @@ MUTATIONS = (
     Mutation(
         "parked_vehicles_take_part",
         "parked vehicles keep their lights and receivers by default",
-        (("vvlp_sumo/cosim/runner.py", "            equipped &= ~self._parked[idx]", "            pass"),),
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                'np.flatnonzero(speed_m_s == 0.0) if self.cfg.lights.parked == "off" else',
+                "np.flatnonzero(speed_m_s == 0.0) if False else",
+            ),
+        ),
     ),
     Mutation(
         "no_crossing_relation",

@@ -35,6 +35,7 @@ class Registry:
     light_count: list = field(default_factory=list)
     _lit: tuple | None = field(default=None, repr=False)
     _arrays: tuple | None = field(default=None, repr=False)
+    _light_counts: np.ndarray | None = field(default=None, repr=False)
 
     def add(
         self,
@@ -63,8 +64,11 @@ class Registry:
         return self.index[vid]
 
     def light_counts(self) -> np.ndarray:
-        """(n,) lights per face of every registered vehicle."""
-        return np.asarray(self.light_count, np.int8)
+        """(n,) lights per face of every registered vehicle; the list becomes an array again only
+        after vehicles were added (the plugin asks every step)."""
+        if self._light_counts is None or len(self._light_counts) != len(self.light_count):
+            self._light_counts = np.asarray(self.light_count, np.int8)
+        return self._light_counts
 
     def lit(self, night: bool) -> np.ndarray:
         """(n, 2 faces) bool: whether each vehicle's front / rear lights are on (at night all
@@ -133,12 +137,8 @@ class PoseHistory:
         kept = []
         for snap in list(self.snaps)[:-1]:
             keep = ~np.isin(snap.idx, idx)
-            fields = {f: getattr(snap, f) for f in ("x_m", "y_m", "angle_rad", "speed_m_s", "z_m", "slope_rad")}
-            kept.append(
-                dataclasses.replace(
-                    snap, idx=snap.idx[keep], **{f: (None if a is None else a[keep]) for f, a in fields.items()}
-                )
-            )
+            per_vehicle = {f.name: getattr(snap, f.name) for f in dataclasses.fields(snap) if f.name != "time_s"}
+            kept.append(dataclasses.replace(snap, **{k: a if a is None else a[keep] for k, a in per_vehicle.items()}))
         self.snaps = deque(kept + [latest], maxlen=self.snaps.maxlen)
         self._cache = None
 

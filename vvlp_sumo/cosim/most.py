@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import VvlpError
+from .sumo_programs import sumo_binary, sumo_tool
 
 #: the files a MoST-like folder must have
 INPUTS = ("network.osm", "most.netcfg", "typemap", "basic.vType.xml")
@@ -60,18 +61,6 @@ DEMAND = (
     ClassDemand("bicycle", "bicycle", "bicycle", 8.0),
     ClassDemand("pedestrian", "pedestrian", "pedestrian", 10.0, pedestrians=True),
 )
-
-
-def _tool(name: str) -> Path:
-    import sumo
-
-    return Path(sumo.SUMO_HOME) / "tools" / name
-
-
-def _binary(name: str) -> str:
-    import sumo
-
-    return shutil.which(name) or str(Path(sumo.SUMO_HOME) / "bin" / name)
 
 
 def _run(args: list[str], what: str, log: Path, cwd: Path) -> None:
@@ -128,7 +117,7 @@ def build_most(
     say("netconvert: MoST's network from network.osm")
     _run(
         [
-            _binary("netconvert"),
+            sumo_binary("netconvert"),
             "-c",
             str(source / "most.netcfg"),
             "--osm-files",
@@ -150,7 +139,7 @@ def build_most(
         route = out / f"{d.name}.rou.xml"
         args = [
             sys.executable,
-            str(_tool("randomTrips.py")),
+            str(sumo_tool("randomTrips.py")),
             "-n",
             str(files["net"]),
             "-o",
@@ -187,7 +176,7 @@ def build_most(
         files["state"] = out / "most.state.xml.gz"
         _run(
             [
-                _binary("sumo"),
+                sumo_binary("sumo"),
                 "-c",
                 str(files["sumocfg"]),
                 "--end",

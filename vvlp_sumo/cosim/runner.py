@@ -18,7 +18,6 @@ import contextlib
 import itertools
 import math
 import os
-import shutil
 import sys
 import tempfile
 import time
@@ -40,6 +39,7 @@ from .gui import GuiOptions, GuiView, close_gui, launch
 from .history import PoseHistory, Registry, Snapshot
 from .plugin import VlpPlugin
 from .replay import Replay
+from .sumo_programs import sumo_binary
 from .vehicle_classes import lights_per_face
 
 #: What SUMO reports as the position of a vehicle not placed yet (TraCI INVALID_DOUBLE_VALUE)
@@ -80,16 +80,6 @@ def _captured_stderr():
 def _param(api, vid: str, type_id: str, key: str) -> str:
     value = api.vehicle.getParameter(vid, key)
     return value if value != "" else api.vehicletype.getParameter(type_id, key)
-
-
-def _sumo_binary(name: str) -> str:
-    """A SUMO program from the eclipse-sumo wheel (also when its bin folder is not on PATH)."""
-    found = shutil.which(name)
-    if found:
-        return found
-    import sumo
-
-    return os.path.join(sumo.SUMO_HOME, "bin", name)
 
 
 def _float_param(text: str, default: float, what: str, vid: str) -> float:
@@ -275,7 +265,7 @@ class SumoRun:
         if not self.sumocfg.is_file():
             raise VvlpError(f"{self.sumocfg}: no such SUMO configuration file")
         args = [
-            _sumo_binary("sumo-gui") if self.gui else "sumo",
+            sumo_binary("sumo-gui") if self.gui else "sumo",
             "-c",
             str(self.sumocfg),
             "--seed",
@@ -593,15 +583,12 @@ class SumoRun:
         self._parked = self._parked_now(ids, idx, state[:, 3])
         self.persons_present = p_idx.size
         if p_idx.size:
-            if height is not None or self._network_has_height:
-                z = np.zeros((len(idx), 2)) if height is None else height
-                height = np.concatenate([z, p_height])
+            if height is not None:  # (the vehicles' heights are read on any network with z)
+                height = np.concatenate([height, p_height])
             idx, state = np.concatenate([idx, p_idx]), np.concatenate([state, p_state])
         self.history.push(Snapshot(self.t_s, idx, *state.T, *(() if height is None else height.T)))
         self._break_off_teleports()
-        equipped = np.asarray(self.registry.equipped, bool)[idx]
-        if self.cfg.lights.parked == "off":
-            equipped &= ~self._parked[idx]
+        equipped = np.asarray(self.registry.equipped, bool)[idx] & ~self._parked[idx]
         if not (self.plugin.keep_rows or self.availability):
             return idx, equipped, {}  # no table takes the SUMO context: lanes and leaders not read
         n = len(self.registry.ids)
@@ -653,9 +640,10 @@ class SumoRun:
 
     def _parked_now(self, ids, idx: np.ndarray, speed_m_s: np.ndarray) -> np.ndarray:
         """(registered vehicles,) bool: parked now (SUMO's parking stop: off the lane), asked of
-        SUMO for the vehicles standing still only."""
+        SUMO for the vehicles standing still only, and only where parked vehicles are left out
+        (``lights.parked = "off"``; else none counts as parked)."""
         parked = np.zeros(len(self.registry.ids), bool)
-        still = np.flatnonzero(speed_m_s == 0.0)
+        still = np.flatnonzero(speed_m_s == 0.0) if self.cfg.lights.parked == "off" else np.zeros(0, int)
         if still.size:
             veh = self._sumo.vehicle
             parked[idx[still]] = np.fromiter(map(veh.isStoppedParking, (ids[j] for j in still)), bool, still.size)
@@ -683,8 +671,7 @@ class SumoRun:
         # vehicles present over the whole window only (one inserted in this step has no
         # measurement yet: not a relation VLP could have served)
         whole = np.isfinite(self.history.vehicles_at(np.full(len(snap.idx), t_s - self.plugin.window_s), snap.idx).x_m)
-        if self.cfg.lights.parked == "off":  # a parked vehicle is no traffic VLP serves
-            whole &= ~self._parked[snap.idx]
+        whole &= ~self._parked[snap.idx]  # a parked vehicle is no traffic VLP serves
         light_count = reg.light_counts()
         whole &= light_count[snap.idx] > 0  # bicycles, pedestrians: occluders, no relation
         idx, angle = snap.idx[whole], snap.angle_rad[whole]
