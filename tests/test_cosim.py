@@ -205,9 +205,9 @@ def _sorted(frame: pd.DataFrame) -> pd.DataFrame:
 def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
     """Kill a run (SIGKILL) once every table has parts on disk, resume it: all three tables are
     identical, row for row, to the same run done in one go (noise depends only on seed and step;
-    the last written step is recomputed to restore the running fixes' state). The tables end at
-    different instants when killed (estimates flush more often than relations): the resume must
-    continue after the earliest of them."""
+    the last written step is recomputed to restore the running fixes' state). The relations
+    table ends one part earlier than the others (as when the kill hits while it writes a part):
+    the resume must continue after the earliest table's last instant."""
     args = [
         "run",
         "platoon",
@@ -224,15 +224,17 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path):
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     assert cli(*args, "--out", str(whole)).returncode == 0
     proc = spawn(*args, "--out", str(killed))
-    wait_for_parts(killed, 1, poll_s=0.02, table="relations")
-    wait_for_parts(killed, 2, poll_s=0.02)
+    wait_for_parts(killed, 2, poll_s=0.02, table="relations")
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert json.loads((killed / "manifest.json").read_text())["status"] == "running"
     written = read_table(killed, "estimates")
     assert 0 < len(written) < len(read_table(whole, "estimates"))  # killed part-way
+    # the kill may land where every table has just flushed; a crash while the relations part was
+    # being written leaves it one part short (its .tmp is dropped): make that the case
+    sorted((killed / "relations").glob("part-*.parquet"))[-1].unlink()
     lasts = {t: read_table(killed, t)["time_s"].max() for t in ("estimates", "links", "relations")}
-    assert len(set(lasts.values())) > 1, lasts  # what makes the earliest one matter
+    assert lasts["relations"] < lasts["estimates"], lasts  # what makes the earliest one matter
     r = cli("resume", str(killed), "--quiet")
     assert r.returncode == 0, r.stderr
     assert f"resuming {killed} after t = {min(lasts.values()):.2f} s" in r.stderr, (lasts, r.stderr)
