@@ -283,8 +283,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/cosim/runner.py",
-                "if not (self.plugin.keep_rows or self.availability):",
-                "if not self.availability:",
+                "if not (self.plugin.keep_rows or self.availability or underground):",
+                "if not (self.availability or underground):",
             ),
         ),
     ),
@@ -526,7 +526,95 @@ MUTATIONS = (
     Mutation(
         "levels_not_separated",
         "links between levels of the road network kept (no deck or tunnel roof between)",
-        (("vvlp_sumo/cosim/plugin.py", "blocked |= separated_levels(tx1, sep).reshape(k_n, n, 2, 2)", "pass"),),
+        (
+            (
+                "vvlp_sumo/cosim/plugin.py",
+                "if self.history.has_height:  # a deck or a tunnel roof between two levels of the network",
+                "if False:",
+            ),
+        ),
+    ),
+    Mutation(
+        "network_points_level_ignored",
+        "only the lights decide the level, not the vehicles' SUMO positions (a lane steeper than any road kept)",
+        (
+            (
+                "vvlp_sumo/cosim/plugin.py",
+                "blocked |= different_levels(dh, v_e.ground_z_m[rg] - v_e.ground_z_m[re]).reshape(k_n, n, 1, 1)",
+                "pass",
+            ),
+        ),
+    ),
+    Mutation(
+        "buildings_ignored",
+        "building polygons block no link",
+        (
+            (
+                "vvlp_sumo/cosim/plugin.py",
+                "if self.obstacles is not None:  # a building's outline between the two faces",
+                "if False:",
+            ),
+        ),
+    ),
+    Mutation(
+        "building_edges_binned_in_one_column",
+        "a wall is binned only in the grid column of its first end (walls spanning cells missed)",
+        (
+            (
+                "vvlp_sumo/obstacles.py",
+                "ix1 = int((max(edges[e, 0], edges[e, 2]) - x0) / cell)",
+                "ix1 = ix0",
+            ),
+        ),
+    ),
+    Mutation(
+        "touching_a_wall_passes",
+        "a link that ends on a wall is not blocked (strict crossing only)",
+        (
+            (
+                "vvlp_sumo/obstacles.py",
+                "return d1 * d2 <= 0.0 and d3 * d4 <= 0.0",
+                "return d1 * d2 < 0.0 and d3 * d4 < 0.0",
+            ),
+        ),
+    ),
+    Mutation(
+        "tunnel_exempts_either_end",
+        "buildings block nothing when one end of a link is in a tunnel",
+        (
+            (
+                "vvlp_sumo/cosim/plugin.py",
+                "walls[:, underground[vis.ego] & underground[vis.target]] = False",
+                "walls[:, underground[vis.ego] | underground[vis.target]] = False",
+            ),
+        ),
+    ),
+    Mutation(
+        "every_polygon_an_obstacle",
+        "polygons of every type block links (a parking lot as a wall)",
+        (
+            (
+                "vvlp_sumo/cosim/network.py",
+                'if any(kind == t or kind.startswith(t + ".") for t in wanted):',
+                "if True:",
+            ),
+        ),
+    ),
+    Mutation(
+        "roundabout_class_lost",
+        "roundabout edges take their OSM type as road class",
+        (("vvlp_sumo/cosim/network.py", "    if in_roundabout:\n", "    if False:\n"),),
+    ),
+    Mutation(
+        "cells_truncated_toward_zero",
+        "map cells of negative coordinates truncated toward 0 (two cells merged at the axes)",
+        (
+            (
+                "vvlp_sumo/study/availability.py",
+                'cell_x_m=np.floor(av["ego_x_m"].to_numpy(float) / cell_m) * cell_m,',
+                'cell_x_m=np.trunc(av["ego_x_m"].to_numpy(float) / cell_m) * cell_m,',
+            ),
+        ),
     ),
     Mutation(
         "occluders_on_every_level",

@@ -351,7 +351,7 @@ def test_availability_table_joins_relations_and_estimates_by_hand():
          "gap_m": [8.0, np.nan, np.nan], "dx_m": [0.0, 3.5, -3.5], "dy_m": [13.0, 0.0, 30.0],
          "distance_m": [13.0, 3.5, 30.2], "ego_equipped": [True] * 3, "target_equipped": [True, False, True],
          "link_reason": [Reason.OK, Reason.NOT_EQUIPPED, Reason.OK], "weather": ["clear"] * 3,
-         "daylight": ["night"] * 3}
+         "daylight": ["night"] * 3, "road_class": ["primary"] * 3, "ego_x_m": [10.0] * 3, "ego_y_m": [-5.0] * 3}
     )  # fmt: skip
     est = pd.DataFrame(
         {"time_s": [0.1] * 3, "ego": ["a"] * 3, "target": ["b", "b", "d"], "method": ["hybrid"] * 3,
@@ -365,6 +365,26 @@ def test_availability_table_joins_relations_and_estimates_by_hand():
     assert t.loc["d", "in_view"] and not t.loc["d", "fix"] and t.loc["d", "reason"] == Reason.NO_SECOND_LINK
     est.loc[0, "mobility_error_m"] = 0.04  # now 0.09 < 0.1
     assert av.availability_table(rel, est, ["hybrid"]).set_index("target").loc["b", "cm_level"]
+
+
+def test_shares_per_road_class_and_per_map_cell_by_hand():
+    """Four relation-instants of one method: two on a tunnel edge at x = -0.5 and -99.9 m (one
+    cell, [-100, 0)), one fixed; one in a roundabout at x = 0 (cell [0, 100)); one on a primary
+    road at y = 250 (cell [200, 300))."""
+    av_table = pd.DataFrame(
+        {"relation": ["leader"] * 4, "method": ["hybrid"] * 4,
+         "road_class": ["tunnel", "tunnel", "roundabout", "primary"],
+         "ego_x_m": [-0.5, -99.9, 0.0, 50.0], "ego_y_m": [10.0, 99.0, 10.0, 250.0],
+         "in_view": [True, True, False, True], "fix": [True, False, False, True],
+         "cm_level": [True, False, False, False]}
+    )  # fmt: skip
+    road = av.per_road_class(av_table).set_index("road_class")
+    assert road.loc["tunnel", "n"] == 2 and road.loc["tunnel", "fix"] == 0.5 and road.loc["tunnel", "cm_level"] == 0.5
+    assert road.loc["roundabout", "in_view"] == 0.0 and road.loc["primary", "fix"] == 1.0
+    cells = av.per_cell(av_table).set_index(["cell_x_m", "cell_y_m"])
+    assert sorted(cells.index) == [(-100.0, 0.0), (0.0, 0.0), (0.0, 200.0)]
+    assert cells.loc[(-100.0, 0.0), "n"] == 2 and cells.loc[(-100.0, 0.0), "fix"] == 0.5
+    assert cells.loc[(0.0, 200.0), "fix"] == 1.0
 
 
 def test_mobility_error_is_the_relative_speed_times_the_lag():
@@ -383,10 +403,17 @@ def test_the_run_summary_reports_availability(tmp_path):
     from vvlp_sumo.report.run_report import write_report
 
     _, _, out = run_platoon(tmp_path, {"v2": {"vlp.lights": "off"}})
-    text, _ = write_report(out)
+    text, paths = write_report(out)
     section = text[text.index("Availability (--availability") :]
     leader = next(line for line in section.splitlines() if line.strip().startswith("leader"))
     assert leader.split()[-3:] == ["0.667", "0.667", "0.667"]  # in view, fix, cm-level: 2 of 3
+    # the straight road's one untyped edge: the same shares per road class; relations by share
+    by_road = section[section.index("per road class") :]
+    leader = next(line for line in by_road.splitlines() if line.strip().startswith("leader"))
+    assert leader.split()[1] == "untyped" and leader.split()[-3:] == ["0.667", "0.667", "0.667"]
+    assert "crossing 0.0 %" in section and "outside the relative-position map (|dx|, |dy| up to 70 m): 0.00 %" in section
+    for name in ("availability_road.parquet", "availability_cells.parquet", "availability_cells.png"):
+        assert out / name in paths and (out / name).is_file()
 
 
 def _relations_of(poses, leader=None, edge=None, lane=None):

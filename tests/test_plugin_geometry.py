@@ -358,6 +358,19 @@ def test_vehicles_on_different_levels_have_no_link(dz_m, linked):
             assert abs(m.range_m[row, rx, tx] - d3) < 5 * m.range_std_m[row, rx, tx], (rx, tx, d3)
 
 
+def test_vehicles_whose_network_points_are_on_different_levels_have_no_link():
+    """A target whose front bumper (SUMO's position) lies 17 m ahead and 4.5 m above the ego's
+    (14.8 deg: steeper than any road, MAX_ROAD_GRADE_DEG) on a 20 deg grade: its rear lights are
+    only 4.5 - 5 sin(20 deg) = 2.8 m above the ego's front lights, so only the network points say
+    "another level"; they decide (a lane shape that steep is not one road). At 3.5 m above
+    (11.6 deg) the pair keeps its links."""
+    cars = [("ego", 0.0, 0.0, 0.0, 0.0), ("target", 0.0, 17.0, 0.0, 0.0)]
+    for dz_m, linked in ((4.5, False), (3.5, True)):
+        plugin, idx, times = pipeline(cars, z_m=[0.0, dz_m], slope_deg=[0.0, 20.0])
+        counts = plugin.estimate(times, idx, np.ones(2, bool))
+        assert counts == ([2] if linked else [0]) * len(times), dz_m
+
+
 @pytest.mark.parametrize("occluder_z_m,blocked", [(7.0, False), (0.0, True)], ids=["on-a-deck-above", "same-road"])
 def test_an_occluder_on_another_level_hides_nothing(occluder_z_m, blocked):
     """Ego and target 20 m apart on one road; a third vehicle between them blocks their links

@@ -129,6 +129,12 @@ def test_the_example_study_runs_end_to_end_locally(example_local):
     assert by_p[0.25] < by_p[0.5] < by_p[1.0]
     for name in ("summary.md", "availability_vs_penetration.png", "outage_cdf.png", "availability_map.png"):
         assert (example_local / name).is_file()
+    assert (example_local / "availability_cells_highway.png").is_file()
+    # the road classes (and the cells) partition each run's relation-instants
+    keys = ["run_id", "relation", "method"]
+    n = lambda t: t.astype({"relation": str, "method": str}).groupby(keys)["n"].sum()  # noqa: E731
+    for name in ("road", "cells"):
+        pd.testing.assert_series_equal(n(pd.read_parquet(example_local / driver.AGGREGATES[name])), n(summary))
 
 
 def test_the_ray_executor_gives_identical_tables(example_local, tmp_path):

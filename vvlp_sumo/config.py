@@ -99,6 +99,11 @@ def _text(default: str, *, source: str = "") -> Any:
     return field(default=default, metadata={"kind": "path", "source": source})
 
 
+def _names(default: str, *, source: str = "") -> Any:
+    """A comma-separated list of names (free text: the scenario's own, e.g. SUMO polygon types)."""
+    return field(default=default, metadata={"kind": "names", "source": source})
+
+
 @dataclass(frozen=True)
 class TxConfig:
     """Transmitter (LED head/tail light)."""
@@ -244,6 +249,16 @@ class LightsConfig:
 
 
 @dataclass(frozen=True)
+class ObstaclesConfig:
+    """Static obstacles to the line of sight (:mod:`vvlp_sumo.obstacles`): the SUMO polygons
+    (``<poly>`` of the scenario's additional files) of these types block the links that cross
+    their outlines. Comma-separated; a type matches itself and its subtypes (``building`` also
+    ``building.yes``); "" for none."""
+
+    polygon_types: str = _names("building", source="ours: polyconvert's OSM type of a building's footprint")
+
+
+@dataclass(frozen=True)
 class TimingConfig:
     """Estimation rate, measurement window and propagation conventions."""
 
@@ -368,6 +383,7 @@ SECTIONS: dict[str, type] = {
     "measure": MeasureConfig,
     "positioning": PositioningConfig,
     "lights": LightsConfig,
+    "obstacles": ObstaclesConfig,
 }
 
 
@@ -385,6 +401,7 @@ class Config:
     measure: MeasureConfig = field(default_factory=MeasureConfig)
     positioning: PositioningConfig = field(default_factory=PositioningConfig)
     lights: LightsConfig = field(default_factory=LightsConfig)
+    obstacles: ObstaclesConfig = field(default_factory=ObstaclesConfig)
 
     def replace(self, overrides: Mapping[str, Any], origin: str = "override") -> "Config":
         """A copy with ``{"section": {"field": value}}`` or ``{"section.field": value}`` applied.
@@ -458,6 +475,10 @@ def _validate(key: str, f: dataclasses.Field, value: Any, origin: str) -> Any:
     if kind == "path":
         if not isinstance(value, str):
             raise ConfigError(f"{where} = {value!r}: expected a string (file name)")
+        return value
+    if kind == "names":
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} = {value!r}: expected a string of comma-separated names")
         return value
     raise AssertionError(f"field {key} has no validation kind")  # programming error
 

@@ -495,6 +495,23 @@ def occluded_links(
     return blocked.reshape(-1, 2, 2)
 
 
+def link_ends_xy(
+    units_xyz: np.ndarray, k: int, e_pos: np.ndarray, g_pos: np.ndarray, ego_face: np.ndarray, target_face: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The 2-D ends (k n 4, 2) [m] of the links of n face pairs at k instants (rows (instant,
+    pair, 2 rx + tx), the order of :func:`occluded_links`): ``units_xyz`` (k m, face, unit, 3)
+    the vehicles' unit positions (instant-major), the pairs' ego and target at positions
+    ``e_pos``, ``g_pos`` of each instant's block. Returns the receiver ends, then the TX ends."""
+    m = len(units_xyz) // k
+    u = np.asarray(units_xyz)[..., :2].reshape(k, m, 2, 2, 2)
+    i = np.arange(k)[:, None, None]
+    rx_unit = np.array([0, 0, 1, 1])[None, None, :]
+    tx_unit = np.asarray(TX_ORDER)[[0, 1, 0, 1]][None, None, :]
+    rx = u[i, e_pos[None, :, None], ego_face[None, :, None], rx_unit]
+    tx = u[i, g_pos[None, :, None], target_face[None, :, None], tx_unit]
+    return rx.reshape(-1, 2), tx.reshape(-1, 2)
+
+
 def separated_levels(tx_xyz_m: np.ndarray, rx_separation_m: np.ndarray) -> np.ndarray:
     """(n, 2 rx, 2 tx) True where a link's ends lie on different levels of the road network
     (:data:`LEVEL_SEPARATION_M`, :data:`MAX_ROAD_GRADE_DEG`): ``tx_xyz_m`` (n, 2 tx, 3) the TXs in

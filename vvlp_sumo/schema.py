@@ -76,6 +76,9 @@ RELATIONS_COLUMNS = (
     "link_reason",
     "weather",
     "daylight",
+    "road_class",
+    "ego_x_m",
+    "ego_y_m",
 )
 
 
@@ -91,11 +94,16 @@ def relations_frame(
     registry_ids: list,
     weather: str,
     daylight: str,
+    road_class: np.ndarray,
+    road_classes: list[str],
+    ego_xy_m: np.ndarray,
 ) -> pd.DataFrame:
     """The relations rows of one instant: pairs (registry indices) with their relation codes
     (:data:`vvlp_sumo.relations.RELATIONS`), SUMO gap, the target's centre in the ego's vehicle
-    frame ``dxy_m`` (n, 2), ``equipped`` per registry index, why there is no link, and the
-    instant's weather and daylight."""
+    frame ``dxy_m`` (n, 2), ``equipped`` per registry index, why there is no link, the
+    instant's weather and daylight, the road class of the ego's edge (codes ``road_class`` into
+    ``road_classes``: :mod:`vvlp_sumo.cosim.network`) and the ego's centre ``ego_xy_m`` (n, 2) in
+    the network frame."""
     from .relations import RELATIONS
 
     vehicles = pd.CategoricalDtype(registry_ids)
@@ -113,6 +121,9 @@ def relations_frame(
         "link_reason": np.asarray(link_reason, np.int8),
         "weather": pd.Categorical([weather] * len(ego), categories=list(WEATHERS)),
         "daylight": pd.Categorical([daylight] * len(ego), categories=list(DAYLIGHTS)),
+        "road_class": pd.Categorical.from_codes(np.asarray(road_class, np.int64), categories=list(road_classes)),
+        "ego_x_m": ego_xy_m[:, 0],
+        "ego_y_m": ego_xy_m[:, 1],
     }
     return pd.DataFrame(cols)[list(RELATIONS_COLUMNS)]
 

@@ -11,8 +11,9 @@ Pure numpy on poses (no SUMO calls here, so it is testable with synthetic poses)
 2. their four links in the ego face's receiver frame at every window edge (edges shared between
    back-to-back windows), link budgets and measurements (:mod:`vvlp_sumo.face_pairs`); a
    single-light target's TX 2 is LIGHTS_OFF; links another vehicle's footprint crosses on its
-   level, or that join two levels of the network, are OCCLUDED
-   (:func:`vvlp_sumo.geometry.occluded_links`, :func:`vvlp_sumo.geometry.separated_levels`);
+   level, a building's outline crosses (:mod:`vvlp_sumo.obstacles`), or that join two levels of
+   the network, are OCCLUDED (:func:`vvlp_sumo.geometry.occluded_links`,
+   :func:`vvlp_sumo.geometry.separated_levels`);
    pairs with no measured link are dropped (not in view);
 3. the SUMO-free pair stage (:class:`vvlp_sumo.pair_stage.PairStage`: running-fix inputs, every
    method, tracked ones included, and their bounds, with per-pair state carried across steps).
@@ -35,8 +36,10 @@ from ..face_pairs import blank_links, face_budgets, measure_from_budgets
 from ..geometry import (
     PairSet,
     candidate_face_pairs,
+    different_levels,
     face_normals,
     face_pair_geometry,
+    link_ends_xy,
     occluded_links,
     separated_levels,
     tx1_in_face_frame,
@@ -97,6 +100,10 @@ class VlpPlugin:
         #: optional (t_s, ego idx, target idx) -> mask of the candidate pairs to evaluate in the
         #: step ending at t_s (a replay's pairs of interest); None: all
         self.pair_filter = None
+        #: static obstacles (:class:`vvlp_sumo.obstacles.Obstacles`: buildings) that block the
+        #: links crossing them; ``context["underground"]`` (by registry index) marks the vehicles
+        #: in a tunnel, below them. None: none
+        self.obstacles = None
 
     # ----------------------------------------------------------------- a step's instants
     def estimate(
@@ -191,8 +198,24 @@ class VlpPlugin:
                 margin_m,
             )
             blocked[:, visible] = sub.reshape(k_n, visible.size, 2, 2)
+            if self.obstacles is not None:  # a building's outline between the two faces
+                vis = take_rows(ps, visible)
+                ends = link_ends_xy(
+                    units_e[at_times], k_n, e_pos[visible], g_pos[visible], vis.ego_face, vis.target_face
+                )
+                walls = self.obstacles.blocked(*ends).reshape(k_n, visible.size, 2, 2)
+                underground = (context or {}).get("underground")
+                if underground is not None:  # both in a tunnel: below the buildings
+                    walls[:, underground[vis.ego] & underground[vis.target]] = False
+                blocked[:, visible] |= walls
         if self.history.has_height:  # a deck or a tunnel roof between two levels of the network
             blocked |= separated_levels(tx1, sep).reshape(k_n, n, 2, 2)
+            # ... between the lights, or between the vehicles' own points on the network (SUMO's
+            # positions: a lane shape steeper than any road joins two levels, docs/real_networks.md)
+            base = np.arange(n_edges - k_n, n_edges)[:, None] * n_veh  # the instants' first rows
+            re, rg = (base + e_pos).ravel(), (base + g_pos).ravel()
+            dh = np.hypot(v_e.x_m[rg] - v_e.x_m[re], v_e.y_m[rg] - v_e.y_m[re])
+            blocked |= different_levels(dh, v_e.ground_z_m[rg] - v_e.ground_z_m[re]).reshape(k_n, n, 1, 1)
         m = blank_links(m, blocked.reshape(m_rows, 2, 2))
         # a fix describes its window's middle: TX positions there (SUMO's motion is linear within a
         # step, so the mean of the window's ends)

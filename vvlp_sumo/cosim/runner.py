@@ -32,11 +32,13 @@ from ..allocator import keep_freed_memory
 from ..config import Config
 from ..errors import VvlpError
 from ..geometry import different_levels
+from ..obstacles import Obstacles
 from ..positioning import Estimator
 from ..reasons import Reason
 from ..recorder import Recorder
 from .gui import GuiOptions, GuiView, close_gui, launch
 from .history import PoseHistory, Registry, Snapshot
+from .network import RoadNetwork, obstacle_polygons
 from .plugin import VlpPlugin
 from .replay import Replay
 from .sumo_programs import sumo_binary
@@ -187,6 +189,9 @@ class SumoRun:
         self._lanes: dict[str, int] = {}  # lane id -> code (the lane columns are categorical)
         self._edges: dict[str, int] = {}  # edge id -> code
         self._lane_edge: list[int] = []  # edge code of each lane code
+        self._edge_class: list[int] = []  # road class code of each edge code
+        #: the road classes of the network SUMO loaded (set by start)
+        self.network = RoadNetwork({})
         self._lane_index: list[int] = []  # SUMO lane index of each lane code (-1: not a number)
         self._lane_cache: tuple | None = None  # _lane_tables()
         #: with availability (and out_dir): a relations table at every step's last VLP instant
@@ -308,6 +313,12 @@ class SumoRun:
         if self.recorder:
             self.recorder.manifest["sumo_version"] = self.sumo_version
             self.recorder.manifest["step_length_s"] = step_s
+        self.network = RoadNetwork.from_sumo(api)
+        shapes = obstacle_polygons(api.polygon, self.cfg.obstacles.polygon_types)
+        self.plugin.obstacles = Obstacles.from_polygons(shapes) if shapes else None
+        if self.recorder:
+            self.recorder.manifest["net_file"] = self.network.net_file
+            self.recorder.manifest["obstacle_polygons"] = len(shapes)
         self.t_s = api.simulation.getTime()
         while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP
             self._sumo_step()
@@ -491,7 +502,11 @@ class SumoRun:
             return code
         code = self._lanes[lane_id] = len(self._lanes)
         edge_id, _, suffix = lane_id.rpartition("_")
-        self._lane_edge.append(self._edges.setdefault(edge_id or lane_id, len(self._edges)))
+        edge_id = edge_id or lane_id
+        if edge_id not in self._edges:
+            self._edges[edge_id] = len(self._edges)
+            self._edge_class.append(self.network.class_code(edge_id))
+        self._lane_edge.append(self._edges[edge_id])
         self._lane_index.append(int(suffix) if suffix.isdigit() else -1)
         return code
 
@@ -589,7 +604,9 @@ class SumoRun:
         self.history.push(Snapshot(self.t_s, idx, *state.T, *(() if height is None else height.T)))
         self._break_off_teleports()
         equipped = np.asarray(self.registry.equipped, bool)[idx] & ~self._parked[idx]
-        if not (self.plugin.keep_rows or self.availability):
+        # buildings block no link between two vehicles in a tunnel: which vehicles are in one
+        underground = self.plugin.obstacles is not None and self.network.has_tunnels
+        if not (self.plugin.keep_rows or self.availability or underground):
             return idx, equipped, {}  # no table takes the SUMO context: lanes and leaders not read
         n = len(self.registry.ids)
         v_idx = idx[: len(ids)]  # the vehicles (persons follow them): the context is theirs
@@ -609,11 +626,12 @@ class SumoRun:
         leader[v_idx[has]] = lead[has]
         distance_m = np.fromiter((found[j][1] for j in has.tolist()), float, has.size)
         leader_gap[v_idx[has]] = distance_m + np.asarray(self._min_gap_m)[v_idx[has]]
-        return (
-            idx,
-            equipped,
-            {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap},
-        )
+        ctx = {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap}
+        if underground:
+            edge_codes = np.asarray(edge.codes)
+            tunnel = np.asarray(self._edge_class + [-1]) == self.network.classes.index("tunnel")
+            ctx["underground"] = tunnel[edge_codes]
+        return idx, equipped, ctx
 
     def _persons(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(registry indices, (k, 4) x, y, angle [rad], speed, (k, 2) z and slope 0) of SUMO's
@@ -708,7 +726,24 @@ class SumoRun:
         dark = ~reg.lit(daylight == "night")[target, relations.facing_face(centre, angle, e, g)]
         reason = np.where(dark, Reason.LIGHTS_OFF, reason)
         reason = np.where(equipped[ego] & equipped[target], reason, Reason.NOT_EQUIPPED)
-        return schema.relations_frame(t_s, ego, target, rel, gap_m, dxy, equipped, reason, reg.ids, weather, daylight)
+        unknown = len(self.network.classes) - 1
+        road_class = np.asarray(self._edge_class + [unknown])[edge[e]]  # the ego's edge's (-1: no edge)
+        return schema.relations_frame(
+            t_s,
+            ego,
+            target,
+            rel,
+            gap_m,
+            dxy,
+            equipped,
+            reason,
+            reg.ids,
+            weather,
+            daylight,
+            road_class,
+            self.network.classes,
+            centre[e],
+        )
 
     def run(self, progress=None) -> None:
         """Step to the end (or ``duration_s``); ``progress(sim_seconds)`` after each step."""

@@ -26,6 +26,7 @@ import pyarrow.parquet as pq  # noqa: E402
 from ..metrics import CM_LEVEL_M  # noqa: E402
 from ..reasons import Reason  # noqa: E402
 from ..recorder import RunData, read_run  # noqa: E402
+from ..relations import RELATIONS  # noqa: E402
 
 PAIR = ["ego", "target", "ego_face", "target_face"]
 PAIR_KEYS = PAIR + ["method"]
@@ -298,24 +299,65 @@ def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
     paths += _figures(run, stats, pair_rows, episodes, methods, colours, out)
     text = _summary_text(manifest, cfg, stats, methods, time.perf_counter() - t_start)
     if manifest.get("availability") and (out / "relations").is_dir():
-        text += _availability_text(out)
+        more, av_paths = _availability(out, manifest)
+        text += more
+        paths += av_paths
     (out / "summary.md").write_text(text)
     return text, [out / "summary.md"] + paths
 
 
-def _availability_text(out: Path) -> str:
-    """The run's fleet availability per relation and method (docs/availability.md)."""
-    from ..study.availability import fleet_summary, run_availability
+def _availability(out: Path, manifest: dict) -> tuple[str, list[Path]]:
+    """The run's fleet availability (docs/availability.md): the text (per relation and method,
+    each relation's share of the relation-instants, what lies outside the relative-position map,
+    per road class for one method) and its tables and map figure (per road class, per map cell)."""
+    from ..study import availability as av
+    from ..study.execute import MAP_DX_BINS_M, MAP_DY_BINS_M
+    from .cell_map import cells_figure
 
-    table, sample_s = run_availability(out)
+    table, sample_s = av.run_availability(out)
+    for name in ("availability_road.parquet", "availability_cells.parquet", "availability_cells.png"):
+        (out / name).unlink(missing_ok=True)  # no stale table or figure of an earlier report
     if len(table) == 0:
-        return "\nAvailability (--availability): no vehicle had a leader, follower, neighbour or oncoming vehicle\n"
-    shares = fleet_summary(table).to_string(index=False, float_format="{:.3g}".format)
+        return (
+            "\nAvailability (--availability): no vehicle had a relation"
+            " (leader, follower, neighbour, oncoming, crossing)\n",
+            [],
+        )
+    fmt = "{:.3g}".format
+    method = "hybrid" if "hybrid" in set(table["method"].astype(str)) else str(table["method"].iloc[0])
+    one = table[table["method"].astype(str) == method]
+    share = one["relation"].astype(str).value_counts(normalize=True)
+    outside = (
+        (one["dx_m"] < MAP_DX_BINS_M[0])
+        | (one["dx_m"] >= MAP_DX_BINS_M[-1])
+        | (one["dy_m"] < MAP_DY_BINS_M[0])
+        | (one["dy_m"] >= MAP_DY_BINS_M[-1])
+    ).mean()
+    road, cells = av.per_road_class(table), av.per_cell(table)
+    paths = [out / "availability_road.parquet", out / "availability_cells.parquet"]
+    road.to_parquet(paths[0], index=False)
+    cells.to_parquet(paths[1], index=False)
+    if manifest.get("net_file"):
+        from ..cosim.network import lane_shapes
+        from .study_report import pooled
+
+        mine = pooled(cells[cells["method"].astype(str) == method], ["cell_x_m", "cell_y_m"])
+        title = f"{method}: availability per {av.CELL_M:g} m cell of the ego's position, all relations pooled"
+        paths.append(
+            cells_figure(mine, lane_shapes(manifest["net_file"]), av.CELL_M, title, out / "availability_cells.png")
+        )
+    by_road = road[road["method"].astype(str) == method].drop(columns="method")
     return (
         f"\nAvailability (--availability; shares of relation-instants sampled every {sample_s:g} s; cm-level:\n"
         "a fix with predicted std + mobility-induced error < 10 cm; docs/availability.md):\n\n"
-        f"```\n{shares}\n```\n"
-    )
+        f"```\n{av.fleet_summary(table).to_string(index=False, float_format=fmt)}\n```\n\n"
+        "Relation-instants: "
+        + ", ".join(f"{r} {100 * share.get(r, 0.0):.1f} %" for r in RELATIONS)
+        + f" ({len(one)}); outside the relative-position map (|dx|, |dy| up to 70 m): {100 * outside:.2f} %\n\n"
+        f"{method} per road class of the ego's edge (availability_road.parquet; per {av.CELL_M:g} m map cell:\n"
+        "availability_cells.parquet, availability_cells.png):\n\n"
+        f"```\n{by_road.to_string(index=False, float_format=fmt)}\n```\n"
+    ), paths
 
 
 def _why_empty(manifest: dict) -> str:

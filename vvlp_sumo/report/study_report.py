@@ -50,7 +50,9 @@ def _relations_in(table: pd.DataFrame) -> list[str]:
 
 
 def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[str, list[Path]]:
-    """summary.md and four figures in the study folder; returns (summary text, paths)."""
+    """summary.md and its figures in the study folder (availability vs penetration and gap,
+    outages, the relative-position map, a map of cells per scenario); returns (summary text,
+    paths)."""
     out = Path(out_dir)
     if not (out / "runs.csv").is_file() and (out / "study.toml").is_file():
         # a study killed before its first aggregation: aggregate the runs that finished
@@ -95,7 +97,21 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
         pooled(summary, ["relation", "method", "daylight", "weather"]).to_string(index=False, float_format="%.3f"),
         "```",
     ]
+    road = _read_optional(out / "availability_road.parquet")
+    if len(road):
+        lines += [
+            "",
+            f"{method} per road class of the ego's edge (availability_road.parquet; per map cell:",
+            "availability_cells.parquet, availability_cells_<scenario>.png):",
+            "",
+            "```",
+            pooled(road[road["method"].astype(str) == method], ["relation", "road_class"]).to_string(
+                index=False, float_format="%.3f"
+            ),
+            "```",
+        ]
     paths = [
+        *_cell_figures(out, _read_optional(out / "availability_cells.parquet"), method),
         _penetration_figure(summary, method, out / "availability_vs_penetration.png"),
         _gap_figure(pd.read_parquet(out / "availability_gap.parquet"), method, out / "availability_vs_gap.png"),
         _outage_figure(pd.read_parquet(out / "outages.parquet"), method, out / "outage_cdf.png"),
@@ -104,6 +120,38 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
     text = "\n".join(lines) + "\n"
     (out / "summary.md").write_text(text)
     return text, [out / "summary.md", *paths]
+
+
+def _read_optional(path: Path) -> pd.DataFrame:
+    """A study table that an older study folder may lack (empty then)."""
+    return pd.read_parquet(path) if path.is_file() else pd.DataFrame()
+
+
+def _cell_figures(out: Path, cells: pd.DataFrame, method: str) -> list[Path]:
+    """One map of the cells per scenario, over the lanes of its network (the .sumocfg its runs
+    recorded; no lanes where it is gone), runs and relations pooled."""
+    from ..cosim.network import lane_shapes, net_file_of
+    from ..study.availability import CELL_M
+    from ..study.driver import read_meta
+    from .cell_map import cells_figure
+
+    if len(cells) == 0:
+        return []
+    sumocfg = {}  # scenario (stem) -> the .sumocfg its runs ran (the runs' own records)
+    for run_id in cells["run_id"].unique():
+        spec = (read_meta(out, run_id) or {}).get("spec", {})
+        if spec.get("scenario"):
+            sumocfg[Path(spec["scenario"]).stem] = spec["scenario"]
+    paths = []
+    for scenario, t in cells[cells["method"].astype(str) == method].groupby("scenario", observed=True):
+        net = net_file_of(sumocfg[scenario]) if scenario in sumocfg else None
+        lanes = lane_shapes(net) if net is not None and net.is_file() else []
+        title = (
+            f"{method} on {scenario}: availability per {CELL_M:g} m cell of the ego's position (runs, relations pooled)"
+        )
+        mine = pooled(t, ["cell_x_m", "cell_y_m"])
+        paths.append(cells_figure(mine, lanes, CELL_M, title, out / f"availability_cells_{scenario}.png"))
+    return paths
 
 
 def _penetration_figure(summary: pd.DataFrame, method: str, path: Path) -> Path:

@@ -58,7 +58,13 @@ AVAILABILITY_COLUMNS = (
     "reason",
     "weather",
     "daylight",
+    "road_class",
+    "ego_x_m",
+    "ego_y_m",
 )
+#: Side of the map cells [m] of :func:`per_cell` (ours: a city block; MoST's 10 km x 6.4 km are
+#: ~6 400 cells, a few hundred of them with traffic).
+CELL_M = 100.0
 
 
 def _time_key(t_s: pd.Series) -> np.ndarray:
@@ -109,11 +115,14 @@ def availability_table(relations: pd.DataFrame, estimates: pd.DataFrame, methods
                     "reason": reason.astype(np.int8),
                     "weather": m["weather"].astype(str).to_numpy(),
                     "daylight": m["daylight"].astype(str).to_numpy(),
+                    "road_class": m["road_class"].astype(str).to_numpy(),
+                    "ego_x_m": m["ego_x_m"].to_numpy(),
+                    "ego_y_m": m["ego_y_m"].to_numpy(),
                 }
             )
         )
     table = pd.concat(out, ignore_index=True)
-    for col in ("ego", "target", "relation", "method", "weather", "daylight"):
+    for col in ("ego", "target", "relation", "method", "weather", "daylight", "road_class"):
         table[col] = table[col].astype("category")
     return table[list(AVAILABILITY_COLUMNS)]
 
@@ -163,6 +172,22 @@ def fleet_summary(av: pd.DataFrame, conditions: bool = False) -> pd.DataFrame:
 def per_ego(av: pd.DataFrame) -> pd.DataFrame:
     """Per ego vehicle, relation and method (:func:`shares`)."""
     return shares(av, ["ego", "relation", "method"])
+
+
+def per_road_class(av: pd.DataFrame) -> pd.DataFrame:
+    """Per relation, method and road class of the ego's edge (:mod:`vvlp_sumo.cosim.network`:
+    junction, roundabout, tunnel, bridge, motorway ... residential) (:func:`shares`)."""
+    return shares(av, ["relation", "method", "road_class"])
+
+
+def per_cell(av: pd.DataFrame, cell_m: float = CELL_M) -> pd.DataFrame:
+    """Per relation, method and square map cell of the ego's centre (``cell_x_m``, ``cell_y_m``:
+    the cell's lower-left corner in the network frame, ``cell_m`` a side) (:func:`shares`)."""
+    cells = av.assign(
+        cell_x_m=np.floor(av["ego_x_m"].to_numpy(float) / cell_m) * cell_m,
+        cell_y_m=np.floor(av["ego_y_m"].to_numpy(float) / cell_m) * cell_m,
+    )
+    return shares(cells, ["relation", "method", "cell_x_m", "cell_y_m"])
 
 
 def versus(av: pd.DataFrame, column: str, edges) -> pd.DataFrame:

@@ -6,9 +6,10 @@ Study folder::
 
     study.toml                 the study file as run
     runs/<run_id>/meta.json    the run's parameters, status (complete / failed), error, times
-    runs/<run_id>/*.parquet    its tables (summary, gap, bearing, map, outages)
+    runs/<run_id>/*.parquet    its tables (summary, gap, bearing, map, road, cells, outages)
     availability.parquet       every complete run's summary rows with the run's parameters
     availability_gap.parquet, availability_bearing.parquet, availability_map.parquet,
+    availability_road.parquet, availability_cells.parquet,
     outages.parquet            the same for the other tables
     runs.csv                   one line per run of the study: parameters, status, error, wall time
 
@@ -38,6 +39,8 @@ AGGREGATES = {
     "gap": "availability_gap.parquet",
     "bearing": "availability_bearing.parquet",
     "map": "availability_map.parquet",
+    "road": "availability_road.parquet",
+    "cells": "availability_cells.parquet",
     "outages": "outages.parquet",
 }
 

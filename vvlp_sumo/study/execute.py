@@ -27,12 +27,13 @@ from .spec import RunSpec
 #: in 5 m cells.
 MAP_DX_BINS_M = tuple(range(-70, 71, 5))
 MAP_DY_BINS_M = tuple(range(-70, 71, 5))
-RUN_TABLES = ("summary", "gap", "bearing", "map", "outages")
+RUN_TABLES = ("summary", "gap", "bearing", "map", "road", "cells", "outages")
 
 
 def run_tables(av_table: pd.DataFrame, sample_s: float) -> dict[str, pd.DataFrame]:
     """The per-run tables of a study (docs/studies.md): fleet shares per relation and method,
-    shares versus gap, relative bearing and relative position, and the cm-level outages."""
+    shares versus gap, relative bearing and relative position, per road class and per map cell,
+    and the cm-level outages."""
     binned = av_table.assign(
         dx_lo_m=_bin_lo(av_table["dx_m"], MAP_DX_BINS_M), dy_lo_m=_bin_lo(av_table["dy_m"], MAP_DY_BINS_M)
     ).dropna(subset=["dx_lo_m", "dy_lo_m"])
@@ -41,6 +42,8 @@ def run_tables(av_table: pd.DataFrame, sample_s: float) -> dict[str, pd.DataFram
         "gap": av.versus(av_table, "gap_m", av.GAP_BINS_M),
         "bearing": av.versus(av_table, "bearing_deg", av.BEARING_BINS_DEG),
         "map": av.shares(binned, ["relation", "method", "dx_lo_m", "dy_lo_m"]),
+        "road": av.per_road_class(av_table),
+        "cells": av.per_cell(av_table),
         "outages": av.outages(av_table, sample_s),
     }
 

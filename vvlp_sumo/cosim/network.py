@@ -1,0 +1,138 @@
+"""What a SUMO network file says about its roads: each edge's road class, and the lanes' shapes
+to draw a map on.
+
+Read from the ``.net.xml`` (or ``.net.xml.gz``) itself with a streaming XML parse (libsumo
+gives neither an edge's type nor the roundabouts). The road class of an edge (first match
+wins, docs/real_networks.md):
+
+``junction``
+    a junction-internal edge (``function="internal"``: the lanes across an intersection);
+``crossing``, ``walkingarea``
+    the pedestrian parts of a junction (``function`` of that name);
+``roundabout``
+    an edge of one of the net's ``<roundabout>`` elements;
+``tunnel``, ``bridge``
+    an edge whose type names one (OSM imports: ``highway.primary_tunnel``, ``highway.motorway_bridge``);
+the edge's type
+    without netconvert's ``highway.`` prefix (``motorway``, ``primary``, ``residential``,
+    ``service`` ...) or ``untyped`` where the edge has none (a hand-written network).
+"""
+
+from __future__ import annotations
+
+import gzip
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import VvlpError
+
+#: The class of an edge the network file does not name (e.g. no network file was read).
+UNKNOWN = "unknown"
+
+
+def _open(path: Path):
+    return gzip.open(path, "rb") if path.suffix == ".gz" else open(path, "rb")
+
+
+def road_class(edge_type: str, function: str, in_roundabout: bool) -> str:
+    """The road class of one edge (module docstring)."""
+    if function == "internal":
+        return "junction"
+    if function in ("crossing", "walkingarea"):
+        return function
+    if in_roundabout:
+        return "roundabout"
+    base = edge_type.removeprefix("highway.")
+    for structure in ("tunnel", "bridge"):
+        if structure in base.split("_") or structure in base.split("."):
+            return structure
+    return base or "untyped"
+
+
+def _events(path: Path):
+    try:
+        with _open(path) as f:
+            yield from ET.iterparse(f, events=("start",))
+    except (OSError, ET.ParseError) as exc:
+        raise VvlpError(f"{path}: cannot read the SUMO network ({exc})") from None
+
+
+def road_classes(net_file) -> dict[str, str]:
+    """Edge id -> road class of every edge of ``net_file``."""
+    path = Path(net_file)
+    edges: dict[str, tuple[str, str]] = {}
+    roundabout: set[str] = set()
+    for _, el in _events(path):
+        if el.tag == "edge" and "id" in el.attrib:
+            edges[el.attrib["id"]] = (el.attrib.get("type", ""), el.attrib.get("function", ""))
+        elif el.tag == "roundabout":
+            roundabout.update(el.attrib.get("edges", "").split())
+        el.clear()
+    return {e: road_class(t, f, e in roundabout) for e, (t, f) in edges.items()}
+
+
+def net_file_of(sumocfg) -> Path | None:
+    """The network file a ``.sumocfg`` names (``<net-file value=.../>``, relative to the
+    configuration's folder), or None where it names none or cannot be read."""
+    path = Path(sumocfg)
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError):
+        return None
+    el = root.find(".//net-file")
+    value = (el.get("value", "") if el is not None else "").split(",")[0].strip()
+    return (path.parent / value) if value else None
+
+
+def lane_shapes(net_file) -> list[np.ndarray]:
+    """(k, 2) x, y [m] of every lane of ``net_file`` that is no junction-internal lane (a map's
+    roads)."""
+    path = Path(net_file)
+    shapes, internal = [], False
+    for _, el in _events(path):
+        if el.tag == "edge":
+            internal = el.attrib.get("function", "") == "internal"
+        elif el.tag == "lane" and not internal and "shape" in el.attrib:
+            pts = [p.split(",")[:2] for p in el.attrib["shape"].split()]
+            shapes.append(np.asarray(pts, float))
+        el.clear()
+    return shapes
+
+
+class RoadNetwork:
+    """The road classes of a run's network (:func:`road_classes`), as codes: ``classes`` the
+    class names (the table's categories), :meth:`class_code` an edge's."""
+
+    def __init__(self, edge_classes: dict[str, str], net_file: str | None = None):
+        self.net_file = net_file
+        self.edge_classes = edge_classes
+        self.classes = sorted(set(edge_classes.values())) + [UNKNOWN]
+        self._code = {c: i for i, c in enumerate(self.classes)}
+        #: edges in a tunnel: their vehicles are below the buildings (:mod:`vvlp_sumo.obstacles`)
+        self.has_tunnels = "tunnel" in self._code
+
+    @classmethod
+    def from_sumo(cls, api) -> "RoadNetwork":
+        """The network SUMO loaded (its ``net-file`` option, resolved by SUMO)."""
+        net_file = api.simulation.getOption("net-file")
+        return cls(road_classes(net_file) if net_file else {}, net_file or None)
+
+    def class_code(self, edge_id: str) -> int:
+        return self._code[self.edge_classes.get(edge_id, UNKNOWN)]
+
+
+def obstacle_polygons(polygon_api, types: str) -> list[np.ndarray]:
+    """The shapes (k, 2) [m] of the polygons SUMO loaded (the additional files' ``<poly>``) whose
+    type is one of ``types`` (comma-separated; a type matches itself and its subtypes:
+    ``building`` matches ``building`` and ``building.yes``)."""
+    wanted = [t.strip() for t in types.split(",") if t.strip()]
+    if not wanted or polygon_api.getIDCount() == 0:
+        return []
+    shapes = []
+    for pid in polygon_api.getIDList():
+        kind = polygon_api.getType(pid)
+        if any(kind == t or kind.startswith(t + ".") for t in wanted):
+            shapes.append(np.asarray([pt[:2] for pt in polygon_api.getShape(pid)], float).reshape(-1, 2))
+    return shapes

@@ -1,0 +1,74 @@
+"""Availability per map cell drawn over the network's lanes (docs/availability.md): where in a
+city VLP has a cm-level fix of the vehicles around an ego.
+
+Two panels over the same map: how many relation-instants each cell holds (the traffic VLP was
+asked to serve there) and the share of them with a cm-level fix; the lanes in grey beneath.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.colors  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+
+
+def cells_figure(cells: pd.DataFrame, lanes: list[np.ndarray], cell_m: float, title: str, path: Path) -> Path:
+    """Write the figure of ``cells`` (columns cell_x_m, cell_y_m, n, cm_level: one method's
+    shares, pooled over relations) over the lane shapes ``lanes`` ((k, 2) [m] each) to ``path``."""
+    if len(cells) == 0:
+        fig, axes = plt.subplots(1, 2, figsize=(13, 5.6))
+        for ax in axes:
+            ax.text(0.5, 0.5, "no relations", ha="center", transform=ax.transAxes)
+    else:
+        x0, y0 = cells["cell_x_m"].min(), cells["cell_y_m"].min()
+        nx = int(round((cells["cell_x_m"].max() - x0) / cell_m)) + 1
+        ny = int(round((cells["cell_y_m"].max() - y0) / cell_m)) + 1
+        # a map much wider than high (a highway) stacks its panels, else side by side
+        wide = nx > 1.5 * ny
+        aspect = (ny + 2) / (nx + 2)
+        size = (12, 2 * min(max(10 * aspect, 1.6), 6) + 1.2) if wide else (13, min(max(5.5 * aspect, 3), 7) + 1.0)
+        fig, axes = plt.subplots(2 if wide else 1, 1 if wide else 2, figsize=size, sharex=True, sharey=True)
+        ix = np.rint((cells["cell_x_m"].to_numpy() - x0) / cell_m).astype(int)
+        iy = np.rint((cells["cell_y_m"].to_numpy() - y0) / cell_m).astype(int)
+        extent = (x0, x0 + nx * cell_m, y0, y0 + ny * cell_m)
+        panels = (
+            ("n", "relation-instants in the cell", "magma_r", matplotlib.colors.LogNorm(vmin=1)),
+            ("cm_level", "share with a cm-level fix", "viridis", matplotlib.colors.Normalize(0, 1)),
+        )
+        for ax, (col, label, cmap, norm) in zip(axes, panels):
+            grid = np.full((ny, nx), np.nan)
+            grid[iy, ix] = cells[col].to_numpy(float)
+            _lanes(ax, lanes, extent, cell_m)
+            im = ax.imshow(grid, origin="lower", extent=extent, cmap=cmap, norm=norm, alpha=0.8, zorder=2)
+            fig.colorbar(im, ax=ax, label=label, shrink=0.85)
+            ax.set_ylabel("y [m] (network frame)")
+        axes[-1].set_xlabel("x [m] (network frame)")
+        if not wide:
+            axes[0].set_xlabel("x [m] (network frame)")
+        for ax in axes:
+            ax.set_aspect("equal")
+            ax.set_xlim(extent[0] - cell_m, extent[1] + cell_m)
+            ax.set_ylim(extent[2] - cell_m, extent[3] + cell_m)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _lanes(ax, lanes: list[np.ndarray], extent, margin_m: float) -> None:
+    """The lanes near ``extent`` in grey (thin lines beneath the cells)."""
+    x0, x1, y0, y1 = extent[0] - margin_m, extent[1] + margin_m, extent[2] - margin_m, extent[3] + margin_m
+    near = [
+        s
+        for s in lanes
+        if len(s) >= 2 and s[:, 0].max() >= x0 and s[:, 0].min() <= x1 and s[:, 1].max() >= y0 and s[:, 1].min() <= y1
+    ]
+    ax.add_collection(LineCollection(near, colors="0.55", linewidths=0.4, zorder=1))
