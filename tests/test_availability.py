@@ -411,7 +411,9 @@ def test_the_run_summary_reports_availability(tmp_path):
     by_road = section[section.index("per road class") :]
     leader = next(line for line in by_road.splitlines() if line.strip().startswith("leader"))
     assert leader.split()[1] == "untyped" and leader.split()[-3:] == ["0.667", "0.667", "0.667"]
-    assert "crossing 0.0 %" in section and "outside the relative-position map (|dx|, |dy| up to 70 m): 0.00 %" in section
+    assert (
+        "crossing 0.0 %" in section and "outside the relative-position map (|dx|, |dy| up to 70 m): 0.00 %" in section
+    )
     for name in ("availability_road.parquet", "availability_cells.parquet", "availability_cells.png"):
         assert out / name in paths and (out / name).is_file()
 

@@ -213,3 +213,28 @@ def test_range_follows_the_lens_fov_bearing_the_usable_fov():
         assert abs(m.range_m[1] - np.hypot(5.0, 0.2)) < 0.05
     survey = ChannelModel.from_config(preset("survey2023"))
     assert link_budget(geom, survey).reason[1] == Reason.OUT_OF_FOV
+
+
+@pytest.mark.parametrize("fidelity", ["bound", "analytic"])
+def test_the_survey_lockin_threshold_drops_weak_bearings(fidelity):
+    """SURVEY_PRESET.md 8: no bearing where either half of the QRX (Q_A + Q_B or Q_C + Q_D,
+    Q = half the quadrant's tone amplitude times R_F) is below 1e-5 V. A link at 20 m, 40 deg
+    off axis (the weaker half's noise-free Q_half at ~2.3e-5 V under survey2023, indirect sun):
+    thresholds just above and just below that half's Q_half flip its bearing to
+    BELOW_THRESHOLD and back (noise-free: bound; drawn: analytic, where the lock-in noise is
+    0.45 % of that half's sum, so 5 % either side is 11 sigma for each of the 200 links); the
+    range is kept either way."""
+    base = preset("survey2023").replace({"daylight.condition": "indirect_sun"})
+    geom = aimed_geometry(20.0, 40.0, 200)
+    sig = link_signals(geom, None, ChannelModel.from_config(base))
+    r_f = base.noise.feedback_resistance_ohm
+    halves = np.stack([sig.amplitude_mid_a[:, :2].sum(1), sig.amplitude_mid_a[:, 2:].sum(1)], -1) * r_f / 2
+    weak = float(halves.min())
+    assert 1e-5 < weak < 1e-4  # the survey's own threshold keeps this link (its value: the preset's)
+    assert base.measure.bearing_min_lockin_v == 1e-5 and preset("physics").measure.bearing_min_lockin_v == 0
+    for factor, dropped in ((1.05, True), (0.95, False)):
+        cfg = base.replace({"measure.bearing_min_lockin_v": factor * weak, "measure.fidelity": fidelity})
+        model = ChannelModel.from_config(cfg)
+        m = measure_links(link_signals(geom, None, model), model, np.random.default_rng(1))
+        assert (m.bearing_reason == (Reason.BELOW_THRESHOLD if dropped else Reason.OK)).all(), factor
+        assert (m.range_reason == Reason.OK).all()

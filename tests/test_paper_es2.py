@@ -40,6 +40,17 @@ def test_survey_es2_matches_published_within_1_3(survey):
     assert bad.empty, bad
 
 
+def test_es2_makes_the_surveys_100_estimates(survey, physics):
+    """The survey's figure has 100 estimates over its 1 s path, the last in the window starting
+    at 0.99 s (1 ms window: it ends inside the path), with a fix; physics' 10 ms windows fit 99
+    (one starting at 0.99 s would end after the path's last sample at 0.999 s)."""
+    for table, n in ((survey, 100), (physics, 99)):
+        for _, g in table.groupby("method"):
+            assert len(g) == n and g.t_window_start_s.iloc[-1] == pytest.approx((n - 1) * 0.01)
+    last = survey[(survey.method == "hybrid") & (survey.estimate == 99)].iloc[0]
+    assert last.valid_share == 1.0 and np.isfinite(last.std_m)
+
+
 def test_survey_es2_hybrid_has_the_lowest_std_at_every_estimate(survey):
     piv = survey.pivot_table(index="estimate", columns="method", values="std_m")[list(SURVEY_METHODS)]
     others = piv.drop(columns="hybrid")

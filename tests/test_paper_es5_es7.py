@@ -28,8 +28,12 @@ def test_recorded_pair_in_the_ego_frame():
     from interaction_import.tracks import read_tracks
 
     t = read_tracks([SYN]).table
+    # the survey's window: the first 1.5 s of the 4.4 s both tracks have, unless --end-ms says
+    assert recorded_trajectory(str(SYN), "2", "1", end_ms=14400).duration_s == pytest.approx(4.4)
+    assert recorded_trajectory(str(SYN), "2", "1", start_ms=11000).duration_s == pytest.approx(1.5)
     traj = recorded_trajectory(str(SYN), "2", "1")
-    assert traj.sample_rate_hz == 1000.0 and traj.duration_s == pytest.approx(4.4)
+    survey = recorded_trajectory(str(SYN), "2", "1", frame="survey_world_axes")
+    assert traj.sample_rate_hz == 1000.0 and traj.duration_s == pytest.approx(1.5)
     assert traj.rx_separation_m == pytest.approx(1.75 - 0.3)  # 2's lights 0.15 m in from its sides
     for k in (0, 1234):  # t = 10.0 s and 11.234 s (between frames: interpolated)
         when = 10.0 + k / 1000.0
@@ -49,6 +53,13 @@ def test_recorded_pair_in_the_ego_frame():
         want = np.array([rel @ -le, rel @ he])  # x toward the ego's right, y forward
         assert np.allclose(traj.tx_xyz_m[k, 0, :2], want, atol=1e-9), (k, traj.tx_xyz_m[k, 0], want)
         assert traj.heading_rad[k] == pytest.approx(np.arctan2(ht @ -le, ht @ he), abs=1e-12)
+        # the survey's conversion: the same world differences on the world axes nearest the ego's
+        # heading (west: forward -x, right +y), the ego's yaw off west not removed
+        west, north = np.array([-1.0, 0.0]), np.array([0.0, 1.0])
+        assert np.allclose(survey.tx_xyz_m[k, 0, :2], [rel @ north, rel @ west], atol=1e-9)
+        assert survey.heading_rad[k] == pytest.approx(np.arctan2(ht @ north, ht @ west), abs=1e-12)
+        yaw = np.arctan2(he @ -north, he @ west)  # the ego's heading off west [rad]
+        assert abs(yaw) > 0.01 and not np.allclose(survey.tx_xyz_m[k, 0, :2], want, atol=0.01)
 
 
 def test_es5_condition_ordering():
@@ -63,6 +74,56 @@ def test_es5_condition_ordering():
     for d in ("night", "indirect sun"):
         assert s[f"clear, {d}"] < s[f"rain, {d}"] < s[f"fog, {d}"]
     assert set(table.condition) == set(s.index) and len(s) == 8
+
+
+def test_es5_under_survey2023_converts_the_pair_as_the_survey_did():
+    """survey2023 replays the pair in the survey's frame (no rotation by the ego's yaw), physics
+    in the rigid one: the bounds along the track, deterministic, are those of the matching
+    trajectory and differ between the two."""
+    from vvlp_sumo.paper import replay_table
+
+    assert preset("survey2023").positioning.recorded_pair_frame == "survey_world_axes"
+    assert preset("physics").positioning.recorded_pair_frame == "rigid"
+    for name, frame in (("survey2023", "survey_world_axes"), ("physics", "rigid")):
+        cfg = preset(name)
+        table = run_es5(cfg, 2, 0, tracks=str(SYN), ego="2", target="1")
+        got = table[(table.condition == "clear, night") & (table.method == "hybrid")].sqrt_crlb_m.to_numpy()
+        night = cfg.replace({"weather.condition": "clear", "daylight.condition": "night"})
+        for f, same in ((frame, True), ({"rigid": "survey_world_axes"}.get(frame, "rigid"), False)):
+            traj = recorded_trajectory(str(SYN), "2", "1", frame=f)
+            want = replay_table(traj, night, ["hybrid"], 2, 0).sqrt_crlb_m.to_numpy()
+            assert np.allclose(got, want, rtol=1e-12, equal_nan=True) == same, (name, f)
+
+
+def test_es5_counts_the_trilaterations_without_intersection():
+    """physics in direct sun on the synthetic pair: some hybrid fixes have no range
+    intersection (NO_INTERSECTION, counted in no_intersection_share, which with the valid share
+    adds to at most 1: the std is over the valid fixes)."""
+    table = run_es5(preset("physics"), 50, 0, tracks=str(SYN), ego="2", target="1")
+    h = table[(table.method == "hybrid") & (table.condition == "clear, direct sun")]
+    assert h.no_intersection_share.max() > 0
+    assert np.all(h.valid_share + h.no_intersection_share <= 1 + 1e-12)
+    assert table[table.method == "fused"].no_intersection_share.max() == 0  # no trilateration
+
+
+def test_es6_and_es7_run_at_the_survey_conditions_and_counts(monkeypatch):
+    """survey2023: clear by day with indirect sun (the survey's runs), ES7 at its 2000 iterations
+    by default; physics keeps clear night."""
+    import vvlp_sumo.paper.es6 as es6
+    import vvlp_sumo.paper.es7 as es7
+    from vvlp_sumo.paper import get_experiment
+
+    for name, daylight in (("survey2023", "indirect_sun"), ("physics", "night")):
+        cfg = es6.es6_config(preset(name).replace({"daylight.condition": "direct_sun", "weather.condition": "fog"}))
+        assert (cfg.weather.condition, cfg.daylight.condition) == ("clear", daylight)
+    assert get_experiment("es7").default_iterations == 2000
+    # a short static path instead of the default one: only the conditions matter here
+    short = RelativeTrajectory(np.tile([[[0.5, 8.0, 0.0], [2.0, 8.0, 0.0]]], (400, 1, 1)), np.zeros(400), 1000.0, 1.5)
+    for module in (es6, es7):
+        monkeypatch.setattr(module, "load_trajectory", lambda path: short)
+    for name, daylight in (("survey2023", "indirect_sun"), ("physics", "night")):
+        for table in (run_es6(preset(name), 2, 0), run_es7(preset(name), 2, 0)):
+            assert set(zip(table.weather, table.daylight)) == {("clear", daylight)}
 
 
 @needs_shared

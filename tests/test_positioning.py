@@ -83,9 +83,13 @@ def test_missing_and_degenerate_inputs_give_nan_with_reason():
     r[2, 1, 0] = r[2, 0, 0] + 2 * L  # no circle intersection
     bad = dataclasses.replace(m, bearing_rad=b, range_m=r)
     fb, fr = METHODS["direct_bearing"].estimate(bad), METHODS["direct_range"].estimate(bad)
+    fh = METHODS["hybrid"].estimate(bad)
     assert fb.reason[0] == Reason.NO_SECOND_LINK and np.isnan(fb.x_m[0])
     assert fb.reason[1] == Reason.DEGENERATE_GEOMETRY and np.isnan(fb.y_m[1])
-    assert fr.reason[2] == Reason.DEGENERATE_GEOMETRY and np.isnan(fr.y_m[2])
+    # circles that do not meet: NO_INTERSECTION, for trilateration and the hybrid built on it
+    # (its bearing fix of row 2 exists), the bearings' own reasons kept where they fail
+    assert fr.reason[2] == Reason.NO_INTERSECTION and np.isnan(fr.y_m[2])
+    assert fh.reason.tolist()[:3] == [Reason.NO_SECOND_LINK, Reason.DEGENERATE_GEOMETRY, Reason.NO_INTERSECTION]
     assert np.all(METHODS["running_bearing"].estimate(m).reason == Reason.NO_SECOND_LINK)
 
 
@@ -372,7 +376,7 @@ def test_running_range_roots_physics_and_survey():
     assert np.allclose([survey.x_m[0], survey.y_m[0]], plus, atol=1e-9)
     # circles that miss (the current range much longer than the previous one plus |D|)
     miss = dataclasses.replace(m, range_m=m.range_m * 2.0)
-    assert rr.estimate(miss).reason[0] == Reason.DEGENERATE_GEOMETRY
+    assert rr.estimate(miss).reason[0] == Reason.NO_INTERSECTION
     clipped = rr.estimate(dataclasses.replace(miss, running_range_root="survey_plus_clipped"))
     r1 = miss.range_m[0, 0, 0]
     assert clipped.reason[0] == Reason.OK and np.isclose(np.hypot(clipped.x_m[0], clipped.y_m[0]), r1)

@@ -395,8 +395,15 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--tracks", metavar="FILE.csv", help="es5: INTERACTION track file of the collision threat")
     pp.add_argument("--ego", metavar="ID", help="es5: the following (ego) vehicle's track id")
     pp.add_argument("--target", metavar="ID", help="es5: the leading (target) vehicle's track id")
-    pp.add_argument("--start-ms", type=int, metavar="T", help="es5: first timestamp_ms of the threat")
-    pp.add_argument("--end-ms", type=int, metavar="T", help="es5: last timestamp_ms of the threat")
+    pp.add_argument(
+        "--start-ms",
+        type=int,
+        metavar="T",
+        help="es5: first timestamp_ms of the threat (default: the pair's first frame)",
+    )
+    pp.add_argument(
+        "--end-ms", type=int, metavar="T", help="es5: last timestamp_ms of the threat (default: 1.5 s after its start)"
+    )
     pp.add_argument(
         "--trajectory", metavar="FILE.npz", help="es6, es7: relative trajectory (survey format; default: our platoon)"
     )

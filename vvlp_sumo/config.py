@@ -322,6 +322,11 @@ class MeasureConfig:
     #: Minimum post-integration SNR (|amplitude| / noise sigma per component, squared) for a
     #: detection. 13 dB: a Rayleigh false-alarm probability exp(-10^1.3 / 2) ~ 5e-5 per link.
     detection_snr_db: float = _num(13.0, -20.0, 60.0, unit="dB", source="ours (see docstring)")
+    #: Smallest lock-in output of either half of a QRX (Q_A + Q_B, Q_C + Q_D, each Q the
+    #: magnitude of the mean of the output voltage times the reference, i.e. half the quadrant's
+    #: tone amplitude times R_F) for a bearing; below it the bearing is BELOW_THRESHOLD. 0: no
+    #: such threshold (physics: detection_snr_db decides); the survey's simulator: 1e-5 V.
+    bearing_min_lockin_v: float = _num(0.0, 0.0, 1.0, unit="V", source="SURVEY_PRESET.md 8: 1e-5 V")
     autodigital_r: int = _int(5000, 1, 10**7, source="paper ES1: r = 5000 (Bechadergue)")
     autodigital_n: int = _int(4, 1, 1000, source="paper ES1: N = 4")
     autodigital_clock_hz: float = _num(100e6, 0.0, 1e12, lo_open=True, unit="Hz", source="paper ES1: f_clock = 100 MHz")
@@ -348,6 +353,14 @@ class PositioningConfig:
     #: ("interval_middle", the survey's sample 10 i + 5, SURVEY_PRESET.md 1).
     error_reference: str = _choice(
         "window_end", ("window_end", "interval_middle"), source="PHYSICS.md 5 / SURVEY_PRESET.md 1"
+    )
+    #: A recorded pair (ES5's tracks) in the ego's receiver frame: the rigid transform of each
+    #: instant (translation to the ego's RX 1, rotation by its heading: "rigid"), or the survey's
+    #: conversion, the world-frame differences of the light positions as receiver-frame
+    #: coordinates without the ego's yaw ("survey_world_axes": the world axes turned by the
+    #: multiple of 90 deg nearest the ego's first heading; docs/validation.md, ES5).
+    recorded_pair_frame: str = _choice(
+        "rigid", ("rigid", "survey_world_axes"), source="ours / the survey's ES5 (docs/validation.md)"
     )
     #: Running fixes: alpha_v measured from +x as the formulas expect ("from_x"), or the survey's
     #: angle from +y fed to them ("survey_from_y", SURVEY_PRESET.md 11).
@@ -509,9 +522,11 @@ def preset(name: str = "physics") -> Config:
             "timing.delay_geometry": "horizontal",  # item 5
             "measure.bearing_reference": "genie",  # item 8
             "measure.phase_estimator": "mean_of_angles",  # item 9
+            "measure.bearing_min_lockin_v": 1e-5,  # item 8: no bearing below 1e-5 V
             "measure.autodigital_noise": "white_per_sample",  # item 10
             "measure.autodigital_master_clock_hz": 10e9,  # item 10 (the one-tick latency is ours)
             "positioning.error_reference": "interval_middle",  # item 1
+            "positioning.recorded_pair_frame": "survey_world_axes",  # ES5: no rotation by the ego's yaw
             "positioning.running_fix_angle": "survey_from_y",  # item 11
             "positioning.running_fix_displacement": "survey_interval_ends",  # item 11
             "positioning.running_fix_every": "odd",  # item 11

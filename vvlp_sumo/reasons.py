@@ -41,3 +41,8 @@ class Reason(IntEnum):
     #: The truth at the fix's error reference is not known: the ego or the target left the
     #: simulation (or the run ended) before it. The fix is kept but cannot be scored.
     NO_TRUTH = 13
+    #: Trilateration's range circles do not meet (a negative discriminant: the two ranges differ
+    #: by more than the baseline, or their sum is shorter): no real fix. Noisy ranges of a target
+    #: near the receivers' axis produce it; counted so a method's std is not silently over the
+    #: fixes that exist only.
+    NO_INTERSECTION = 14

@@ -86,18 +86,26 @@ class RelativeTrajectory:
         return cls(xyz, np.radians(hdg), sample_rate_hz, rx_separation_m)
 
 
-def from_vehicles(ego, target, sample_rate_hz: float) -> RelativeTrajectory:
+def from_vehicles(ego, target, sample_rate_hz: float, frame: str = "rigid") -> RelativeTrajectory:
     """The target's tail lights in the ego's front receiver frame from world poses sampled at
     ``sample_rate_hz`` (``ego``, ``target``: :class:`vvlp_sumo.geometry.Vehicles` of n samples
-    each): a rigid transform per sample (translation to the ego's RX 1, rotation by the ego's
-    heading), light positions from :func:`vvlp_sumo.geometry.unit_xy`; z = target light height
-    minus ego light height; heading = the target's in the ego frame (from +y toward +x); the RX
-    separation is the ego's (width - 2 inset, at its first sample)."""
+    each): a transform per sample, translation to the ego's RX 1 and, with ``frame="rigid"``,
+    rotation by the ego's heading; with ``"survey_world_axes"`` (the survey's ES5 conversion)
+    the axes are the world's, turned by the multiple of 90 deg nearest the ego's first heading,
+    at every sample (the ego's yaw is not removed). Light positions from
+    :func:`vvlp_sumo.geometry.unit_xy`; z = target light height minus ego light height; heading
+    = the target's in that frame (from +y toward +x); the RX separation is the ego's (width - 2
+    inset, at its first sample)."""
     from .geometry import FRONT, REAR, TX_ORDER, face_normals, to_face_frame, unit_xy, vector_to_face_frame
 
     n = len(ego.x_m)
     origin = unit_xy(ego, np.full(n, FRONT), np.zeros(n, int))  # RX 1
     normal = face_normals(ego)[:, FRONT]
+    if frame == "survey_world_axes":
+        quarter = np.round(float(ego.angle_rad[0]) / (np.pi / 2)) * (np.pi / 2)  # SUMO angle, from north
+        normal = np.tile([np.sin(quarter), np.cos(quarter)], (n, 1))
+    elif frame != "rigid":
+        raise ValueError(f"frame {frame!r}: expected rigid or survey_world_axes")
     tx = np.stack([unit_xy(target, np.full(n, REAR), np.full(n, u)) for u in TX_ORDER], axis=1)  # (n, 2, 2)
     flat = np.zeros((n, 2, 1))  # horizontal transform first, heights after
     xyz = to_face_frame(np.concatenate([tx, flat], -1), np.column_stack([origin, np.zeros(n)]), normal)
@@ -134,7 +142,10 @@ def replay(
     model = ChannelModel.from_config(cfg)
     period = cfg.timing.period_s()
     window = cfg.timing.window_length_s()
-    n_est = int(np.floor((traj.duration_s - window - period) / period + 1e-9)) + 1
+    # every window that lies inside the trajectory (the survey's 100 estimates of its 1 s path: the
+    # last window starts at 0.99 s); the following period of the last ones is cut to the
+    # trajectory's end (traj.at holds the last sample), as a SUMO run's end cuts it
+    n_est = int(np.floor((traj.duration_s - window) / period + 1e-9)) + 1
     if n_est < 2:
         raise VvlpError(f"trajectory of {traj.duration_s:g} s is too short for {cfg.timing.vlp_rate_hz:g} Hz")
     t0 = np.arange(n_est) * period

@@ -151,6 +151,8 @@ def measure_links(
         m.bearing_reference == "genie",
         range_per_rad_m(sig),
         10.0 ** (m.detection_snr_db / 10.0),
+        # the threshold on Q_half = (a_q1 + a_q2) R_F / 2 as a sum of quadrant amplitudes [A]
+        2.0 * m.bearing_min_lockin_v / model.cfg.noise.feedback_resistance_ohm,
         model.qrx.tables,
         out["bearing"],
         out["bearing_std"],
@@ -189,7 +191,7 @@ def _first_not_ok(a, b, c):
 def _link_measurements(
     mid, total, var_c, var_range, phase_mid, bearing_true, reason,  # the window's signals
     noise_re, noise_im, zq, zr, phase_given,  # the lock-in estimates: drawn here, or given
-    genie, range_per_rad, detection_snr, qrx_tables,  # settings
+    genie, range_per_rad, detection_snr, min_half_a, qrx_tables,  # settings
     bearing, bearing_std, bearing_reason, range_m, range_std, range_reason, snr_window, expected_reason,  # out
 ):  # fmt: skip
     """Every link's measurements in one pass (NaN plus a reason where a link has none).
@@ -209,7 +211,9 @@ def _link_measurements(
       beyond: noise cannot bring a saturated link back) and, measured, where the imbalance of
       the coherent quadrant amplitudes Re(zeta_q ref) lies in the usable table; the reference
       phasor is the true mid-window phase with ``genie`` (the survey's, amplitudes taken as |.|,
-      SURVEY_PRESET.md 8), else the measured conj(zeta) / |zeta|;
+      SURVEY_PRESET.md 8), else the measured conj(zeta) / |zeta|; BELOW_THRESHOLD where either
+      half's amplitude sum (A + B or C + D; noise-free without estimates) is below
+      ``min_half_a`` [A];
     * predicted stds (:func:`_predicted_stds_at`) with the bearing's and range's availability;
     * ``snr_window``: the window's SNR (linear) wherever the channel has a link, else NaN."""
     two_pi = 2 * np.pi
@@ -259,6 +263,10 @@ def _link_measurements(
             left, right = a0 + a1, a2 + a3
             theta = angle_at((right - left) / (right + left), a_use, f_use, c_use, buckets)  # NaN outside the table
             in_table = 0 if np.isfinite(theta) else _OUT_OF_FOV
+        else:
+            left, right = mid[i, 0] + mid[i, 1], mid[i, 2] + mid[i, 3]
+        if in_table == 0 and (left < min_half_a or right < min_half_a):
+            in_table = _BELOW_THRESHOLD
         # the phase shifted by the wrap, modulo 2 pi (the divisor's sign, as numpy's mod)
         shifted = phase + PHASE_WRAP_LOW_RAD
         shifted -= two_pi * np.floor(shifted / two_pi)

@@ -118,8 +118,10 @@ def replay_table(
     """Relative-trajectory replays (:func:`vvlp_sumo.relative.replay`, in chunks of
     CHUNK_ITERATIONS iterations) as the experiments' long table: per method (and
     ``<method>_tracked`` for ``tracked_methods``, no CRLB) and estimate, the survey's std and
-    mean of the error, sqrt(CRLB), the mean of the max error over the following period and the
-    valid share; ``labels`` become constant columns (first)."""
+    mean of the error, sqrt(CRLB), the mean of the max error over the following period, the
+    valid share and the share of iterations whose trilateration had no intersection
+    (NO_INTERSECTION: the std is over the valid fixes only); ``labels`` become constant columns
+    (first)."""
     import numpy as np
     import pandas as pd
 
@@ -128,7 +130,9 @@ def replay_table(
     from ..relative import replay, tracked
 
     estimators = get_methods(",".join(methods))
-    stats, max_sum, max_count, first = {}, {}, {}, None
+    from ..reasons import Reason
+
+    stats, max_sum, max_count, no_meet, first = {}, {}, {}, {}, None
     for n, s in chunk_seeds(iterations, seed):
         result = replay(traj, cfg, estimators, n, s)
         for name in tracked_methods:
@@ -137,8 +141,9 @@ def replay_table(
             result.max_error_m[f"{name}_tracked"] = max_err
             result.crlb_xy_m2[f"{name}_tracked"] = np.full_like(result.crlb_xy_m2[name], np.nan)
         first = first or result
-        for name, (x, y, _) in result.fixes.items():
+        for name, (x, y, reason) in result.fixes.items():
             stats.setdefault(name, SurveyStats()).add(x - result.truth_xy_m[:, 0], y - result.truth_xy_m[:, 1])
+            no_meet[name] = no_meet.get(name, 0) + np.sum(reason == Reason.NO_INTERSECTION, axis=0)
             err = result.max_error_m[name]
             max_sum[name] = max_sum.get(name, 0.0) + np.nansum(err, axis=0)
             max_count[name] = max_count.get(name, 0) + np.sum(np.isfinite(err), axis=0)
@@ -161,6 +166,7 @@ def replay_table(
                     "sqrt_crlb_m": np.sqrt(first.crlb_xy_m2[name].sum(-1)),
                     "mean_max_error_m": mean_max,
                     "valid_share": st.valid_share(),
+                    "no_intersection_share": no_meet[name] / iterations,
                     "iterations": iterations,
                 }
             )

@@ -2,15 +2,20 @@
 survey's 8 weather x daylight conditions (survey Section IV, ES5).
 
 The survey used INTERACTION's DR_DEU_Merging_MT: vehicle 25 (ego) following 24 (target) as 24
-brakes while merging, the last 1.5 s of frames 422-466. The dataset is released on request
-(interaction-dataset.com) and never shipped here: pass your copy with ``--tracks FILE.csv --ego
-ID --target ID [--start-ms T --end-ms T]`` (any INTERACTION-format file, docs/interaction.md).
+brakes while merging, the first 1.5 s of the frames the two share (42.2-43.7 s). The dataset is
+released on request (interaction-dataset.com) and never shipped here: pass your copy with
+``--tracks FILE.csv --ego ID --target ID [--start-ms T --end-ms T]`` (any INTERACTION-format
+file, docs/interaction.md); without ``--end-ms`` the window is the first 1.5 s from
+``--start-ms`` (or the pair's first common frame).
 
 The recorded 10 Hz box centres and headings of both vehicles are interpolated to 1 kHz (heading
 unwrapped), turned into lights (front bumper = centre + L/2 along the heading; lights at 1.1 m,
-0.15 m in from the sides, as in SUMO runs) and put into the ego's front receiver frame by the
-rigid transform of each instant (:func:`vvlp_sumo.relative.from_vehicles`: translation to the
-ego's RX 1 and rotation by the ego's heading); the 100 Hz estimates replay that (ES2's pipeline).
+0.15 m in from the sides, as in SUMO runs) and put into the ego's front receiver frame
+(:func:`vvlp_sumo.relative.from_vehicles`, ``positioning.recorded_pair_frame``): under
+``physics`` by the rigid transform of each instant (translation to the ego's RX 1 and rotation
+by the ego's heading); under ``survey2023`` as the survey's code did, the world-frame
+differences taken as receiver-frame coordinates (no rotation by the ego's ~4 deg yaw); the
+100 Hz estimates replay that (ES2's pipeline).
 Conditions: clear and rain at night, indirect and direct sun; fog at night and indirect sun (the
 survey leaves out fog with direct sun); 500 iterations (survey).
 """
@@ -41,11 +46,15 @@ CONDITIONS = (
 METHODS = ("hybrid", "fused")
 TRACKED_METHODS = ("hybrid", "fused")
 SAMPLE_RATE_HZ = 1000.0
+#: The survey's ES5 window: the first 1.5 s of the frames the pair shares (DR_DEU_Merging_MT,
+#: vehicles 24 and 25: 42.2-43.7 s); --end-ms sets another end.
+WINDOW_S = 1.5
 #: lights of the recorded vehicles (as SUMO runs: vvlp_sumo.cosim.runner defaults)
 LIGHT_HEIGHT_M, LIGHT_INSET_M = 1.1, 0.15
 NEEDS = (
     "es5 needs a recorded collision threat: --tracks FILE.csv --ego ID --target ID [--start-ms T --end-ms T] "
-    "(the survey: INTERACTION DR_DEU_Merging_MT, ego 25 following target 24, the last 1.5 s of frames 422-466; "
+    "(the survey: INTERACTION DR_DEU_Merging_MT, ego 25 following target 24, the first 1.5 s of the frames "
+    "both have, 42.2-43.7 s; without --end-ms the first 1.5 s from --start-ms or the pair's first frame; "
     "the dataset is released on request at interaction-dataset.com)"
 )
 
@@ -76,18 +85,27 @@ def _vehicles(g: pd.DataFrame, t_s: np.ndarray) -> Vehicles:
 
 
 def recorded_trajectory(
-    tracks: str, ego: str, target: str, start_ms: int | None = None, end_ms: int | None = None
+    tracks: str,
+    ego: str,
+    target: str,
+    start_ms: int | None = None,
+    end_ms: int | None = None,
+    frame: str = "rigid",
 ) -> RelativeTrajectory:
-    """The target's tail lights in the ego's front receiver frame over the samples both have."""
+    """The target's tail lights in the ego's front receiver frame (:func:`from_vehicles` with
+    ``frame``) over the samples both have in [``start_ms``, ``end_ms``]; without ``end_ms`` the
+    first :data:`WINDOW_S` of them (the survey's window)."""
     from interaction_import.tracks import read_tracks
 
     t = read_tracks([tracks]).select(None, start_ms, end_ms).table
     e, g = _track(t, str(ego), tracks), _track(t, str(target), tracks)
     t0, t1 = max(e.t_s.min(), g.t_s.min()), min(e.t_s.max(), g.t_s.max())
+    if end_ms is None:
+        t1 = min(t1, t0 + WINDOW_S)
     if not t1 - t0 >= 0.1:
         raise VvlpError(f"{tracks}: tracks {ego} and {target} share less than one 100 ms frame in the interval")
     times = t0 + np.arange(int(round((t1 - t0) * SAMPLE_RATE_HZ)) + 1) / SAMPLE_RATE_HZ
-    return from_vehicles(_vehicles(e, times), _vehicles(g, times), SAMPLE_RATE_HZ)
+    return from_vehicles(_vehicles(e, times), _vehicles(g, times), SAMPLE_RATE_HZ, frame)
 
 
 def run_es5(
@@ -103,7 +121,7 @@ def run_es5(
 ) -> pd.DataFrame:
     if tracks is None or ego is None or target is None:
         raise VvlpError(NEEDS)
-    traj = recorded_trajectory(tracks, ego, target, start_ms, end_ms)
+    traj = recorded_trajectory(tracks, ego, target, start_ms, end_ms, cfg.positioning.recorded_pair_frame)
     if not np.any(traj.tx_xyz_m[:, 0, 1] > 0):
         raise VvlpError(f"{tracks}: track {target} is never ahead of track {ego}: not a following pair")
     source = f"{Path(tracks).name}: {ego} follows {target}"

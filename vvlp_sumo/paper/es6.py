@@ -7,8 +7,9 @@ The trajectory: ``--trajectory FILE.npz`` (the survey's format, e.g. its
 platoon scenario (:mod:`.platoon_track`). A speed factor f replays the same path f times faster
 (the samples at f kHz): the TX positions along the path are the same, so the channel noise is,
 while the relative velocity, and with it the lag of every finite-rate estimate, scales with f.
-Conditions: clear, night (the survey does not state them for ES6; night isolates the mobility
-effect from sunlight noise); 500 iterations (survey).
+Conditions (:data:`CONDITIONS`): under ``survey2023`` clear, day with indirect sun, as the
+survey's runs had them; under ``physics`` clear, night (the survey's text does not state them;
+night isolates the mobility effect from sunlight noise); 500 iterations (survey).
 """
 
 from __future__ import annotations
@@ -30,8 +31,16 @@ METHODS = ("hybrid", "fused")
 TRACKED_METHODS = ("hybrid", "fused")
 
 
+#: The conditions of ES6 and ES7 per preset: the survey's runs (its notebooks) used clear
+#: weather by day with indirect sun; ``physics`` keeps clear night, where the receiver noise is
+#: lowest, so the mobility effect ES6 is about is least covered by sunlight's shot noise.
+CONDITIONS = {"survey2023": ("clear", "indirect_sun"), "physics": ("clear", "night")}
+
+
 def es6_config(cfg: Config) -> Config:
-    return cfg.replace({"weather.condition": "clear", "daylight.condition": "night"}, origin="ES6")
+    """``cfg`` at its preset's ES6 / ES7 conditions (:data:`CONDITIONS`)."""
+    weather, daylight = CONDITIONS.get(cfg.preset, CONDITIONS["physics"])
+    return cfg.replace({"weather.condition": weather, "daylight.condition": daylight}, origin="ES6")
 
 
 def load_trajectory(path: str | None) -> RelativeTrajectory:
@@ -58,11 +67,25 @@ def run_es6(
         fast = scaled(traj, f)
         if fast.duration_s < 3 * cfg.timing.period_s():
             raise VvlpError(f"ES6: the trajectory lasts {traj.duration_s:g} s, too short for {f:g}x speed")
+        run_cfg = es6_config(cfg)
         table = replay_table(
-            fast, es6_config(cfg), list(METHODS), iterations, seed, TRACKED_METHODS, trajectory=source, speed_factor=f
+            fast,
+            run_cfg,
+            list(METHODS),
+            iterations,
+            seed,
+            TRACKED_METHODS,
+            trajectory=source,
+            weather=run_cfg.weather.condition,
+            daylight=run_cfg.daylight.condition,
+            speed_factor=f,
         )
         # where along the path (the survey's x axis): the sample index of the window's start
-        table.insert(2, "path_index", np.round(table.t_window_start_s * fast.sample_rate_hz).astype(int))
+        table.insert(
+            table.columns.get_loc("method"),
+            "path_index",
+            np.round(table.t_window_start_s * fast.sample_rate_hz).astype(int),
+        )
         table = table.rename(columns={"t_reference_s": "t_s"})
         tables.append(table)
         if progress:

@@ -11,7 +11,8 @@ ES7).
   at horizontal (x, y) sees sqrt(y^2 + z^2), a longitudinal bias of about z^2 / (2 y).
 
 Methods: hybrid, fused (ours) and direct range (the range-only method whose bias the heights
-show). Conditions as ES6 (clear, night); 500 iterations (survey). Under ``survey2023`` the
+show). Conditions as ES6 (survey2023: clear, indirect sun; physics: clear, night); 2000
+iterations (the survey's). Under ``survey2023`` the
 measured pattern's case uses our solid-angle received-power model: the survey's planar-corner
 model (SURVEY_PRESET.md 3) is written for Lambertian lights only.
 """
@@ -58,7 +59,7 @@ def pattern_cases(pattern_file: str | None) -> list[tuple[str, dict]]:
 
 def run_es7(
     cfg: Config,
-    iterations: int = 500,
+    iterations: int = 2000,
     seed: int = 0,
     progress=None,
     trajectory: str | None = None,
@@ -79,9 +80,22 @@ def run_es7(
             label += " (solid-angle power)"
         run_cfg = base.replace(overrides, origin="ES7")
         table = replay_table(
-            with_height(traj, z), run_cfg, list(METHODS), iterations, seed, trajectory=source, pattern=label, height_m=z
+            with_height(traj, z),
+            run_cfg,
+            list(METHODS),
+            iterations,
+            seed,
+            trajectory=source,
+            weather=run_cfg.weather.condition,
+            daylight=run_cfg.daylight.condition,
+            pattern=label,
+            height_m=z,
         )
-        table.insert(3, "path_index", np.round(table.t_window_start_s * traj.sample_rate_hz).astype(int))
+        table.insert(
+            table.columns.get_loc("method"),
+            "path_index",
+            np.round(table.t_window_start_s * traj.sample_rate_hz).astype(int),
+        )
         tables.append(table.rename(columns={"t_reference_s": "t_s"}))
         if progress:
             progress(1)
@@ -126,7 +140,7 @@ def summary_es7(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
 
 EXPERIMENT = Experiment(
     name="es7",
-    default_iterations=500,
+    default_iterations=2000,
     run=run_es7,
     write=write_es7,
     summary=summary_es7,

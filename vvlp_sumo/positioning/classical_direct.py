@@ -13,8 +13,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..jit import inline_kernel, kernel
+from ..reasons import Reason
 from .base import Estimator, Fix, PairMeasurements, fix_reason_at
 from .jacobians import BEARING, RANGE, direct_crlb_xy
+
+_DEGENERATE, _NO_INTERSECTION = int(Reason.DEGENERATE_GEOMETRY), int(Reason.NO_INTERSECTION)
 
 
 @inline_kernel
@@ -32,19 +35,26 @@ def bearing_fix_at(tan_1, tan_2, L):
 @inline_kernel
 def range_fix_at(d_1, d_2, L):
     """(x, y, reason) of trilateration from the ranges to (0, 0) and (L, 0), the y > 0 root:
-    x = (d_1^2 - d_2^2 + L^2) / (2 L), y = sqrt(d_1^2 - x^2); NaN coordinates unless OK."""
+    x = (d_1^2 - d_2^2 + L^2) / (2 L), y = sqrt(d_1^2 - x^2); NO_INTERSECTION where the circles
+    do not meet (d_1^2 - x^2 <= 0); NaN coordinates unless OK."""
     x = (d_1 * d_1 - d_2 * d_2 + L * L) / (2 * L)
     disc = d_1 * d_1 - x * x
     y = np.sqrt(disc) if disc > 0 else np.nan
-    reason = fix_reason_at(x, y, not (np.isfinite(d_1) and np.isfinite(d_2)), disc <= 0)
+    missing = not (np.isfinite(d_1) and np.isfinite(d_2))
+    reason = fix_reason_at(x, y, missing, False)
+    if reason == _DEGENERATE and not missing and np.isfinite(x) and disc <= 0:
+        reason = _NO_INTERSECTION
     return (x, y, reason) if reason == 0 else (np.nan, np.nan, reason)
 
 
 @inline_kernel
 def hybrid_fix_at(x_b, reason_b, y_r, reason_r, missing):
     """(x, y, reason) of the hybrid: x of the bearing fix, y of the range fix (their reasons
-    ``reason_b``, ``reason_r``); ``missing`` unless all four of TX 1's links are there."""
+    ``reason_b``, ``reason_r``); ``missing`` unless all four of TX 1's links are there; the
+    range fix's NO_INTERSECTION where the bearing fix exists."""
     reason = fix_reason_at(x_b, y_r, missing, reason_b != 0 or reason_r != 0)
+    if reason == _DEGENERATE and reason_b == 0 and reason_r == _NO_INTERSECTION:
+        reason = _NO_INTERSECTION
     return (x_b, y_r, reason) if reason == 0 else (np.nan, np.nan, reason)
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..reasons import Reason
 from .base import Estimator, Fix, PairMeasurements
 from .jacobians import BEARING, RANGE, running_crlb_xy
 
@@ -72,7 +73,11 @@ class RunningRange(Estimator):
         y = np.where(pick_first, cand[0][1], cand[1][1])
         missing = ~np.isfinite(r0) | ~np.isfinite(r1) | ~np.isfinite(dd)
         no_meet = np.zeros_like(missing) if survey else ~(disc > 0)
-        return Fix.from_xy(x, y, missing, no_meet | ~(dd > 0) | _no_baseline(m))
+        baseline = (dd > 0) & ~_no_baseline(m)
+        fix = Fix.from_xy(x, y, missing, no_meet | ~baseline)
+        # circles that do not meet across a baseline: NO_INTERSECTION
+        fix.reason[no_meet & baseline & ~missing & (fix.reason == Reason.DEGENERATE_GEOMETRY)] = Reason.NO_INTERSECTION
+        return fix
 
     def crlb_xy_m2(self, tx1_xy: np.ndarray, m: PairMeasurements, tx2_xy: np.ndarray | None = None):
         return running_crlb_xy(RANGE, tx1_xy, *_displacement(m), m.range_std_m[:, 0, 0])

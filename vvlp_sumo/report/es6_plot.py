@@ -41,7 +41,8 @@ def plot_es6(table: pd.DataFrame, path) -> None:
     for ax in axes:
         ax.legend(fontsize=7)
     fig.suptitle(
-        f"ES6 - platooning at 0.25x-4x speed ({table.trajectory.iloc[0]}), clear night ({table.preset.iloc[0]} preset, "
+        f"ES6 - platooning at 0.25x-4x speed ({table.trajectory.iloc[0]}), {table.weather.iloc[0]}, "
+        f"{table.daylight.iloc[0].replace('_', ' ')} ({table.preset.iloc[0]} preset, "
         f"{int(table.iterations.iloc[0])} iterations)"
     )
     fig.savefig(path, dpi=110)

@@ -34,7 +34,8 @@ def plot_es7(table: pd.DataFrame, path) -> None:
         ax.set_xlabel("path index (1 kHz sample at the window's start)")
         ax.legend(fontsize=7)
     fig.suptitle(
-        f"ES7 - TX patterns and heights ({table.trajectory.iloc[0]}, 1x), clear night "
+        f"ES7 - TX patterns and heights ({table.trajectory.iloc[0]}, 1x), {table.weather.iloc[0]}, "
+        f"{table.daylight.iloc[0].replace('_', ' ')} "
         f"({table.preset.iloc[0]} preset, {int(table.iterations.iloc[0])} iterations)"
     )
     fig.savefig(path, dpi=110)
