@@ -617,6 +617,66 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "replay_drops_the_last_estimate",
+        "a replay stops one estimate early (the survey's 100th ES2 estimate missing)",
+        (
+            (
+                "vvlp_sumo/relative.py",
+                "n_est = int(np.floor((traj.duration_s - window) / period + 1e-9)) + 1",
+                "n_est = int(np.floor((traj.duration_s - window - period) / period + 1e-9)) + 1",
+            ),
+        ),
+    ),
+    Mutation(
+        "es5_whole_span_by_default",
+        "ES5 replays the pair's whole common span, not the survey's first 1.5 s",
+        (("vvlp_sumo/paper/es5.py", "    if end_ms is None:\n        t1 = min(t1, t0 + WINDOW_S)", "    pass"),),
+    ),
+    Mutation(
+        "es5_frame_ignores_the_preset",
+        "ES5 converts the pair rigidly under every preset (survey2023's frame conversion lost)",
+        (
+            (
+                "vvlp_sumo/paper/es5.py",
+                "traj = recorded_trajectory(tracks, ego, target, start_ms, end_ms, cfg.positioning.recorded_pair_frame)",
+                "traj = recorded_trajectory(tracks, ego, target, start_ms, end_ms)",
+            ),
+        ),
+    ),
+    Mutation(
+        "es6_conditions_ignore_the_preset",
+        "ES6/ES7 at clear night under survey2023 too",
+        (
+            (
+                "vvlp_sumo/paper/es6.py",
+                'weather, daylight = CONDITIONS.get(cfg.preset, CONDITIONS["physics"])',
+                'weather, daylight = CONDITIONS["physics"]',
+            ),
+        ),
+    ),
+    Mutation(
+        "lockin_threshold_ignored",
+        "the survey's 1e-5 V lock-in threshold drops no bearing",
+        (
+            (
+                "vvlp_sumo/measure/techniques.py",
+                "if in_table == 0 and (left < min_half_a or right < min_half_a):",
+                "if False:",
+            ),
+        ),
+    ),
+    Mutation(
+        "no_intersection_reported_as_degenerate",
+        "trilateration without intersection reported as DEGENERATE_GEOMETRY (not counted apart)",
+        (
+            (
+                "vvlp_sumo/positioning/classical_direct.py",
+                "    if reason == _DEGENERATE and not missing and np.isfinite(x) and disc <= 0:\n        reason = _NO_INTERSECTION",
+                "    pass",
+            ),
+        ),
+    ),
+    Mutation(
         "occluders_on_every_level",
         "a vehicle on a deck above occludes the links below",
         (

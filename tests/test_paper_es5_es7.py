@@ -96,12 +96,14 @@ def test_es5_under_survey2023_converts_the_pair_as_the_survey_did():
 
 
 def test_es5_counts_the_trilaterations_without_intersection():
-    """physics in direct sun on the synthetic pair: some hybrid fixes have no range
-    intersection (NO_INTERSECTION, counted in no_intersection_share, which with the valid share
-    adds to at most 1: the std is over the valid fixes)."""
-    table = run_es5(preset("physics"), 50, 0, tracks=str(SYN), ego="2", target="1")
+    """physics in direct sun on the synthetic pair's whole recorded span (it closes to ~7 m,
+    near the FoV edge): hybrid fixes without a range intersection (NO_INTERSECTION, counted in
+    no_intersection_share, which with the valid share adds to at most 1: the std is over the
+    valid fixes). Measured: 190 of 440 estimates have some at 50 draws, their mean share 0.11
+    (each share's sd at 50 draws is at most 0.07)."""
+    table = run_es5(preset("physics"), 50, 0, tracks=str(SYN), ego="2", target="1", end_ms=14400)
     h = table[(table.method == "hybrid") & (table.condition == "clear, direct sun")]
-    assert h.no_intersection_share.max() > 0
+    assert h.no_intersection_share.mean() > 0.05 and (h.no_intersection_share > 0).sum() > 50
     assert np.all(h.valid_share + h.no_intersection_share <= 1 + 1e-12)
     assert table[table.method == "fused"].no_intersection_share.max() == 0  # no trilateration
 
@@ -191,3 +193,17 @@ def test_paper_inputs_are_checked(tmp_path):
         cli("paper", "es5", "--out", str(tmp_path / "d"), "--tracks", str(SYN), "--ego", "1", "--target", "2"),
         "track 2 is never ahead of track 1",
     )
+
+
+def test_the_paper_help_states_each_experiments_default_iterations():
+    """The help text is written out (importing every experiment would slow every command by
+    ~1.6 s): it must say what the experiments default to."""
+    import re
+
+    from vvlp_sumo.cli import build_parser
+    from vvlp_sumo.paper import EXPERIMENTS, get_experiment
+
+    paper = next(a for a in build_parser()._subparsers._group_actions[0].choices.values() if a.prog.endswith("paper"))
+    text = " ".join(next(a.help for a in paper._actions if "--iterations" in a.option_strings).split())
+    stated = dict(re.findall(r"(es\d) (\d+)", text))
+    assert stated == {n: str(get_experiment(n).default_iterations) for n in EXPERIMENTS}

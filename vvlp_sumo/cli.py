@@ -389,7 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=None,
         help="Monte-Carlo iterations (default: the survey's; es1 100, es2 1000, es3 1000, es4 50, es5 500, "
-        "es6 500, es7 500)",
+        "es6 500, es7 2000)",
     )
     pp.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     pp.add_argument("--tracks", metavar="FILE.csv", help="es5: INTERACTION track file of the collision threat")
