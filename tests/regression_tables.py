@@ -56,7 +56,7 @@ def sumo_tables() -> dict[str, pd.DataFrame]:
     from vvlp_sumo.config import preset
     from vvlp_sumo.cosim.runner import SumoRun
     from vvlp_sumo.cosim.scenarios import resolve_scenario
-    from vvlp_sumo.positioning import METHODS
+    from vvlp_sumo.positioning import get_methods
     from vvlp_sumo.recorder import read_table
 
     out = {}
@@ -67,7 +67,7 @@ def sumo_tables() -> dict[str, pd.DataFrame]:
                 with SumoRun(
                     resolve_scenario(scenario),
                     preset(preset_name),
-                    list(METHODS.values()),
+                    get_methods("all"),
                     seed=5,
                     begin_s=begin,
                     duration_s=duration,

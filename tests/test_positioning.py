@@ -130,7 +130,11 @@ def test_running_fix_without_baseline_is_degenerate():
 
 
 def test_registry_and_unknown_names():
-    assert len(METHODS) == 8 and [e.name for e in get_methods("hybrid,direct_range")] == ["hybrid", "direct_range"]
+    from vvlp_sumo.positioning import BUILTIN_METHODS, SURVEY_METHODS
+
+    # "all" is the built-in set: the survey's seven and our fused estimator, whatever else registers
+    assert [e.name for e in get_methods("all")] == list(BUILTIN_METHODS) == [*SURVEY_METHODS, "fused"]
+    assert [e.name for e in get_methods("hybrid,direct_range")] == ["hybrid", "direct_range"]
     with pytest.raises(VvlpError, match="triangulation"):
         get_methods("triangulation")
 

@@ -499,7 +499,8 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument(
         "--methods",
         default="all",
-        help="comma-separated method names, all (default: the eight instant methods) and/or <method>_tracked",
+        help="comma-separated method names (built-in or of an installed package: docs/positioning.md), all (default: "
+        "the eight built-in methods) and/or <method>_tracked",
     )
     rn.add_argument(
         "--fidelity",

@@ -17,7 +17,7 @@ import pandas as pd
 from ..config import Config
 from ..constants import PAPER_EGO_RX_SEPARATION_M as EGO_RX_SEPARATION_M  # paper Table: ego width L
 from ..constants import PAPER_TARGET_TX_SEPARATION_M as TARGET_TX_SEPARATION_M  # target width
-from ..positioning import METHODS
+from ..positioning import BUILTIN_METHODS
 from ..relative import RelativeTrajectory
 from . import Experiment, replay_table, write_table_and_figure
 
@@ -52,7 +52,7 @@ def es2_config(cfg: Config) -> Config:
 def run_es2(cfg: Config, iterations: int = 1000, seed: int = 0) -> pd.DataFrame:
     """The long table per method x estimate. Besides every method, the tracked hybrid and
     fused fixes (ours) appear as "<method>_tracked" (no CRLB)."""
-    return replay_table(es2_trajectory(), es2_config(cfg), list(METHODS), iterations, seed, TRACKED_METHODS)
+    return replay_table(es2_trajectory(), es2_config(cfg), list(BUILTIN_METHODS), iterations, seed, TRACKED_METHODS)
 
 
 def compare_with_published(table: pd.DataFrame) -> pd.DataFrame:

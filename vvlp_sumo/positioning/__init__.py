@@ -21,7 +21,11 @@ Beyond the survey (ours, clearly not the paper's):
 
 Every estimator also gives its Cramer-Rao bound (``crlb_xy_m2``) from the predicted
 measurement variances (Fisher information of the two measurements it uses; helpers in
-:mod:`.jacobians`). A method of one's own joins the registry with :func:`register_method`.
+:mod:`.jacobians`). A method of one's own joins the registry with :func:`register_method`, or,
+from a package of one's own, through the entry-point group :data:`ENTRY_POINT_GROUP`
+(``[project.entry-points."vvlp_sumo.methods"] my_method = "my_package:MyMethod"``, an
+:class:`Estimator` subclass or instance): found on first use by name, so ``run --methods``,
+TOML files, studies and ``resume`` reach it (docs/positioning.md).
 """
 
 from ..errors import VvlpError
@@ -45,6 +49,10 @@ METHODS: dict[str, Estimator] = {
         Fused(),
     )
 }
+#: The built-in methods, what ``all`` means (methods of one's own are named, not implied).
+BUILTIN_METHODS = tuple(METHODS)
+#: Where installed packages register methods of their own (importlib.metadata entry points).
+ENTRY_POINT_GROUP = "vvlp_sumo.methods"
 #: The survey's seven methods (Table III and Section III-C), in the survey's order.
 SURVEY_METHODS = (
     "direct_bearing",
@@ -73,17 +81,51 @@ def register_method(estimator: Estimator) -> Estimator:
     return estimator
 
 
+def _load_entry_point(name: str) -> bool:
+    """Register the method ``name`` from an installed package's entry point
+    (:data:`ENTRY_POINT_GROUP`), if one declares it; whether it did."""
+    from importlib.metadata import entry_points
+
+    found = [ep for ep in entry_points(group=ENTRY_POINT_GROUP) if ep.name == name]
+    if not found:
+        return False
+    ep = found[0]
+    try:
+        obj = ep.load()
+    except Exception as exc:  # the package's own failure: one line naming it
+        raise VvlpError(f"method {name}: entry point {ep.value} ({ENTRY_POINT_GROUP}) failed to load: {exc}") from None
+    estimator = obj() if isinstance(obj, type) else obj
+    if getattr(estimator, "name", None) != name:
+        raise VvlpError(
+            f"method {name}: entry point {ep.value} gives a method named {getattr(estimator, 'name', None)!r}"
+        )
+    register_method(estimator)
+    return True
+
+
+def installed_methods() -> list[str]:
+    """Names of the methods installed packages declare (:data:`ENTRY_POINT_GROUP`), not loaded."""
+    from importlib.metadata import entry_points
+
+    return sorted({ep.name for ep in entry_points(group=ENTRY_POINT_GROUP)})
+
+
 def get_methods(names) -> list:
-    """Estimators by name ("all" for the eight instant methods; ``<method>_tracked`` for a method
-    through the per-pair tracker, :class:`.tracking.Tracked`); unknown names are a one-line error."""
+    """Estimators by name ("all" for the built-in instant methods, :data:`BUILTIN_METHODS`;
+    ``<method>_tracked`` for a method through the per-pair tracker, :class:`.tracking.Tracked`;
+    a method of an installed package by its entry point's name); unknown names are a one-line
+    error."""
     if names in ("all", None):
-        return list(METHODS.values())
+        return [METHODS[n] for n in BUILTIN_METHODS]
     if isinstance(names, str):
         names = [n.strip() for n in names.split(",")]
     out, unknown = [], []
     for n in names:
+        base = n[: -len(TRACKED_SUFFIX)] if n.endswith(TRACKED_SUFFIX) else n
+        if n != "all" and base not in METHODS:
+            _load_entry_point(base)
         if n == "all":
-            out += [m for m in METHODS.values() if m not in out]
+            out += [METHODS[b] for b in BUILTIN_METHODS if METHODS[b] not in out]
         elif n in METHODS:
             out.append(METHODS[n])
         elif n.endswith(TRACKED_SUFFIX) and n[: -len(TRACKED_SUFFIX)] in METHODS:
@@ -91,13 +133,16 @@ def get_methods(names) -> list:
         else:
             unknown.append(n)
     if unknown:
+        known = list(METHODS) + [m for m in installed_methods() if m not in METHODS]
         raise VvlpError(
-            f"unknown method(s) {', '.join(unknown)}; expected {', '.join(METHODS)}, all, or <method>{TRACKED_SUFFIX}"
+            f"unknown method(s) {', '.join(unknown)}; expected {', '.join(known)}, all, or <method>{TRACKED_SUFFIX}"
         )
     return out
 
 
 __all__ = [
+    "BUILTIN_METHODS",
+    "ENTRY_POINT_GROUP",
     "METHODS",
     "SURVEY_METHODS",
     "get_methods",
