@@ -638,8 +638,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/paper/es5.py",
-                "traj = recorded_trajectory(tracks, ego, target, start_ms, end_ms, cfg.positioning.recorded_pair_frame)",
-                "traj = recorded_trajectory(tracks, ego, target, start_ms, end_ms)",
+                "start_ms, end_ms, cfg.positioning.recorded_pair_frame)",
+                "start_ms, end_ms)",
             ),
         ),
     ),
@@ -671,8 +671,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/positioning/classical_direct.py",
-                "    if reason == _DEGENERATE and not missing and np.isfinite(x) and disc <= 0:\n        reason = _NO_INTERSECTION",
-                "    pass",
+                "np.isfinite(x) and disc <= 0:\n        reason = _NO_INTERSECTION",
+                "np.isfinite(x) and disc <= 0:\n        pass",
             ),
         ),
     ),
