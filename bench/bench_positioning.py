@@ -28,7 +28,7 @@ def main() -> None:
     tx1 = np.column_stack([rng.uniform(-2.2, 3.8, n), rng.uniform(3.0, 15.0, n), np.zeros(n)])
     tx = np.stack([tx1, tx1 + [1.5, 0.0, 0.0]], axis=1)
     cfg = preset("physics").replace({"daylight.condition": "indirect_sun"})
-    measure = lambda: static_pair_measurements(tx, np.zeros(n), 1.6, cfg, 1, seed=1)  # noqa: E731
+    measure = lambda: static_pair_measurements(tx, np.zeros(n), 1.6, cfg, 1, seed=1)
     base = cpu_seconds(measure, 3)
     m = measure()
     prev = static_pair_measurements(tx - [0.04, 0.0, 0.0], np.zeros(n), 1.6, cfg, 1, seed=2)

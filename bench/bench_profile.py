@@ -80,7 +80,7 @@ def line_profile(run, steps: int, min_share: float) -> None:
         run.step()
     lp.disable_by_count()
     stats = lp.get_stats()
-    is_step = lambda f, name: f.endswith("runner.py") and name.split(".")[-1] == "step"  # noqa: E731
+    is_step = lambda f, name: f.endswith("runner.py") and name.split(".")[-1] == "step"
     total = sum(t for (f, _, name), lines in stats.timings.items() if is_step(f, name) for _, _, t in lines)
     print("| function | line | ms per step | share of the step | code |\n|---|---|---|---|---|")
     for (filename, _, name), lines in sorted(stats.timings.items(), key=lambda kv: kv[0][1]):

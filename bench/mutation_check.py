@@ -677,6 +677,28 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "gui_imports_the_report",
+        "the GUI takes the method colours from the report package again (an upward import)",
+        (
+            (
+                "vvlp_sumo/cosim/gui.py",
+                "from ..style import method_colours",
+                "from ..report.run_report import Path as method_colours",
+            ),
+        ),
+    ),
+    Mutation(
+        "core_imports_the_importer",
+        "ES5 reads tracks through interaction_import again (the two packages import each other)",
+        (
+            (
+                "vvlp_sumo/paper/es5.py",
+                "from ..interaction_tracks import read_tracks",
+                "from interaction_import.importer import read_tracks",
+            ),
+        ),
+    ),
+    Mutation(
         "occluders_on_every_level",
         "a vehicle on a deck above occludes the links below",
         (

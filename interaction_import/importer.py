@@ -10,11 +10,11 @@ import pandas as pd
 
 from vvlp_sumo.cosim.replay import read_pairs_file
 from vvlp_sumo.errors import VvlpError
+from vvlp_sumo.interaction_tracks import Tracks, read_tracks
 
 from .lanelet_map import read_lanelet_map
 from .sumo_files import write_scenario
 from .threats import threat_pairs
-from .tracks import Tracks, read_tracks
 
 
 @dataclass

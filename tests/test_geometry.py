@@ -18,7 +18,7 @@ from vvlp_sumo.geometry import (
 
 
 def car(x, y, angle_deg, length=5.0, width=1.8, inset=0.15, height=1.1):
-    one = lambda v: np.array([float(v)])  # noqa: E731
+    one = lambda v: np.array([float(v)])
     return Vehicles(one(x), one(y), np.radians(one(angle_deg)), one(length), one(width), one(height), one(inset))
 
 
@@ -63,7 +63,7 @@ def test_curved_road_pose_and_face_frame():
 
 def test_segment_box_intersection():
     # a box centred at (0, 5), long axis along +y, 5 m x 1.8 m
-    hit = lambda p0, p1: segment_hits_box(*p0, *p1, 0.0, 5.0, 0.0, 1.0, 2.5, 0.9)  # noqa: E731
+    hit = lambda p0, p1: segment_hits_box(*p0, *p1, 0.0, 5.0, 0.0, 1.0, 2.5, 0.9)
     assert hit((0, 0), (0, 10))  # straight through
     assert not hit((2, 0), (2, 10))  # beside it
     assert not hit((0, 0), (0, 2.0))  # stops short of it

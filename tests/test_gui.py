@@ -74,7 +74,7 @@ def _to_world(px, boundary, shape):
 def test_screenshots_markers_on_the_drawn_vehicles(tmp_path):
     import matplotlib.image as mpimg
 
-    from vvlp_sumo.report.run_report import method_colours
+    from vvlp_sumo.style import method_colours
 
     script = tmp_path / "shots.py"
     script.write_text(SCRIPT)

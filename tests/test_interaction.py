@@ -9,11 +9,11 @@ import pytest
 
 from interaction_import import import_interaction
 from interaction_import.threats import following_ttc, threat_pairs
-from interaction_import.tracks import read_tracks
 from vvlp_sumo.cli import main
 from vvlp_sumo.config import resolve
 from vvlp_sumo.cosim.replay import heading_rad
 from vvlp_sumo.cosim.runner import SumoRun
+from vvlp_sumo.interaction_tracks import read_tracks
 from vvlp_sumo.positioning import get_methods
 from vvlp_sumo.recorder import read_run
 

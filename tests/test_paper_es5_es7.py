@@ -25,7 +25,7 @@ def test_recorded_pair_in_the_ego_frame():
     west with psi wrapping across pi): the leader's left tail light in 2's front receiver frame,
     checked against the rigid transform written out here (translation to 2's left front light,
     rotation by 2's heading) at the first sample and at a sample between two recorded frames."""
-    from interaction_import.tracks import read_tracks
+    from vvlp_sumo.interaction_tracks import read_tracks
 
     t = read_tracks([SYN]).table
     # the survey's window: the first 1.5 s of the 4.4 s both tracks have, unless --end-ms says

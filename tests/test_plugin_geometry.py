@@ -306,7 +306,7 @@ def test_pose_history_knows_a_vehicle_at_its_last_and_first_snapshot():
     hist = PoseHistory(reg, keep=4)
     snap = lambda t, idx, x: Snapshot(
         t, np.array(idx), np.array(x, float), np.zeros(len(idx)), np.zeros(len(idx)), np.ones(len(idx))
-    )  # noqa: E731
+    )
     hist.push(snap(0.0, [0, 1], [0.0, 10.0]))
     hist.push(snap(0.1, [0, 2], [1.0, 20.0]))
     st = hist.state_at(np.array([0.0, 0.0, 0.05, 0.1, 0.1, 0.05, 0.1]), np.array([1, 0, 1, 2, 0, 2, 1]))
@@ -386,7 +386,7 @@ def test_the_rear_lights_follow_the_road_slope():
     below its front bumper's ground height; both faces' lights at the light height above it."""
     from vvlp_sumo.geometry import FRONT, REAR, Vehicles, unit_positions
 
-    one = lambda x: np.array([x], float)  # noqa: E731
+    one = lambda x: np.array([x], float)
     v = Vehicles(one(3.0), one(4.0), one(0.0), one(LENGTH_M), one(WIDTH_M), one(HEIGHT_M), one(INSET_M),
                  one(12.0), one(np.arctan(0.1)))  # fmt: skip
     z = unit_positions(v)[0, :, :, 2]

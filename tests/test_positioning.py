@@ -180,7 +180,7 @@ def test_fused_gradient_is_the_derivative_of_its_likelihood():
         for k in range(4):
             dp = np.zeros(4)
             dp[k] = 1e-6
-            f = lambda q: _normal_equations(*q, sep[i], b, bs, r, rs, i, np.empty((4, 4)), np.empty(4), True)  # noqa: E731
+            f = lambda q: _normal_equations(*q, sep[i], b, bs, r, rs, i, np.empty((4, 4)), np.empty(4), True)
             numeric[k] = (f(p + dp) - f(p - dp)) / 2e-6
         np.testing.assert_allclose(grad, -numeric, rtol=1e-5, atol=1e-6 * np.abs(numeric).max())
         assert np.all(np.linalg.eigvalsh(info) > 0)  # information of 8 links plus priors

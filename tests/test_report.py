@@ -70,7 +70,7 @@ def test_streamed_episodes_equal_the_all_at_once_ones(small_parts_run):
     got = pd.read_parquet(small_parts_run / "episodes.parquet")
     assert (ref.end_reason != "LEFT_VIEW").any() and len(ref) > 5  # episodes end inside the run too
     cols = PAIR_KEYS + ["begin_s", "end_s", "n_fixes", "end_reason", "min_error_m", "max_error_m"]
-    norm = lambda f: f[cols].astype({k: str for k in PAIR_KEYS}).sort_values(cols).reset_index(drop=True)  # noqa: E731
+    norm = lambda f: f[cols].astype({k: str for k in PAIR_KEYS}).sort_values(cols).reset_index(drop=True)
     pd.testing.assert_frame_equal(norm(got), norm(ref), check_dtype=False)
 
 
@@ -93,7 +93,7 @@ def test_implausible_fixes_are_kept_but_not_counted(tmp_path):
     its errors and CDF come from the three plausible fixes only."""
     from vvlp_sumo.recorder import Recorder
 
-    cats = lambda v: pd.Categorical(v)  # noqa: E731
+    cats = lambda v: pd.Categorical(v)
     frame = pd.DataFrame(
         {
             "time_s": [0.01, 0.02, 0.03, 0.04],

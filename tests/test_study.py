@@ -132,7 +132,7 @@ def test_the_example_study_runs_end_to_end_locally(example_local):
     assert (example_local / "availability_cells_highway.png").is_file()
     # the road classes (and the cells) partition each run's relation-instants
     keys = ["run_id", "relation", "method"]
-    n = lambda t: t.astype({"relation": str, "method": str}).groupby(keys)["n"].sum()  # noqa: E731
+    n = lambda t: t.astype({"relation": str, "method": str}).groupby(keys)["n"].sum()
     for name in ("road", "cells"):
         pd.testing.assert_series_equal(n(pd.read_parquet(example_local / driver.AGGREGATES[name])), n(summary))
 

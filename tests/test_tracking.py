@@ -58,7 +58,7 @@ def case():
 def tracked(times, x, y, var) -> np.ndarray:
     """(n, 2 axes, 5) the states of one pair's track after each fix (NaN: none)."""
     tracks, key = PairTracks(), np.array([42], np.int64)
-    one = lambda a, k: a[k : k + 1]  # noqa: E731
+    one = lambda a, k: a[k : k + 1]
     return np.array(
         [tracks.step(key, t, one(x, k), one(y, k), one(var, k), one(var, k))[0] for k, t in enumerate(times)]
     )

@@ -29,7 +29,7 @@ def sphere_integral(pattern, n_h: int = 2400, n_v: int = 1200) -> float:
 
 def sphere_integral_quad(pattern) -> float:
     """Adaptive quadrature (for smooth patterns only)."""
-    f = lambda v, h: pattern.intensity_w_per_sr(np.array(h), np.array(v)) * np.cos(v)  # noqa: E731
+    f = lambda v, h: pattern.intensity_w_per_sr(np.array(h), np.array(v)) * np.cos(v)
     val, _ = integrate.dblquad(f, -np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, epsabs=1e-10, epsrel=1e-8)
     return val
 

@@ -160,28 +160,6 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_import_interaction(args: argparse.Namespace) -> int:
-    from interaction_import import import_interaction
-
-    done, warnings = import_interaction(
-        args.tracks,
-        args.out,
-        map_file=args.map,
-        case=args.case,
-        start_ms=args.start_ms,
-        end_ms=args.end_ms,
-        pairs=args.pairs,
-        background_veh_h=args.background,
-    )
-    for w in warnings:
-        print(f"vvlp-sumo: warning: {w}", file=sys.stderr)
-    for scenario in done:
-        print(scenario.describe())
-        if scenario.pairs == 0:
-            print(f"  note: no pair matches --pairs {args.pairs}: a run of it logs no estimates")
-    return 0
-
-
 def _cmd_build_most(args: argparse.Namespace) -> int:
     from .cosim.most import build_most
 
@@ -412,32 +390,6 @@ def build_parser() -> argparse.ArgumentParser:
     _add_config_args(pp)
     pp.set_defaults(func=_cmd_paper)
 
-    im = sub.add_parser(
-        "import-interaction",
-        help="turn INTERACTION-dataset track files (+ Lanelet2 map) into a SUMO scenario that replays them",
-    )
-    im.add_argument(
-        "tracks",
-        nargs="+",
-        metavar="TRACKS.csv",
-        help="vehicle_tracks_NNN.csv, pedestrian_tracks_NNN.csv (same recording) or a v1.2 case file",
-    )
-    im.add_argument("--map", metavar="MAP.osm", help="the scenario's Lanelet2 map (.osm or .osm_xy)")
-    im.add_argument("--case", type=float, metavar="ID", help="v1.2 case file: import this case only (default: each)")
-    im.add_argument("--start-ms", type=int, metavar="T", help="first timestamp_ms to import")
-    im.add_argument("--end-ms", type=int, metavar="T", help="last timestamp_ms to import")
-    im.add_argument(
-        "--pairs",
-        metavar="ttc:S|FILE.csv",
-        help="log only following pairs with minimum time-to-collision below S seconds, "
-        "or the pairs of a timestamp_ms,ego,target CSV",
-    )
-    im.add_argument(
-        "--background", type=float, metavar="VEH_PER_H", help="add SUMO-driven traffic: a flow per entry edge"
-    )
-    im.add_argument("--out", required=True, metavar="DIR", help="folder for the SUMO files")
-    im.set_defaults(func=_cmd_import_interaction)
-
     bm = sub.add_parser(
         "build-most",
         help="build the MoST (Monaco) city scenario from a MoST folder with SUMO's tools (docs/real_networks.md)",
@@ -568,7 +520,25 @@ def build_parser() -> argparse.ArgumentParser:
     _add_config_args(show)
     show.set_defaults(func=_cmd_config_show)
     cf.set_defaults(func=lambda a: (cf.print_help(), 0)[1])
+    _add_installed_commands(sub)
     return parser
+
+
+#: Entry-point group of the commands other packages add (``import-interaction`` is this
+#: distribution's own ``interaction_import``, which builds on vvlp_sumo and is not imported by it).
+COMMANDS_GROUP = "vvlp_sumo.commands"
+
+
+def _add_installed_commands(sub) -> None:
+    """Each installed command's ``add_parser(sub)`` (entry points of :data:`COMMANDS_GROUP`); one
+    that fails to load is left out with a one-line warning, the others work."""
+    from importlib.metadata import entry_points
+
+    for ep in sorted(entry_points(group=COMMANDS_GROUP), key=lambda e: e.name):
+        try:
+            ep.load()(sub)
+        except Exception as exc:
+            print(f"vvlp-sumo: warning: command {ep.name} ({ep.value}) not available: {exc}", file=sys.stderr)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

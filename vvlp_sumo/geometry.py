@@ -91,7 +91,7 @@ def unit_positions(v: Vehicles) -> np.ndarray:
     once for all four; one compiled pass, :func:`_unit_positions`)."""
     n = len(v.x_m)
     out = np.empty((n, 2, 2, 3))
-    f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
+    f = lambda a: np.ascontiguousarray(a, float)
     angle = f(v.angle_rad)
     _unit_positions(
         f(v.x_m),
@@ -165,7 +165,7 @@ def tx1_in_face_frame(ego: Vehicles, target: Vehicles, ego_face: np.ndarray, tar
     origin = unit_xy(ego, ego_face, np.zeros_like(ego_face))  # RX 1
     normal = face_normals(ego)[np.arange(len(ego_face)), ego_face]
     tx1 = unit_xy(target, target_face, np.full_like(ego_face, TX_ORDER[0]))
-    flat = lambda xy: np.column_stack([xy, np.zeros(len(xy))])  # noqa: E731  (2-D: z = 0)
+    flat = lambda xy: np.column_stack([xy, np.zeros(len(xy))])  # (2-D: z = 0)
     return to_face_frame(flat(tx1), flat(origin), normal)[:, :2]
 
 
@@ -466,7 +466,7 @@ def occluded_links(
     # near the line between the two face centres (the links stay within half a face width of
     # it; the margin covers the step's motion)
     near_m = half_diag + 0.5 * float(np.max(v.width_m)) + margin_m
-    f = lambda a: np.ascontiguousarray(a, float)  # noqa: E731
+    f = lambda a: np.ascontiguousarray(a, float)
     pair_of, occ = occluder_candidates(
         f(mid), f(radius), f(rx_mid), f(tx_mid), f(centres[last:]), known, near_m, e_pos, g_pos
     )

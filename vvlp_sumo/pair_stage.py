@@ -113,7 +113,7 @@ def running_fix_inputs(
     pos = cfg.positioning
     rows = len(index)
     disp = disp_xy_m - prev_disp_xy_m
-    noise = (lambda: rng.standard_normal(rows)) if rng is not None else (lambda: 0.0)  # noqa: E731
+    noise = (lambda: rng.standard_normal(rows)) if rng is not None else (lambda: 0.0)
     d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * noise()
     if pos.running_fix_angle == "from_x":
         angle = np.arctan2(disp[:, 1], disp[:, 0])
@@ -289,7 +289,7 @@ def tracked_fixes(
     var = p11 + 2 * dt[:, None] * p12 + dt[:, None] ** 2 * p22
     have = np.isfinite(est).all(-1)
     reason = np.where(have, Reason.OK, fix.reason).astype(np.int8)
-    nan = lambda a: np.where(have, a, np.nan)  # noqa: E731
+    nan = lambda a: np.where(have, a, np.nan)
     return (
         gate_implausible(cfg, Fix(nan(est[:, 0]), nan(est[:, 1]), reason), rx_separation_m),
         (nan(var[:, 0]), nan(var[:, 1])),

@@ -153,7 +153,7 @@ def replay(
     xyz0, h0 = traj.at(t0)
     xyz1, h1 = traj.at(t1)
     L = traj.rx_separation_m
-    rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape).reshape((-1,) + a.shape[1:])  # noqa: E731
+    rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape).reshape((-1,) + a.shape[1:])
     xyz_mid, _ = traj.at(pair_stage.window_middle_s(cfg, t1))
     rng_meas, rng_odo = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     meas = measure_face_pairs(
@@ -225,7 +225,7 @@ def static_pair_measurements(
     iterations x points (point index fastest).
     """
     model = ChannelModel.from_config(cfg)
-    rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape).reshape((-1,) + a.shape[1:])  # noqa: E731
+    rep = lambda a: np.broadcast_to(a, (iterations,) + a.shape).reshape((-1,) + a.shape[1:])
     m = measure_face_pairs(
         rep(tx_xyz_m),
         rep(heading_boresight(heading_rad)),

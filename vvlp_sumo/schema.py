@@ -131,7 +131,7 @@ def relations_frame(
 def links_frame(time_s: np.ndarray, pairs: PairSet, m, registry_ids: list) -> pd.DataFrame:
     """The links rows of pair-instants ``time_s`` (n,) with their measurements ``m``
     (:class:`vvlp_sumo.face_pairs.FaceMeasurements`, (n, 2, 2) [rx, tx])."""
-    rep = lambda a: np.repeat(a, 4)  # noqa: E731  (pair-major, then rx, tx)
+    rep = lambda a: np.repeat(a, 4)  # pair-major, then rx, tx
     n = len(pairs.ego)
     cols = {
         "time_s": rep(time_s),
@@ -169,7 +169,7 @@ def estimates_frame(
     ``error_m``, ``max_error_m``, ``sqrt_crlb_m``, ``mobility_error_m`` (k, n); ``context``
     per-row SUMO columns."""
     n, k = len(pairs.ego), len(fixes)
-    tile = lambda a: _tile(a, k)  # noqa: E731
+    tile = lambda a: _tile(a, k)
     cols = {
         "time_s": tile(time_s),
         "ego": tile(pairs.ego),

@@ -167,7 +167,7 @@ class GuiView:
     """What a ``--gui`` run draws (see module); one per run."""
 
     def __init__(self, api, options: GuiOptions, method_names: list[str], cfg):
-        from ..report.run_report import method_colours
+        from ..style import method_colours
 
         self.api, self.options = api, options
         self.colours = {m: rgba(c) for m, c in method_colours(method_names).items()}

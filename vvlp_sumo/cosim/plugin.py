@@ -250,7 +250,7 @@ class VlpPlugin:
             self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
         fixes, crlb, velocity = self.stage.fixes(pm, rows(tx_mid, sel), keys[sel], t_rows[sel])
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
-        pick = (lambda c: c) if last.size == sel.size else (lambda c: take_rows(c, last))  # noqa: E731
+        pick = (lambda c: c) if last.size == sel.size else (lambda c: take_rows(c, last))
         self.current.update(pairs=pick(rows_ps), measurements=pick(m), fixes={k: pick(f) for k, f in fixes.items()})
         if not self.keep_rows:
             return counts
@@ -302,7 +302,7 @@ class VlpPlugin:
         pairs), -1 where they were no candidate face pair (faces not toward each other, or out
         of range)."""
         out = np.full(len(ego), -1, np.int8)
-        key = lambda e, g: (np.asarray(e, np.int64) << 32) | np.asarray(g, np.int64)  # noqa: E731
+        key = lambda e, g: (np.asarray(e, np.int64) << 32) | np.asarray(g, np.int64)
         want = key(ego, target)
         unseen = self.current.get("unseen")
         if unseen is not None and len(unseen[0].ego):
@@ -360,7 +360,7 @@ class VlpPlugin:
         inside = snaps[(snaps > t0.min()) & (snaps < t0.max() + self.period_s)]
         t = np.concatenate([t0, t0 + self.period_s] + [np.clip(s, t0, t0 + self.period_s) for s in inside])
         k = 2 + len(inside)
-        tile = lambda a: np.tile(a, k)  # noqa: E731
+        tile = lambda a: np.tile(a, k)
         xy = self._tx1_face_xy(tile(ps.ego), tile(ps.target), tile(ps.ego_face), tile(ps.target_face), t)
         return xy.reshape(k, len(t0), 2).transpose(1, 0, 2), (t.reshape(k, len(t0)) - t0).T
 

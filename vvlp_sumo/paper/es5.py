@@ -95,7 +95,7 @@ def recorded_trajectory(
     """The target's tail lights in the ego's front receiver frame (:func:`from_vehicles` with
     ``frame``) over the samples both have in [``start_ms``, ``end_ms``]; without ``end_ms`` the
     first :data:`WINDOW_S` of them (the survey's window)."""
-    from interaction_import.tracks import read_tracks
+    from ..interaction_tracks import read_tracks
 
     t = read_tracks([tracks]).select(None, start_ms, end_ms).table
     e, g = _track(t, str(ego), tracks), _track(t, str(target), tracks)

@@ -14,6 +14,7 @@ night isolates the mobility effect from sunlight noise); 500 iterations (survey)
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -112,7 +113,8 @@ def speed_summary(table: pd.DataFrame) -> pd.DataFrame:
 def write_es6(out_dir, table: pd.DataFrame) -> list[Path]:
     from ..report.es6_plot import plot_es6
 
-    return write_table_and_figure(out_dir, "es6", table, plot_es6, {"speeds": speed_summary(table)})
+    speeds = speed_summary(table)
+    return write_table_and_figure(out_dir, "es6", table, partial(plot_es6, medians=speeds), {"speeds": speeds})
 
 
 def summary_es6(table: pd.DataFrame, cfg: Config, iterations: int) -> str:

@@ -76,7 +76,7 @@ class Fix:
         x, y = np.asarray(x, float), np.asarray(y, float)
         n = x.shape[0]
         out_x, out_y, reason = np.empty(n), np.empty(n), np.empty(n, np.int8)
-        flags = lambda a: np.broadcast_to(np.asarray(a, bool), (n,))  # noqa: E731
+        flags = lambda a: np.broadcast_to(np.asarray(a, bool), (n,))
         _from_xy(x, y, flags(missing), flags(degenerate), out_x, out_y, reason)
         return cls(out_x, out_y, reason)
 

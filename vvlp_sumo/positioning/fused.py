@@ -295,7 +295,7 @@ def _links(m: PairMeasurements):
     """The kernels' link arrays in (rx, tx) order: the bearings as (n, 4, 2) sines and cosines
     (numpy's, once per set of measurements: :attr:`PairMeasurements.bearing_sin_cos`), their
     stds, the ranges and their stds (n, 4), and L (n,)."""
-    f = lambda a: np.ascontiguousarray(np.asarray(a, float).reshape(-1, 4))  # noqa: E731
+    f = lambda a: np.ascontiguousarray(np.asarray(a, float).reshape(-1, 4))
     n = len(m.bearing_rad)
     return (
         np.ascontiguousarray(m.bearing_sin_cos).reshape(n, 4, 2),

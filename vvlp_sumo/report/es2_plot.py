@@ -5,10 +5,10 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import pandas as pd
 
-from .error_axes import mark_cm_level  # noqa: E402
+from .error_axes import mark_cm_level
 
 
 def plot_es2(table: pd.DataFrame, traj, path) -> None:

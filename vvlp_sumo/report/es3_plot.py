@@ -5,10 +5,10 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import pandas as pd
 
-from ..constants import PAPER_EGO_RX_SEPARATION_M as EGO_RX_SEPARATION_M  # noqa: E402
+from ..constants import PAPER_EGO_RX_SEPARATION_M as EGO_RX_SEPARATION_M
 
 
 def plot_es3(table: pd.DataFrame, path) -> None:

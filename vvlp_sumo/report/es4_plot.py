@@ -6,10 +6,12 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from matplotlib.colors import LogNorm  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.colors import LogNorm
+
+from ..metrics import CM_LEVEL_M
 
 
 def plot_es4(table: pd.DataFrame, path) -> None:
@@ -27,7 +29,8 @@ def plot_es4(table: pd.DataFrame, path) -> None:
         )
         im = ax.pcolormesh(ys, xs, np.ma.masked_invalid(grid), norm=norm, cmap=cmap, shading="nearest")
         if np.isfinite(grid).any():
-            ax.contour(ys, xs, np.nan_to_num(grid, nan=10.0), levels=[0.1], colors="orange")
+            # the cm-level boundary; no fix counts as far above it
+            ax.contour(ys, xs, np.nan_to_num(grid, nan=10.0), levels=[CM_LEVEL_M], colors="orange")
         ax.set(xlabel="longitudinal y [m]", ylabel="lateral x [m]", title=name.replace("_", " "))
         fig.colorbar(im, ax=ax, label="std of positioning error [m]")
     fig.suptitle(

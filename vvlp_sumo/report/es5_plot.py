@@ -6,10 +6,10 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import pandas as pd
 
-from .error_axes import mark_cm_level  # noqa: E402
+from .error_axes import mark_cm_level
 
 STYLE = {"clear": "-", "rain": "--", "fog": ":"}
 COLOUR = {"night": "tab:blue", "indirect_sun": "tab:orange", "direct_sun": "tab:red"}

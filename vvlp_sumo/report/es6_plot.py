@@ -6,13 +6,14 @@ import matplotlib
 import matplotlib.ticker
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import pandas as pd
 
-from .error_axes import mark_cm_level  # noqa: E402
+from .error_axes import mark_cm_level
 
 
-def plot_es6(table: pd.DataFrame, path) -> None:
+def plot_es6(table: pd.DataFrame, path, medians: pd.DataFrame) -> None:
+    """The figure of an ES6 table and its medians per speed (:func:`vvlp_sumo.paper.es6.speed_summary`)."""
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), constrained_layout=True)
     hyb = table[table.method == "hybrid"]
     cmap = plt.get_cmap("viridis")
@@ -21,9 +22,6 @@ def plot_es6(table: pd.DataFrame, path) -> None:
         c = cmap(i / max(1, len(speeds) - 1))
         axes[0].semilogy(g.path_index, g.std_m, color=c, label=f"{f:g}x")
         axes[1].semilogy(g.path_index, g.mean_max_error_m, color=c, label=f"{f:g}x")
-    from ..paper.es6 import speed_summary
-
-    medians = speed_summary(table)
     for name, g in medians.groupby("method", sort=False):
         style = "--" if name.endswith("_tracked") else "-"
         label = f"{name.replace('_', ' ')}: max error"

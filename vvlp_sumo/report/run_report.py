@@ -16,17 +16,18 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import matplotlib.ticker  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import pyarrow as pa  # noqa: E402
-import pyarrow.parquet as pq  # noqa: E402
+import matplotlib.pyplot as plt
+import matplotlib.ticker
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
-from ..metrics import CM_LEVEL_M  # noqa: E402
-from ..reasons import Reason  # noqa: E402
-from ..recorder import RunData, read_run  # noqa: E402
-from ..relations import RELATIONS  # noqa: E402
+from ..metrics import CM_LEVEL_M
+from ..reasons import Reason
+from ..recorder import RunData, read_run
+from ..relations import RELATIONS
+from ..style import method_colours
 
 PAIR = ["ego", "target", "ego_face", "target_face"]
 PAIR_KEYS = PAIR + ["method"]
@@ -39,12 +40,6 @@ COLUMNS = PAIR_KEYS + ["time_s", "reason", "error_m", "max_error_m", "distance_m
 CM_LABEL = f"{CM_LEVEL_M * 100:.0f} cm (cm-level)"
 ERROR_LABEL = "paper's error: max over the following period [m]"
 TX1_NOTE = "TX 1: the target's light on the ego's left as it sees it (survey Eq. 1)"
-
-
-def method_colours(methods: list[str]) -> dict[str, tuple]:
-    """One colour per method, the same in every figure (the run's method order)."""
-    cmap = plt.get_cmap("tab10" if len(methods) <= 10 else "tab20")
-    return {m: cmap(i % cmap.N) for i, m in enumerate(methods)}
 
 
 def _bin_index(values: np.ndarray) -> np.ndarray:

@@ -11,13 +11,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-from ..errors import VvlpError  # noqa: E402
-from ..reasons import Reason  # noqa: E402
-from ..relations import RELATIONS  # noqa: E402
+from ..errors import VvlpError
+from ..reasons import Reason
+from ..relations import RELATIONS
 
 SHARES = ("in_view", "fix", "cm_level")
 SHARE_LABELS = {"in_view": "link in view", "fix": "fix", "cm_level": "cm-level fix"}

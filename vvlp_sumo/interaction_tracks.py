@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from vvlp_sumo.errors import VvlpError
+from .errors import VvlpError
 
 VEHICLE_COLUMNS = (
     "track_id",
