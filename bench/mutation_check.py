@@ -683,7 +683,7 @@ MUTATIONS = (
             (
                 "vvlp_sumo/cosim/gui.py",
                 "from ..style import method_colours",
-                "from ..report.run_report import Path as method_colours",
+                "from ..report.run_report import method_colours",
             ),
         ),
     ),
