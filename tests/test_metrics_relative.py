@@ -7,7 +7,8 @@ import pytest
 
 from vvlp_sumo.config import preset
 from vvlp_sumo.errors import VvlpError
-from vvlp_sumo.metrics import is_cm_level, max_error_over, survey_metric
+from vvlp_sumo.metrics import is_cm_level, survey_metric
+from vvlp_sumo.pair_stage import errors_m
 from vvlp_sumo.positioning import get_methods
 from vvlp_sumo.relative import RelativeTrajectory, replay
 
@@ -15,14 +16,18 @@ SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "surve
 
 
 def test_max_error_over_the_following_period():
+    """A fix of a target moving at 5 m/s along y, exact at the error reference: held, its error
+    grows to v T at the period's end (the mobility-induced error); a track moving with the
+    target stays exact. Rows (iterations) x estimates, as the replays pass them."""
     v = 5.0  # m/s along y, one 10 ms period sampled at 11 instants
-    follow_t = np.linspace(0.0, 0.01, 11)[None, :]
-    follow_xy = np.stack([np.zeros_like(follow_t), 6.0 + v * follow_t], -1)
-    held = max_error_over(np.zeros((1, 1)), np.full((1, 1), 6.0), follow_xy)
-    assert held[0, 0] == pytest.approx(v * 0.01, rel=1e-12)  # the mobility-induced error
-    moving = max_error_over(
-        np.zeros((1, 1)), np.full((1, 1), 6.0), follow_xy, np.zeros((1, 1)), np.full((1, 1), v), np.zeros(1), follow_t
-    )
+    follow_dt = np.linspace(0.0, 0.01, 11)[None, :]
+    follow_xy = np.stack([np.zeros_like(follow_dt), 6.0 + v * follow_dt], -1)
+    truth = np.array([[0.0, 6.0]])
+    err, held = errors_m(np.zeros((1, 1)), np.full((1, 1), 6.0), truth, follow_xy)
+    assert err[0, 0] == 0.0 and held[0, 0] == pytest.approx(v * 0.01, rel=1e-12)
+    moving = errors_m(
+        np.zeros((1, 1)), np.full((1, 1), 6.0), truth, follow_xy, (np.zeros((1, 1)), np.full((1, 1), v)), follow_dt
+    )[1]
     assert moving[0, 0] == pytest.approx(0.0, abs=1e-12)
 
 
@@ -94,3 +99,26 @@ def test_chunk_seeds():
     chunks = chunk_seeds(2 * CHUNK_ITERATIONS + 5, 7)
     assert [n for n, _ in chunks] == [CHUNK_ITERATIONS, CHUNK_ITERATIONS, 5] and chunks[0][1] == 7
     assert len({s for _, s in chunks}) == 3 and chunk_seeds(250, 8)[1][1] != chunks[1][1]
+
+
+def test_every_replay_and_es4_take_the_pair_stages_fixes(monkeypatch):
+    """The paper's replays and ES4's static grid get their fixes from the pair stage, gate
+    included: with a gate that marks every fix IMPLAUSIBLE none counts (valid share 0), and a
+    tracked method runs in a replay (its track extrapolates: no fix, no track)."""
+    import vvlp_sumo.pair_stage as stage
+    from vvlp_sumo.paper.es4 import run_es4
+    from vvlp_sumo.positioning import Fix
+
+    n = 40
+    xyz = np.zeros((n, 2, 3))
+    xyz[:, 0, :2], xyz[:, 1, :2] = (0.3, 8.0), (1.8, 8.0)
+    traj = RelativeTrajectory(xyz, np.zeros(n), 1000.0, 1.6)
+    cfg = preset("physics").replace({"daylight.condition": "night"})
+    res = replay(traj, cfg, get_methods("hybrid,hybrid_tracked"), 5, 0)
+    assert np.isfinite(res.fixes["hybrid_tracked"][0]).all() and np.isfinite(res.max_error_m["hybrid_tracked"]).all()
+    monkeypatch.setattr(
+        stage, "gate_implausible", lambda cfg, fix, L: Fix(fix.x_m, fix.y_m, np.where(fix.reason == 0, 9, fix.reason))
+    )
+    gated = replay(traj, cfg, get_methods("hybrid,hybrid_tracked"), 5, 0)
+    assert np.isnan(gated.fixes["hybrid"][0]).all() and np.isnan(gated.fixes["hybrid_tracked"][0]).all()
+    assert (run_es4(preset("physics"), 2, 0).valid_share == 0).all()

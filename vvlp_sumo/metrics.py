@@ -2,8 +2,8 @@
 
 * Eq. (1): e = |p_hat - p| for TX 1, against the truth interpolated at any instant.
 * The paper's error of an estimate: the maximum of e while the estimate is the latest one, i.e.
-  over the following estimation period (it carries the mobility-induced error);
-  :func:`max_error_over`. Also its value at the estimate instant.
+  over the following estimation period (it carries the mobility-induced error):
+  :func:`vvlp_sumo.pair_stage.errors_m`, for every source. Also its value at the estimate instant.
 * cm-level: mean(e) + std(e) < 10 cm over the noise (:func:`is_cm_level`).
 * The survey's plotted metric: per-axis std (or mean) over Monte-Carlo iterations, combined as
   sqrt(s_x^2 + s_y^2) (:func:`survey_metric`).
@@ -22,28 +22,6 @@ CM_LEVEL_M = 0.10
 def euclidean_error_m(x, y, truth_x, truth_y) -> np.ndarray:
     """Eq. (1)."""
     return np.hypot(np.asarray(x) - truth_x, np.asarray(y) - truth_y)
-
-
-def max_error_over(
-    x: np.ndarray,
-    y: np.ndarray,
-    follow_xy: np.ndarray,
-    vx: np.ndarray | None = None,
-    vy: np.ndarray | None = None,
-    t_fix: np.ndarray | None = None,
-    follow_t: np.ndarray | None = None,
-) -> np.ndarray:
-    """The paper's error: max over the following period's instants of Eq. (1).
-
-    x, y (n_iter, n_est); follow_xy (n_est, n_follow, 2) truth at those instants. A held fix is
-    constant; with velocities (a tracker) the estimate is extrapolated from ``t_fix`` (n_est,) to
-    each instant ``follow_t`` (n_est, n_follow).
-    """
-    px, py = x[..., None], y[..., None]
-    if vx is not None:
-        dt = (follow_t - t_fix[:, None])[None]
-        px, py = px + vx[..., None] * dt, py + vy[..., None] * dt
-    return euclidean_error_m(px, py, follow_xy[None, ..., 0], follow_xy[None, ..., 1]).max(axis=-1)
 
 
 def nan_quiet(fn, *args, **kw):

@@ -389,7 +389,9 @@ class PairStage:
         """(fixes, bounds, velocities) of every method asked for, name -> arrays over the rows:
         :func:`fixes_and_bounds` for the instant methods, :func:`tracked_fixes` (with the rows'
         ``keys`` and ``t_s``) for the tracked ones, whose velocities let their errors follow the
-        track over the following period."""
+        track over the following period. ``bound_rows``: as :func:`fixes_and_bounds` (the rows
+        then repeat those rows' geometry in blocks, e.g. Monte-Carlo iterations; a tracker
+        takes each row's bound from its block)."""
         if self.bound_only:
             pm_bound = pm if bound_rows is None else take_rows(pm, bound_rows)
             bounds = {
@@ -399,10 +401,12 @@ class PairStage:
             return predicted_fixes(bounds), bounds, {}
         found, bounds = fixes_and_bounds(self.cfg, pm, self.instant_methods, tx_mid_xyz_m, bound_rows)
         velocity = {}
+        blocks = 1 if bound_rows is None else len(pm.rx_separation_m) // max(len(bound_rows), 1)
         for trk in self.tracked:
             base = trk.base.name
+            base_bound = tuple(np.tile(b, blocks) for b in bounds[base])
             found[trk.name], bounds[trk.name], velocity[trk.name] = tracked_fixes(
-                self.tracks[trk.name], self.cfg, keys, t_s, found[base], bounds[base], pm.rx_separation_m
+                self.tracks[trk.name], self.cfg, keys, t_s, found[base], base_bound, pm.rx_separation_m
             )
             self.tracks[trk.name].expire(float(np.max(t_s)))
         names = [m.name for m in self.methods]

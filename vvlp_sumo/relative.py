@@ -6,9 +6,11 @@ rate, plus the target heading. This is the survey's trajectory format (shared/da
 ``x_RL, y_RL, x_RR, y_RR, hdg`` at 1 kHz, hdg in degrees). The target's tail lights point back:
 boresight -(sin h, cos h) for heading h from +y toward +x.
 
-:func:`replay` runs geometry -> channel -> measurements -> every estimator for every estimate
-instant and every Monte-Carlo iteration at once (vectorised over both), and returns the fixes,
-the truth and the bounds. Timing (PHYSICS.md 5): estimate k's window starts at k T
+:func:`replay` runs geometry -> channel -> measurements -> the pair stage
+(:class:`vvlp_sumo.pair_stage.PairStage`: every method, tracked ones included, the plausibility
+gate, the bounds) for every estimate instant and every Monte-Carlo iteration at once (vectorised
+over both; each iteration is one pair to the stage), and returns the fixes, the truth, the errors
+and the bounds. Timing (PHYSICS.md 5): estimate k's window starts at k T
 (T = 1 / vlp_rate) and lasts T_w; the estimate is available at the window's end.
 """
 
@@ -26,6 +28,7 @@ from .constants import PAPER_EGO_RX_SEPARATION_M
 from .errors import VvlpError
 from .face_pairs import heading_boresight, measure_face_pairs
 from .positioning import Estimator, PairMeasurements
+from .reasons import Reason
 
 TRAJECTORY_KEYS = ("x_RL", "y_RL", "x_RR", "y_RR", "hdg")
 
@@ -123,9 +126,9 @@ class ReplayResult:
     t_estimate_s: np.ndarray  # (n_est,) time the estimate refers to (error reference)
     t_measured_s: np.ndarray  # (n_est,) window middle: the instant a fix describes
     truth_xy_m: np.ndarray  # (n_est, 2) TX 1 truth at the error reference
-    fixes: dict  # method -> (x (n_iter, n_est), y, reason)
+    fixes: dict  # method -> (x (n_iter, n_est), y, reason); x, y NaN unless the reason is OK
     max_error_m: dict  # method -> (n_iter, n_est) max error over the following period
-    crlb_xy_m2: dict  # method -> (n_est, 2) CRLB of the x and y variances
+    crlb_xy_m2: dict  # method -> (n_est, 2) CRLB of the x and y variances (tracked: NaN, no CRLB)
     follow_t_s: np.ndarray  # (n_est, n_follow) instants of the following period
     follow_xy_m: np.ndarray  # (n_est, n_follow, 2) TX 1 truth at those instants
 
@@ -133,12 +136,10 @@ class ReplayResult:
 def replay(
     traj: RelativeTrajectory, cfg: Config, methods: list[Estimator], iterations: int, seed: int = 0
 ) -> ReplayResult:
-    """Run the pipeline over the trajectory for ``iterations`` noise realisations (tracked methods:
-    :func:`tracked` over a replay's fixes)."""
+    """Run the pipeline over the trajectory for ``iterations`` noise realisations; a tracked
+    method's filter runs over each iteration's fixes in time (the stage's own tracker)."""
     from .positioning import Tracked
 
-    if any(isinstance(m, Tracked) for m in methods):
-        raise VvlpError("relative-trajectory replay: tracked methods run over its fixes with relative.tracked")
     model = ChannelModel.from_config(cfg)
     period = cfg.timing.period_s()
     window = cfg.timing.window_length_s()
@@ -162,8 +163,9 @@ def replay(
     # rows: iteration-major (iteration, estimate), one pair per iteration
     stage = pair_stage.PairStage(cfg, methods)
     disp_xy = traj.at(pair_stage.displacement_instant_s(cfg, t1, 1 / traj.sample_rate_hz))[0][:, 0, :2]
+    keys = np.repeat(np.arange(iterations, dtype=np.int64), n_est)  # each iteration one pair
     pm = stage.running_inputs(
-        np.repeat(np.arange(iterations, dtype=np.int64), n_est),
+        keys,
         rep(t1),
         meas.bearing_rad,
         meas.bearing_std_rad,
@@ -180,31 +182,25 @@ def replay(
     follow_t = t_ref[:, None] + np.linspace(0.0, period, n_follow)[None, :]
     follow_xy = traj.at(follow_t)[0][..., 0, :2]  # (n_est, n_follow, 2)
     # bounds depend on geometry only: evaluate them on the first iteration's rows (iteration-major)
-    found, bounds, _ = stage.fixes(pm, xyz_mid, bound_rows=np.arange(n_est))
+    found, bounds, velocity = stage.fixes(pm, xyz_mid, keys, rep(t1), bound_rows=np.arange(n_est))
     fixes, max_err, crlbs = {}, {}, {}
+    tracked = {m.name for m in methods if isinstance(m, Tracked)}
     for name, f in found.items():
-        x, y = f.x_m.reshape(iterations, n_est), f.y_m.reshape(iterations, n_est)
+        # a fix counts only with reason OK (an IMPLAUSIBLE one keeps its coordinates in the stage)
+        ok = f.reason == Reason.OK
+        x = np.where(ok, f.x_m, np.nan).reshape(iterations, n_est)
+        y = np.where(ok, f.y_m, np.nan).reshape(iterations, n_est)
         fixes[name] = (x, y, f.reason.reshape(iterations, n_est))
-        max_err[name] = pair_stage.errors_m(x, y, truth_xy, follow_xy)[1]
-        crlbs[name] = np.stack(bounds[name], -1)
+        if name in tracked:  # the track moves on over the following period
+            v = tuple(a.reshape(iterations, n_est) for a in velocity[name])
+            max_err[name] = pair_stage.errors_m(x, y, truth_xy, follow_xy, v, follow_t - t_ref[:, None])[1]
+            crlbs[name] = np.full((n_est, 2), np.nan)  # (the filter's variance is no CRLB)
+        else:
+            max_err[name] = pair_stage.errors_m(x, y, truth_xy, follow_xy)[1]
+            crlbs[name] = np.stack(bounds[name], -1)
     return ReplayResult(
         t0, t_ref, pair_stage.window_middle_s(cfg, t1), truth_xy, fixes, max_err, crlbs, follow_t, follow_xy
     )
-
-
-def tracked(result: ReplayResult, method: str, accel_std_m_s2: float | None = None):
-    """Run the constant-velocity tracker over a method's fixes: (x, y at the error reference,
-    max error over the following period), both (n_iter, n_est)."""
-    from .positioning.tracking import DEFAULT_ACCEL_STD_M_S2, track_constant_velocity
-
-    x, y, _ = result.fixes[method]
-    cov = result.crlb_xy_m2[method]
-    xf, yf, vx, vy = track_constant_velocity(
-        result.t_measured_s, x, y, cov[:, 0], cov[:, 1], accel_std_m_s2 or DEFAULT_ACCEL_STD_M_S2
-    )
-    dt = result.t_estimate_s - result.t_measured_s
-    max_err = metrics.max_error_over(xf, yf, result.follow_xy_m, vx, vy, result.t_measured_s, result.follow_t_s)
-    return xf + vx * dt, yf + vy * dt, max_err
 
 
 def survey_metric(result: ReplayResult, method: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -127,19 +127,14 @@ def replay_table(
 
     from ..metrics import SurveyStats
     from ..positioning import get_methods
-    from ..relative import replay, tracked
+    from ..relative import replay
 
-    estimators = get_methods(",".join(methods))
+    estimators = get_methods(",".join([*methods, *(f"{name}_tracked" for name in tracked_methods)]))
     from ..reasons import Reason
 
     stats, max_sum, max_count, no_meet, first = {}, {}, {}, {}, None
     for n, s in chunk_seeds(iterations, seed):
         result = replay(traj, cfg, estimators, n, s)
-        for name in tracked_methods:
-            xt, yt, max_err = tracked(result, name)
-            result.fixes[f"{name}_tracked"] = (xt, yt, result.fixes[name][2])
-            result.max_error_m[f"{name}_tracked"] = max_err
-            result.crlb_xy_m2[f"{name}_tracked"] = np.full_like(result.crlb_xy_m2[name], np.nan)
         first = first or result
         for name, (x, y, reason) in result.fixes.items():
             stats.setdefault(name, SurveyStats()).add(x - result.truth_xy_m[:, 0], y - result.truth_xy_m[:, 1])

@@ -17,7 +17,9 @@ from .. import metrics
 from ..config import Config
 from ..constants import PAPER_EGO_RX_SEPARATION_M as EGO_RX_SEPARATION_M  # paper Table: ego width L
 from ..constants import PAPER_TARGET_TX_SEPARATION_M as TARGET_TX_SEPARATION_M  # target width
+from ..pair_stage import PairStage
 from ..positioning import get_methods
+from ..reasons import Reason
 from ..relative import static_pair_measurements
 from . import Experiment, chunk_seeds, write_table_and_figure
 
@@ -38,12 +40,15 @@ def run_es4(cfg: Config, iterations: int = 50, seed: int = 0, methods=ES4_METHOD
     tx1 = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(xx.size)])
     tx = np.stack([tx1, tx1 + [TARGET_TX_SEPARATION_M, 0.0, 0.0]], axis=1)
     estimators = get_methods(list(methods))
+    stage = PairStage(cfg, estimators)  # the fixes every source gets: the plausibility gate included
     stats = {est.name: metrics.SurveyStats() for est in estimators}
     for n, s in chunk_seeds(iterations, seed):  # one chunk of draws in memory at a time
         pm = static_pair_measurements(tx, np.zeros(xx.size), EGO_RX_SEPARATION_M, cfg, n, s)
-        for est in estimators:
-            fix = est.estimate(pm)
-            stats[est.name].add(fix.x_m.reshape(n, -1) - tx1[:, 0], fix.y_m.reshape(n, -1) - tx1[:, 1])
+        found, _, _ = stage.fixes(pm, tx, bound_rows=np.arange(xx.size))
+        for name, fix in found.items():
+            ok = fix.reason == Reason.OK
+            x, y = np.where(ok, fix.x_m, np.nan).reshape(n, -1), np.where(ok, fix.y_m, np.nan).reshape(n, -1)
+            stats[name].add(x - tx1[:, 0], y - tx1[:, 1])
     rows = []
     for est in estimators:
         st = stats[est.name]
@@ -74,7 +79,7 @@ def write_es4(out_dir, table: pd.DataFrame) -> list[Path]:
 def summary_es4(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
     s = table.groupby("method", sort=False).agg(
         median_std_m=("std_m", "median"),
-        cm_level_share=("std_m", lambda v: float((v < 0.1).mean())),
+        cm_level_share=("std_m", lambda v: float((v < metrics.CM_LEVEL_M).mean())),
         no_fix_share=("std_m", lambda v: float(v.isna().mean())),
     )
     return f"ES4 ({cfg.preset} preset, {iterations} iterations) over the 6 m x 14 m grid\n" + s.to_string(

@@ -62,52 +62,9 @@ def _cv_step(state, dt, z, r, q):
         )
 
 
-@kernel
-def _cv_filter(t_s, z, r, q, pos_out, vel_out):
-    """:func:`_cv_step_at` over the fixes z (n, k) with variances r (n, k) at the times t_s
-    (k,), each row one track started empty; its positions and velocities (NaN before the first
-    fix) to ``pos_out`` and ``vel_out`` (n, k)."""
-    for i in range(z.shape[0]):
-        pos, vel, p11, p12, p22 = EMPTY_TRACK
-        for k in range(z.shape[1]):
-            dt = t_s[k] - t_s[k - 1] if k else 0.0
-            pos, vel, p11, p12, p22 = _cv_step_at(pos, vel, p11, p12, p22, dt, z[i, k], r[i, k], q)
-            pos_out[i, k] = pos
-            vel_out[i, k] = vel if np.isfinite(pos) else np.nan
-
-
-def track_constant_velocity(
-    t_s: np.ndarray,
-    x_m: np.ndarray,
-    y_m: np.ndarray,
-    var_x_m2: np.ndarray,
-    var_y_m2: np.ndarray,
-    accel_std_m_s2: float = DEFAULT_ACCEL_STD_M_S2,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Filtered (x, y, v_x, v_y) at the fix times ``t_s`` (n_est,) for fixes (n_pairs, n_est).
-
-    The two axes are independent (diagonal measurement noise), so each is a 2-state filter.
-    Before a pair's first fix the outputs are NaN.
-    """
-    out = []
-    q = accel_std_m_s2**2
-    for z, r in ((x_m, var_x_m2), (y_m, var_y_m2)):
-        pos_out, vel_out = np.empty(z.shape), np.empty(z.shape)
-        _cv_filter(
-            np.asarray(t_s, float),
-            np.asarray(z, float),
-            np.broadcast_to(np.asarray(r, float), z.shape),
-            q,
-            pos_out,
-            vel_out,
-        )
-        out += [pos_out, vel_out]
-    return out[0], out[2], out[1], out[3]
-
-
 class PairTracks:
     """Constant-velocity filters of many pairs carried across instants, one per int64 pair key
-    (the SUMO plugin's tracked methods): a track starts at a pair's first fix, coasts (predicts
+    (the pair stage's tracked methods): a track starts at a pair's first fix, coasts (predicts
     only) through instants without one, and is dropped once its last fix is older than
     ``reset_gap_s``, so the next fix starts afresh."""
 
@@ -172,9 +129,10 @@ TRACKED_SUFFIX = "_tracked"
 class Tracked:
     """``<base>_tracked``: a base method's fixes through a :class:`PairTracks` filter per pair.
 
-    Stateful over instants, so a source runs it (the SUMO plugin; the ES2 replay through
-    :func:`vvlp_sumo.relative.tracked`); its output at an instant is the track's position
-    extrapolated to the error reference, its bound the track's predicted variance there."""
+    Stateful over instants, so the pair stage runs it (:class:`vvlp_sumo.pair_stage.PairStage`,
+    for every source: SUMO runs and the paper's replays); its output at an instant is the
+    track's position extrapolated to the error reference, its bound the track's predicted
+    variance there."""
 
     reference = "ours (vvlp-sumo): constant-velocity Kalman filter over a method's fixes"
 
