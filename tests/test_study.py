@@ -239,3 +239,24 @@ def test_a_failing_run_is_reported_and_the_others_complete(tmp_path):
     # a re-run retries the failed run only
     r = cli("study", "run", str(study), "--out", str(out), "--processes", "2")
     assert "2 runs, 1 finished before, 1 to run" in r.stderr
+
+
+def test_the_report_keeps_every_varied_axis_apart(tmp_path):
+    """A study over two VLP rates (a configuration axis) and two seeds: the report has one row
+    per rate (the seeds pooled), not one row for both rates."""
+    from vvlp_sumo.report.study_report import varied_axes
+
+    study = write(
+        tmp_path,
+        '[study]\nscenario = "platoon"\nduration_s = 1.0\nmethods = "hybrid"\n'
+        '[grid]\n"timing.vlp_rate_hz" = [50.0, 100.0]\nseed = [0, 1]\n',
+    )
+    out = tmp_path / "out"
+    r = cli("study", "run", str(study), "--out", str(out), "--processes", "2", "--quiet")
+    assert r.returncode == 0, r.stderr
+    summary = pd.read_parquet(out / "availability.parquet")
+    assert varied_axes(summary) == ["axis.timing.vlp_rate_hz"]
+    text = (out / "summary.md").read_text()
+    table = text[text.index("```") : text.index("```", text.index("```") + 3)]
+    leaders = [line.split() for line in table.splitlines() if line.strip().startswith("leader")]
+    assert sorted(float(row[4]) for row in leaders) == [50.0, 100.0]

@@ -35,6 +35,22 @@ def pooled(table: pd.DataFrame, by: list[str]) -> pd.DataFrame:
     return g.reset_index()
 
 
+def varied_axes(summary: pd.DataFrame) -> list[str]:
+    """The columns of the study's axes that take more than one value among the complete runs
+    (the run's own column where the axis is one, ``scenario``, ``penetration``, ..., else
+    ``axis.<key>``, e.g. ``axis.timing.vlp_rate_hz``), the seed left out: the report keeps them
+    apart and pools over seeds only."""
+    out = []
+    for col in (c for c in summary.columns if c.startswith("axis.")):
+        name = col.removeprefix("axis.")
+        if name in ("seed", "methods"):  # seeds are pooled; methods are a column already
+            continue
+        own = name if name in summary.columns else col
+        if own not in out and summary[own].astype(str).nunique() > 1:
+            out.append(own)
+    return out
+
+
 def _method(summary: pd.DataFrame, method: str | None) -> str:
     methods = list(dict.fromkeys(summary["method"].astype(str)))
     if method is None:
@@ -85,16 +101,20 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
         (out / "summary.md").write_text(text)
         return text, [out / "summary.md"]
     method = _method(summary, method)
+    axes = varied_axes(summary)
     veh_h = runs["vehicle_s"].fillna(0).sum() / 3600
     wall_h = runs["wall_s"].fillna(0).sum() / 3600
     lines += [
         f"simulated {veh_h:.2f} vehicle-hours in {wall_h * 3600:.0f} s of run wall time"
         + (f" ({veh_h / wall_h:.0f} vehicle-hours per run-wall-hour)" if wall_h > 0 else ""),
         "",
-        f"Shares of relation-instants (pooled over runs and seeds); {CM_NOTE}:",
+        f"Shares of relation-instants (pooled over seeds and the runs of each setting; every axis the "
+        f"study varied kept apart); {CM_NOTE}:",
         "",
         "```",
-        pooled(summary, ["relation", "method", "daylight", "weather"]).to_string(index=False, float_format="%.3f"),
+        pooled(summary, ["relation", "method", *_unique(["daylight", "weather", *axes])]).to_string(
+            index=False, float_format="%.3f"
+        ),
         "```",
     ]
     road = _read_optional(out / "availability_road.parquet")
@@ -105,7 +125,7 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
             "availability_cells.parquet, availability_cells_<scenario>.png):",
             "",
             "```",
-            pooled(road[road["method"].astype(str) == method], ["relation", "road_class"]).to_string(
+            pooled(road[road["method"].astype(str) == method], ["relation", "road_class", *axes]).to_string(
                 index=False, float_format="%.3f"
             ),
             "```",
@@ -120,6 +140,10 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
     text = "\n".join(lines) + "\n"
     (out / "summary.md").write_text(text)
     return text, [out / "summary.md", *paths]
+
+
+def _unique(names: list[str]) -> list[str]:
+    return list(dict.fromkeys(names))
 
 
 def _read_optional(path: Path) -> pd.DataFrame:
