@@ -97,6 +97,10 @@ class PairTracks:
             _cv_step(one_axis, dt, *(np.broadcast_to(np.asarray(a, float), (n,)) for a in (z, r)), self.q)
             state[:, axis] = one_axis
         t_fix = np.where(np.isfinite(x_m) & np.isfinite(y_m), t_s, t_fix)
+        if match.all() and len(self.keys) == n and np.array_equal(self.keys, keys):
+            # the same tracks as held, in their order (a replay's iterations, a steady scene)
+            self.state, self.t_s, self.t_fix_s = state, t_s.copy(), t_fix
+            return state
         # merge: the stepped tracks replace their old entries; the others stay until they expire
         keep = np.ones(len(self.keys), bool)
         if len(self.keys):
