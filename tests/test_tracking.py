@@ -80,3 +80,23 @@ def test_the_reset_restarts_at_the_fix_and_a_coast_grows_the_variance(case):
     assert states[first_after_reset, 0, 2] == var[first_after_reset]
     coast = np.flatnonzero((times >= 0.20) & (times < 0.27))
     assert np.all(np.diff(states[coast, 0, 2]) > 0)  # p11 grows while coasting
+
+
+def test_a_sequence_of_instants_in_one_pass_equals_one_step_per_instant(case):
+    """step_sequence (the replays' path: every pair at the same instants) gives exactly the
+    states of step() called at each instant, coast and reset included, for several pairs, one
+    of which already has a track."""
+    times, x, y, var = case
+    xs = np.stack([x, x + 1.0, np.where(times < 0.8, np.nan, x)])  # three pairs, one starting late
+    ys = np.stack([y, y - 0.5, y])
+    keys = np.array([3, 5, 9])
+    one, seq = PairTracks(), PairTracks()
+    for t in (one, seq):  # key 5 already tracked before the sequence
+        t.step(np.array([5]), np.array([-0.01]), np.array([1.2]), np.array([10.6]), np.array([4e-4]), np.array([4e-4]))
+    steps = np.stack(
+        [one.step(keys, np.full(3, t), xs[:, j], ys[:, j], var[j], var[j]) for j, t in enumerate(times)], 1
+    )
+    got = seq.step_sequence(keys, times, xs, ys, np.tile(var, (3, 1)), np.tile(var, (3, 1)))
+    np.testing.assert_array_equal(got, steps)
+    for a in ("keys", "state", "t_s", "t_fix_s"):
+        np.testing.assert_array_equal(getattr(seq, a), getattr(one, a))

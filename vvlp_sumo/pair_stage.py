@@ -279,10 +279,17 @@ def tracked_fixes(
     with np.errstate(invalid="ignore"):
         usable = (fix.reason == Reason.OK) & (var_x > 0) & (var_y > 0)
     zx, zy = np.where(usable, fix.x_m, np.nan), np.where(usable, fix.y_m, np.nan)
-    state = np.full((n, 2, 5), np.nan)
-    for t in np.unique(t_s):
-        rows = np.flatnonzero(t_s == t)
-        state[rows] = tracks.step(keys[rows], t_fix[rows], zx[rows], zy[rows], var_x[rows], var_y[rows])
+    per_key = _key_major_blocks(keys, t_s)
+    if per_key:  # each key at the same k instants, key-major (a replay's iterations): one pass
+        k = per_key
+        state = tracks.step_sequence(keys[::k], t_fix[:k], *(a.reshape(-1, k) for a in (zx, zy, var_x, var_y))).reshape(
+            n, 2, 5
+        )
+    else:
+        state = np.full((n, 2, 5), np.nan)
+        for t in np.unique(t_s):
+            rows = np.flatnonzero(t_s == t)
+            state[rows] = tracks.step(keys[rows], t_fix[rows], zx[rows], zy[rows], var_x[rows], var_y[rows])
     dt = t_ref - t_fix
     pos, vel, p11, p12, p22 = (state[..., i] for i in range(5))  # (n, axis) each
     est = pos + vel * dt[:, None]
@@ -295,6 +302,19 @@ def tracked_fixes(
         (nan(var[:, 0]), nan(var[:, 1])),
         (nan(vel[:, 0]), nan(vel[:, 1])),
     )
+
+
+def _key_major_blocks(keys: np.ndarray, t_s: np.ndarray) -> int:
+    """k when the rows are n unique keys, each at the same k > 1 increasing instants, key-major
+    (rows i k ... i k + k - 1 are key i's), else 0."""
+    n_rows = len(keys)
+    k = int(np.searchsorted(keys, keys[0], side="right")) if n_rows else 0
+    if k < 2 or n_rows % k or np.any(np.diff(t_s[:k]) <= 0):
+        return 0
+    kk, tt = keys.reshape(-1, k), t_s.reshape(-1, k)
+    if not (np.all(kk == kk[:, :1]) and np.all(tt == tt[:1]) and np.unique(kk[:, 0]).size == len(kk)):
+        return 0
+    return k
 
 
 def pair_keys(ego: np.ndarray, target: np.ndarray, ego_face: np.ndarray, target_face: np.ndarray) -> np.ndarray:

@@ -62,6 +62,36 @@ def _cv_step(state, dt, z, r, q):
         )
 
 
+@kernel
+def _cv_sequence(state, t_state, t_fix, t_s, z, r, q, reset_gap_s, out):
+    """:meth:`PairTracks.step` over k instants in one pass: track i (``state`` (n, 2, 5), its
+    time ``t_state`` and last fix ``t_fix``, updated in place) steps to each ``t_s[j]`` with the
+    fixes z (n, k, 2) and variances r (n, k, 2); a track whose last fix is older than the reset
+    gap restarts empty (as :meth:`PairTracks.step`); the states after each instant to ``out``
+    (n, k, 2, 5)."""
+    for i in range(state.shape[0]):
+        for j in range(t_s.size):
+            t = t_s[j]
+            if t - t_fix[i] <= reset_gap_s:
+                dt = t - t_state[i]
+            else:
+                dt = 0.0
+                for a in range(2):
+                    for c in range(5):
+                        state[i, a, c] = EMPTY_TRACK[c]
+                t_fix[i] = -np.inf
+            for a in range(2):
+                state[i, a, 0], state[i, a, 1], state[i, a, 2], state[i, a, 3], state[i, a, 4] = _cv_step_at(
+                    state[i, a, 0], state[i, a, 1], state[i, a, 2], state[i, a, 3], state[i, a, 4],
+                    dt, z[i, j, a], r[i, j, a], q,
+                )  # fmt: skip
+                for c in range(5):
+                    out[i, j, a, c] = state[i, a, c]
+            t_state[i] = t
+            if np.isfinite(z[i, j, 0]) and np.isfinite(z[i, j, 1]):
+                t_fix[i] = t
+
+
 class PairTracks:
     """Constant-velocity filters of many pairs carried across instants, one per int64 pair key
     (the pair stage's tracked methods): a track starts at a pair's first fix, coasts (predicts
@@ -112,6 +142,37 @@ class PairTracks:
         self.t_s = np.concatenate([self.t_s[keep], t_s])[order]
         self.t_fix_s = np.concatenate([self.t_fix_s[keep], t_fix])[order]
         return state
+
+    def step_sequence(self, keys: np.ndarray, t_s: np.ndarray, x_m, y_m, var_x_m2, var_y_m2) -> np.ndarray:
+        """:meth:`step` at each of the k instants ``t_s`` (increasing) for the same ``keys`` (unique):
+        fixes and variances (n, k); returns the states (n, k, 2, 5). Equal to k calls of
+        :meth:`step`, in one compiled pass (a replay's Monte-Carlo iterations over its path)."""
+        n, k = len(keys), len(t_s)
+        state = np.tile(EMPTY_TRACK, (n, 2, 1))
+        t_state, t_fix = np.zeros(n), np.full(n, -np.inf)
+        if len(self.keys):
+            j = np.minimum(np.searchsorted(self.keys, keys), len(self.keys) - 1)
+            match = self.keys[j] == keys
+            state[match], t_state[match], t_fix[match] = (
+                self.state[j[match]],
+                self.t_s[j[match]],
+                self.t_fix_s[j[match]],
+            )
+        z = np.stack([np.asarray(x_m, float), np.asarray(y_m, float)], -1).reshape(n, k, 2)
+        r = np.stack(np.broadcast_arrays(np.asarray(var_x_m2, float), np.asarray(var_y_m2, float)), -1).reshape(n, k, 2)
+        out = np.empty((n, k, 2, 5))
+        t_s = np.asarray(t_s, float)
+        _cv_sequence(
+            state, t_state, t_fix, t_s, np.ascontiguousarray(z), np.ascontiguousarray(r), self.q, self.reset_gap_s, out
+        )
+        keep = ~np.isin(self.keys, keys)
+        keys_all = np.concatenate([self.keys[keep], keys])
+        order = np.argsort(keys_all, kind="stable")
+        self.keys = keys_all[order]
+        self.state = np.concatenate([self.state[keep], state])[order]
+        self.t_s = np.concatenate([self.t_s[keep], t_state])[order]
+        self.t_fix_s = np.concatenate([self.t_fix_s[keep], t_fix])[order]
+        return out
 
     def expire(self, now_s: float) -> None:
         """Drop tracks whose last fix is older than the reset gap at ``now_s``."""
