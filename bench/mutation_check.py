@@ -47,8 +47,8 @@ MUTATIONS = (
         "SUMO leaders beyond the receivers' range kept as leader relations",
         (
             (
-                "vvlp_sumo/cosim/runner.py",
-                'near = ctx["leader_gap_m"][idx] <= self.cfg.qrx.max_range_m',
+                "vvlp_sumo/cosim/relation_rows.py",
+                'near = ctx["leader_gap_m"][idx] <= cfg.qrx.max_range_m',
                 'near = ctx["leader_gap_m"][idx] <= np.inf',
             ),
         ),
@@ -91,7 +91,7 @@ MUTATIONS = (
         "vehicles without lights on by day show no front running lights either",
         (
             (
-                "vvlp_sumo/cosim/runner.py",
+                "vvlp_sumo/cosim/fleet_reader.py",
                 'return (policy.daytime_running_lights == "front", False), False',
                 "return (False, False), False",
             ),
@@ -762,7 +762,7 @@ MUTATIONS = (
         "parked vehicles keep their lights and receivers by default",
         (
             (
-                "vvlp_sumo/cosim/runner.py",
+                "vvlp_sumo/cosim/fleet_reader.py",
                 'np.flatnonzero(speed_m_s == 0.0) if self.cfg.lights.parked == "off" else',
                 "np.flatnonzero(speed_m_s == 0.0) if False else",
             ),
@@ -792,7 +792,7 @@ MUTATIONS = (
     Mutation(
         "persons_not_occluders",
         "SUMO's pedestrians are not read (they occlude nothing)",
-        (("vvlp_sumo/cosim/runner.py", "        if api.getIDCount() == 0:", "        if True:"),),
+        (("vvlp_sumo/cosim/fleet_reader.py", "        if api.getIDCount() == 0:", "        if True:"),),
     ),
     Mutation(
         "truncate_drops_the_cut_instant",

@@ -25,6 +25,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from ..errors import VvlpError
 
@@ -121,6 +122,61 @@ class RoadNetwork:
 
     def class_code(self, edge_id: str) -> int:
         return self._code[self.edge_classes.get(edge_id, UNKNOWN)]
+
+
+class LaneCodes:
+    """Integer codes of the lanes and edges a run has seen (the tables' categorical columns),
+    registered on first sight, with each lane's edge and index and each edge's road class."""
+
+    def __init__(self, network: RoadNetwork):
+        self.network = network
+        self.lanes: dict[str, int] = {}  # lane id -> code
+        self.edges: dict[str, int] = {}  # edge id -> code
+        self.lane_edge: list[int] = []  # edge code of each lane code
+        self.edge_class: list[int] = []  # road class code of each edge code
+        self.lane_index: list[int] = []  # SUMO lane index of each lane code (-1: not a number)
+        self._cache: tuple | None = None
+
+    def code(self, lane_id: str) -> int:
+        """Code of a lane id (and of its edge: SUMO lane ids are "<edge id>_<lane index>",
+        internal lanes too), registered on first sight."""
+        code = self.lanes.get(lane_id)
+        if code is not None:
+            return code
+        code = self.lanes[lane_id] = len(self.lanes)
+        edge_id, _, suffix = lane_id.rpartition("_")
+        edge_id = edge_id or lane_id
+        if edge_id not in self.edges:
+            self.edges[edge_id] = len(self.edges)
+            self.edge_class.append(self.network.class_code(edge_id))
+        self.lane_edge.append(self.edges[edge_id])
+        self.lane_index.append(int(suffix) if suffix.isdigit() else -1)
+        return code
+
+    def tables(self) -> tuple[pd.CategoricalDtype, pd.CategoricalDtype, np.ndarray]:
+        """The lane and edge categories and each lane code's edge code (index -1, no lane: -1),
+        rebuilt only after new lanes were seen (a dtype's categories are validated once)."""
+        if self._cache is None or len(self._cache[0].categories) != len(self.lanes):
+            edge_of_lane = np.asarray(self.lane_edge + [-1])
+            self._cache = (
+                pd.CategoricalDtype(list(self.lanes)),
+                pd.CategoricalDtype(list(self.edges)),
+                edge_of_lane,
+            )
+        return self._cache
+
+    def index_of(self, lane_codes: np.ndarray) -> np.ndarray:
+        """SUMO's lane index of each lane code (-1: no lane)."""
+        return np.asarray(self.lane_index + [-1])[lane_codes]
+
+    def road_class_of(self, edge_codes: np.ndarray) -> np.ndarray:
+        """The road class code of each edge code (no edge, -1: the class ``unknown``)."""
+        return np.asarray(self.edge_class + [len(self.network.classes) - 1])[edge_codes]
+
+    def in_tunnel(self, edge_codes: np.ndarray) -> np.ndarray:
+        """Whether each edge code (-1: none) is a tunnel edge."""
+        tunnel = self.network.classes.index("tunnel") if self.network.has_tunnels else -2
+        return np.asarray(self.edge_class + [-1])[edge_codes] == tunnel
 
 
 def obstacle_polygons(polygon_api, types: str) -> list[np.ndarray]:

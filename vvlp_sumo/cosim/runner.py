@@ -3,13 +3,9 @@
 libsumo holds global state: one simulation per process (never two at once, never in threads).
 The runner owns ``simulationStep``: after each SUMO step it snapshots every vehicle's pose, then
 runs the plugin at every VLP instant inside the step (SUMO step length and VLP rate are
-independent), and writes finished estimates in chunks.
-
-Equipment and light geometry come from SUMO ``<param>`` of the vehicle or its vType:
-``vlp.equipped`` (true/false), ``vlp.lightHeight`` [m], ``vlp.lightInset`` [m]; vehicles without
-``vlp.equipped`` are equipped with probability ``penetration`` (deterministic per vehicle id and
-seed). Lights follow the configuration's lights policy (:class:`vvlp_sumo.config.LightsConfig`)
-unless ``vlp.lights`` (on, off, front, rear) says otherwise.
+independent), and writes finished estimates in chunks. What it reads of SUMO's vehicles
+(equipment, lights, poses, persons) is :mod:`.fleet_reader`'s; the lanes and road classes
+:mod:`.network`'s.
 """
 
 from __future__ import annotations
@@ -21,40 +17,26 @@ import os
 import sys
 import tempfile
 import time
-import zlib
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .. import __version__, relations, schema
+from .. import __version__
 from ..allocator import keep_freed_memory
 from ..config import Config
 from ..errors import VvlpError
-from ..geometry import different_levels
 from ..obstacles import Obstacles
 from ..positioning import Estimator
-from ..reasons import Reason
 from ..recorder import Recorder
+from .fleet_reader import INVALID_POSITION_M, FleetReader
 from .gui import GuiOptions, GuiView, close_gui, launch
 from .history import PoseHistory, Registry, Snapshot
-from .network import RoadNetwork, obstacle_polygons
+from .network import LaneCodes, RoadNetwork, obstacle_polygons
 from .plugin import VlpPlugin
+from .relation_rows import relation_rows
 from .replay import Replay
 from .sumo_programs import sumo_binary
-from .vehicle_classes import lights_per_face
-
-#: What SUMO reports as the position of a vehicle not placed yet (TraCI INVALID_DOUBLE_VALUE)
-INVALID_POSITION_M = -1073741824.0
-#: Default light height [m] (paper Table: ego lights at 1.1 m; same for targets: no height offset).
-DEFAULT_LIGHT_HEIGHT_M = 1.1
-#: Default inset of the lights from the vehicle's side [m]: a 1.8 m wide SUMO car then has a
-#: 1.5 m light separation (paper Table: target width L = 1.5 m).
-DEFAULT_LIGHT_INSET_M = 0.15
-
-
-#: ``vlp.lights`` values: (front lights on, rear lights on)
-LIGHTS_PARAM = {"on": (True, True), "off": (False, False), "front": (True, False), "rear": (False, True)}
 
 
 class _Captured:
@@ -77,23 +59,6 @@ def _captured_stderr():
             os.close(saved)
             tmp.seek(0)
             result.text = tmp.read().decode(errors="replace")
-
-
-def _param(api, vid: str, type_id: str, key: str) -> str:
-    value = api.vehicle.getParameter(vid, key)
-    return value if value != "" else api.vehicletype.getParameter(type_id, key)
-
-
-def _float_param(text: str, default: float, what: str, vid: str) -> float:
-    if text == "":
-        return default
-    try:
-        value = float(text)
-    except ValueError:
-        raise VvlpError(f"vehicle {vid}: param {what}={text!r}: expected a number in metres") from None
-    if not math.isfinite(value) or value < 0:
-        raise VvlpError(f"vehicle {vid}: param {what}={text!r}: expected a non-negative number")
-    return value
 
 
 class SumoRun:
@@ -186,20 +151,14 @@ class SumoRun:
             )
         self._sumo = None
         self._pois: set[str] = set()
-        self._lanes: dict[str, int] = {}  # lane id -> code (the lane columns are categorical)
-        self._edges: dict[str, int] = {}  # edge id -> code
-        self._lane_edge: list[int] = []  # edge code of each lane code
-        self._edge_class: list[int] = []  # road class code of each edge code
-        #: the road classes of the network SUMO loaded (set by start)
+        #: the road classes of the network SUMO loaded and the lanes seen (set by start)
         self.network = RoadNetwork({})
-        self._lane_index: list[int] = []  # SUMO lane index of each lane code (-1: not a number)
-        self._lane_cache: tuple | None = None  # _lane_tables()
+        self.lanes = LaneCodes(self.network)
+        #: SUMO's vehicles and persons read into the registry (set by start)
+        self.reader: FleetReader | None = None
         #: with availability (and out_dir): a relations table at every step's last VLP instant
         self.availability = availability and out_dir is not None
         self.plugin.keep_unseen = self.availability
-        self._min_gap_m: list[float] = []  # SUMO's minGap of each registered vehicle [m]
-        #: whether a vehicle has been seen above or below z = 0: the network has heights
-        self._network_has_height = False
         #: teleports SUMO reported while VLP ran (each breaks off a vehicle's motion)
         self.teleports = 0
         #: which registered vehicles are parked at the latest snapshot
@@ -314,6 +273,8 @@ class SumoRun:
             self.recorder.manifest["sumo_version"] = self.sumo_version
             self.recorder.manifest["step_length_s"] = step_s
         self.network = RoadNetwork.from_sumo(api)
+        self.lanes = LaneCodes(self.network)
+        self.reader = FleetReader(api, self.registry, self.cfg, self.seed, self.penetration, self.replay, self.gui)
         shapes = obstacle_polygons(api.polygon, self.cfg.obstacles.polygon_types)
         self.plugin.obstacles = Obstacles.from_polygons(shapes) if shapes else None
         if self.recorder:
@@ -467,117 +428,6 @@ class SumoRun:
         self.wall_s["vlp"] += time.perf_counter() - t1 - gui_s
         return n_pairs
 
-    def _equipped(self, vid: str, type_id: str) -> bool:
-        text = _param(self._sumo, vid, type_id, "vlp.equipped").strip().lower()
-        if text in ("true", "1", "yes"):
-            return True
-        if text in ("false", "0", "no"):
-            return False
-        if text:
-            raise VvlpError(f"vehicle {vid}: param vlp.equipped={text!r}: expected true or false")
-        u = np.random.default_rng([self.seed, zlib.crc32(vid.encode())]).random()
-        return bool(u < self.penetration)
-
-    def _lights(self, vid: str, type_id: str) -> tuple[tuple[bool, bool], bool]:
-        """((front on, rear on) by day, set by ``vlp.lights``): that param if set (day and night),
-        else the lights policy (config.LightsConfig; at night every light is on): on with
-        probability ``day_on_share`` (deterministic per vehicle id and seed, independent of
-        the equipment draw), else the daytime running lights."""
-        text = _param(self._sumo, vid, type_id, "vlp.lights").strip().lower()
-        if text:
-            if text not in LIGHTS_PARAM:
-                raise VvlpError(f"vehicle {vid}: param vlp.lights={text!r}: expected one of {', '.join(LIGHTS_PARAM)}")
-            return LIGHTS_PARAM[text], True
-        policy = self.cfg.lights
-        u = np.random.default_rng([self.seed, zlib.crc32(vid.encode()), 1]).random()
-        if u < policy.day_on_share:
-            return (True, True), False
-        return (policy.daytime_running_lights == "front", False), False
-
-    def _lane_code(self, lane_id: str) -> int:
-        """Code of a lane id (and of its edge: SUMO lane ids are "<edge id>_<lane index>",
-        internal lanes too), registered on first sight."""
-        code = self._lanes.get(lane_id)
-        if code is not None:
-            return code
-        code = self._lanes[lane_id] = len(self._lanes)
-        edge_id, _, suffix = lane_id.rpartition("_")
-        edge_id = edge_id or lane_id
-        if edge_id not in self._edges:
-            self._edges[edge_id] = len(self._edges)
-            self._edge_class.append(self.network.class_code(edge_id))
-        self._lane_edge.append(self._edges[edge_id])
-        self._lane_index.append(int(suffix) if suffix.isdigit() else -1)
-        return code
-
-    def _lane_tables(self) -> tuple[pd.CategoricalDtype, pd.CategoricalDtype, np.ndarray]:
-        """The lane and edge categories and each lane code's edge code (index -1, no lane: -1),
-        rebuilt only after new lanes were seen (a dtype's categories are validated once)."""
-        if self._lane_cache is None or len(self._lane_cache[0].categories) != len(self._lanes):
-            edge_of_lane = np.asarray(self._lane_edge + [-1])
-            self._lane_cache = (
-                pd.CategoricalDtype(list(self._lanes)),
-                pd.CategoricalDtype(list(self._edges)),
-                edge_of_lane,
-            )
-        return self._lane_cache
-
-    def _register(self, ids) -> None:
-        """Registry entries (sizes, lights, equipment) of vehicles seen for the first time."""
-        ls = self._sumo
-        veh = ls.vehicle
-        index = self.registry.index
-        for vid in ids:
-            if vid not in index:
-                type_id = veh.getTypeID(vid)
-                width = veh.getWidth(vid)
-                count = lights_per_face(veh.getVehicleClass(vid), _param(ls, vid, type_id, "vlp.lightCount"), vid)
-                # a single light sits on the centre line (inset half the width)
-                inset = 0.5 * width if count == 1 else DEFAULT_LIGHT_INSET_M
-                self.registry.add(
-                    vid,
-                    veh.getLength(vid),
-                    width,
-                    _float_param(
-                        _param(ls, vid, type_id, "vlp.lightHeight"), DEFAULT_LIGHT_HEIGHT_M, "vlp.lightHeight", vid
-                    ),
-                    _float_param(_param(ls, vid, type_id, "vlp.lightInset"), inset, "vlp.lightInset", vid),
-                    self._equipped(vid, type_id) and count > 0,
-                    *self._lights(vid, type_id),
-                    count,
-                )
-                self._min_gap_m.append(veh.getMinGap(vid))  # a vType constant: read once
-
-    def _poses(self, ids) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """(registry indices, (n, 4) x, y, angle [rad], speed, and (n, 2) z [m] and slope [rad]
-        or None on a flat network) of vehicles ``ids`` now."""
-        veh = self._sumo.vehicle
-        # map() over the ids: the per-vehicle reads without a Python frame per vehicle
-        idx = np.fromiter(map(self.registry.index.__getitem__, ids), int, len(ids))
-        xyz = np.fromiter(itertools.chain.from_iterable(map(veh.getPosition3D, ids)), float, 3 * len(ids))
-        xyz = xyz.reshape(-1, 3)
-        xy = xyz[:, :2]
-        height = None
-        if self._network_has_height or np.any(xyz[:, 2] != 0.0):
-            # a network with z (tunnels, bridges, ramps): the heights and the road's slope,
-            # read from the first vehicle above z = 0 on
-            self._network_has_height = True
-            slope = np.radians(np.fromiter(map(veh.getSlope, ids), float, len(ids)))
-            height = np.column_stack([xyz[:, 2], slope])
-        angle = np.radians(np.fromiter(map(veh.getAngle, ids), float, len(ids)))
-        speeds = np.fromiter(map(veh.getSpeed, ids), float, len(ids))
-        if self.replay is not None:  # moved vehicles: the recorded speed (SUMO's is from displacement)
-            recorded = self.replay.speed_m_s
-            speeds = np.array([recorded.get(vid, s) for vid, s in zip(ids, speeds)], float)
-            if self.gui:
-                # mid-step (after executeMove) SUMO has not applied moveToXY's exact pose yet (it
-                # does at the step's end, where the GUI draws it): take the pose it was given
-                for j, vid in enumerate(ids):
-                    if vid in self.replay.pose:
-                        xf, yf, angle_deg = self.replay.pose[vid]
-                        xy[j], angle[j] = (xf, yf), math.radians(angle_deg)
-        return idx, np.column_stack([xy, angle, speeds]), height
-
     def _snapshot(self):
         """Read SUMO's vehicles now into the history; returns (registry indices present, their
         equipment, the SUMO context of the rows: speeds, lanes, edges, leaders and gaps, by
@@ -586,16 +436,17 @@ class SumoRun:
         veh = self._sumo.vehicle
         ids = veh.getIDList()
         index = self.registry.index
-        self._register(ids)
-        idx, state, height = self._poses(ids)
+        reader = self.reader
+        reader.register(ids)
+        idx, state, height = reader.poses(ids)
         placed = state[:, 0] != INVALID_POSITION_M
         if not placed.all():  # added in this step, placed at its end (GUI, mid-step): next step
             ids = [v for v, ok in zip(ids, placed) if ok]
             idx, state = idx[placed], state[placed]
             height = None if height is None else height[placed]
         # pedestrians (SUMO's person domain) occlude: present like vehicles without lights
-        p_idx, p_state, p_height = self._persons()
-        self._parked = self._parked_now(ids, idx, state[:, 3])
+        p_idx, p_state, p_height = reader.persons()
+        self._parked = reader.parked_now(ids, idx, state[:, 3])
         self.persons_present = p_idx.size
         if p_idx.size:
             if height is not None:  # (the vehicles' heights are read on any network with z)
@@ -613,8 +464,8 @@ class SumoRun:
         speed = np.full(n, np.nan)
         speed[idx] = state[:, 3]
         lane_codes = np.full(n, -1)
-        lane_codes[v_idx] = list(map(self._lane_code, map(veh.getLaneID, ids)))
-        lane_dtype, edge_dtype, edge_of_lane = self._lane_tables()
+        lane_codes[v_idx] = list(map(self.lanes.code, map(veh.getLaneID, ids)))
+        lane_dtype, edge_dtype, edge_of_lane = self.lanes.tables()
         lane = pd.Categorical.from_codes(lane_codes, dtype=lane_dtype)
         edge = pd.Categorical.from_codes(edge_of_lane[lane_codes], dtype=edge_dtype)
         # SUMO's leader on the lane ahead and the bumper-to-bumper gap to it (getLeader's distance
@@ -625,47 +476,11 @@ class SumoRun:
         has = np.flatnonzero(lead >= 0)
         leader[v_idx[has]] = lead[has]
         distance_m = np.fromiter((found[j][1] for j in has.tolist()), float, has.size)
-        leader_gap[v_idx[has]] = distance_m + np.asarray(self._min_gap_m)[v_idx[has]]
+        leader_gap[v_idx[has]] = distance_m + np.asarray(reader.min_gap_m)[v_idx[has]]
         ctx = {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap}
         if underground:
-            edge_codes = np.asarray(edge.codes)
-            tunnel = np.asarray(self._edge_class + [-1]) == self.network.classes.index("tunnel")
-            ctx["underground"] = tunnel[edge_codes]
+            ctx["underground"] = self.lanes.in_tunnel(np.asarray(edge.codes))
         return idx, equipped, ctx
-
-    def _persons(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(registry indices, (k, 4) x, y, angle [rad], speed, (k, 2) z and slope 0) of SUMO's
-        persons now: registered as ``person:<id>`` with their SUMO length and width, no lights
-        (occluders only)."""
-        api = self._sumo.person
-        if api.getIDCount() == 0:
-            return np.zeros(0, int), np.zeros((0, 4)), np.zeros((0, 2))
-        pids = api.getIDList()
-        reg = self.registry
-        for pid in pids:
-            key = f"person:{pid}"
-            if key not in reg.index:
-                reg.add(key, api.getLength(pid), api.getWidth(pid), 0.0, 0.0, False, (False, False), True, 0)
-                self._min_gap_m.append(0.0)
-        idx = np.fromiter((reg.index[f"person:{pid}"] for pid in pids), int, len(pids))
-        xyz = np.fromiter(itertools.chain.from_iterable(map(api.getPosition3D, pids)), float, 3 * len(pids))
-        xyz = xyz.reshape(-1, 3)
-        angle = np.radians(np.fromiter(map(api.getAngle, pids), float, len(pids)))
-        speed = np.fromiter(map(api.getSpeed, pids), float, len(pids))
-        placed = xyz[:, 0] != INVALID_POSITION_M
-        state = np.column_stack([xyz[:, :2], angle, speed])[placed]
-        return idx[placed], state, np.column_stack([xyz[:, 2], np.zeros(len(pids))])[placed]
-
-    def _parked_now(self, ids, idx: np.ndarray, speed_m_s: np.ndarray) -> np.ndarray:
-        """(registered vehicles,) bool: parked now (SUMO's parking stop: off the lane), asked of
-        SUMO for the vehicles standing still only, and only where parked vehicles are left out
-        (``lights.parked = "off"``; else none counts as parked)."""
-        parked = np.zeros(len(self.registry.ids), bool)
-        still = np.flatnonzero(speed_m_s == 0.0) if self.cfg.lights.parked == "off" else np.zeros(0, int)
-        if still.size:
-            veh = self._sumo.vehicle
-            parked[idx[still]] = np.fromiter(map(veh.isStoppedParking, (ids[j] for j in still)), bool, still.size)
-        return parked
 
     def _break_off_teleports(self) -> None:
         """Vehicles SUMO teleported in the latest step (its own lists: a jam's teleport moves a
@@ -682,68 +497,8 @@ class SumoRun:
             self.plugin.stage.forget(idx)
 
     def _relations(self, t_s: float, ctx: dict) -> pd.DataFrame:
-        """The relations rows (docs/availability.md) of the latest snapshot's vehicles, sampled
-        at the step's last VLP instant ``t_s``: SUMO's leader relation, adjacent lanes and
-        oncoming traffic (:mod:`vvlp_sumo.relations`), and why a pair has no link in view."""
-        snap, reg = self.history.snaps[-1], self.registry
-        # vehicles present over the whole window only (one inserted in this step has no
-        # measurement yet: not a relation VLP could have served)
-        whole = np.isfinite(self.history.vehicles_at(np.full(len(snap.idx), t_s - self.plugin.window_s), snap.idx).x_m)
-        whole &= ~self._parked[snap.idx]  # a parked vehicle is no traffic VLP serves
-        light_count = reg.light_counts()
-        whole &= light_count[snap.idx] > 0  # bicycles, pedestrians: occluders, no relation
-        idx, angle = snap.idx[whole], snap.angle_rad[whole]
-        length = np.asarray(reg.length_m)[idx]
-        x, y = snap.x_m[whole], snap.y_m[whole]
-        centre = np.column_stack([x - np.sin(angle) * length / 2, y - np.cos(angle) * length / 2])
-        pos_of = np.full(len(reg.ids), -1)
-        pos_of[idx] = np.arange(len(idx))
-        # SUMO's leader within the receivers' range (getLeader may return one farther ahead)
-        leader_reg = ctx["leader"][idx]
-        near = ctx["leader_gap_m"][idx] <= self.cfg.qrx.max_range_m
-        leader_pos = np.where((leader_reg >= 0) & near, pos_of[leader_reg], -1)
-        lane_codes = np.asarray(ctx["lane"].codes)[idx]
-        lane_index = np.asarray(self._lane_index + [-1])[lane_codes]
-        edge = np.asarray(ctx["edge"].codes)[idx]
-        e, g, rel = relations.relation_pairs(centre, angle, edge, lane_index, leader_pos, self.cfg.qrx.max_range_m)
-        if snap.has_height:  # a vehicle on a deck above or in a tunnel below is no relation of the ego
-            z = snap.z_m[whole] - 0.5 * length * np.sin(snap.slope_rad[whole])  # at the vehicle's centre
-            level = ~different_levels(np.hypot(*(centre[e] - centre[g]).T), z[e] - z[g])
-            e, g, rel = e[level], g[level], rel[level]
-        receives = light_count[idx[e]] == 2  # an ego needs two receivers (a motorcycle is a target only)
-        e, g, rel = e[receives], g[receives], rel[receives]
-        ego, target = idx[e], idx[g]
-        gap = ctx["leader_gap_m"]
-        gap_m = np.where(rel == relations.LEADER, gap[ego], np.where(rel == relations.FOLLOWER, gap[target], np.nan))
-        dxy = relations.relative_xy(centre, angle, e, g)
-        equipped = np.asarray(reg.equipped, bool)
-        reason = self.plugin.link_reasons(ego, target)
-        # no candidate face pair: out of range (the nearer bumpers farther apart than the range)
-        # or faces not toward each other
-        apart = np.hypot(dxy[:, 0], dxy[:, 1]) - 0.5 * (length[e] + length[g]) > self.cfg.qrx.max_range_m
-        reason = np.where(reason >= 0, reason, np.where(apart, Reason.OUT_OF_RANGE, Reason.OUT_OF_FOV))
-        weather, daylight = self.cfg.weather.at(t_s), self.cfg.daylight.at(t_s)
-        dark = ~reg.lit(daylight == "night")[target, relations.facing_face(centre, angle, e, g)]
-        reason = np.where(dark, Reason.LIGHTS_OFF, reason)
-        reason = np.where(equipped[ego] & equipped[target], reason, Reason.NOT_EQUIPPED)
-        unknown = len(self.network.classes) - 1
-        road_class = np.asarray(self._edge_class + [unknown])[edge[e]]  # the ego's edge's (-1: no edge)
-        return schema.relations_frame(
-            t_s,
-            ego,
-            target,
-            rel,
-            gap_m,
-            dxy,
-            equipped,
-            reason,
-            reg.ids,
-            weather,
-            daylight,
-            road_class,
-            self.network.classes,
-            centre[e],
-        )
+        """The relations rows of the latest snapshot at ``t_s`` (:func:`.relation_rows.relation_rows`)."""
+        return relation_rows(t_s, self.history, ctx, self.plugin, self.cfg, self.lanes, self._parked)
 
     def run(self, progress=None) -> None:
         """Step to the end (or ``duration_s``); ``progress(sim_seconds)`` after each step."""
