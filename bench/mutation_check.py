@@ -699,6 +699,17 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "run_id_ignores_the_scenarios_files",
+        "a study's run id hashes the .sumocfg only, not the network, routes, additionals or state it names",
+        (
+            (
+                "vvlp_sumo/cosim/scenarios.py",
+                "for path in scenario_input_files(sumocfg)}",
+                "for path in scenario_input_files(sumocfg)[:1]}",
+            ),
+        ),
+    ),
+    Mutation(
         "occluders_on_every_level",
         "a vehicle on a deck above occludes the links below",
         (

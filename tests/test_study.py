@@ -72,20 +72,64 @@ def test_run_ids_follow_the_content_not_the_spelling(tmp_path):
     c = load_study(write(tmp_path, "[study]\nscenario='platoon'\n[grid]\ndaylight=['night']\nseed=[2]\n", "c.toml"))
     assert a.runs[0].run_id == b.runs[0].run_id
     assert a.runs[0].run_id != c.runs[0].run_id
-    # the scenario file's bytes, not its name: a copy is the same run, an edited copy another
+    # the scenario files' bytes, not their place: a copy is the same run, an edited copy another
     shipped = Path(a.runs[0].scenario)
     for name, text in (("same", shipped.read_text()), ("edited", shipped.read_text() + "<!-- edited -->\n")):
-        (tmp_path / name).mkdir()
-        for f in shipped.parent.glob(shipped.stem + "*"):
-            (tmp_path / name / f.name).write_bytes(f.read_bytes())
-        (tmp_path / name / shipped.name).write_text(text)
+        for folder in ("routes", "networks"):
+            (tmp_path / name / folder).mkdir(parents=True)
+            for f in (shipped.parents[1] / folder).glob(shipped.stem + "*"):
+                (tmp_path / name / folder / f.name).write_bytes(f.read_bytes())
+        (tmp_path / name / "routes" / shipped.name).write_text(text)
     ids = {}
     for name in ("same", "edited"):
-        path = tmp_path / name / shipped.name
+        path = tmp_path / name / "routes" / shipped.name
         study = write(tmp_path, f"[study]\nscenario='{path}'\n[grid]\ndaylight=['night']\nseed=[1]\n", f"{name}.toml")
         ids[name] = load_study(study).runs[0].run_id
     assert ids["same"] == a.runs[0].run_id
     assert ids["edited"] != a.runs[0].run_id
+
+
+def test_changing_any_input_file_behind_the_scenario_changes_the_run_id(tmp_path):
+    """A .sumocfg naming a network, two route files, an additional file and a state to load, with
+    a replay's recording beside it: editing any one of them (or the configuration) gives another
+    run id; the untouched scenario keeps its id; a file it names that is missing counts too."""
+    from vvlp_sumo.cosim.scenarios import scenario_input_files
+
+    net = Path(__file__).parent / "data" / "straight" / "straight.net.xml"
+    files = {
+        "net.net.xml": net.read_text(),
+        "a.rou.xml": "<routes/>",
+        "b.rou.xml": "<routes/>",
+        "poly.add.xml": "<additional/>",
+        "warm.state.xml": "<snapshot/>",
+        "s.replay.parquet": "recorded",
+    }
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    (tmp_path / "s.sumocfg").write_text(
+        '<configuration><input><net-file value="net.net.xml"/><route-files value="a.rou.xml,b.rou.xml"/>'
+        '<additional-files value="poly.add.xml"/><load-state value="warm.state.xml"/></input></configuration>'
+    )
+    assert {p.name for p in scenario_input_files(tmp_path / "s.sumocfg")} == {"s.sumocfg", *files}
+    study = write(tmp_path, "[study]\nscenario='s.sumocfg'\n", "study.toml")
+
+    def run_id():
+        from vvlp_sumo.cosim import scenarios
+
+        scenarios._DIGESTS.clear()  # (the cache keys on size and mtime: an edit within a tick keeps both)
+        return load_study(study).runs[0].run_id
+
+    base = run_id()
+    assert run_id() == base
+    for name in ["s.sumocfg", *files]:
+        path = tmp_path / name
+        original = path.read_bytes()
+        path.write_bytes(original + b"<!-- edited -->")
+        assert run_id() != base, name
+        path.write_bytes(original)
+        assert run_id() == base, name
+    (tmp_path / "b.rou.xml").unlink()
+    assert run_id() != base
 
 
 @pytest.mark.parametrize(

@@ -6,6 +6,9 @@ package carries the same files as ``vvlp_sumo/scenario_files/``.
 
 from __future__ import annotations
 
+import hashlib
+import os
+import xml.etree.ElementTree as ET
 from importlib import resources
 from pathlib import Path
 
@@ -38,3 +41,69 @@ def resolve_scenario(name_or_path: str) -> Path:
     raise VvlpError(
         f"unknown scenario '{name_or_path}'; expected one of {', '.join(SCENARIOS)} or a path to a .sumocfg file"
     )
+
+
+#: Files a run reads beside its .sumocfg when they exist (a replay's recording and pairs,
+#: docs/interaction.md)
+BESIDE_SUFFIXES = (".replay.parquet", ".pairs.csv", ".background.rou.xml")
+
+
+def scenario_input_files(sumocfg: str | Path) -> list[Path]:
+    """Every file a run of ``sumocfg`` reads: the configuration, each file its ``<input>``
+    options name (net, routes, additionals, a state to load, ...; comma- or space-separated lists,
+    relative to the configuration's folder, a named .sumocfg followed in turn) and a replay's
+    files beside it. A file named but missing is listed too (the run will say so)."""
+    seen: dict[Path, None] = {}
+
+    def visit(cfg: Path) -> None:
+        cfg = cfg.resolve()
+        if cfg in seen:
+            return
+        seen[cfg] = None
+        try:
+            root = ET.parse(cfg).getroot()
+        except (OSError, ET.ParseError):
+            return
+        for section in root.iter("input"):
+            for option in section:
+                for name in option.get("value", "").replace(",", " ").split():
+                    path = (cfg.parent / name).resolve()
+                    if path.suffix == ".sumocfg":
+                        visit(path)
+                    else:
+                        seen.setdefault(path, None)
+
+    visit(Path(sumocfg))
+    first = Path(sumocfg).resolve()
+    for suffix in BESIDE_SUFFIXES:
+        beside = first.with_name(first.name.removesuffix(".sumocfg") + suffix)
+        if beside.is_file():
+            seen.setdefault(beside, None)
+    return list(seen)
+
+
+_DIGESTS: dict[tuple, str] = {}
+
+
+def file_digest(path: Path) -> str:
+    """SHA-256 of a file's bytes ("missing" where it cannot be read), cached per (path, size,
+    modification time): a study computes its runs' ids often."""
+    try:
+        st = path.stat()
+    except OSError:
+        return "missing"
+    key = (str(path), st.st_size, st.st_mtime_ns)
+    if key not in _DIGESTS:
+        digest = hashlib.sha256()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                digest.update(block)
+        _DIGESTS[key] = digest.hexdigest()
+    return _DIGESTS[key]
+
+
+def inputs_digest(sumocfg: str | Path) -> dict[str, str]:
+    """{file name relative to the configuration's folder: digest} of :func:`scenario_input_files`
+    (relative, so a copied scenario folder is the same content)."""
+    base = Path(sumocfg).resolve().parent
+    return {Path(os.path.relpath(path, base)).as_posix(): file_digest(path) for path in scenario_input_files(sumocfg)}

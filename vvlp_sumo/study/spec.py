@@ -68,7 +68,7 @@ STUDY_KEYS = ("scenario", "begin_s", "duration_s", "methods", "preset", "seed", 
 
 @dataclass(frozen=True)
 class RunSpec:
-    """Everything one run depends on (its id hashes this and the scenario file's bytes)."""
+    """Everything one run depends on (its id hashes this and every input file's bytes)."""
 
     scenario: str  # resolved .sumocfg path
     begin_s: float
@@ -86,10 +86,19 @@ class RunSpec:
 
     @property
     def run_id(self) -> str:
+        """A hash of the run's content: its parameters, the resolved configuration (and the
+        bytes of a pattern file it names) and every input file of the scenario
+        (:func:`vvlp_sumo.cosim.scenarios.inputs_digest`: the .sumocfg, its network, routes,
+        additionals, a state to load, a replay's files), not their spelling or location."""
+        from ..cosim.scenarios import file_digest, inputs_digest
+
         content = asdict(self)
         content.pop("axes")
-        content["config"] = self.config().to_dict()  # the resolved physics, not its spelling
-        content["scenario_sha256"] = hashlib.sha256(Path(self.scenario).read_bytes()).hexdigest()
+        cfg = self.config()
+        content["config"] = cfg.to_dict()  # the resolved physics, not its spelling
+        if cfg.tx.pattern_file:
+            content["pattern_file_sha256"] = file_digest(Path(cfg.tx.pattern_file))
+        content["inputs"] = inputs_digest(self.scenario)
         content["scenario"] = Path(self.scenario).name
         text = json.dumps(content, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
