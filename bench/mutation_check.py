@@ -710,6 +710,11 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "worker_output_on_the_terminal",
+        "a study worker's SUMO output reaches the study's terminal (no per-run log)",
+        (("vvlp_sumo/study/execute.py", "        with _output_to(log):", "        with contextlib.nullcontext():"),),
+    ),
+    Mutation(
         "occluders_on_every_level",
         "a vehicle on a deck above occludes the links below",
         (

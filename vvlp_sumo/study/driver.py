@@ -7,6 +7,7 @@ Study folder::
     study.toml                 the study file as run
     runs/<run_id>/meta.json    the run's parameters, status (complete / failed), error, times
     runs/<run_id>/*.parquet    its tables (summary, gap, bearing, map, road, cells, outages)
+    runs/<run_id>/sumo.log     what SUMO printed during the run (its end), not shown on the terminal
     availability.parquet       every complete run's summary rows with the run's parameters
     availability_gap.parquet, availability_bearing.parquet, availability_map.parquet,
     availability_road.parquet, availability_cells.parquet,
@@ -69,6 +70,8 @@ def write_result(out: Path, spec: RunSpec, result: dict) -> None:
     tmp.mkdir(parents=True)
     for name, table in result["tables"].items():
         table.to_parquet(tmp / f"{name}.parquet", index=False)
+    if result.get("log"):
+        (tmp / "sumo.log").write_text(result["log"])
     meta = {
         "run_id": result["run_id"],
         "status": result["status"],

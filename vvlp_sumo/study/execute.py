@@ -8,7 +8,10 @@ libsumo holds one simulation per process: executors give every run a fresh proce
 
 from __future__ import annotations
 
+import contextlib
+import os
 import shutil
+import sys
 import tempfile
 import time
 import traceback
@@ -55,19 +58,70 @@ def _bin_lo(values: pd.Series, edges) -> np.ndarray:
     return np.where((i >= 0) & (i < edges.size - 1), edges[np.clip(i, 0, edges.size - 1)], np.nan)
 
 
+#: Most of a run's SUMO log a study keeps [bytes]: its end (a city's teleport warnings can run to
+#: megabytes; the last ones and SUMO's closing statistics are what one reads)
+LOG_TAIL_BYTES = 1 << 20
+
+
+@contextlib.contextmanager
+def _output_to(path: Path):
+    """Send what this process writes to file descriptors 1 and 2 (SUMO's C++ core writes there,
+    past sys.stdout) to ``path`` while inside: a worker's terminal shows nothing of its run."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    with open(path, "wb") as log:
+        os.dup2(log.fileno(), 1)
+        os.dup2(log.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+
+
+def _log_tail(path: Path) -> str:
+    try:
+        with open(path, "rb") as f:
+            f.seek(max(0, path.stat().st_size - LOG_TAIL_BYTES))
+            return f.read().decode(errors="replace")
+    except OSError:
+        return ""
+
+
 def execute_run(spec: RunSpec, scratch_dir: str | None = None) -> dict:
     """Run ``spec``; returns ``{"run_id", "status" ("complete" / "failed"), "error", "tables"
-    (name -> DataFrame, complete runs), "wall_s", "sim_s", "vehicle_s"}``.
+    (name -> DataFrame, complete runs), "wall_s", "sim_s", "vehicle_s", "log"}``.
 
     The run folder is written to a temporary folder under ``scratch_dir`` (removed afterwards:
-    the study keeps the run's tables, docs/studies.md)."""
-    from ..cosim.runner import SumoRun
-    from ..positioning import get_methods
-
+    the study keeps the run's tables, docs/studies.md). What SUMO (and the run) print goes to a
+    log instead of the terminal: ``log`` is its end (:data:`LOG_TAIL_BYTES`)."""
     t0 = time.perf_counter()
     run_id = spec.run_id
     out = Path(tempfile.mkdtemp(prefix=f"run-{run_id}-", dir=scratch_dir))
     result = {"run_id": run_id, "status": "failed", "error": None, "tables": {}, "sim_s": 0.0, "vehicle_s": 0.0}
+    log = Path(tempfile.mkstemp(prefix=f"run-{run_id}-", suffix=".log", dir=scratch_dir)[1])
+    try:
+        with _output_to(log):
+            _execute(spec, out, result)
+    finally:
+        result["log"] = _log_tail(log)
+        log.unlink(missing_ok=True)
+        shutil.rmtree(out, ignore_errors=True)
+    result["wall_s"] = time.perf_counter() - t0
+    return result
+
+
+def _execute(spec: RunSpec, out: Path, result: dict) -> None:
+    """:func:`execute_run`'s run into ``out``, its outcome into ``result``."""
+    from ..cosim.runner import SumoRun
+    from ..positioning import get_methods
+
+    run_id = spec.run_id
     try:
         run = SumoRun(
             spec.scenario,
@@ -95,7 +149,3 @@ def execute_run(spec: RunSpec, scratch_dir: str | None = None) -> dict:
         result["error"] = lines[0] if lines else type(exc).__name__
         if not isinstance(exc, VvlpError):  # not one of our one-line errors: keep the details
             result["traceback"] = traceback.format_exc()
-    finally:
-        shutil.rmtree(out, ignore_errors=True)
-    result["wall_s"] = time.perf_counter() - t0
-    return result
