@@ -25,6 +25,8 @@ later by :meth:`VlpPlugin.finalize` once the history covers it; the tables are b
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
 
@@ -35,6 +37,7 @@ from ..containers import rows, take_rows
 from ..face_pairs import blank_links, face_budgets, measure_from_budgets
 from ..geometry import (
     PairSet,
+    Vehicles,
     candidate_face_pairs,
     different_levels,
     face_normals,
@@ -65,6 +68,25 @@ def unseen_reason(link_reason: np.ndarray) -> np.ndarray:
     smallest non-OK code (OUT_OF_FOV before OCCLUDED before BELOW_THRESHOLD ...)."""
     codes = np.where(link_reason == 0, np.iinfo(np.int8).max, link_reason).reshape(len(link_reason), 4)
     return codes.min(axis=1).astype(np.int8)
+
+
+@dataclass
+class _StepPoses:
+    """One SUMO step's poses for :meth:`VlpPlugin.estimate`: the present vehicles at every
+    window edge (edge-major rows, ``n_veh`` per edge), their unit positions, which moved
+    plausibly, and the pair search's motion margin [m]."""
+
+    times_s: np.ndarray  # the step's VLP instants (window ends)
+    v_e: Vehicles
+    units_e: np.ndarray
+    n_veh: int
+    n_edges: int
+    ok: np.ndarray
+    margin_m: float
+
+    def at_edge(self, first: int) -> slice:
+        """The rows from window edge ``first`` to the last."""
+        return slice(first * self.n_veh, None)
 
 
 class VlpPlugin:
@@ -114,8 +136,30 @@ class VlpPlugin:
         Candidate pairs come from the poses at the last instant (range with a margin for the
         step's motion); each instant then has its own geometry, visibility and occlusion.
         Returns the number of pairs in view per instant."""
-        times_s = np.atleast_1d(np.asarray(times_s, float))
-        k_n = times_s.size
+        step = self._step_poses(np.atleast_1d(np.asarray(times_s, float)), present_idx)
+        # the step's conditions (weather.schedule, daylight.schedule: they change between steps)
+        weather, daylight = self.cfg.weather.at(step.times_s[-1]), self.cfg.daylight.at(step.times_s[-1])
+        ps, e_pos, g_pos = self._candidates(step, present_idx, equipped_mask, daylight)
+        n, k_n = len(ps.ego), step.times_s.size
+        self.current = {
+            "time_s": float(step.times_s[-1]),
+            "pairs": ps,
+            "fixes": {},
+            "measurements": None,
+            "unseen": None,
+        }
+        if n == 0:
+            return [0] * k_n
+        # the noise of a step depends only on the seed and the step's last instant, so a resumed
+        # run (or any subset of steps) draws exactly what the uninterrupted run drew
+        step_key = int(round(step.times_s[-1] / self.period_s))
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed_seq.entropy, spawn_key=(step_key,)))
+        m, tx0, tx1, sep = self._measure(step, ps, e_pos, g_pos, rng, weather, daylight)
+        m = blank_links(m, self._blocked(step, ps, e_pos, g_pos, m, tx1, sep, context).reshape(k_n * n, 2, 2))
+        return self._fix(step, ps, m, tx0, tx1, sep, rng, context)
+
+    def _step_poses(self, times_s: np.ndarray, present_idx: np.ndarray) -> _StepPoses:
+        """The present vehicles at every window edge of the step and the step's motion margin."""
         # the windows' edges; back-to-back windows (the default) share theirs: a window starts
         # where the previous one ended (k + 1 edges, not 2 k)
         if self._windows_abut:
@@ -126,83 +170,87 @@ class VlpPlugin:
         # first window start, the last one its last instant
         n_veh, n_edges = len(present_idx), len(edges)
         v_e = self.history.vehicles_at(np.repeat(edges, n_veh), np.tile(present_idx, n_edges))
-        units_e = unit_positions(v_e)
-        at_last = slice((n_edges - 1) * n_veh, None)
-        v_last = take_rows(v_e, at_last)
+        v_last = take_rows(v_e, slice((n_edges - 1) * n_veh, None))
         moved = np.hypot(v_last.x_m - v_e.x_m[:n_veh], v_last.y_m - v_e.y_m[:n_veh])
         span_s = times_s[-1] - (times_s[0] - self.window_s)
         with np.errstate(invalid="ignore"):
             ok = np.isfinite(moved) & (moved <= MAX_PLAUSIBLE_SPEED_M_S * span_s + MOTION_SLACK_M)
         # two vehicles' distance changes over the step by at most the sum of their displacements
         margin_m = 2.0 * float(moved[ok].max(initial=0.0)) + MOTION_SLACK_M
+        return _StepPoses(times_s, v_e, unit_positions(v_e), n_veh, n_edges, ok, margin_m)
+
+    def _candidates(self, step: _StepPoses, present_idx, equipped_mask, daylight: str):
+        """The step's face pairs to evaluate: within range at its last instant, filtered by the
+        replay's pairs of interest, egos with receivers and target faces that are lit."""
+        at_last = step.at_edge(step.n_edges - 1)
         ps, e_pos, g_pos = candidate_face_pairs(
-            v_last, present_idx, equipped_mask & ok, self.max_range_m, margin_m, units_e[at_last]
+            take_rows(step.v_e, at_last),
+            present_idx,
+            equipped_mask & step.ok,
+            self.max_range_m,
+            step.margin_m,
+            step.units_e[at_last],
         )
+        keep_masks = []
         if self.pair_filter is not None and len(ps.ego):
-            keep = np.flatnonzero(self.pair_filter(float(times_s[-1]), ps.ego, ps.target))
-            ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
+            keep_masks.append(self.pair_filter(float(step.times_s[-1]), ps.ego, ps.target))
         light_count = self.history.registry.light_counts()
         if len(ps.ego) and (light_count < 2).any():  # receivers only where a face has two lights
-            keep = np.flatnonzero(light_count[ps.ego] == 2)
-            ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
-        # the step's conditions (weather.schedule, daylight.schedule: they change between steps)
-        weather, daylight = self.cfg.weather.at(times_s[-1]), self.cfg.daylight.at(times_s[-1])
+            keep_masks.append(light_count[ps.ego] == 2)
         if len(ps.ego):  # a target face whose lights are off sends nothing (the lights policy)
             lit = self.history.registry.lit(daylight == "night")
             if not lit.all():
-                keep = np.flatnonzero(lit[ps.target, ps.target_face])
-                ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
-        n = len(ps.ego)
-        self.current = {"time_s": float(times_s[-1]), "pairs": ps, "fixes": {}, "measurements": None, "unseen": None}
-        if n == 0:
-            return [0] * k_n
-        # rows: instant-major (k, pair); vehicles of row r: its ego and target at its instant
-        t_rows = np.repeat(times_s, n)
-        rep = ps.tile(k_n)
+                keep_masks.append(lit[ps.target, ps.target_face])
+        if keep_masks:
+            keep = np.flatnonzero(np.logical_and.reduce(keep_masks))
+            ps, e_pos, g_pos = take_rows(ps, keep), e_pos[keep], g_pos[keep]
+        return ps, e_pos, g_pos
+
+    def _measure(self, step: _StepPoses, ps: PairSet, e_pos, g_pos, rng, weather: str, daylight: str):
+        """The pairs' geometry and link budgets at every window edge, and their measurements at
+        each instant (instant-major rows); a single-light target's TX 2 is LIGHTS_OFF. Returns
+        (measurements, TX positions at the windows' starts and ends, RX separations)."""
+        n, k_n = len(ps.ego), step.times_s.size
         m_rows = k_n * n
-        # the noise of a step depends only on the seed and the step's last instant, so a resumed
-        # run (or any subset of steps) draws exactly what the uninterrupted run drew
-        step_key = int(round(times_s[-1] / self.period_s))
-        rng = np.random.default_rng(np.random.SeedSequence(self.seed_seq.entropy, spawn_key=(step_key,)))
-        # the pairs' geometry and link budgets at every edge; the windows' ends start at row end0
+        # the windows' ends start at row end0
         end0 = n if self._windows_abut else m_rows
-        block = np.arange(n_edges)[:, None] * n_veh
+        block = np.arange(step.n_edges)[:, None] * step.n_veh
         tx_e, bore_e, sep_e = face_pair_geometry(
-            units_e, face_normals(v_e), (block + e_pos).ravel(), (block + g_pos).ravel(), ps.tile(n_edges)
+            step.units_e,
+            face_normals(step.v_e),
+            (block + e_pos).ravel(),
+            (block + g_pos).ravel(),
+            ps.tile(step.n_edges),
         )
         g, lb = face_budgets(tx_e, bore_e, sep_e, self.model, weather, daylight)
-        tx0, tx1, sep = tx_e[:m_rows], tx_e[end0 : end0 + m_rows], sep_e[:m_rows]
         start = slice(0, 4 * m_rows)
         end = start if self._frozen_channel else slice(4 * end0, 4 * (end0 + m_rows))
         m = measure_from_budgets(
             take_rows(g, start), take_rows(lb, start), take_rows(g, end), take_rows(lb, end), self.model, rng, daylight
         )
-        single = light_count[rep.target] == 1
+        single = self.history.registry.light_counts()[np.tile(ps.target, k_n)] == 1
         if single.any():  # a single-light target (a motorcycle) has no TX 2
             absent = np.zeros((m_rows, 2, 2), bool)
             absent[single, :, 1] = True
             m = blank_links(m, absent, Reason.LIGHTS_OFF)
+        return m, tx_e[:m_rows], tx_e[end0 : end0 + m_rows], sep_e[:m_rows]
+
+    def _blocked(self, step: _StepPoses, ps: PairSet, e_pos, g_pos, m, tx1, sep, context) -> np.ndarray:
+        """(k, n, 2, 2) the links with no line of sight at each instant: another vehicle's or a
+        person's footprint on their level, a building's outline, or two levels of the network."""
+        n, k_n = len(ps.ego), step.times_s.size
         # the instants themselves are the last k edges (window ends)
-        at_times = slice((n_edges - k_n) * n_veh, None)
+        at_times = step.at_edge(step.n_edges - k_n)
         # occlusion only matters for pairs with a link in view by its budget at some instant
         visible = np.flatnonzero((m.expected_reason == Reason.OK).reshape(k_n, n, 4).any(axis=(0, 2)))
         blocked = np.zeros((k_n, n, 2, 2), bool)
         if visible.size:
-            sub = occluded_links(
-                take_rows(v_e, at_times),
-                units_e[at_times],
-                k_n,
-                take_rows(ps, visible),
-                e_pos[visible],
-                g_pos[visible],
-                margin_m,
-            )
+            vis, e_vis, g_vis = take_rows(ps, visible), e_pos[visible], g_pos[visible]
+            units = step.units_e[at_times]
+            sub = occluded_links(take_rows(step.v_e, at_times), units, k_n, vis, e_vis, g_vis, step.margin_m)
             blocked[:, visible] = sub.reshape(k_n, visible.size, 2, 2)
             if self.obstacles is not None:  # a building's outline between the two faces
-                vis = take_rows(ps, visible)
-                ends = link_ends_xy(
-                    units_e[at_times], k_n, e_pos[visible], g_pos[visible], vis.ego_face, vis.target_face
-                )
+                ends = link_ends_xy(units, k_n, e_vis, g_vis, vis.ego_face, vis.target_face)
                 walls = self.obstacles.blocked(*ends).reshape(k_n, visible.size, 2, 2)
                 underground = (context or {}).get("underground")
                 if underground is not None:  # both in a tunnel: below the buildings
@@ -212,11 +260,22 @@ class VlpPlugin:
             blocked |= separated_levels(tx1, sep).reshape(k_n, n, 2, 2)
             # ... between the lights, or between the vehicles' own points on the network (SUMO's
             # positions: a lane shape steeper than any road joins two levels, docs/real_networks.md)
-            base = np.arange(n_edges - k_n, n_edges)[:, None] * n_veh  # the instants' first rows
+            v_e = step.v_e
+            base = np.arange(step.n_edges - k_n, step.n_edges)[:, None] * step.n_veh  # the instants' first rows
             re, rg = (base + e_pos).ravel(), (base + g_pos).ravel()
             dh = np.hypot(v_e.x_m[rg] - v_e.x_m[re], v_e.y_m[rg] - v_e.y_m[re])
             blocked |= different_levels(dh, v_e.ground_z_m[rg] - v_e.ground_z_m[re]).reshape(k_n, n, 1, 1)
-        m = blank_links(m, blocked.reshape(m_rows, 2, 2))
+        return blocked
+
+    def _fix(self, step: _StepPoses, ps: PairSet, m, tx0, tx1, sep, rng, context) -> list[int]:
+        """The pair stage over the rows in view (running inputs, fixes, bounds), the latest
+        instant's :attr:`current` and the rows kept for :meth:`finalize`; the pairs in view per
+        instant."""
+        times_s, n = step.times_s, len(ps.ego)
+        k_n = times_s.size
+        m_rows = k_n * n
+        # rows: instant-major (k, pair); vehicles of row r: its ego and target at its instant
+        t_rows, rep = np.repeat(times_s, n), ps.tile(k_n)
         # a fix describes its window's middle: TX positions there (SUMO's motion is linear within a
         # step, so the mean of the window's ends)
         tx_mid = 0.5 * (tx0 + tx1)
