@@ -16,6 +16,7 @@ import math
 import zlib
 
 import numpy as np
+import pandas as pd
 
 from ..config import Config
 from ..errors import VvlpError
@@ -179,3 +180,30 @@ class FleetReader:
             veh = self.api.vehicle
             parked[idx[still]] = np.fromiter(map(veh.isStoppedParking, (ids[j] for j in still)), bool, still.size)
         return parked
+
+    def context(self, ids, idx: np.ndarray, speed_m_s: np.ndarray, lanes) -> dict:
+        """The SUMO context of the present vehicles ``ids`` (registry indices ``idx``, the
+        vehicles first, persons after), by registry index: speed [m/s], lane and edge
+        (categorical over ``lanes``, :class:`.network.LaneCodes`), SUMO's leader within the
+        receivers' range (-1: none) and the bumper-to-bumper gap to it [m]."""
+        veh = self.api.vehicle
+        n = len(self.registry.ids)
+        v_idx = idx[: len(ids)]  # the vehicles (persons follow them): the context is theirs
+        speed = np.full(n, np.nan)
+        speed[idx] = speed_m_s
+        lane_codes = np.full(n, -1)
+        lane_codes[v_idx] = list(map(lanes.code, map(veh.getLaneID, ids)))
+        lane_dtype, edge_dtype, edge_of_lane = lanes.tables()
+        lane = pd.Categorical.from_codes(lane_codes, dtype=lane_dtype)
+        edge = pd.Categorical.from_codes(edge_of_lane[lane_codes], dtype=edge_dtype)
+        # SUMO's leader on the lane ahead and the bumper-to-bumper gap to it (getLeader's distance
+        # excludes the follower's minGap: SUMO's TraCI vehicle reference)
+        index = self.registry.index
+        leader, leader_gap = np.full(n, -1), np.full(n, np.nan)
+        found = list(map(veh.getLeader, ids, itertools.repeat(self.cfg.qrx.max_range_m)))
+        lead = np.fromiter((index.get(f[0], -1) if f else -1 for f in found), int, len(found))
+        has = np.flatnonzero(lead >= 0)
+        leader[v_idx[has]] = lead[has]
+        distance_m = np.fromiter((found[j][1] for j in has.tolist()), float, has.size)
+        leader_gap[v_idx[has]] = distance_m + np.asarray(self.min_gap_m)[v_idx[has]]
+        return {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap}

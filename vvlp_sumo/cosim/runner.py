@@ -11,7 +11,6 @@ independent), and writes finished estimates in chunks. What it reads of SUMO's v
 from __future__ import annotations
 
 import contextlib
-import itertools
 import math
 import os
 import sys
@@ -61,6 +60,29 @@ def _captured_stderr():
             result.text = tmp.read().decode(errors="replace")
 
 
+def _check_arguments(penetration: float, duration_s, chunk_rows: int, begin_s) -> None:
+    """One-line errors for run arguments out of range (named by their command-line flags)."""
+    if not 0.0 <= penetration <= 1.0:
+        raise VvlpError(f"--penetration {penetration:g}: expected a share in [0, 1]")
+    if duration_s is not None and not (duration_s > 0 and math.isfinite(duration_s)):
+        raise VvlpError(f"--duration {duration_s:g}: expected a positive, finite number of seconds")
+    if not chunk_rows >= 1:
+        raise VvlpError(f"--chunk-rows {chunk_rows}: expected at least 1 row per part")
+    if begin_s is not None and not begin_s >= 0:
+        raise VvlpError(f"--begin {begin_s:g}: expected a non-negative time in seconds")
+
+
+def vlp_span(replay: Replay | None, begin_s: float | None, duration_s: float | None):
+    """(begin [s], duration [s] or None, span label) of a run: as given, or for a replay without
+    them its recorded span ("recorded"), with a duration but no begin from its first sample (a
+    recording starts at any time); else from 0."""
+    if replay is not None and begin_s is None and duration_s is None:
+        return replay.first_s, max(replay.end_s - replay.first_s, 0.0) or None, "recorded"
+    if replay is not None and begin_s is None:
+        begin_s = replay.first_s
+    return (0.0 if begin_s is None else begin_s), duration_s, None
+
+
 class SumoRun:
     """A SUMO run with the VLP plugin. Use as a context manager, or call start/step/close.
 
@@ -87,24 +109,11 @@ class SumoRun:
         availability: bool = False,
     ):
         self.sumocfg = Path(sumocfg)
-        if not 0.0 <= penetration <= 1.0:
-            raise VvlpError(f"--penetration {penetration:g}: expected a share in [0, 1]")
-        if duration_s is not None and not (duration_s > 0 and math.isfinite(duration_s)):
-            raise VvlpError(f"--duration {duration_s:g}: expected a positive, finite number of seconds")
-        if not chunk_rows >= 1:
-            raise VvlpError(f"--chunk-rows {chunk_rows}: expected at least 1 row per part")
-        if begin_s is not None and not begin_s >= 0:
-            raise VvlpError(f"--begin {begin_s:g}: expected a non-negative time in seconds")
+        _check_arguments(penetration, duration_s, chunk_rows, begin_s)
         #: recorded trajectories replayed exactly (a .replay.parquet beside the .sumocfg), or None
         self.replay = Replay.beside(self.sumocfg)
         #: "recorded" when the VLP span is a replay's recorded span (neither begin nor duration given)
-        self.span = None
-        if self.replay is not None and begin_s is None and duration_s is None:
-            self.span = "recorded"
-            begin_s, duration_s = self.replay.first_s, max(self.replay.end_s - self.replay.first_s, 0.0) or None
-        elif self.replay is not None and begin_s is None:
-            begin_s = self.replay.first_s  # a recording starts at any time: its first sample
-        begin_s = 0.0 if begin_s is None else begin_s
+        begin_s, duration_s, self.span = vlp_span(self.replay, begin_s, duration_s)
         self.begin_s = begin_s
         self.vlp_begin_s = begin_s  # (SUMO's time at the end of the warm-up, set by start)
         self.cfg, self.methods, self.seed = cfg, methods, seed
@@ -125,29 +134,9 @@ class SumoRun:
             )
         self.recorder = None
         if out_dir is not None:
+            manifest = self._manifest(measurements, availability)
             self.recorder = Recorder(
-                out_dir,
-                {
-                    "vvlp_sumo_version": __version__,
-                    "sumocfg": str(self.sumocfg),
-                    "seed": seed,
-                    "penetration": penetration,
-                    "duration_s": duration_s,
-                    "methods": [m.name for m in methods],
-                    "config": cfg.to_dict(),
-                    "numpy_version": np.__version__,
-                    "begin_s": begin_s,
-                    "span": self.span,
-                    "sumocfg_resolved": str(self.sumocfg.resolve()),
-                    "sumo_args": list(self.sumo_args),
-                    "measurements": bool(measurements),
-                    "availability": bool(availability),
-                    "replay": str(self.replay.source) if self.replay else None,
-                    "pairs_file": str(self.replay.pairs_file) if self.replay and self.replay.pairs_file else None,
-                    **(manifest_extra or {}),
-                },
-                overwrite=overwrite,
-                chunk_rows=chunk_rows,
+                out_dir, {**manifest, **(manifest_extra or {})}, overwrite=overwrite, chunk_rows=chunk_rows
             )
         self._sumo = None
         self._pois: set[str] = set()
@@ -173,6 +162,28 @@ class SumoRun:
         self.vehicle_s = 0.0
         #: when resuming: the last VLP instant already written; earlier steps only move SUMO
         self.replay_until_s: float | None = None
+
+    def _manifest(self, measurements: bool, availability: bool) -> dict:
+        """What a run folder's manifest records of the run's arguments (resume reads them)."""
+        replay = self.replay
+        return {
+            "vvlp_sumo_version": __version__,
+            "sumocfg": str(self.sumocfg),
+            "seed": self.seed,
+            "penetration": self.penetration,
+            "duration_s": self.duration_s,
+            "methods": [m.name for m in self.methods],
+            "config": self.cfg.to_dict(),
+            "numpy_version": np.__version__,
+            "begin_s": self.begin_s,
+            "span": self.span,
+            "sumocfg_resolved": str(self.sumocfg.resolve()),
+            "sumo_args": list(self.sumo_args),
+            "measurements": bool(measurements),
+            "availability": bool(availability),
+            "replay": str(replay.source) if replay else None,
+            "pairs_file": str(replay.pairs_file) if replay and replay.pairs_file else None,
+        }
 
     @classmethod
     def resume(cls, out_dir: str | Path) -> "SumoRun":
@@ -433,9 +444,7 @@ class SumoRun:
         equipment, the SUMO context of the rows: speeds, lanes, edges, leaders and gaps, by
         registry index). The context is read only when a table takes it (output files or the
         relations table); without, it is empty."""
-        veh = self._sumo.vehicle
-        ids = veh.getIDList()
-        index = self.registry.index
+        ids = self._sumo.vehicle.getIDList()
         reader = self.reader
         reader.register(ids)
         idx, state, height = reader.poses(ids)
@@ -459,27 +468,9 @@ class SumoRun:
         underground = self.plugin.obstacles is not None and self.network.has_tunnels
         if not (self.plugin.keep_rows or self.availability or underground):
             return idx, equipped, {}  # no table takes the SUMO context: lanes and leaders not read
-        n = len(self.registry.ids)
-        v_idx = idx[: len(ids)]  # the vehicles (persons follow them): the context is theirs
-        speed = np.full(n, np.nan)
-        speed[idx] = state[:, 3]
-        lane_codes = np.full(n, -1)
-        lane_codes[v_idx] = list(map(self.lanes.code, map(veh.getLaneID, ids)))
-        lane_dtype, edge_dtype, edge_of_lane = self.lanes.tables()
-        lane = pd.Categorical.from_codes(lane_codes, dtype=lane_dtype)
-        edge = pd.Categorical.from_codes(edge_of_lane[lane_codes], dtype=edge_dtype)
-        # SUMO's leader on the lane ahead and the bumper-to-bumper gap to it (getLeader's distance
-        # excludes the follower's minGap: SUMO's TraCI vehicle reference)
-        leader, leader_gap = np.full(n, -1), np.full(n, np.nan)
-        found = list(map(veh.getLeader, ids, itertools.repeat(self.cfg.qrx.max_range_m)))
-        lead = np.fromiter((index.get(f[0], -1) if f else -1 for f in found), int, len(found))
-        has = np.flatnonzero(lead >= 0)
-        leader[v_idx[has]] = lead[has]
-        distance_m = np.fromiter((found[j][1] for j in has.tolist()), float, has.size)
-        leader_gap[v_idx[has]] = distance_m + np.asarray(reader.min_gap_m)[v_idx[has]]
-        ctx = {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap}
+        ctx = reader.context(ids, idx, state[:, 3], self.lanes)
         if underground:
-            ctx["underground"] = self.lanes.in_tunnel(np.asarray(edge.codes))
+            ctx["underground"] = self.lanes.in_tunnel(np.asarray(ctx["edge"].codes))
         return idx, equipped, ctx
 
     def _break_off_teleports(self) -> None:
