@@ -336,7 +336,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"vvlp-sumo {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    _add_channel(sub)
+    _add_paper(sub)
+    _add_scenario_commands(sub)
+    _add_run_commands(sub)
+    _add_study(sub)
+    _add_config(sub)
+    _add_installed_commands(sub)
+    return parser
 
+
+def _add_channel(sub) -> None:
+    """The sub-parser(s) of the channel command."""
     ch = sub.add_parser(
         "channel", help="link budget (power per quadrant, noise, SNR, delay) for one TX position or a range sweep"
     )
@@ -354,6 +365,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_config_args(ch)
     ch.set_defaults(func=_cmd_channel)
 
+
+def _add_paper(sub) -> None:
+    """The sub-parser(s) of the paper command."""
     pp = sub.add_parser("paper", help="reproduce one of the survey's evaluation scenarios")
     pp.add_argument(
         "scenario",
@@ -390,6 +404,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_config_args(pp)
     pp.set_defaults(func=_cmd_paper)
 
+
+def _add_scenario_commands(sub) -> None:
+    """The sub-parser(s) of build-most and scenarios."""
     bm = sub.add_parser(
         "build-most",
         help="build the MoST (Monaco) city scenario from a MoST folder with SUMO's tools (docs/real_networks.md)",
@@ -413,6 +430,9 @@ def build_parser() -> argparse.ArgumentParser:
     sc = sub.add_parser("scenarios", help="list the shipped SUMO scenarios")
     sc.set_defaults(func=_cmd_scenarios)
 
+
+def _add_run_commands(sub) -> None:
+    """The sub-parser(s) of run, resume and report."""
     rn = sub.add_parser("run", help="run a SUMO scenario with VLP for every pair of equipped vehicles in view")
     rn.add_argument(
         "scenario", metavar="SCENARIO|FILE.sumocfg", help="a shipped scenario (see 'scenarios') or a .sumocfg"
@@ -498,6 +518,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("dir", metavar="DIR", help="the run's --out folder")
     rp.set_defaults(func=_cmd_report)
 
+
+def _add_study(sub) -> None:
+    """The sub-parser(s) of study run and study report."""
     st = sub.add_parser("study", help="fleet availability studies: sweeps of runs on local processes or Ray")
     st_sub = st.add_subparsers(dest="study_command", metavar="ACTION", parser_class=_Parser)
     srun = st_sub.add_parser("run", help="run a study file's missing runs, aggregate and report (docs/studies.md)")
@@ -514,14 +537,15 @@ def build_parser() -> argparse.ArgumentParser:
     srep.set_defaults(func=_cmd_study_report)
     st.set_defaults(func=lambda a: (st.print_help(), 0)[1])
 
+
+def _add_config(sub) -> None:
+    """The sub-parser(s) of config show."""
     cf = sub.add_parser("config", help="configuration tools")
     cf_sub = cf.add_subparsers(dest="config_command", metavar="ACTION", parser_class=_Parser)
     show = cf_sub.add_parser("show", help="print the resolved configuration as TOML")
     _add_config_args(show)
     show.set_defaults(func=_cmd_config_show)
     cf.set_defaults(func=lambda a: (cf.print_help(), 0)[1])
-    _add_installed_commands(sub)
-    return parser
 
 
 #: Entry-point group of the commands other packages add (``import-interaction`` is this
