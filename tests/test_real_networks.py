@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from cli_helpers import cli, one_line_error
+from sumo_cases import teleport_scenario
 from table_checks import check_run_folder
 
 from vvlp_sumo.recorder import read_table
@@ -66,18 +67,7 @@ def test_sumo_teleports_are_taken_from_sumos_own_lists(tmp_path):
     """A car stuck behind a stopped one is teleported by SUMO (waiting 3 s, at 9.7 s; beyond the
     end of its route, so it leaves): the run counts the teleport from SUMO's own lists, and its
     tables hold their invariants over it."""
-    net = Path(__file__).parent / "data" / "straight" / "straight.net.xml"
-    (tmp_path / "t.rou.xml").write_text(
-        '<routes><vType id="car" length="5" width="1.8" maxSpeed="20" sigma="0"/><route id="r" edges="road"/>'
-        '<vehicle id="blocker" type="car" route="r" depart="0" departPos="60" departSpeed="0">'
-        '<stop lane="road_0" endPos="60" duration="1000"/></vehicle>'
-        '<vehicle id="stuck" type="car" route="r" depart="0" departPos="40" departSpeed="0"/></routes>'
-    )
-    (tmp_path / "t.sumocfg").write_text(
-        f'<configuration><input><net-file value="{net}"/><route-files value="t.rou.xml"/></input>'
-        '<time><begin value="0"/><end value="30"/><step-length value="0.1"/></time>'
-        '<processing><time-to-teleport value="3"/></processing></configuration>'
-    )
+    teleport_scenario(tmp_path)
     out = tmp_path / "run"
     r = cli("run", str(tmp_path / "t.sumocfg"), "--duration", "12", "--methods", "hybrid", "--out", str(out), "--quiet")
     assert r.returncode == 0, r.stderr

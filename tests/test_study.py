@@ -11,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from cli_helpers import cli, one_line_error
+from sumo_cases import teleport_scenario
 
 from vvlp_sumo.study import driver
 from vvlp_sumo.study.spec import load_study
@@ -309,18 +310,7 @@ def test_the_report_keeps_every_varied_axis_apart(tmp_path):
 def test_sumos_own_output_goes_to_the_runs_log_not_the_terminal(tmp_path):
     """A scenario where SUMO warns (a stuck car teleported, as tests/test_real_networks.py's):
     the study's terminal shows none of SUMO's lines; the run's sumo.log has them."""
-    net = ROOT / "tests" / "data" / "straight" / "straight.net.xml"
-    (tmp_path / "t.rou.xml").write_text(
-        '<routes><vType id="car" length="5" width="1.8" maxSpeed="20" sigma="0"/><route id="r" edges="road"/>'
-        '<vehicle id="blocker" type="car" route="r" depart="0" departPos="60" departSpeed="0">'
-        '<stop lane="road_0" endPos="60" duration="1000"/></vehicle>'
-        '<vehicle id="stuck" type="car" route="r" depart="0" departPos="40" departSpeed="0"/></routes>'
-    )
-    (tmp_path / "t.sumocfg").write_text(
-        f'<configuration><input><net-file value="{net}"/><route-files value="t.rou.xml"/></input>'
-        '<time><begin value="0"/><end value="30"/><step-length value="0.1"/></time>'
-        '<processing><time-to-teleport value="3"/></processing></configuration>'
-    )
+    teleport_scenario(tmp_path)
     study = write(tmp_path, '[study]\nscenario = "t.sumocfg"\nduration_s = 12.0\nmethods = "hybrid"\n')
     out = tmp_path / "out"
     r = cli("study", "run", str(study), "--out", str(out), "--processes", "1")

@@ -131,17 +131,21 @@ class PairTracks:
             # the same tracks as held, in their order (a replay's iterations, a steady scene)
             self.state, self.t_s, self.t_fix_s = state, t_s.copy(), t_fix
             return state
-        # merge: the stepped tracks replace their old entries; the others stay until they expire
         keep = np.ones(len(self.keys), bool)
         if len(self.keys):
             keep[j[match]] = False
+        self._merge(keep, keys, state, t_s, t_fix)
+        return state
+
+    def _merge(self, keep: np.ndarray, keys, state, t_s, t_fix) -> None:
+        """The stepped tracks ``keys`` replace their old entries; the others (``keep``) stay
+        until they expire; sorted by key."""
         keys_all = np.concatenate([self.keys[keep], keys])
         order = np.argsort(keys_all, kind="stable")
         self.keys = keys_all[order]
         self.state = np.concatenate([self.state[keep], state])[order]
         self.t_s = np.concatenate([self.t_s[keep], t_s])[order]
         self.t_fix_s = np.concatenate([self.t_fix_s[keep], t_fix])[order]
-        return state
 
     def step_sequence(self, keys: np.ndarray, t_s: np.ndarray, x_m, y_m, var_x_m2, var_y_m2) -> np.ndarray:
         """:meth:`step` at each of the k instants ``t_s`` (increasing) for the same ``keys`` (unique):
@@ -165,13 +169,7 @@ class PairTracks:
         _cv_sequence(
             state, t_state, t_fix, t_s, np.ascontiguousarray(z), np.ascontiguousarray(r), self.q, self.reset_gap_s, out
         )
-        keep = ~np.isin(self.keys, keys)
-        keys_all = np.concatenate([self.keys[keep], keys])
-        order = np.argsort(keys_all, kind="stable")
-        self.keys = keys_all[order]
-        self.state = np.concatenate([self.state[keep], state])[order]
-        self.t_s = np.concatenate([self.t_s[keep], t_state])[order]
-        self.t_fix_s = np.concatenate([self.t_fix_s[keep], t_fix])[order]
+        self._merge(~np.isin(self.keys, keys), keys, state, t_state, t_fix)
         return out
 
     def expire(self, now_s: float) -> None:
