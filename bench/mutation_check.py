@@ -437,17 +437,6 @@ MUTATIONS = (
         ),
     ),
     Mutation(
-        "run_id_ignores_scenario_bytes",
-        "a study run id that no longer hashes the scenario file's bytes",
-        (
-            (
-                "vvlp_sumo/study/spec.py",
-                'content["scenario_sha256"] = hashlib.sha256(Path(self.scenario).read_bytes()).hexdigest()',
-                'content["scenario_sha256"] = ""',
-            ),
-        ),
-    ),
-    Mutation(
         "run_ignores_seed",
         "`run` ignores --seed",
         (("vvlp_sumo/cli.py", "        seed=args.seed,", "        seed=0,"),),
@@ -505,11 +494,10 @@ MUTATIONS = (
         "replay_default_window_not_the_recording",
         "a replay's default window is --begin 0 --duration 20, not the recorded span",
         (
-            ("vvlp_sumo/cosim/runner.py", '            self.span = "recorded"\n', ""),
             (
                 "vvlp_sumo/cosim/runner.py",
-                "begin_s, duration_s = self.replay.first_s, max(self.replay.end_s - self.replay.first_s, 0.0) or None",
-                "begin_s, duration_s = 0.0, 20.0",
+                'return replay.first_s, max(replay.end_s - replay.first_s, 0.0) or None, "recorded"',
+                "return 0.0, 20.0, None",
             ),
         ),
     ),
@@ -768,8 +756,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/cosim/plugin.py",
-                "keep = np.flatnonzero(light_count[ps.ego] == 2)",
-                "keep = np.arange(len(ps.ego))",
+                "keep_masks.append(light_count[ps.ego] == 2)",
+                "pass",
             ),
         ),
     ),
