@@ -28,6 +28,8 @@ measurement window [t - T_w, t]; T = 1 / vlp_rate the estimation period):
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from . import metrics
@@ -334,11 +336,38 @@ def key_vehicles(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return keys >> 32, (keys >> 2) & ((1 << 30) - 1)
 
 
+@dataclass(frozen=True)
+class PairBatch:
+    """A set of pair-instants as every source hands them to :meth:`PairStage.run` (arrays over
+    rows; each pair's rows in time order).
+
+    ``keys`` (:func:`pair_keys`, or any int64 naming a pair across batches), ``t_s`` the VLP
+    instants (window ends) [s]; the measurements (rows, 2 rx, 2 tx) [rad, m] with their predicted
+    stds, ``rx_separation_m``; ``disp_xy_m`` (rows, 2) TX 1 in the ego face frame at the row's
+    :func:`displacement_instant_s` (and ``prev_disp_xy_m`` at the previous one, from the truth,
+    for rows whose previous instant the batch does not hold: the bound fidelity's sampled
+    instants); ``tx_mid_xyz_m`` (rows, 2, 3) the TXs at the windows' middles (the bounds'
+    geometry), or only the ``bound_rows``' where the rows repeat that geometry in blocks
+    (Monte-Carlo iterations)."""
+
+    keys: np.ndarray
+    t_s: np.ndarray
+    bearing_rad: np.ndarray
+    bearing_std_rad: np.ndarray
+    range_m: np.ndarray
+    range_std_m: np.ndarray
+    rx_separation_m: np.ndarray
+    disp_xy_m: np.ndarray
+    tx_mid_xyz_m: np.ndarray
+    prev_disp_xy_m: np.ndarray | None = None
+    bound_rows: np.ndarray | None = None
+
+
 class PairStage:
     """The pair stage of one source with its per-pair state, carried across calls: each pair's
     previous instant (running fixes) and one track per tracked method.
 
-    A source calls :meth:`running_inputs` then :meth:`fixes` for batches of rows (pair-instants),
+    A source hands it batches of rows (pair-instants, :class:`PairBatch`) through :meth:`run`,
     each pair identified by an int64 key (:func:`pair_keys`), each pair's rows in time order;
     the rows of one batch may hold several instants of a pair. A row's
     previous instant is the same pair's row one period earlier, in the same batch or the last
@@ -362,6 +391,29 @@ class PairStage:
                 f"{', '.join(t.name for t in self.tracked)} or use --fidelity analytic"
             )
         self._last: tuple | None = None  # each pair's latest row: keys (sorted), t, bearing, range, position
+
+    def run(
+        self, batch: PairBatch, rng: np.random.Generator | None, rows: np.ndarray | None = None
+    ) -> tuple[dict[str, Fix], dict[str, tuple[np.ndarray, np.ndarray]], dict[str, tuple[np.ndarray, np.ndarray]]]:
+        """The stage over a batch: running-fix inputs for every row (each row is also the next
+        instant's previous one), then :meth:`fixes` of ``rows`` (default: all; e.g. the pairs in
+        view); ``rng`` draws the odometry noise (None: the bound fidelity)."""
+        pm = self.running_inputs(
+            batch.keys,
+            batch.t_s,
+            batch.bearing_rad,
+            batch.bearing_std_rad,
+            batch.range_m,
+            batch.range_std_m,
+            batch.rx_separation_m,
+            batch.disp_xy_m,
+            rng,
+            batch.prev_disp_xy_m,
+        )
+        if rows is None:
+            return self.fixes(pm, batch.tx_mid_xyz_m, batch.keys, batch.t_s, batch.bound_rows)
+        tx_mid = batch.tx_mid_xyz_m if batch.bound_rows is not None else batch.tx_mid_xyz_m[rows]
+        return self.fixes(take_rows(pm, rows), tx_mid, batch.keys[rows], batch.t_s[rows], batch.bound_rows)
 
     def running_inputs(
         self,

@@ -160,12 +160,12 @@ def replay(
     meas = measure_face_pairs(
         rep(xyz0), rep(heading_boresight(h0)), rep(xyz1), rep(heading_boresight(h1)), L, model, rng_meas
     )
-    # rows: iteration-major (iteration, estimate), one pair per iteration
     stage = pair_stage.PairStage(cfg, methods)
     disp_xy = traj.at(pair_stage.displacement_instant_s(cfg, t1, 1 / traj.sample_rate_hz))[0][:, 0, :2]
-    keys = np.repeat(np.arange(iterations, dtype=np.int64), n_est)  # each iteration one pair
-    pm = stage.running_inputs(
-        keys,
+    # rows: iteration-major (iteration, estimate), each iteration one pair; bounds depend on the
+    # geometry only: evaluated on the first iteration's rows
+    batch = pair_stage.PairBatch(
+        np.repeat(np.arange(iterations, dtype=np.int64), n_est),
         rep(t1),
         meas.bearing_rad,
         meas.bearing_std_rad,
@@ -173,7 +173,8 @@ def replay(
         meas.range_std_m,
         np.full(iterations * n_est, L),
         rep(disp_xy),
-        rng_odo,
+        xyz_mid,
+        bound_rows=np.arange(n_est),
     )
     t_ref = pair_stage.error_reference_s(cfg, t1)
     truth_xy = traj.at(t_ref)[0][:, 0, :2]
@@ -181,8 +182,7 @@ def replay(
     n_follow = max(2, int(round(period * traj.sample_rate_hz)) + 1)
     follow_t = t_ref[:, None] + np.linspace(0.0, period, n_follow)[None, :]
     follow_xy = traj.at(follow_t)[0][..., 0, :2]  # (n_est, n_follow, 2)
-    # bounds depend on geometry only: evaluate them on the first iteration's rows (iteration-major)
-    found, bounds, velocity = stage.fixes(pm, xyz_mid, keys, rep(t1), bound_rows=np.arange(n_est))
+    found, bounds, velocity = stage.run(batch, rng_odo)
     fixes, max_err, crlbs = {}, {}, {}
     tracked = {m.name for m in methods if isinstance(m, Tracked)}
     for name, f in found.items():

@@ -281,9 +281,8 @@ class VlpPlugin:
         tx_mid = 0.5 * (tx0 + tx1)
         # TX 1's velocity in the ego face frame over the window (SUMO's motion is linear in a step)
         tx1_velocity = (tx1[:, 0, :2] - tx0[:, 0, :2]) / self.window_s
-        keys = pair_stage.pair_keys(rep.ego, rep.target, rep.ego_face, rep.target_face)
-        pm = self.stage.running_inputs(
-            keys,
+        batch = pair_stage.PairBatch(
+            pair_stage.pair_keys(rep.ego, rep.target, rep.ego_face, rep.target_face),
             t_rows,
             m.bearing_rad,
             m.bearing_std_rad,
@@ -291,7 +290,7 @@ class VlpPlugin:
             m.range_std_m,
             sep,
             self._displacement_xy(t_rows, rep, tx_mid),
-            None if self.stage.bound_only else rng,
+            tx_mid,
             self._previous_displacement_xy(t_rows, rep, tx_mid, tx1_velocity) if self.stage.bound_only else None,
         )
         # in view: a link the budget carries above the detection threshold (deterministic, the
@@ -304,10 +303,10 @@ class VlpPlugin:
             self.current["unseen"] = (take_rows(rep, unseen), unseen_reason(m.expected_reason[unseen]))
         if sel.size == 0:
             return counts
-        pm, rows_ps, m = take_rows(pm, sel), take_rows(rep, sel), take_rows(m, sel)
+        fixes, crlb, velocity = self.stage.run(batch, None if self.stage.bound_only else rng, sel)
+        rows_ps, m = take_rows(rep, sel), take_rows(m, sel)
         if self.keep_links:
             self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
-        fixes, crlb, velocity = self.stage.fixes(pm, rows(tx_mid, sel), keys[sel], t_rows[sel])
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
         pick = (lambda c: c) if last.size == sel.size else (lambda c: take_rows(c, last))
         self.current.update(pairs=pick(rows_ps), measurements=pick(m), fixes={k: pick(f) for k, f in fixes.items()})
