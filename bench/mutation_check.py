@@ -703,6 +703,17 @@ MUTATIONS = (
         (("vvlp_sumo/study/execute.py", "        with _output_to(log):", "        with contextlib.nullcontext():"),),
     ),
     Mutation(
+        "warm_up_not_shared",
+        "every run of a study warms SUMO up itself, although the state of its key exists",
+        (
+            (
+                "vvlp_sumo/cosim/warm_start.py",
+                "        if path.is_file():\n            return path, False",
+                "        if False:\n            pass",
+            ),
+        ),
+    ),
+    Mutation(
         "occluders_on_every_level",
         "a vehicle on a deck above occludes the links below",
         (

@@ -318,3 +318,27 @@ def test_sumos_own_output_goes_to_the_runs_log_not_the_terminal(tmp_path):
     assert "Teleporting" not in r.stdout + r.stderr and "Warning" not in r.stdout + r.stderr
     (log,) = (out / "runs").glob("*/sumo.log")
     assert "Teleporting vehicle 'stuck'" in log.read_text()
+
+
+def test_runs_sharing_a_warm_up_run_it_once_and_equal_runs_warmed_separately(tmp_path):
+    """Four runs of one scenario, seed and begin (a penetration axis): SUMO's warm-up runs once
+    (one state, one run that made it), and every run's tables equal those of the same run warmed
+    on its own (its own state saved and loaded)."""
+    from vvlp_sumo.study.execute import execute_run
+
+    study = write(
+        tmp_path,
+        '[study]\nscenario = "platoon"\nbegin_s = 5.0\nduration_s = 1.0\nmethods = "hybrid"\n'
+        "[grid]\npenetration = [0.25, 0.5, 0.75, 1.0]\n",
+    )
+    out = tmp_path / "out"
+    r = cli("study", "run", str(study), "--out", str(out), "--processes", "2", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert len(list((out / "warm").glob("*.state.xml.gz"))) == 1
+    metas = [driver.read_meta(out, s.run_id) for s in load_study(study).runs]
+    assert sum(m["warmed"] for m in metas) == 1 and len({m["warm_state"] for m in metas}) == 1
+    for spec in load_study(study).runs:
+        alone = execute_run(spec, str(tmp_path))  # its own warm-up, in this process
+        assert alone["status"] == "complete" and alone["warmed"]
+        for name, table in alone["tables"].items():
+            pd.testing.assert_frame_equal(pd.read_parquet(driver.run_dir(out, spec.run_id) / f"{name}.parquet"), table)

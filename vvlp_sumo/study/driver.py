@@ -8,6 +8,8 @@ Study folder::
     runs/<run_id>/meta.json    the run's parameters, status (complete / failed), error, times
     runs/<run_id>/*.parquet    its tables (summary, gap, bearing, map, road, cells, outages)
     runs/<run_id>/sumo.log     what SUMO printed during the run (its end), not shown on the terminal
+    warm/<key>.state.xml.gz    SUMO's state at a warm-up's end, shared by the runs of one scenario,
+                               demand, seed and begin (local executor)
     availability.parquet       every complete run's summary rows with the run's parameters
     availability_gap.parquet, availability_bearing.parquet, availability_map.parquet,
     availability_road.parquet, availability_cells.parquet,
@@ -79,6 +81,8 @@ def write_result(out: Path, spec: RunSpec, result: dict) -> None:
         "wall_s": result.get("wall_s"),
         "sim_s": result.get("sim_s"),
         "vehicle_s": result.get("vehicle_s"),
+        "warm_state": result.get("warm_state"),
+        "warmed": result.get("warmed"),
         "finished_unix_s": time.time(),
         "spec": {k: v for k, v in spec.__dict__.items()},
         "columns": spec.columns(),
@@ -122,7 +126,8 @@ def run_study(
         if executor == "local":
             scratch = out / "scratch"
             scratch.mkdir(exist_ok=True)
-            stream = local_results(todo, min(processes, len(todo)), str(scratch))
+            # warm-up states shared by the runs (kept: a rerun of the study reuses them)
+            stream = local_results(todo, min(processes, len(todo)), str(scratch), warm_dir=str(out / "warm"))
         else:
             stream = ray_results(todo, processes, address)
         with tqdm(total=len(todo), unit="run", desc=study.name, disable=quiet) as bar:

@@ -93,36 +93,48 @@ def _log_tail(path: Path) -> str:
         return ""
 
 
-def execute_run(spec: RunSpec, scratch_dir: str | None = None) -> dict:
+def execute_run(spec: RunSpec, scratch_dir: str | None = None, warm_dir: str | None = None) -> dict:
     """Run ``spec``; returns ``{"run_id", "status" ("complete" / "failed"), "error", "tables"
     (name -> DataFrame, complete runs), "wall_s", "sim_s", "vehicle_s", "log"}``.
 
     The run folder is written to a temporary folder under ``scratch_dir`` (removed afterwards:
     the study keeps the run's tables, docs/studies.md). What SUMO (and the run) print goes to a
-    log instead of the terminal: ``log`` is its end (:data:`LOG_TAIL_BYTES`)."""
+    log instead of the terminal: ``log`` is its end (:data:`LOG_TAIL_BYTES`). A run that begins
+    after 0 loads SUMO's state at its begin (:mod:`vvlp_sumo.cosim.warm_start`), shared with the
+    other runs of ``warm_dir``, or made for itself without one (so that a run gives the same
+    tables however it was warmed); ``warmed`` says whether this run made it."""
     t0 = time.perf_counter()
     run_id = spec.run_id
     out = Path(tempfile.mkdtemp(prefix=f"run-{run_id}-", dir=scratch_dir))
     result = {"run_id": run_id, "status": "failed", "error": None, "tables": {}, "sim_s": 0.0, "vehicle_s": 0.0}
     log = Path(tempfile.mkstemp(prefix=f"run-{run_id}-", suffix=".log", dir=scratch_dir)[1])
+    own_warm = None if warm_dir else tempfile.mkdtemp(prefix=f"warm-{run_id}-", dir=scratch_dir)
     try:
         with _output_to(log):
-            _execute(spec, out, result)
+            _execute(spec, out, result, warm_dir or own_warm)
     finally:
         result["log"] = _log_tail(log)
         log.unlink(missing_ok=True)
         shutil.rmtree(out, ignore_errors=True)
+        if own_warm:
+            shutil.rmtree(own_warm, ignore_errors=True)
     result["wall_s"] = time.perf_counter() - t0
     return result
 
 
-def _execute(spec: RunSpec, out: Path, result: dict) -> None:
+def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
     """:func:`execute_run`'s run into ``out``, its outcome into ``result``."""
     from ..cosim.runner import SumoRun
+    from ..cosim.warm_start import warm_state
     from ..positioning import get_methods
 
     run_id = spec.run_id
     try:
+        sumo_args = ("--scale", repr(spec.demand)) if spec.demand is not None else ()
+        if spec.begin_s > 0:
+            state, result["warmed"] = warm_state(spec.scenario, spec.seed, sumo_args, spec.begin_s, warm_dir)
+            result["warm_state"] = state.name
+            sumo_args = (*sumo_args, "--load-state", str(state))
         run = SumoRun(
             spec.scenario,
             spec.config(),
@@ -131,7 +143,7 @@ def _execute(spec: RunSpec, out: Path, result: dict) -> None:
             penetration=spec.penetration,
             duration_s=spec.duration_s,
             out_dir=out,
-            sumo_args=("--scale", repr(spec.demand)) if spec.demand is not None else (),
+            sumo_args=sumo_args,
             begin_s=spec.begin_s,
             overwrite=True,
             availability=True,

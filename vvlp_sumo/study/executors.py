@@ -63,8 +63,11 @@ def die_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
 
 
-def local_results(specs: list[RunSpec], processes: int, scratch_dir: str, retries: int = 1) -> Iterator[dict]:
-    """Results of ``specs`` from ``processes`` local worker processes, as they finish."""
+def local_results(
+    specs: list[RunSpec], processes: int, scratch_dir: str, retries: int = 1, warm_dir: str | None = None
+) -> Iterator[dict]:
+    """Results of ``specs`` from ``processes`` local worker processes, as they finish; the runs
+    share their warm-up states in ``warm_dir`` (:func:`vvlp_sumo.cosim.warm_start.warm_state`)."""
     pending, attempt = list(specs), 0
     ctx = multiprocessing.get_context("spawn")  # clean interpreters: no SUMO state inherited from the driver
     while pending:
@@ -72,7 +75,7 @@ def local_results(specs: list[RunSpec], processes: int, scratch_dir: str, retrie
         with ProcessPoolExecutor(
             max_workers=processes, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),)
         ) as pool:
-            futures = {pool.submit(execute_run, spec, scratch_dir): spec for spec in pending}
+            futures = {pool.submit(execute_run, spec, scratch_dir, warm_dir): spec for spec in pending}
             for fut in as_completed(futures):
                 spec = futures[fut]
                 try:
