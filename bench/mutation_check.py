@@ -714,6 +714,17 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "wrapped_interrupt_is_a_failure",
+        "a Ctrl-C that numba re-raised as a SystemError ends the run as failed",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                "if exc_type is not None and interrupted(exc):",
+                "if exc_type is KeyboardInterrupt:",
+            ),
+        ),
+    ),
+    Mutation(
         "occluders_on_every_level",
         "a vehicle on a deck above occludes the links below",
         (

@@ -159,3 +159,33 @@ def test_ctrl_c_during_the_warm_up_leaves_an_interrupted_run(tmp_path):
     assert proc.returncode == 130 and "Traceback" not in err, err
     assert manifest(out)["status"] == "interrupted"
     assert "interrupted before any estimate" in out_text
+
+
+def test_a_ctrl_c_that_a_library_re_raised_still_ends_the_run_as_interrupted(tmp_path, monkeypatch):
+    """A SIGTERM that arrives while numba loads a compiled kernel comes out as a SystemError whose
+    cause is the KeyboardInterrupt (seen once on a fresh clone): the run ends as interrupted, not
+    failed."""
+    from vvlp_sumo.config import preset
+    from vvlp_sumo.cosim.plugin import VlpPlugin
+    from vvlp_sumo.cosim.runner import SumoRun
+    from vvlp_sumo.cosim.scenarios import resolve_scenario
+    from vvlp_sumo.errors import interrupted
+    from vvlp_sumo.positioning import get_methods
+
+    def numba_like(*args, **kwargs):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ctrl_c:
+            raise SystemError("<function _numba_unpickle> returned a result with an exception set") from ctrl_c
+
+    try:
+        numba_like()
+    except SystemError as exc:
+        assert interrupted(exc) and not interrupted(SystemError("other"))
+    monkeypatch.setattr(VlpPlugin, "estimate", numba_like)
+    out = tmp_path / "run"
+    run = SumoRun(resolve_scenario("platoon"), preset("physics"), get_methods("hybrid"), duration_s=1.0, out_dir=out)
+    with pytest.raises(SystemError):
+        with run:
+            run.run()
+    assert manifest(out)["status"] == "interrupted"

@@ -17,7 +17,7 @@ import numpy as np
 from . import __version__
 from .allocator import keep_freed_memory
 from .config import DAYLIGHTS, PRESETS, WEATHERS, check_choice, resolve, to_toml, tomllib
-from .errors import VvlpError
+from .errors import VvlpError, interrupted
 from .paper import EXPERIMENTS
 
 
@@ -267,6 +267,10 @@ def _run_with_progress(run, total_s: float, name: str, quiet: bool, out) -> int:
                 bar_format="{l_bar}{bar}| {n:.1f}/{total_fmt} sim-s [{elapsed}<{remaining}, {rate_fmt}]",
             ) as bar:
                 run.run(progress=bar.update)
+    except Exception as exc:  # a Ctrl-C that a library re-raised as its own error, else a failure
+        if not interrupted(exc):
+            raise
+        status = "interrupted"
     except KeyboardInterrupt:
         status = "interrupted"
     from .report.run_report import write_report
@@ -580,6 +584,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"vvlp-sumo: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        print("vvlp-sumo: interrupted", file=sys.stderr)
+        return 130
+    except SystemError as exc:  # a Ctrl-C inside a compiled kernel's loading (numba re-raises it)
+        if not interrupted(exc):
+            raise
         print("vvlp-sumo: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # output piped into e.g. head, which has quit: not an error of ours

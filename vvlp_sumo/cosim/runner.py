@@ -24,7 +24,7 @@ import pandas as pd
 from .. import __version__
 from ..allocator import keep_freed_memory
 from ..config import Config
-from ..errors import VvlpError
+from ..errors import VvlpError, interrupted
 from ..obstacles import Obstacles
 from ..positioning import Estimator
 from ..recorder import Recorder
@@ -352,7 +352,7 @@ class SumoRun:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is KeyboardInterrupt:
+        if exc_type is not None and interrupted(exc):
             self.close("interrupted")
         elif exc_type is not None:
             self.close("failed", error=str(exc).strip() or exc_type.__name__)
