@@ -1,0 +1,89 @@
+"""A fleet study on a real city against SUMO alone: simulated vehicle-hours per CPU-hour.
+
+Runs, one after the other, each as its own process tree (CPU time of the children counted):
+
+1. SUMO alone (libsumo, no VLP) over ``--duration`` seconds from the city's saved state, summing
+   vehicle-seconds (vehicles on the road x step length);
+2. ``vvlp-sumo study run`` of ``--runs`` runs (seeds 0, 1, ...) of the same span with
+   ``--fidelity`` (default bound) on ``--processes`` local processes, its vehicle-seconds from
+   the study's runs.csv.
+
+    vvlp-sumo build-most ../shared/data/most --out /tmp/most --state-at 1150
+    python bench/bench_study_most.py --config /tmp/most/most_from_state.sumocfg [--duration 60]
+
+Prints both rates and their ratio (the study's share of SUMO alone's throughput).
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pandas as pd
+
+SUMO_ALONE = """
+import sys, libsumo
+cfg, duration = sys.argv[1], float(sys.argv[2])
+libsumo.start(["sumo", "-c", cfg, "--no-step-log", "true", "--duration-log.disable", "true", "--no-warnings", "true"])
+t0 = libsumo.simulation.getTime(); dt = libsumo.simulation.getDeltaT(); vs = 0.0
+while libsumo.simulation.getTime() < t0 + duration - 1e-9:
+    libsumo.simulationStep()
+    vs += libsumo.vehicle.getIDCount() * dt
+libsumo.close()
+print(vs)
+"""
+
+
+def children_cpu_s() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def measured(cmd: list[str]) -> tuple[str, float, float]:
+    """(stdout, CPU seconds of the command's process tree, wall seconds)."""
+    cpu0, wall0 = children_cpu_s(), time.perf_counter()
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    return out, children_cpu_s() - cpu0, time.perf_counter() - wall0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", required=True, help="a .sumocfg that loads the city's saved state")
+    ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--runs", type=int, default=2)
+    ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--fidelity", default="bound")
+    a = ap.parse_args()
+    cfg = str(Path(a.config).resolve())
+
+    out, cpu, wall = measured([sys.executable, "-c", SUMO_ALONE, cfg, str(a.duration)])
+    sumo_rate = float(out.strip().splitlines()[-1]) / 3600 / (cpu / 3600)
+    print(f"SUMO alone: {float(out.strip().splitlines()[-1]) / 3600:.2f} vehicle-h in {cpu:.1f} CPU-s ({wall:.1f} s)")
+
+    with tempfile.TemporaryDirectory(prefix="bench-study-") as tmp:
+        study = Path(tmp) / "study.toml"
+        seeds = ", ".join(str(s) for s in range(a.runs))
+        study.write_text(
+            f'[study]\nscenario = "{cfg}"\nduration_s = {a.duration}\nmethods = "all"\n'
+            f'[config]\nmeasure.fidelity = "{a.fidelity}"\n[grid]\nseed = [{seeds}]\n'
+        )
+        cmd = [sys.executable, "-m", "vvlp_sumo", "study", "run", str(study), "--out", f"{tmp}/out"]
+        _, cpu_s, wall_s = measured([*cmd, "--processes", str(a.processes), "--quiet"])
+        runs = pd.read_csv(f"{tmp}/out/runs.csv")
+        veh_h = runs["vehicle_s"].sum() / 3600
+    study_rate = veh_h / (cpu_s / 3600)
+    print(f"study ({a.runs} runs, {a.fidelity}): {veh_h:.2f} vehicle-h in {cpu_s:.1f} CPU-s ({wall_s:.1f} s)")
+    print(
+        f"vehicle-hours per CPU-hour: SUMO alone {sumo_rate:.0f}, study {study_rate:.0f} "
+        f"(study / SUMO alone {study_rate / sumo_rate:.2f})"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
