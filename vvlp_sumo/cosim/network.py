@@ -74,19 +74,6 @@ def road_classes(net_file) -> dict[str, str]:
     return {e: road_class(t, f, e in roundabout) for e, (t, f) in edges.items()}
 
 
-def net_file_of(sumocfg) -> Path | None:
-    """The network file a ``.sumocfg`` names (``<net-file value=.../>``, relative to the
-    configuration's folder), or None where it names none or cannot be read."""
-    path = Path(sumocfg)
-    try:
-        root = ET.parse(path).getroot()
-    except (OSError, ET.ParseError):
-        return None
-    el = root.find(".//net-file")
-    value = (el.get("value", "") if el is not None else "").split(",")[0].strip()
-    return (path.parent / value) if value else None
-
-
 def lane_shapes(net_file) -> list[np.ndarray]:
     """(k, 2) x, y [m] of every lane of ``net_file`` that is no junction-internal lane (a map's
     roads)."""
@@ -153,30 +140,37 @@ class LaneCodes:
         self.lane_index.append(int(suffix) if suffix.isdigit() else -1)
         return code
 
-    def tables(self) -> tuple[pd.CategoricalDtype, pd.CategoricalDtype, np.ndarray]:
-        """The lane and edge categories and each lane code's edge code (index -1, no lane: -1),
-        rebuilt only after new lanes were seen (a dtype's categories are validated once)."""
+    def _arrays(self) -> tuple:
+        """(lane dtype, edge dtype, each lane code's edge code, lane index, each edge code's
+        class code), the arrays with one more entry for code -1 (no lane: edge -1, index -1,
+        class ``unknown``); rebuilt only after new lanes were seen (edges come with lanes)."""
         if self._cache is None or len(self._cache[0].categories) != len(self.lanes):
-            edge_of_lane = np.asarray(self.lane_edge + [-1])
             self._cache = (
                 pd.CategoricalDtype(list(self.lanes)),
                 pd.CategoricalDtype(list(self.edges)),
-                edge_of_lane,
+                np.asarray(self.lane_edge + [-1]),
+                np.asarray(self.lane_index + [-1]),
+                np.asarray(self.edge_class + [len(self.network.classes) - 1]),
             )
         return self._cache
 
+    def tables(self) -> tuple[pd.CategoricalDtype, pd.CategoricalDtype, np.ndarray]:
+        """The lane and edge categories and each lane code's edge code (index -1, no lane: -1)."""
+        return self._arrays()[:3]
+
     def index_of(self, lane_codes: np.ndarray) -> np.ndarray:
         """SUMO's lane index of each lane code (-1: no lane)."""
-        return np.asarray(self.lane_index + [-1])[lane_codes]
+        return self._arrays()[3][lane_codes]
 
     def road_class_of(self, edge_codes: np.ndarray) -> np.ndarray:
         """The road class code of each edge code (no edge, -1: the class ``unknown``)."""
-        return np.asarray(self.edge_class + [len(self.network.classes) - 1])[edge_codes]
+        return self._arrays()[4][edge_codes]
 
     def in_tunnel(self, edge_codes: np.ndarray) -> np.ndarray:
         """Whether each edge code (-1: none) is a tunnel edge."""
-        tunnel = self.network.classes.index("tunnel") if self.network.has_tunnels else -2
-        return np.asarray(self.edge_class + [-1])[edge_codes] == tunnel
+        if not self.network.has_tunnels:
+            return np.zeros(len(edge_codes), bool)
+        return self.road_class_of(edge_codes) == self.network.classes.index("tunnel")
 
 
 def obstacle_polygons(polygon_api, types: str) -> list[np.ndarray]:

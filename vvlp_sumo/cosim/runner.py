@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
 import sys
 import tempfile
 import time
@@ -35,6 +34,7 @@ from .network import LaneCodes, RoadNetwork, obstacle_polygons
 from .plugin import VlpPlugin
 from .relation_rows import relation_rows
 from .replay import Replay
+from .sumo_output import redirected
 from .sumo_programs import sumo_binary
 
 
@@ -46,16 +46,12 @@ class _Captured:
 def _captured_stderr():
     """Capture what SUMO's C++ core writes to file descriptor 2 (it bypasses sys.stderr), so its
     messages can become part of our one-line error."""
-    sys.stderr.flush()
-    saved = os.dup(2)
     result = _Captured()
     with tempfile.TemporaryFile(mode="w+b") as tmp:
-        os.dup2(tmp.fileno(), 2)
         try:
-            yield result
+            with redirected((2,), tmp):
+                yield result
         finally:
-            os.dup2(saved, 2)
-            os.close(saved)
             tmp.seek(0)
             result.text = tmp.read().decode(errors="replace")
 

@@ -48,6 +48,23 @@ def resolve_scenario(name_or_path: str) -> Path:
 BESIDE_SUFFIXES = (".replay.parquet", ".pairs.csv", ".background.rou.xml")
 
 
+def config_inputs(sumocfg: str | Path) -> dict[str, list[Path]]:
+    """The files each ``<input>`` option of a ``.sumocfg`` names (``net-file``, ``route-files``,
+    ...: comma- or space-separated, resolved against the configuration's folder); empty where it
+    cannot be read."""
+    cfg = Path(sumocfg)
+    try:
+        root = ET.parse(cfg).getroot()
+    except (OSError, ET.ParseError):
+        return {}
+    out: dict[str, list[Path]] = {}
+    for section in root.iter("input"):
+        for option in section:
+            names = option.get("value", "").replace(",", " ").split()
+            out.setdefault(option.tag, []).extend((cfg.parent / name).resolve() for name in names)
+    return out
+
+
 def scenario_input_files(sumocfg: str | Path) -> list[Path]:
     """Every file a run of ``sumocfg`` reads: the configuration, each file its ``<input>``
     options name (net, routes, additionals, a state to load, ...; comma- or space-separated lists,
@@ -60,18 +77,12 @@ def scenario_input_files(sumocfg: str | Path) -> list[Path]:
         if cfg in seen:
             return
         seen[cfg] = None
-        try:
-            root = ET.parse(cfg).getroot()
-        except (OSError, ET.ParseError):
-            return
-        for section in root.iter("input"):
-            for option in section:
-                for name in option.get("value", "").replace(",", " ").split():
-                    path = (cfg.parent / name).resolve()
-                    if path.suffix == ".sumocfg":
-                        visit(path)
-                    else:
-                        seen.setdefault(path, None)
+        for paths in config_inputs(cfg).values():
+            for path in paths:
+                if path.suffix == ".sumocfg":
+                    visit(path)
+                else:
+                    seen.setdefault(path, None)
 
     visit(Path(sumocfg))
     first = Path(sumocfg).resolve()

@@ -106,6 +106,22 @@ def chunk_seeds(iterations: int, seed: int) -> list[tuple[int, int]]:
     ]
 
 
+def conditions_of(cfg) -> dict[str, str]:
+    """The weather and daylight of ``cfg``, as a table's label columns."""
+    return {"weather": cfg.weather.condition, "daylight": cfg.daylight.condition}
+
+
+def with_path_index(table: "pd.DataFrame", sample_rate_hz: float) -> "pd.DataFrame":
+    """``table`` with ``path_index`` before ``method``: where along the path an estimate lies
+    (the survey's x axis), the trajectory sample at the window's start."""
+    import numpy as np
+
+    table.insert(
+        table.columns.get_loc("method"), "path_index", np.round(table.t_window_start_s * sample_rate_hz).astype(int)
+    )
+    return table
+
+
 def replay_table(
     traj,
     cfg,

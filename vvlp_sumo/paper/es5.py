@@ -31,7 +31,7 @@ from ..config import Config
 from ..errors import VvlpError
 from ..geometry import Vehicles
 from ..relative import RelativeTrajectory, from_vehicles
-from . import Experiment, replay_table, write_table_and_figure
+from . import Experiment, conditions_of, replay_table, write_table_and_figure
 
 CONDITIONS = (
     ("clear", "night"),
@@ -137,8 +137,7 @@ def run_es5(
             TRACKED_METHODS,
             trajectory=source,
             condition=f"{weather}, {daylight.replace('_', ' ')}",
-            weather=weather,
-            daylight=daylight,
+            **conditions_of(run_cfg),
         )
         tables.append(table.rename(columns={"t_reference_s": "t_s"}))
         if progress:

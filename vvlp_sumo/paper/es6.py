@@ -17,13 +17,12 @@ from __future__ import annotations
 from functools import partial
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from ..config import Config
 from ..errors import VvlpError
 from ..relative import RelativeTrajectory
-from . import Experiment, replay_table, write_table_and_figure
+from . import Experiment, conditions_of, replay_table, with_path_index, write_table_and_figure
 
 SPEED_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
 #: how the tables name the default trajectory
@@ -77,17 +76,10 @@ def run_es6(
             seed,
             TRACKED_METHODS,
             trajectory=source,
-            weather=run_cfg.weather.condition,
-            daylight=run_cfg.daylight.condition,
+            **conditions_of(run_cfg),
             speed_factor=f,
         )
-        # where along the path (the survey's x axis): the sample index of the window's start
-        table.insert(
-            table.columns.get_loc("method"),
-            "path_index",
-            np.round(table.t_window_start_s * fast.sample_rate_hz).astype(int),
-        )
-        table = table.rename(columns={"t_reference_s": "t_s"})
+        table = with_path_index(table, fast.sample_rate_hz).rename(columns={"t_reference_s": "t_s"})
         tables.append(table)
         if progress:
             progress(1)

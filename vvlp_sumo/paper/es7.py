@@ -27,7 +27,7 @@ import pandas as pd
 from ..config import Config
 from ..metrics import CM_LEVEL_M
 from ..relative import RelativeTrajectory
-from . import Experiment, replay_table, write_table_and_figure
+from . import Experiment, conditions_of, replay_table, with_path_index, write_table_and_figure
 from .es6 import PLATOON_LABEL, es6_config, load_trajectory
 
 LAMBERTIAN_HALF_POWER_DEG = (20.0, 35.0, 50.0)
@@ -86,17 +86,11 @@ def run_es7(
             iterations,
             seed,
             trajectory=source,
-            weather=run_cfg.weather.condition,
-            daylight=run_cfg.daylight.condition,
+            **conditions_of(run_cfg),
             pattern=label,
             height_m=z,
         )
-        table.insert(
-            table.columns.get_loc("method"),
-            "path_index",
-            np.round(table.t_window_start_s * traj.sample_rate_hz).astype(int),
-        )
-        tables.append(table.rename(columns={"t_reference_s": "t_s"}))
+        tables.append(with_path_index(table, traj.sample_rate_hz).rename(columns={"t_reference_s": "t_s"}))
         if progress:
             progress(1)
     return pd.concat(tables, ignore_index=True)

@@ -154,7 +154,8 @@ def _read_optional(path: Path) -> pd.DataFrame:
 def _cell_figures(out: Path, cells: pd.DataFrame, method: str) -> list[Path]:
     """One map of the cells per scenario, over the lanes of its network (the .sumocfg its runs
     recorded; no lanes where it is gone), runs and relations pooled."""
-    from ..cosim.network import lane_shapes, net_file_of
+    from ..cosim.network import lane_shapes
+    from ..cosim.scenarios import config_inputs
     from ..study.availability import CELL_M
     from ..study.driver import read_meta
     from .cell_map import cells_figure
@@ -168,7 +169,7 @@ def _cell_figures(out: Path, cells: pd.DataFrame, method: str) -> list[Path]:
             sumocfg[Path(spec["scenario"]).stem] = spec["scenario"]
     paths = []
     for scenario, t in cells[cells["method"].astype(str) == method].groupby("scenario", observed=True):
-        net = net_file_of(sumocfg[scenario]) if scenario in sumocfg else None
+        net = (config_inputs(sumocfg[scenario]).get("net-file") or [None])[0] if scenario in sumocfg else None
         lanes = lane_shapes(net) if net is not None and net.is_file() else []
         title = (
             f"{method} on {scenario}: availability per {CELL_M:g} m cell of the ego's position (runs, relations pooled)"

@@ -9,9 +9,7 @@ libsumo holds one simulation per process: executors give every run a fresh proce
 from __future__ import annotations
 
 import contextlib
-import os
 import shutil
-import sys
 import tempfile
 import time
 import traceback
@@ -20,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..cosim.sumo_output import redirected
 from ..errors import VvlpError
 from . import availability as av
 from .spec import RunSpec
@@ -67,21 +66,8 @@ LOG_TAIL_BYTES = 1 << 20
 def _output_to(path: Path):
     """Send what this process writes to file descriptors 1 and 2 (SUMO's C++ core writes there,
     past sys.stdout) to ``path`` while inside: a worker's terminal shows nothing of its run."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = [os.dup(1), os.dup(2)]
-    with open(path, "wb") as log:
-        os.dup2(log.fileno(), 1)
-        os.dup2(log.fileno(), 2)
-        try:
-            yield
-        finally:
-            sys.stdout.flush()
-            sys.stderr.flush()
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            for fd in saved:
-                os.close(fd)
+    with open(path, "wb") as log, redirected((1, 2), log):
+        yield
 
 
 def _log_tail(path: Path) -> str:
