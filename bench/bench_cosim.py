@@ -94,12 +94,12 @@ def time_plugin(path, target: int, alone: float, fidelity: str, a) -> None:
     )
     run.start()
     run.step()
-    untimed = len(run.pairs_per_instant)
+    untimed = len(run.stats.pairs_per_instant)
     vehicles = len(libsumo.vehicle.getIDList())
     t0 = time.perf_counter()
     run.run()
     wall = time.perf_counter() - t0
-    timed = run.pairs_per_instant[untimed:]
+    timed = run.stats.pairs_per_instant[untimed:]
     pairs = sum(timed) / max(1, len(timed))
     stream = pairs * a.duration * run.cfg.timing.vlp_rate_hz  # face-pair instants of the 100 Hz stream
     per_pair_us = (wall - alone) / max(1.0, stream) * 1e6

@@ -158,7 +158,7 @@ def main() -> None:
             spent = stage_timers()
             for _ in range(a.steps):
                 run.step()
-            pairs = sum(run.pairs_per_instant[-a.steps * 10 :]) / (a.steps * 10)
+            pairs = sum(run.stats.pairs_per_instant[-a.steps * 10 :]) / (a.steps * 10)
             run.close()
             print(f"{a.fidelity}, {a.vehicles} vehicles, {pairs:.0f} face pairs per instant, {a.steps} steps, clocks")
             stage_table({fn: spent.get(fn, 0.0) for _, _, fn in STAGES}, spent["step"], a.steps)
@@ -168,7 +168,7 @@ def main() -> None:
         for _ in range(a.steps):
             run.step()
         prof.disable()
-        pairs = sum(run.pairs_per_instant[-a.steps * 10 :]) / (a.steps * 10)
+        pairs = sum(run.stats.pairs_per_instant[-a.steps * 10 :]) / (a.steps * 10)
         run.close()
     stats = pstats.Stats(prof).stats
     total = sum(v[3] for (f, _, name), v in stats.items() if f.endswith("runner.py") and name == "step")

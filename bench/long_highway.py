@@ -58,7 +58,6 @@ def write_scenario(vehicles: int, out_dir: str | Path) -> Path:
     length_km = max(shipped_km, math.ceil(vehicles / DENSITY_VEH_PER_KM))
     # fewer vehicles than the shipped road holds: the same road, sparser (fill and flows scaled)
     density = min(DENSITY_VEH_PER_KM, vehicles / length_km)
-    scale = density / DENSITY_VEH_PER_KM
 
     last = edges.find(f"edge[@id='{through[-1]}']")
     prev, (x, y) = last.get("to"), xy[last.get("to")]
@@ -97,6 +96,23 @@ def write_scenario(vehicles: int, out_dir: str | Path) -> Path:
         capture_output=True,
     )
 
+    _extend_routes(routes, through + added, length_m, density)
+    ET.ElementTree(routes).write(out / "hw.rou.xml")
+
+    cfg = ET.parse(SHIPPED / "routes" / "highway.sumocfg").getroot()
+    cfg.find("input/net-file").set("value", "hw.net.xml")
+    cfg.find("input/route-files").set("value", "hw.rou.xml")
+    cfg.find("time/end").set("value", str(END_S))
+    path = out / "highway.sumocfg"
+    ET.ElementTree(cfg).write(path)
+    return path
+
+
+def _extend_routes(routes, main: list[str], length_m: dict, density: float) -> None:
+    """The shipped routes along the extended main line, flows over END_S scaled to ``density``
+    [veh/km], and the main line filled at t = 0 (vehicle types in the through flows' shares)."""
+    scale = density / DENSITY_VEH_PER_KM
+    added = main[len(routes.find("route[@id='through']").get("edges").split()) :]
     for route in routes.iter("route"):
         route.set("edges", " ".join(route.get("edges").split() + added))
     flows = list(routes.iter("flow"))
@@ -108,7 +124,6 @@ def write_scenario(vehicles: int, out_dir: str | Path) -> Path:
     for flow in flows:
         if flow.get("route") == "through":
             per_type[flow.get("type")] = per_type.get(flow.get("type"), 0.0) + float(flow.get("vehsPerHour"))
-    main = through + added
     for i, edge in enumerate(main):
         ET.SubElement(routes, "route", id=f"from_{edge}", edges=" ".join(main[i:]))
         total = density * length_m[edge] / 1000
@@ -128,15 +143,6 @@ def write_scenario(vehicles: int, out_dir: str | Path) -> Path:
                     departLane="random",
                     departSpeed="max",
                 )
-    ET.ElementTree(routes).write(out / "hw.rou.xml")
-
-    cfg = ET.parse(SHIPPED / "routes" / "highway.sumocfg").getroot()
-    cfg.find("input/net-file").set("value", "hw.net.xml")
-    cfg.find("input/route-files").set("value", "hw.rou.xml")
-    cfg.find("time/end").set("value", str(END_S))
-    path = out / "highway.sumocfg"
-    ET.ElementTree(cfg).write(path)
-    return path
 
 
 def main() -> None:

@@ -283,8 +283,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/cosim/runner.py",
-                "if not (self.plugin.keep_rows or self.availability or underground):",
-                "if not (self.availability or underground):",
+                "context = keep.rows or keep.unseen",
+                "context = keep.unseen",
             ),
         ),
     ),
@@ -337,7 +337,7 @@ MUTATIONS = (
         "replay moves vehicles to the pose of the step's start instead of its end",
         (
             (
-                "vvlp_sumo/cosim/runner.py",
+                "vvlp_sumo/cosim/session.py",
                 "self.replay.before_step(api, api.simulation.getTime() + api.simulation.getDeltaT())",
                 "self.replay.before_step(api, api.simulation.getTime())",
             ),
@@ -368,8 +368,8 @@ MUTATIONS = (
         "gui_markers_a_step_behind",
         "sumo-gui markers set after the whole step (drawn with the next step's vehicles)",
         (
-            ("vvlp_sumo/cosim/runner.py", "self._sumo_step(finish=False)", "self._sumo_step()"),
-            ("vvlp_sumo/cosim/runner.py", "            self._finish_step()\n", "            pass\n"),
+            ("vvlp_sumo/cosim/runner.py", "self.session.step(finish=False)", "self.session.step()"),
+            ("vvlp_sumo/cosim/gui.py", "        finish_step()\n", "        pass\n"),
         ),
     ),
     Mutation(
@@ -446,7 +446,7 @@ MUTATIONS = (
         "`resume` continues after the latest table's last instant instead of the earliest",
         (
             (
-                "vvlp_sumo/cosim/runner.py",
+                "vvlp_sumo/cosim/run_outputs.py",
                 "last = None if None in lasts else min(lasts)",
                 "last = None if None in lasts else max(lasts)",
             ),
@@ -836,7 +836,7 @@ MUTATIONS = (
         "a resume after SIGTERM skips the first step after the cut",
         (
             (
-                "vvlp_sumo/cosim/runner.py",
+                "vvlp_sumo/cosim/run_outputs.py",
                 "recorder.truncate_after(table, -np.inf if last is None else last)",
                 "recorder.truncate_after(table, -np.inf if last is None else last - 0.1)",
             ),

@@ -255,9 +255,9 @@ def test_shared_window_edges_give_the_same_fixes():
     fixes = []
     for abut in (True, False):
         run = SumoRun(resolve_scenario("lane_change"), preset("physics"), get_methods("hybrid,fused"), duration_s=2.0)
+        run.start()
         assert run.plugin._windows_abut  # the default configuration has back-to-back windows
         run.plugin._windows_abut = abut
-        run.start()
         got = []
         while not run.finished:
             run.step()

@@ -12,6 +12,7 @@ from table_checks import check_run_folder
 from test_plugin_geometry import pipeline
 
 from vvlp_sumo.cosim.network import lane_shapes, road_class, road_classes
+from vvlp_sumo.cosim.plugin import Keep
 from vvlp_sumo.obstacles import Obstacles, polygon_edges
 from vvlp_sumo.reasons import Reason
 from vvlp_sumo.recorder import read_run
@@ -74,10 +75,9 @@ def test_a_building_between_two_cars_blocks_their_links(building_x_m, undergroun
     building across the lane between them (y 10..14 m) leaves them no link; beside the road,
     or above a tunnel both drive in, it hides nothing."""
     cars = [("ego", 0.0, 0.0, 0.0, 0.0), ("target", 0.0, 25.0, 0.0, 0.0)]
-    plugin, idx, times = pipeline(cars)
     x0, x1 = building_x_m
-    plugin.obstacles = Obstacles.from_polygons([[(x0, 10.0), (x1, 10.0), (x1, 14.0), (x0, 14.0)]])
-    plugin.keep_unseen = True
+    building = Obstacles.from_polygons([[(x0, 10.0), (x1, 10.0), (x1, 14.0), (x0, 14.0)]])
+    plugin, idx, times = pipeline(cars, obstacles=building, keep=Keep(unseen=True))
     context = None
     if underground is not None:
         context = {"underground": np.array([c[0] in underground for c in cars])}

@@ -22,10 +22,11 @@ LENS_FOV_DEG = preset("physics").qrx.lens_fov_deg
 MAX_RANGE_M = preset("physics").qrx.max_range_m
 
 
-def pipeline(vehicles, step_s=0.1, methods="direct_bearing", overrides=None, z_m=None, slope_deg=None):
+def pipeline(vehicles, step_s=0.1, methods="direct_bearing", overrides=None, z_m=None, slope_deg=None, **plugin_kw):
     """A plugin over vehicles given as (id, x, y, vx, vy) at t = 0 [m, m/s], all heading north
     (angle 0) and moving at constant velocity over one SUMO step, optionally at ground heights
-    ``z_m`` [m] on roads of slope ``slope_deg`` (a network with z); returns (plugin, registry
+    ``z_m`` [m] on roads of slope ``slope_deg`` (a network with z), the plugin built with
+    ``plugin_kw`` (:class:`VlpPlugin`'s keywords); returns (plugin, registry
     indices, VLP instants of the step)."""
     reg = Registry()
     idx = np.array([reg.add(v[0], LENGTH_M, WIDTH_M, HEIGHT_M, INSET_M, True) for v in vehicles])
@@ -41,7 +42,7 @@ def pipeline(vehicles, step_s=0.1, methods="direct_bearing", overrides=None, z_m
         speed = np.hypot(vel[:, 0], vel[:, 1])
         hist.push(Snapshot(t, idx, xy[:, 0], xy[:, 1], np.zeros(len(idx)), speed, *height))
     cfg = preset("physics").replace({"daylight.condition": "night", **(overrides or {})})
-    plugin = VlpPlugin(cfg, get_methods(methods), hist, seed=0)
+    plugin = VlpPlugin(cfg, get_methods(methods), hist, seed=0, **plugin_kw)
     period = plugin.period_s
     times = np.arange(1, int(round(step_s / period)) + 1) * period
     return plugin, idx, times

@@ -184,10 +184,18 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 #: ``run --duration`` when not given, for scenarios that are not replays [s]
 DEFAULT_DURATION_S = 20.0
+#: the run options' command-line flags (their one-line errors name these)
+RUN_FLAGS = {
+    "penetration": "--penetration",
+    "duration_s": "--duration",
+    "chunk_rows": "--chunk-rows",
+    "begin_s": "--begin",
+}
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .cosim.replay import replay_path
+    from .cosim.run_options import check_run_options
     from .cosim.runner import SumoRun
     from .cosim.scenarios import resolve_scenario
     from .positioning import get_methods
@@ -230,6 +238,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         gui = GuiOptions(speed=parse_speed(args.gui_speed), quit_at_end=args.gui_quit, ego=args.gui_ego)
     elif args.gui_ego or args.gui_quit or args.gui_speed != "1":
         raise VvlpError("--gui-speed, --gui-ego and --gui-quit need --gui")
+    check_run_options(args.penetration, duration, args.chunk_rows, args.begin, RUN_FLAGS)
     run = SumoRun(
         sumocfg,
         cfg,

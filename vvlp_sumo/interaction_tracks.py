@@ -157,6 +157,52 @@ def _decimals(text: str) -> int:
 def read_track_file(path: str | Path) -> Tracks:
     """One track file of any published layout as a tidy table (see TIDY_COLUMNS)."""
     path = Path(path)
+    header, rows = _read_rows(path)
+    layout, required = _layout(path, header)
+    col = {name: header.index(name) for name in required}
+    agent_type = np.array([r[col["agent_type"]].strip() for r in rows], dtype=object)
+    track = np.array([r[col["track_id"]].strip() for r in rows], dtype=object)
+    empty_track = np.flatnonzero(track == "")
+    if empty_track.size:
+        raise _fail(path, int(empty_track[0]) + 2, "track_id", "empty track id")
+    num, psi_text = _numeric_columns(path, rows, col, light_less=np.isin(agent_type, PEDESTRIAN_TYPES))
+    _check_frames(path, rows, col, num)
+    psi = _heading_rad(path, num["psi_rad"], psi_text)
+    for name in ("length", "width"):
+        with np.errstate(invalid="ignore"):
+            bad = np.flatnonzero(num[name] <= 0)
+        if bad.size:
+            raise _fail(path, int(bad[0]) + 2, name, f"{num[name][bad[0]]:g} m: expected a positive size")
+    frame = pd.DataFrame(
+        {
+            "agent": track,
+            "case_id": num["case_id"],
+            "agent_type": agent_type,
+            "frame_id": num["frame_id"].astype(np.int64),
+            "timestamp_ms": num["timestamp_ms"].astype(np.int64),
+            "x_m": num["x"],
+            "y_m": num["y"],
+            "psi_rad": psi,
+            "vx_m_s": num["vx"],
+            "vy_m_s": num["vy"],
+            "length_m": num["length"],
+            "width_m": num["width"],
+            "line": np.arange(2, len(rows) + 2),
+        }
+    )
+    _check_unique_frames(path, frame)
+    warnings = _check_time_and_jumps(path, frame)
+    frame = frame.sort_values(["case_id", "agent", "timestamp_ms"], kind="stable", na_position="first")
+    frame = _fill_light_less(frame)
+    frame["t_s"] = frame["timestamp_ms"] / 1000.0
+    frame["speed_m_s"] = np.hypot(frame["vx_m_s"], frame["vy_m_s"])
+    frame["lights"] = ~frame["agent_type"].isin(PEDESTRIAN_TYPES)
+    return Tracks(frame[list(TIDY_COLUMNS)].reset_index(drop=True), [str(path)], layout, warnings)
+
+
+def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
+    """(header, data rows) of a track file: a UTF-8 CSV whose header has a layout's columns and
+    whose rows (blank lines dropped) have as many fields as the header."""
     if not path.is_file():
         raise VvlpError(f"{path}: no such track file")
     try:
@@ -181,14 +227,14 @@ def read_track_file(path: str | Path) -> Tracks:
     for i, r in enumerate(rows):
         if len(r) != len(header):
             raise _fail(path, i + 2, None, f"{len(r)} fields, expected {len(header)} (as in the header)")
-    col = {name: header.index(name) for name in required}
+    return header, rows
+
+
+def _numeric_columns(path: Path, rows, col: dict, light_less: np.ndarray) -> tuple[dict, list[str]]:
+    """(column -> float array, the heading's text per row): positions and velocities within
+    their limits; case_id, psi_rad, length and width NaN where the layout lacks them (and on
+    the light-less agents' rows that leave them empty)."""
     n = len(rows)
-    agent_type = np.array([r[col["agent_type"]].strip() for r in rows], dtype=object)
-    light_less = np.isin(agent_type, PEDESTRIAN_TYPES)
-    track = np.array([r[col["track_id"]].strip() for r in rows], dtype=object)
-    empty_track = np.flatnonzero(track == "")
-    if empty_track.size:
-        raise _fail(path, int(empty_track[0]) + 2, "track_id", "empty track id")
     num = {}
     for name in ("frame_id", "timestamp_ms", "x", "y", "vx", "vy"):
         num[name] = _numbers(path, rows, col[name], name)[0]
@@ -215,6 +261,11 @@ def read_track_file(path: str | Path) -> Tracks:
                 psi_text = text
         else:
             num[name] = np.full(n, np.nan)
+    return num, psi_text
+
+
+def _check_frames(path: Path, rows, col: dict, num: dict) -> None:
+    """Frame ids and timestamps whole numbers, the timestamp FRAME_MS per frame (10 Hz)."""
     for name in ("frame_id", "timestamp_ms"):
         frac = np.flatnonzero(num[name] != np.round(num[name]))
         if frac.size:
@@ -229,55 +280,34 @@ def read_track_file(path: str | Path) -> Tracks:
             f"{num['timestamp_ms'][i]:.0f} is not {FRAME_MS} * frame_id ({FRAME_MS * num['frame_id'][i]:.0f}): "
             "expected 10 Hz frames",
         )
-    psi = num["psi_rad"]
+
+
+def _heading_rad(path: Path, psi: np.ndarray, psi_text: list[str]) -> np.ndarray:
+    """The heading in (-pi, pi] [rad]: a value outside it by more than its printed rounding is
+    an error; -pi as rounded in the file becomes +pi."""
     tol = np.array([0.5 * 10.0 ** -_decimals(s) if s else 0.0 for s in psi_text])
     with np.errstate(invalid="ignore"):
         out_of_range = (psi > math.pi + tol) | (psi <= -math.pi - tol)
     if out_of_range.any():
         i = int(np.flatnonzero(out_of_range)[0])
         raise _fail(path, i + 2, "psi_rad", f"{psi_text[i]} is outside (-pi, pi]")
-    psi = np.where(psi <= -math.pi, psi + 2 * math.pi, psi)  # -pi as rounded in the file -> +pi
-    psi = np.where(psi > math.pi, psi - 2 * math.pi, psi)
-    for name in ("length", "width"):
-        with np.errstate(invalid="ignore"):
-            bad = np.flatnonzero(num[name] <= 0)
-        if bad.size:
-            raise _fail(path, int(bad[0]) + 2, name, f"{num[name][bad[0]]:g} m: expected a positive size")
-    frame = pd.DataFrame(
-        {
-            "agent": track,
-            "case_id": num["case_id"],
-            "agent_type": agent_type,
-            "frame_id": num["frame_id"].astype(np.int64),
-            "timestamp_ms": num["timestamp_ms"].astype(np.int64),
-            "x_m": num["x"],
-            "y_m": num["y"],
-            "psi_rad": psi,
-            "vx_m_s": num["vx"],
-            "vy_m_s": num["vy"],
-            "length_m": num["length"],
-            "width_m": num["width"],
-            "line": np.arange(2, n + 2),
-        }
-    )
-    key = ["case_id", "agent", "frame_id"]
-    dup = frame.duplicated(key, keep="first").to_numpy()
+    psi = np.where(psi <= -math.pi, psi + 2 * math.pi, psi)
+    return np.where(psi > math.pi, psi - 2 * math.pi, psi)
+
+
+def _check_unique_frames(path: Path, frame: pd.DataFrame) -> None:
+    """No track with the same frame twice (in one case)."""
+    dup = frame.duplicated(["case_id", "agent", "frame_id"], keep="first").to_numpy()
     if dup.any():
         i = int(np.flatnonzero(dup)[0])
+        case = frame["case_id"].iloc[i]
         raise _fail(
             path,
             i + 2,
             "frame_id",
-            f"track {track[i]} has frame {frame['frame_id'][i]} twice"
-            + (f" in case {num['case_id'][i]:g}" if np.isfinite(num["case_id"][i]) else ""),
+            f"track {frame['agent'].iloc[i]} has frame {frame['frame_id'].iloc[i]} twice"
+            + (f" in case {case:g}" if np.isfinite(case) else ""),
         )
-    warnings = _check_time_and_jumps(path, frame)
-    frame = frame.sort_values(["case_id", "agent", "timestamp_ms"], kind="stable", na_position="first")
-    frame = _fill_light_less(frame)
-    frame["t_s"] = frame["timestamp_ms"] / 1000.0
-    frame["speed_m_s"] = np.hypot(frame["vx_m_s"], frame["vy_m_s"])
-    frame["lights"] = ~frame["agent_type"].isin(PEDESTRIAN_TYPES)
-    return Tracks(frame[list(TIDY_COLUMNS)].reset_index(drop=True), [str(path)], layout, warnings)
 
 
 def _check_time_and_jumps(path: Path, frame: pd.DataFrame) -> list[str]:

@@ -186,6 +186,16 @@ class GuiView:
         self._legend_w_m = CHAR_W_M * (4 + max(len(self._text(m, 999.9)) for m in method_names))
 
     # ---------------------------------------------------------------- pacing
+    def show(self, current: dict, history, t_s: float, finish_step) -> float:
+        """Draw the latest instant's ``current`` pairs, pace to ``t_s``, then ``finish_step()``
+        (SUMO's step ends after the markers are set: markers and vehicles of one instant);
+        returns the wall seconds it took (drawing, pacing and the step's end: not VLP's time)."""
+        t0 = time.perf_counter()
+        self.draw(current, history, history.registry)
+        self.pace(t_s)
+        finish_step()
+        return time.perf_counter() - t0
+
     def pace(self, t_s: float) -> None:
         """Sleep so that simulated time advances at ``speed`` x real time."""
         if math.isinf(self.options.speed):

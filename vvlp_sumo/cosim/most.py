@@ -101,6 +101,30 @@ def build_most(
     ``progress(message)`` is told each stage."""
     source, out = Path(source_dir).resolve(), Path(out_dir).resolve()
     check_inputs(source)
+    chosen = _check_build(end_s, state_s, classes)
+    say = progress or (lambda msg: None)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"net": out / "most.net.xml", "vtypes": out / "basic.vType.xml"}
+    shutil.copyfile(source / "basic.vType.xml", files["vtypes"])
+    say("netconvert: MoST's network from network.osm")
+    _netconvert(source, out, files["net"])
+    for i, d in enumerate(chosen):
+        say(f"randomTrips: {d.name} demand, one every {d.period_s:g} s over 0-{end_s:g} s")
+        files[d.name] = _random_trips(d, files, out, end_s, seed + i)
+    # (each route file carries the vTypes its vehicles use: duarouter writes them with the routes)
+    route_files = ",".join(files[d.name].name for d in chosen)
+    files["sumocfg"] = out / "most.sumocfg"
+    _write_cfg(files["sumocfg"], files["net"].name, route_files, 0.0, end_s)
+    if state_s is not None:
+        say(f"SUMO alone to {state_s:g} s, its state saved (a warm start)")
+        files["state"] = _save_state(files["sumocfg"], state_s, out)
+        files["sumocfg_from_state"] = out / "most_from_state.sumocfg"
+        _write_cfg(files["sumocfg_from_state"], files["net"].name, route_files, state_s, end_s, files["state"].name)
+    return files
+
+
+def _check_build(end_s: float, state_s: float | None, classes: tuple[str, ...] | None) -> list:
+    """The demand classes chosen (:data:`DEMAND`'s entries); one-line errors for bad arguments."""
     if not (end_s > 0 and math.isfinite(end_s)):
         raise VvlpError(f"--end {end_s:g}: expected a positive, finite time in seconds")
     if state_s is not None and not 0 < state_s <= end_s:
@@ -110,95 +134,40 @@ def build_most(
     if None in chosen:
         bad = [c for c in classes if c not in known]
         raise VvlpError(f"--classes {','.join(bad)}: expected some of {', '.join(known)}")
-    say = progress or (lambda msg: None)
-    out.mkdir(parents=True, exist_ok=True)
-    files = {"net": out / "most.net.xml", "vtypes": out / "basic.vType.xml"}
-    shutil.copyfile(source / "basic.vType.xml", files["vtypes"])
-    say("netconvert: MoST's network from network.osm")
-    _run(
-        [
-            sumo_binary("netconvert"),
-            "-c",
-            str(source / "most.netcfg"),
-            "--osm-files",
-            str(source / "network.osm"),
-            "--output-prefix",
-            "",
-            "--output-file",
-            str(files["net"]),
-            "--log",
-            str(out / "netconvert.log"),
-        ],
-        "netconvert",
-        out / "netconvert.stdout.log",
-        source,
-    )
-    routes = []
-    for d in chosen:
-        say(f"randomTrips: {d.name} demand, one every {d.period_s:g} s over 0-{end_s:g} s")
-        route = out / f"{d.name}.rou.xml"
-        args = [
-            sys.executable,
-            str(sumo_tool("randomTrips.py")),
-            "-n",
-            str(files["net"]),
-            "-o",
-            str(out / f"{d.name}.trips.xml"),
-            "-b",
-            "0",
-            "-e",
-            f"{end_s:g}",
-            "-p",
-            f"{d.period_s:g}",
-            "--seed",
-            str(seed + len(routes)),
-            "--fringe-factor",
-            "5",
-            "--prefix",
-            f"{d.name}_",
-            "--validate",
-            "--additional-files",
-            str(files["vtypes"]),
-        ]
-        if d.pedestrians:
-            args += ["--pedestrians", "-r", str(route)]
-        else:
-            args += ["--vclass", d.vclass, "--trip-attributes", f'type="{d.vtype}"', "-r", str(route)]
-        _run(args, f"randomTrips ({d.name})", out / f"{d.name}.log", out)
-        routes.append(route)
-        files[d.name] = route
-    # (each route file carries the vTypes its vehicles use: duarouter writes them with the routes)
-    route_files = ",".join(p.name for p in routes)
-    files["sumocfg"] = out / "most.sumocfg"
-    _write_cfg(files["sumocfg"], files["net"].name, route_files, 0.0, end_s)
-    if state_s is not None:
-        say(f"SUMO alone to {state_s:g} s, its state saved (a warm start)")
-        files["state"] = out / "most.state.xml.gz"
-        _run(
-            [
-                sumo_binary("sumo"),
-                "-c",
-                str(files["sumocfg"]),
-                "--end",
-                f"{state_s + STEP_S:g}",  # SUMO saves at a time before its end only
-                "--save-state.times",
-                f"{state_s:g}",
-                "--save-state.files",
-                str(files["state"]),
-                "--no-step-log",
-                "true",
-            ],
-            "SUMO (warm-up)",
-            out / "warmup.log",
-            out,
-        )
-        if not files["state"].is_file():
-            raise VvlpError(
-                f"SUMO saved no state at {state_s:g} s (its traffic ended before?); see {out / 'warmup.log'}"
-            )
-        files["sumocfg_from_state"] = out / "most_from_state.sumocfg"
-        _write_cfg(files["sumocfg_from_state"], files["net"].name, route_files, state_s, end_s, files["state"].name)
-    return files
+    return chosen
+
+
+def _netconvert(source: Path, out: Path, net: Path) -> None:
+    """MoST's network from its OSM extract with its own netconvert configuration."""
+    args = [sumo_binary("netconvert"), "-c", str(source / "most.netcfg"), "--osm-files", str(source / "network.osm")]
+    args += ["--output-prefix", "", "--output-file", str(net), "--log", str(out / "netconvert.log")]
+    _run(args, "netconvert", out / "netconvert.stdout.log", source)
+
+
+def _random_trips(d, files: dict, out: Path, end_s: float, seed: int) -> Path:
+    """One demand class's routes (randomTrips, validated by duarouter); returns the route file."""
+    route = out / f"{d.name}.rou.xml"
+    args = [sys.executable, str(sumo_tool("randomTrips.py")), "-n", str(files["net"])]
+    args += ["-o", str(out / f"{d.name}.trips.xml"), "-b", "0", "-e", f"{end_s:g}", "-p", f"{d.period_s:g}"]
+    args += ["--seed", str(seed), "--fringe-factor", "5", "--prefix", f"{d.name}_", "--validate"]
+    args += ["--additional-files", str(files["vtypes"])]
+    if d.pedestrians:
+        args += ["--pedestrians", "-r", str(route)]
+    else:
+        args += ["--vclass", d.vclass, "--trip-attributes", f'type="{d.vtype}"', "-r", str(route)]
+    _run(args, f"randomTrips ({d.name})", out / f"{d.name}.log", out)
+    return route
+
+
+def _save_state(sumocfg: Path, state_s: float, out: Path) -> Path:
+    """SUMO alone on ``sumocfg`` up to ``state_s``, its state saved there; returns the state file."""
+    state = out / "most.state.xml.gz"
+    args = [sumo_binary("sumo"), "-c", str(sumocfg), "--end", f"{state_s + STEP_S:g}"]  # saved before the end only
+    args += ["--save-state.times", f"{state_s:g}", "--save-state.files", str(state), "--no-step-log", "true"]
+    _run(args, "SUMO (warm-up)", out / "warmup.log", out)
+    if not state.is_file():
+        raise VvlpError(f"SUMO saved no state at {state_s:g} s (its traffic ended before?); see {out / 'warmup.log'}")
+    return state
 
 
 def _write_cfg(path: Path, net: str, routes: str, begin_s: float, end_s: float, state: str | None = None) -> None:

@@ -89,10 +89,37 @@ class _StepPoses:
         return slice(first * self.n_veh, None)
 
 
+@dataclass(frozen=True)
+class Keep:
+    """What a :class:`VlpPlugin` keeps besides its latest instant (:attr:`VlpPlugin.current`)."""
+
+    #: each step's estimate rows for :meth:`VlpPlugin.finalize` (a run with output files);
+    #: without, memory does not grow with the run
+    rows: bool = True
+    #: per-link measurement rows of the latest step (:meth:`VlpPlugin.take_links`)
+    links: bool = False
+    #: the latest instant's candidate pairs not in view with their reasons
+    #: (:meth:`VlpPlugin.link_reasons`: the runner's relations table)
+    unseen: bool = False
+
+
 class VlpPlugin:
     def __init__(
-        self, cfg: Config, methods: list[Estimator], history: PoseHistory, seed: int, keep_links: bool = False
+        self,
+        cfg: Config,
+        methods: list[Estimator],
+        history: PoseHistory,
+        seed: int,
+        keep: Keep = Keep(),
+        pair_filter=None,
+        obstacles=None,
     ):
+        """``keep``: what the plugin keeps besides :attr:`current` (:class:`Keep`);
+        ``pair_filter``: optional (t_s, ego idx, target idx) -> mask of the candidate pairs to
+        evaluate in the step ending at t_s (a replay's pairs of interest), None: all;
+        ``obstacles``: static obstacles (:class:`vvlp_sumo.obstacles.Obstacles`: buildings) that
+        block the links crossing them (``context["underground"]``, by registry index, marks the
+        vehicles in a tunnel, below them), None: none."""
         self.cfg, self.methods, self.history = cfg, methods, history
         #: the SUMO-free pair stage with its per-pair state (running fixes' previous instant,
         #: tracks), carried across steps
@@ -108,24 +135,12 @@ class VlpPlugin:
         self.max_range_m = cfg.qrx.max_range_m
         self.seed_seq = np.random.SeedSequence(seed)
         self.pending: list[dict] = []
-        #: with keep_links, per-link measurement rows of the latest step (see take_links)
-        self.keep_links = keep_links
-        self._links: list[dict] = []
+        self.keep_links, self.keep_unseen, self.keep_rows = keep.links, keep.unseen, keep.rows
+        self._links: list[dict] = []  # with keep.links: the latest step's link rows (take_links)
         #: the latest instant's pairs, measurements and fixes (run-time API)
         self.current: dict = {}
-        #: keep the latest instant's candidate pairs not in view with their reasons, for
-        #: :meth:`link_reasons` (the runner's relations table)
-        self.keep_unseen = False
-        #: keep each step's rows for :meth:`finalize` (a run with output files); without, only
-        #: :attr:`current` (the latest instant) is kept, so memory does not grow with the run
-        self.keep_rows = True
-        #: optional (t_s, ego idx, target idx) -> mask of the candidate pairs to evaluate in the
-        #: step ending at t_s (a replay's pairs of interest); None: all
-        self.pair_filter = None
-        #: static obstacles (:class:`vvlp_sumo.obstacles.Obstacles`: buildings) that block the
-        #: links crossing them; ``context["underground"]`` (by registry index) marks the vehicles
-        #: in a tunnel, below them. None: none
-        self.obstacles = None
+        self.pair_filter = pair_filter
+        self.obstacles = obstacles
 
     # ----------------------------------------------------------------- a step's instants
     def estimate(
@@ -345,6 +360,14 @@ class VlpPlugin:
             return tx_mid[:, 0, :2]
         t = pair_stage.displacement_instant_s(self.cfg, t_rows)
         return self._tx1_face_xy(rep.ego, rep.target, rep.ego_face, rep.target_face, t, extrapolate_s=self.period_s)
+
+    def restore(
+        self, times_s: np.ndarray, present_idx: np.ndarray, equipped_mask: np.ndarray, context: dict | None = None
+    ) -> None:
+        """Recompute a step whose rows are written already (a resumed run's last step): its
+        per-pair state (running fixes' previous instant, tracks) is restored, its rows dropped."""
+        self.estimate(times_s, present_idx, equipped_mask, context)
+        self.pending, self._links = [], []
 
     def take_links(self, registry_ids: list) -> pd.DataFrame | None:
         """The links table rows gathered since the last call (docs/schema.md, links)."""

@@ -185,6 +185,11 @@ class Replay:
             self.pose[vid] = (xf, yf, float(sumo_angle_deg(psi)))
             veh.moveToXY(vid, "", -1, *self.pose[vid], keepRoute=2)
 
+    def pair_filter(self, ids: list[str]):
+        """:meth:`allowed` over registry indices (``ids``: the registry's names, growing as SUMO's
+        vehicles register): the plugin's pair filter (t_s, ego idx, target idx) -> mask."""
+        return lambda t_s, ego, target: self.allowed(t_s, [ids[i] for i in ego], [ids[i] for i in target])
+
     def allowed(self, t_s: float, ego_ids: list[str], target_ids: list[str]) -> np.ndarray:
         """Mask of the (ego, target) pairs a pairs file admits in the step ending at ``t_s``."""
         if self.pairs is None:

@@ -139,7 +139,7 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
             run.run()
         table, sample_s = av.run_availability(out)
         result["tables"] = run_tables(table, sample_s)
-        result.update(status="complete", sim_s=run.t_s - spec.begin_s, vehicle_s=run.vehicle_s)
+        result.update(status="complete", sim_s=run.t_s - spec.begin_s, vehicle_s=run.stats.vehicle_s)
     except KeyboardInterrupt:
         raise
     except Exception as exc:  # the run's own failure: reported, the study goes on
