@@ -847,6 +847,48 @@ MUTATIONS = (
         "the golden comparison's estimate tolerance a whole bound (1e7 x)",
         (("tests/test_regression.py", "TAU_ESTIMATE = DELTA * SNR_MAX", "TAU_ESTIMATE = 1.0"),),
     ),
+    Mutation(
+        "warn_gap_minus_min_gap",
+        "the warnings' truth takes the gap without the follower's minGap",
+        (
+            (
+                "vvlp_sumo/safety/run_safety.py",
+                '"gap_m": lead["gap_m"].to_numpy(),',
+                '"gap_m": lead["gap_m"].to_numpy() - 2.5,',
+            ),
+        ),
+    ),
+    Mutation(
+        "warn_ttc_when_opening",
+        "a TTC also where the gap opens (negative closing speed)",
+        (
+            (
+                "vvlp_sumo/safety/measures.py",
+                "np.where(closing_m_s > 0, gap_m / closing_m_s, np.nan)",
+                "np.where(closing_m_s != 0, gap_m / closing_m_s, np.nan)",
+            ),
+        ),
+    ),
+    Mutation(
+        "warn_episodes_span_gaps",
+        "an instant without a warning (or a fix) does not end an episode",
+        (("vvlp_sumo/safety/episodes.py", "    new[1:] |= (t[1:] - t[:-1]) > 1.5 * step_s\n", ""),),
+    ),
+    Mutation(
+        "warn_early_window_ignored",
+        "a warning just before the true onset counts as false, the threat as missed",
+        (("vvlp_sumo/safety/episodes.py", '>= row["onset_s"] - early_s - 1e-9', '>= row["onset_s"] - 1e-9'),),
+    ),
+    Mutation(
+        "warn_latency_ahead",
+        "a latency hands the ego future fixes",
+        (("vvlp_sumo/safety/run_safety.py", 'assign(key=mine["key"] + shift)', 'assign(key=mine["key"] - shift)'),),
+    ),
+    Mutation(
+        "warn_closing_from_truth",
+        "the estimate-based closing speed is the true one (fixes not differenced)",
+        (("vvlp_sumo/safety/run_safety.py", '- (both["now"] - both["prev"]).to_numpy() / period_s', ""),),
+    ),
 )
 
 

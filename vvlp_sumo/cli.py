@@ -239,6 +239,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     elif args.gui_ego or args.gui_quit or args.gui_speed != "1":
         raise VvlpError("--gui-speed, --gui-ego and --gui-quit need --gui")
     check_run_options(args.penetration, duration, args.chunk_rows, args.begin, RUN_FLAGS)
+    if args.warnings is not None:  # bad thresholds or a run without fixes: an error before the run
+        from .safety.episodes import DEFAULT_THRESHOLDS, parse_thresholds
+
+        args.warnings = args.warnings or DEFAULT_THRESHOLDS
+        parse_thresholds(args.warnings, "--warnings")
+        if cfg.measure.fidelity == "bound":
+            raise VvlpError("--warnings needs fixes: the bound fidelity has none; use --fidelity analytic")
     run = SumoRun(
         sumocfg,
         cfg,
@@ -249,12 +256,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
         out_dir=args.out,
         sumo_args=tuple(sumo_args),
         gui=gui,
-        manifest_extra={"command": "run", "scenario": args.scenario},
+        manifest_extra={"command": "run", "scenario": args.scenario, "warnings": args.warnings},
         begin_s=args.begin,
         overwrite=args.overwrite,
         chunk_rows=args.chunk_rows,
         measurements=args.measurements,
-        availability=args.availability,
+        availability=args.availability or args.warnings is not None,  # the warnings' truth: relations
     )
     return _run_with_progress(run, run.duration_s or 0.0, Path(sumocfg).stem, args.quiet, args.out)
 
@@ -333,6 +340,18 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from .report.run_report import write_report
 
     text, paths = write_report(args.dir)
+    print(text, end="")
+    print(f"wrote {', '.join(str(p) for p in paths)}")
+    return 0
+
+
+def _cmd_warnings(args: argparse.Namespace) -> int:
+    from .recorder import read_run
+    from .report.warnings_report import write_warnings_report
+    from .safety.episodes import DEFAULT_THRESHOLDS, parse_thresholds
+
+    spec = args.thresholds or read_run(args.dir).manifest.get("warnings") or DEFAULT_THRESHOLDS
+    text, paths = write_warnings_report(args.dir, parse_thresholds(spec), args.latency)
     print(text, end="")
     print(f"wrote {', '.join(str(p) for p in paths)}")
     return 0
@@ -478,6 +497,15 @@ def _add_run_commands(sub) -> None:
         action="store_true",
         help="also write the relations table (leader, follower, adjacent, oncoming) and the availability report",
     )
+    rn.add_argument(
+        "--warnings",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="SPEC",
+        help="also compute collision warnings from the truth and each method (implies --availability; SPEC as "
+        "'vvlp-sumo warnings --thresholds', default SSM's and NHTSA's thresholds; docs/warnings.md)",
+    )
     rn.add_argument("--vlp-rate", type=float, default=None, metavar="HZ", help="VLP estimation rate (default 100 Hz)")
     rn.add_argument("--weather", default=None, help="clear, rain or fog")
     rn.add_argument("--daylight", default=None, help="night, indirect_sun or direct_sun")
@@ -530,6 +558,22 @@ def _add_run_commands(sub) -> None:
     rp = sub.add_parser("report", help="regenerate summary and figures of a finished run")
     rp.add_argument("dir", metavar="DIR", help="the run's --out folder")
     rp.set_defaults(func=_cmd_report)
+
+    wr = sub.add_parser(
+        "warnings", help="collision warnings of a run from the truth and each method (docs/warnings.md)"
+    )
+    wr.add_argument("dir", metavar="DIR", help="a run's --out folder, run with --warnings or --availability")
+    wr.add_argument(
+        "--thresholds",
+        default=None,
+        metavar="SPEC",
+        help="comma-separated MEASURE<VALUE or MEASURE>VALUE, measures ttc, drac, mdrac, tgap "
+        "(default: the run's --warnings, else SSM's and NHTSA's: ttc<3.0,ttc<2.1,drac>3.0,tgap<0.5)",
+    )
+    wr.add_argument(
+        "--latency", type=float, default=0.0, metavar="S", help="the fixes' age when the ego uses them (default 0)"
+    )
+    wr.set_defaults(func=_cmd_warnings)
 
 
 def _add_study(sub) -> None:

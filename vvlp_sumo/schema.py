@@ -68,6 +68,8 @@ RELATIONS_COLUMNS = (
     "target",
     "relation",
     "gap_m",
+    "ego_speed_m_s",
+    "target_speed_m_s",
     "dx_m",
     "dy_m",
     "distance_m",
@@ -97,9 +99,11 @@ def relations_frame(
     road_class: np.ndarray,
     road_classes: list[str],
     ego_xy_m: np.ndarray,
+    speed_m_s: np.ndarray,
 ) -> pd.DataFrame:
     """The relations rows of one instant: pairs (registry indices) with their relation codes
-    (:data:`vvlp_sumo.relations.RELATIONS`), SUMO gap, the target's centre in the ego's vehicle
+    (:data:`vvlp_sumo.relations.RELATIONS`), SUMO gap, SUMO speeds ``speed_m_s`` (by registry
+    index), the target's centre in the ego's vehicle
     frame ``dxy_m`` (n, 2), ``equipped`` per registry index, why there is no link, the
     instant's weather and daylight, the road class of the ego's edge (codes ``road_class`` into
     ``road_classes``: :mod:`vvlp_sumo.cosim.network`) and the ego's centre ``ego_xy_m`` (n, 2) in
@@ -113,6 +117,8 @@ def relations_frame(
         "target": pd.Categorical.from_codes(target, dtype=vehicles),
         "relation": pd.Categorical.from_codes(relation, categories=list(RELATIONS)),
         "gap_m": gap_m,
+        "ego_speed_m_s": speed_m_s[ego],
+        "target_speed_m_s": speed_m_s[target],
         "dx_m": dxy_m[:, 0],
         "dy_m": dxy_m[:, 1],
         "distance_m": np.hypot(dxy_m[:, 0], dxy_m[:, 1]),

@@ -79,4 +79,5 @@ def relation_rows(
         road_class,
         lanes.network.classes,
         centre[e],
+        ctx["speed_m_s"],
     )

@@ -297,6 +297,13 @@ def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
         more, av_paths = _availability(out, manifest)
         text += more
         paths += av_paths
+    if manifest.get("warnings") and (out / "relations").is_dir() and manifest.get("status") == "complete":
+        from ..safety.episodes import parse_thresholds
+        from .warnings_report import write_warnings_report
+
+        more, w_paths = write_warnings_report(out, parse_thresholds(manifest["warnings"]))
+        text += more
+        paths += w_paths
     (out / "summary.md").write_text(text)
     return text, [out / "summary.md"] + paths
 

@@ -1,0 +1,217 @@
+"""Collision warnings (vvlp_sumo.safety): the truth side equals SUMO's SSM device, episodes and
+their missed / false warnings on series whose answers are known, bad input."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pandas as pd
+import pytest
+from cli_helpers import cli, one_line_error
+
+from vvlp_sumo.config import preset
+from vvlp_sumo.cosim.runner import SumoRun
+from vvlp_sumo.cosim.scenarios import resolve_scenario
+from vvlp_sumo.positioning import get_methods
+from vvlp_sumo.recorder import read_run
+from vvlp_sumo.safety import episodes as ep
+from vvlp_sumo.safety.run_safety import TRUTH, safety_table, warning_tables
+
+#: SSM's output is printed with --precision 6: a value read back is within half a unit of its
+#: last digit of the double SUMO computed; ours is that double (same state, same formula)
+PRINTED_TOL = 0.5e-6 + 1e-9
+
+
+def _ssm_spans(path):
+    """(ego, foe, SSM time [s], TTC, DRAC) of every instant SSM logged as following (type 2: the
+    ego follows the foe), and each conflict's (ego, foe, minTTC time, value, maxDRAC time, value)."""
+    rows, extremes = [], []
+    for c in ET.parse(path).getroot().iter("conflict"):
+        span = {e.tag: e.get("values").split() for e in c if e.get("values") is not None}
+        for t, typ, ttc, drac in zip(span["timeSpan"], span["typeSpan"], span["TTCSpan"], span["DRACSpan"]):
+            if typ == "2":
+                rows.append((c.get("ego"), c.get("foe"), float(t), _number(ttc), _number(drac)))
+        m, d = c.find("minTTC"), c.find("maxDRAC")
+        if m is not None and m.get("type") == "2" and m.get("value") != "NA":
+            extremes.append((c.get("ego"), c.get("foe"), float(m.get("time")), float(m.get("value")), "ttc"))
+        if d is not None and d.get("type") == "2" and d.get("value") != "NA":
+            extremes.append((c.get("ego"), c.get("foe"), float(d.get("time")), float(d.get("value")), "drac"))
+    return pd.DataFrame(rows, columns=["ego", "target", "ssm_time_s", "ssm_ttc", "ssm_drac"]), extremes
+
+
+def _number(text: str) -> float:
+    """SSM's value, NaN for its NA (no value: not closing in)."""
+    return np.nan if text == "NA" else float(text)
+
+
+@pytest.mark.parametrize(
+    "scenario,begin_s,duration_s,min_instants",
+    [("merge_braking", 0.0, 25.0, 60), ("highway", 60.0, 10.0, 1000)],  # (73 and 1231 measured)
+)
+def test_truth_side_equals_sumos_ssm_device(tmp_path, scenario, begin_s, duration_s, min_instants):
+    """Run with SSM on every vehicle (thresholds wide enough that every following encounter is
+    logged): at every instant SSM logged as following that is a leader relation of ours, our
+    TTC and DRAC equal SSM's; SSM stamps the state after a step with the step's start, so ours
+    at t + dt is SSM's at t (one step). Each conflict's minTTC and maxDRAC inside the span
+    equal ours at that instant."""
+    ssm = tmp_path / "ssm.xml"
+    args = ("--device.ssm.probability", "1", "--device.ssm.measures", "TTC DRAC", "--device.ssm.thresholds")
+    args += ("30 0.01", "--device.ssm.trajectories", "true", "--device.ssm.file", str(ssm), "--precision", "6")
+    out = tmp_path / "run"
+    with SumoRun(resolve_scenario(scenario), preset("physics"), get_methods("hybrid"), begin_s=begin_s,
+                 duration_s=duration_s, out_dir=out, availability=True, sumo_args=args) as run:  # fmt: skip
+        run.run()
+        step_s = run.sumo.simulation.getDeltaT()
+    truth = safety_table(read_run(out).table("relations"), pd.DataFrame(), [], 0.01)
+    truth["key"] = np.round(truth["time_s"] / step_s).astype(int)
+    spans, extremes = _ssm_spans(ssm)
+    spans["key"] = np.round(spans["ssm_time_s"] / step_s).astype(int) + 1
+    both = spans.merge(truth, on=["ego", "target", "key"])
+    assert len(both) >= min_instants, len(both)
+    for ours, theirs in (("ttc", "ssm_ttc"), ("drac", "ssm_drac")):
+        np.testing.assert_array_equal(np.isnan(both[ours]), np.isnan(both[theirs]))
+        np.testing.assert_allclose(both[ours], both[theirs], rtol=0, atol=PRINTED_TOL, equal_nan=True)
+    index = truth.set_index(["ego", "target", "key"])
+    checked = 0
+    for ego, foe, t_s, value, measure in extremes:
+        key = (ego, foe, round(t_s / step_s) + 1)
+        if key in index.index:
+            assert abs(index.loc[key, measure] - value) <= PRINTED_TOL
+            checked += 1
+    assert checked >= 2
+
+
+def _closing_pair(b_m=0.0, dt_s=7.0, step_s=0.1, period_s=0.01):
+    """An ego at 20 m/s closing in on a leader at 15 m/s from a 40 m gap (TTC = 8 - t [s], below
+    3 s after 5 s): its relations at every step and one method's fixes at every VLP instant, the
+    fixes' along-axis coordinate biased by ``b_m``."""
+    t = np.round(np.arange(0, dt_s + 1e-9, step_s), 6)
+    relations = pd.DataFrame(
+        {
+            "time_s": t,
+            "ego": "ego",
+            "target": "lead",
+            "relation": "leader",
+            "gap_m": 40.0 - 5.0 * t,
+            "ego_speed_m_s": 20.0,
+            "target_speed_m_s": 15.0,
+        }  # fmt: skip
+    )
+    tv = np.round(np.arange(0, dt_s + 1e-9, period_s), 6)
+    y_true = 40.0 - 5.0 * tv + 1.3  # TX 1 sits 1.3 m beyond the bumper gap
+    estimates = pd.DataFrame(
+        {
+            "time_s": tv,
+            "ego": "ego",
+            "target": "lead",
+            "ego_face": "front",
+            "target_face": "rear",
+            "method": "m",
+            "y_true_m": y_true,
+            "y_est_m": y_true + b_m,
+            "reason": 0,
+        }  # fmt: skip
+    )
+    return relations, estimates
+
+
+def _warnings(relations, estimates, latency_s=0.0, spec="ttc<3"):
+    safety = safety_table(relations, estimates, ["m"], 0.01, latency_s)
+    episodes, summary = warning_tables(safety, ep.parse_thresholds(spec), 0.1)
+    return safety, episodes, summary.iloc[0]
+
+
+def test_an_oracle_estimate_warns_exactly_with_the_truth():
+    """Fixes equal to the truth: the same measures at every instant, 0 missed, 0 false, lead-time
+    error 0."""
+    safety, _, s = _warnings(*_closing_pair())
+    mine, truth = safety[safety["source"] == "m"], safety[safety["source"] == TRUTH]
+    for m in ("ttc", "drac", "mdrac", "tgap"):
+        np.testing.assert_allclose(mine[m].to_numpy()[1:], truth[m].to_numpy()[1:], rtol=1e-9)
+    assert (s.true_episodes, s.missed, s.false_warnings, s.lead_time_median_s) == (1, 0, 0, 0.0)
+
+
+@pytest.mark.parametrize("b_m", [-1.0, -0.4, 0.5, 1.5])
+def test_a_gap_bias_shifts_the_onset_by_bias_over_closing_speed(b_m):
+    """A bias b in the gap moves the TTC = 3 s crossing by b / dv (dv = 5 m/s here): the
+    lead-time error is b / dv within one sampling step (0.1 s)."""
+    *_, s = _warnings(*_closing_pair(b_m))
+    assert s.missed == 0 and s.false_warnings == 0
+    assert abs(s.lead_time_median_s - b_m / 5.0) <= 0.1 + 1e-9
+
+
+@pytest.mark.parametrize("latency_s", [0.1, 0.3, 0.7])
+def test_a_latency_shifts_the_onset_by_itself(latency_s):
+    *_, s = _warnings(*_closing_pair(), latency_s=latency_s)
+    assert s.missed == 0 and s.false_warnings == 0
+    assert abs(s.lead_time_median_s - latency_s) <= 0.1 + 1e-9
+
+
+def test_the_closing_speed_comes_from_successive_fixes():
+    """Fixes whose error grows by k m/s (the leader seems to pull away): the estimate-based
+    closing speed is dv - k, and the TTC follows it."""
+    relations, estimates = _closing_pair()
+    drift = estimates.copy()
+    drift["y_est_m"] += 1.5 * drift["time_s"]  # k = 1.5 m/s
+    safety, *_ = _warnings(relations, drift)
+    mine = safety[(safety["source"] == "m") & (safety["time_s"] > 0)]
+    np.testing.assert_allclose(mine["closing_m_s"], 5.0 - 1.5, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(mine["ttc"], (mine["gap_m"] / 3.5), rtol=1e-12)
+
+
+def test_no_fix_breaks_an_episode_and_an_outage_misses_the_warning():
+    """Instants without a fix (reason not OK) have no measures: an outage over the whole threat
+    misses it; one in its middle splits the estimate-based episode in two (both overlap the
+    true episode: no false warning)."""
+    relations, estimates = _closing_pair()
+    out = estimates.copy()
+    out.loc[out["time_s"] >= 4.0, "reason"] = 2  # OCCLUDED from 4 s on
+    *_, s = _warnings(relations, out)
+    assert (s.missed, s.false_warnings) == (1, 0)
+    mid = estimates.copy()
+    mid.loc[(mid["time_s"] > 5.95) & (mid["time_s"] < 6.25), "reason"] = 2
+    _, episodes, s = _warnings(relations, mid)
+    mine = episodes[(episodes["method"] == "m") & (episodes["source"] == "m")]
+    assert len(mine) == 2 and (s.missed, s.false_warnings) == (0, 0)
+
+
+def test_a_warning_far_from_any_threat_is_false_and_an_early_one_is_not():
+    """An estimate-based episode that starts within EARLY_S before the true onset is the threat's
+    warning; one that ends earlier than that is false (and the threat then missed)."""
+    relations, estimates = _closing_pair()
+    early = estimates.copy()  # 4.55-4.95 s the fixes say the gap is 2 m shorter; then no fix
+    early.loc[early["time_s"] >= 4.55, "y_est_m"] -= 2.0
+    early.loc[early["time_s"] > 4.95, "reason"] = 2
+    *_, s = _warnings(relations, early)  # warning 4.7-4.9 s, the true onset at 5.1 s
+    assert (s.missed, s.false_warnings) == (0, 0) and abs(s.lead_time_median_s + 0.4) < 1e-9
+    far = estimates.copy()  # 1-2 s: the fixes put the leader 25 m nearer; later none
+    far.loc[(far["time_s"] >= 1.0) & (far["time_s"] <= 2.0), "y_est_m"] -= 25.0
+    far.loc[far["time_s"] > 2.0, "reason"] = 2
+    *_, s = _warnings(relations, far)
+    assert (s.missed, s.false_warnings) == (1, 1)
+
+
+@pytest.mark.parametrize(
+    "spec,needle",
+    [
+        ("foo<3", "unknown measure 'foo'"),
+        ("ttc<0", "expected a positive threshold"),
+        ("ttc=3", "expected MEASURE<VALUE"),
+        ("drac>x", "expected a positive threshold"),
+    ],  # fmt: skip
+)
+def test_bad_thresholds_are_one_line_errors(tmp_path, spec, needle):
+    one_line_error(cli("run", "platoon", "--duration", "1", "--warnings", spec, "--out", str(tmp_path / "r")), needle)
+
+
+def test_warnings_need_relations_and_fixes(tmp_path):
+    out = tmp_path / "plain"
+    assert (
+        cli("run", "platoon", "--duration", "0.5", "--methods", "hybrid", "--out", str(out), "--quiet").returncode == 0
+    )
+    one_line_error(cli("warnings", str(out)), "no relations table")
+    one_line_error(
+        cli("run", "platoon", "--fidelity", "bound", "--warnings", "--out", str(tmp_path / "b")), "bound fidelity"
+    )
+    one_line_error(cli("warnings", str(out), "--thresholds", "ttc<3", "--latency", "-1"), "no relations table")
