@@ -147,6 +147,10 @@ def test_changing_any_input_file_behind_the_scenario_changes_the_run_id(tmp_path
         ("[study]\nscenario='platoon'\n[random]\nsamples=2\nweather={normal=[0,1]}\n", "expected { uniform"),
         ("[study]\nscenario='platoon'\n[grid]\nseed=[1, 1]\n", "two runs with identical content"),
         ("[study\n", "not valid TOML"),
+        ("[study]\nscenario='platoon'\nwarnings='foo<3'\n", "study.warnings = 'foo<3': unknown measure 'foo'"),
+        ("[study]\nscenario='platoon'\nwarnings='ttc<-1'\n", "expected a positive threshold"),
+        ("[study]\nscenario='platoon'\nwarnings=3\n", "study.warnings = 3: expected true or thresholds"),
+        ("[study]\nscenario='platoon'\nwarnings=true\n[grid]\nfidelity=['bound']\n", "bound fidelity has no fixes"),
     ],
 )
 def test_bad_study_files_get_a_one_line_error(tmp_path, text, message):
@@ -342,3 +346,25 @@ def test_runs_sharing_a_warm_up_run_it_once_and_equal_runs_warmed_separately(tmp
         assert alone["status"] == "complete" and alone["warmed"]
         for name, table in alone["tables"].items():
             pd.testing.assert_frame_equal(pd.read_parquet(driver.run_dir(out, spec.run_id) / f"{name}.parquet"), table)
+
+
+def test_a_study_with_warnings_reports_them_per_condition(tmp_path):
+    """study.warnings: each run's warnings table (one row per threshold and method), aggregated
+    with the run's parameters into warnings.parquet and reported per varied axis; the thresholds
+    are part of the run id."""
+    text = (
+        '[study]\nscenario = "merge_braking"\nduration_s = 13.0\nmethods = "hybrid,fused_tracked"\n'
+        'warnings = "ttc<3.0"\n[grid]\ndaylight = ["night", "direct_sun"]\n'
+    )
+    study = write(tmp_path, text)
+    plain = load_study(write(tmp_path, text.replace('warnings = "ttc<3.0"\n', ""), "plain.toml"))
+    with_warnings = load_study(study)
+    assert [r.run_id for r in plain.runs] != [r.run_id for r in with_warnings.runs]
+    out = tmp_path / "out"
+    r = cli("study", "run", str(study), "--out", str(out), "--quiet", timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    table = pd.read_parquet(out / "warnings.parquet")
+    assert len(table) == 2 * 2  # 2 runs x 1 threshold x 2 methods
+    assert set(table["daylight"]) == {"night", "direct_sun"} and (table["true_episodes"] >= 1).all()
+    assert (table["detected"] + table["missed"] == table["true_episodes"]).all()
+    assert "Collision warnings of leaders" in (out / "summary.md").read_text()

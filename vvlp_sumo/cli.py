@@ -322,7 +322,10 @@ def _cmd_study_run(args: argparse.Namespace) -> int:
     study, results = run_study(args.study, args.out, args.executor, args.processes, args.address, args.quiet)
     text, paths = write_study_report(args.out)
     print(text, end="")
-    print(f"wrote {args.out} ({', '.join(p.name for p in paths)}; availability*.parquet, outages.parquet, runs.csv)")
+    tables = "availability*.parquet, outages.parquet" + (
+        ", warnings.parquet" if (Path(args.out) / "warnings.parquet").is_file() else ""
+    )
+    print(f"wrote {args.out} ({', '.join(p.name for p in paths)}; {tables}, runs.csv)")
     failed = [r for r in results if r["status"] != "complete"]
     return 1 if failed else 0
 

@@ -130,6 +130,7 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
             ),
             "```",
         ]
+    lines += _warnings_lines(_read_optional(out / "warnings.parquet"), axes)
     paths = [
         *_cell_figures(out, _read_optional(out / "availability_cells.parquet"), method),
         _penetration_figure(summary, method, out / "availability_vs_penetration.png"),
@@ -140,6 +141,29 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
     text = "\n".join(lines) + "\n"
     (out / "summary.md").write_text(text)
     return text, [out / "summary.md", *paths]
+
+
+def _warnings_lines(warnings: pd.DataFrame, axes: list[str]) -> list[str]:
+    """The collision warnings (``study.warnings``): per threshold, method and every varied axis
+    the true episodes, missed and false warnings summed over the runs, the lead-time error's
+    median of the runs' medians (docs/warnings.md)."""
+    if not len(warnings):
+        return []
+    by = ["threshold", "method", *_unique(["daylight", "weather", *axes])]
+    table = warnings.groupby(by, sort=False, observed=True).agg(
+        true_episodes=("true_episodes", "sum"),
+        missed=("missed", "sum"),
+        false_warnings=("false_warnings", "sum"),
+        lead_time_median_s=("lead_time_median_s", "median"),
+    )
+    return [
+        "",
+        "Collision warnings of leaders (warnings.parquet; summed over the runs of each setting; docs/warnings.md):",
+        "",
+        "```",
+        table.reset_index().to_string(index=False, float_format="%.2f"),
+        "```",
+    ]
 
 
 def _unique(names: list[str]) -> list[str]:

@@ -32,7 +32,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..errors import VvlpError
-from .execute import RUN_TABLES
+from .execute import OPTIONAL_RUN_TABLES, RUN_TABLES
 from .executors import EXECUTORS, local_results, ray_results
 from .spec import RunSpec, Study, load_study
 
@@ -45,6 +45,7 @@ AGGREGATES = {
     "road": "availability_road.parquet",
     "cells": "availability_cells.parquet",
     "outages": "outages.parquet",
+    "warnings": "warnings.parquet",
 }
 
 
@@ -155,13 +156,19 @@ def aggregate(out: Path, study: Study) -> dict[str, pd.DataFrame]:
         if meta.get("status") != "complete":
             continue
         for name in RUN_TABLES:
-            table = pd.read_parquet(run_dir(out, run_id) / f"{name}.parquet")
+            path = run_dir(out, run_id) / f"{name}.parquet"
+            if name in OPTIONAL_RUN_TABLES and not path.is_file():
+                continue
+            table = pd.read_parquet(path)
             for key, value in reversed(list(cols.items())):
                 if key not in table.columns:  # a table's own weather / daylight (a schedule) wins
                     table.insert(0, key, value)
             frames[name].append(table)
     tables = {}
     for name, parts in frames.items():
+        if name in OPTIONAL_RUN_TABLES and not parts:  # (a study without them)
+            (out / AGGREGATES[name]).unlink(missing_ok=True)
+            continue
         table = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
         _write_atomic(table, out / AGGREGATES[name])
         tables[name] = table

@@ -29,7 +29,9 @@ from .spec import RunSpec
 #: in 5 m cells.
 MAP_DX_BINS_M = tuple(range(-70, 71, 5))
 MAP_DY_BINS_M = tuple(range(-70, 71, 5))
-RUN_TABLES = ("summary", "gap", "bearing", "map", "road", "cells", "outages")
+RUN_TABLES = ("summary", "gap", "bearing", "map", "road", "cells", "outages", "warnings")
+#: the run tables only some studies have (``study.warnings``)
+OPTIONAL_RUN_TABLES = ("warnings",)
 
 
 def run_tables(av_table: pd.DataFrame, sample_s: float) -> dict[str, pd.DataFrame]:
@@ -139,6 +141,11 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
             run.run()
         table, sample_s = av.run_availability(out)
         result["tables"] = run_tables(table, sample_s)
+        if spec.warnings:
+            from ..safety.episodes import parse_thresholds
+            from ..safety.run_safety import run_warnings
+
+            result["tables"]["warnings"] = run_warnings(out, parse_thresholds(spec.warnings))[2]
         result.update(status="complete", sim_s=run.t_s - spec.begin_s, vehicle_s=run.stats.vehicle_s)
     except KeyboardInterrupt:
         raise

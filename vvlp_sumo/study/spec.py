@@ -63,7 +63,7 @@ AXES = {
     "day_on_share": "lights.day_on_share",
     "fidelity": "measure.fidelity",
 }
-STUDY_KEYS = ("scenario", "begin_s", "duration_s", "methods", "preset", "seed", "penetration", "demand")
+STUDY_KEYS = ("scenario", "begin_s", "duration_s", "methods", "preset", "seed", "penetration", "demand", "warnings")
 
 
 @dataclass(frozen=True)
@@ -80,6 +80,8 @@ class RunSpec:
     preset: str
     overrides: dict = field(default_factory=dict)  # configuration key "section.field" -> value
     axes: dict = field(default_factory=dict)  # the axis values that made this run (for the tables)
+    #: collision-warning thresholds (docs/warnings.md), None: no warnings table
+    warnings: str | None = None
 
     def config(self):
         return resolve(self.preset, None, self.overrides)
@@ -94,6 +96,8 @@ class RunSpec:
 
         content = asdict(self)
         content.pop("axes")
+        if content["warnings"] is None:  # (run ids of studies without warnings as before)
+            content.pop("warnings")
         cfg = self.config()
         content["config"] = cfg.to_dict()  # the resolved physics, not its spelling
         if cfg.tx.pattern_file:
@@ -158,6 +162,7 @@ def load_study(path: str | Path) -> Study:
         "seed": study.get("seed", 0),
         "penetration": study.get("penetration", 1.0),
         "demand": study.get("demand"),
+        "warnings": _warnings(path, study.get("warnings")),
     }
     overrides = _flatten(data.get("config", {}))
     grid = data.get("grid", {})
@@ -272,10 +277,26 @@ def _run_spec(path: Path, base: dict, overrides: dict, axes: dict) -> RunSpec:
             preset=str(args["preset"]),
             overrides=cfg_over,
             axes=dict(axes),
+            warnings=args["warnings"],
         )
-        resolve(spec.preset, None, spec.overrides, origin=str(path))  # every override checked, named by its key
+        cfg = resolve(spec.preset, None, spec.overrides, origin=str(path))  # every override checked, named by its key
+        if spec.warnings and cfg.measure.fidelity == "bound":
+            raise VvlpError(f"{_where(path, 'study.warnings')}: the bound fidelity has no fixes to warn from")
     except VvlpError as exc:  # ConfigError included; the scenario and methods lookups do not know the file
         raise VvlpError(str(exc) if str(exc).startswith(f"{path}: ") else f"{path}: {exc}") from None
+    return spec
+
+
+def _warnings(path, value) -> str | None:
+    """The thresholds of ``study.warnings`` (a string as ``run --warnings``; true: the defaults)."""
+    from ..safety.episodes import DEFAULT_THRESHOLDS, parse_thresholds
+
+    if value is None or value is False:
+        return None
+    spec = DEFAULT_THRESHOLDS if value is True else value
+    if not isinstance(spec, str):
+        raise VvlpError(f'{_where(path, "study.warnings")} = {value!r}: expected true or thresholds such as "ttc<3.0"')
+    parse_thresholds(spec, _where(path, "study.warnings ="))
     return spec
 
 
