@@ -84,6 +84,7 @@ def write_result(out: Path, spec: RunSpec, result: dict) -> None:
         "vehicle_s": result.get("vehicle_s"),
         "warm_state": result.get("warm_state"),
         "warmed": result.get("warmed"),
+        "node": result.get("node"),  # the Ray node that ran it (None: a local process)
         "finished_unix_s": time.time(),
         "spec": {k: v for k, v in spec.__dict__.items()},
         "columns": spec.columns(),

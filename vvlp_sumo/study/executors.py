@@ -92,6 +92,15 @@ def local_results(
         pending = broken
 
 
+def _execute_on_node(spec: RunSpec) -> dict:
+    """:func:`execute_run` in a Ray task, its result saying which Ray node ran it."""
+    import ray
+
+    result = execute_run(spec)
+    result["node"] = ray.get_runtime_context().get_node_id()
+    return result
+
+
 def ray_results(specs: list[RunSpec], processes: int, address: str | None, retries: int = 2) -> Iterator[dict]:
     """Results of ``specs`` from Ray tasks, as they finish."""
     try:
@@ -103,7 +112,7 @@ def ray_results(specs: list[RunSpec], processes: int, address: str | None, retri
         kwargs = {"address": address} if address else {"num_cpus": processes}
         ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
     try:
-        task = ray.remote(num_cpus=1, max_calls=1, max_retries=retries)(execute_run)
+        task = ray.remote(num_cpus=1, max_calls=1, max_retries=retries)(_execute_on_node)
         refs = {task.remote(spec): spec for spec in specs}
         while refs:
             done, _ = ray.wait(list(refs), num_returns=1)
