@@ -889,6 +889,28 @@ MUTATIONS = (
         "the estimate-based closing speed is the true one (fixes not differenced)",
         (("vvlp_sumo/safety/run_safety.py", '- (both["now"] - both["prev"]).to_numpy() / period_s', ""),),
     ),
+    Mutation(
+        "availability_reason_largest",
+        "a pair's reason without a fix is the largest of its face pairs', not the smallest",
+        (
+            (
+                "vvlp_sumo/study/availability.py",
+                "min_reason = np.minimum.reduceat(",
+                "min_reason = np.maximum.reduceat(",
+            ),
+        ),
+    ),
+    Mutation(
+        "availability_join_off_by_an_instant",
+        "the availability join matches each relation-instant with the estimates of the next instant",
+        (
+            (
+                "vvlp_sumo/study/availability.py",
+                "    inst = np.searchsorted(instants, _time_key(time_s))\n",
+                "    inst = np.searchsorted(instants, _time_key(time_s)) + 1\n",
+            ),
+        ),
+    ),
 )
 
 

@@ -459,3 +459,44 @@ def test_a_sumo_leader_behind_or_beside_the_ego_is_no_leader():
     for sumo_leader in (2, 3):  # behind; 71 deg to the side
         rel = _relations_of(poses, leader=[sumo_leader, -1, -1, -1], edge=[0, 0, 0, 0])
         assert rel.get((0, sumo_leader)) != "leader" and rel.get((sumo_leader, 0)) != "follower"
+
+
+def test_a_pairs_reason_is_the_smallest_of_its_face_pairs_without_a_fix():
+    """The availability join on hand-made tables: a pair seen by two face pairs, neither with a
+    fix (OCCLUDED and OUT_OF_FOV): OUT_OF_FOV, the smaller code; one with a fix above the cm
+    criterion: NOT_CM_LEVEL; one within it: OK and cm-level; a pair not in view keeps its link
+    reason whatever the estimates say."""
+    from vvlp_sumo.study.availability import availability_table
+
+    rel = pd.DataFrame(
+        {
+            "time_s": [0.1, 0.1, 0.1, 0.1],
+            "ego": ["a", "a", "a", "b"],
+            "target": ["b", "c", "d", "a"],
+            "relation": ["leader", "adjacent", "oncoming", "follower"],
+            "gap_m": [10.0, np.nan, np.nan, 10.0],
+            "dx_m": 0.0,
+            "dy_m": 10.0,
+            "distance_m": 10.0,  # fmt: skip
+            "link_reason": np.array([Reason.OK, Reason.OK, Reason.OK, Reason.OCCLUDED], np.int8),
+            "weather": "clear",
+            "daylight": "night",
+            "road_class": "untyped",
+            "ego_x_m": 0.0,
+            "ego_y_m": 0.0,  # fmt: skip
+        }
+    )
+    est = pd.DataFrame(
+        {
+            "time_s": 0.1,
+            "ego": ["a", "a", "a", "a", "b"],
+            "target": ["b", "b", "c", "d", "a"],
+            "method": "hybrid",
+            "reason": np.array([Reason.OCCLUDED, Reason.OUT_OF_FOV, Reason.OK, Reason.OK, Reason.OK], np.int8),
+            "sqrt_crlb_m": [np.nan, np.nan, 0.5, 0.01, 0.01],
+            "mobility_error_m": 0.0,
+        }
+    )
+    av = availability_table(rel, est, ["hybrid"])
+    assert av["reason"].tolist() == [Reason.OUT_OF_FOV, Reason.NOT_CM_LEVEL, Reason.OK, Reason.OCCLUDED]
+    assert av["fix"].tolist() == [False, True, True, False] and av["cm_level"].tolist() == [False, False, True, False]

@@ -191,7 +191,9 @@ def test_the_ray_executor_gives_identical_tables(example_local, tmp_path):
     r = cli("study", "run", str(EXAMPLE), "--out", str(out), "--executor", "ray", "--processes", "2", "--quiet")
     assert r.returncode == 0, r.stderr
     for name in driver.AGGREGATES.values():
-        pd.testing.assert_frame_equal(pd.read_parquet(out / name), pd.read_parquet(example_local / name))
+        assert (out / name).is_file() == (example_local / name).is_file()  # (warnings: a study with them)
+        if (out / name).is_file():
+            pd.testing.assert_frame_equal(pd.read_parquet(out / name), pd.read_parquet(example_local / name))
     assert (pd.read_csv(out / "runs.csv")["status"] == "complete").all()
 
 
@@ -259,7 +261,9 @@ def test_a_killed_study_reruns_only_its_missing_runs(tmp_path):
     fresh = tmp_path / "fresh"
     subprocess.run(_study_cmd(study, fresh) + ["--quiet"], cwd=tmp_path, check=True, timeout=300)
     for name in driver.AGGREGATES.values():
-        pd.testing.assert_frame_equal(pd.read_parquet(out / name), pd.read_parquet(fresh / name))
+        assert (out / name).is_file() == (fresh / name).is_file()  # (warnings: a study with them)
+        if (out / name).is_file():
+            pd.testing.assert_frame_equal(pd.read_parquet(out / name), pd.read_parquet(fresh / name))
 
 
 def test_a_failing_run_is_reported_and_the_others_complete(tmp_path):

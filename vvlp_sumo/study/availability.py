@@ -76,83 +76,139 @@ def availability_table(relations: pd.DataFrame, estimates: pd.DataFrame, methods
     """One row per relation-instant and method (columns :data:`AVAILABILITY_COLUMNS`).
 
     ``estimates`` needs ``time_s, ego, target, method, reason, sqrt_crlb_m,
-    mobility_error_m``; instants after its last one are left out (an interrupted run)."""
+    mobility_error_m``; instants after its last one are left out (an interrupted run). The
+    tables are joined on integer codes (instant, ego, target, method), not on strings: a city's
+    minute has millions of relation-instants."""
     if len(relations) == 0:
         return pd.DataFrame({c: [] for c in AVAILABILITY_COLUMNS})
-    rel = relations.copy()
-    rel["ego"], rel["target"] = rel["ego"].astype(str), rel["target"].astype(str)
-    rel["key_t"] = _time_key(rel["time_s"])
-    per_pair = _fixes_per_pair(estimates)
+    rel = relations
     if len(estimates):
-        rel = rel[rel["key_t"] <= _time_key(estimates["time_s"]).max()]
+        rel = rel[_time_key(rel["time_s"]) <= _time_key(estimates["time_s"]).max()]
+    vehicles = _vocabulary(rel["ego"], rel["target"], estimates.get("ego"), estimates.get("target"))
+    instants = np.unique(_time_key(rel["time_s"]))
+    keys = _pair_instant_keys(rel["time_s"], rel["ego"], rel["target"], instants, vehicles)
+    per_pair = _fixes_per_pair(estimates, instants, vehicles, methods)
+    link_reason = rel["link_reason"].to_numpy()
+    in_view = link_reason == Reason.OK
+    fixed = {c: rel[c].to_numpy() for c in ("time_s", "gap_m", "dx_m", "dy_m", "distance_m", "ego_x_m", "ego_y_m")}
+    labels = {c: _sorted_categorical(rel[c]) for c in ("relation", "weather", "daylight", "road_class")}
+    ego, target = (pd.Categorical(rel[c], categories=vehicles) for c in ("ego", "target"))
     out = []
-    for method in methods:
-        fx = per_pair[per_pair["method"] == method].drop(columns="method")
-        m = rel.merge(fx, on=["key_t", "ego", "target"], how="left")
-        in_view = (m["link_reason"] == Reason.OK).to_numpy()
-        missing = m["fix"].isna().to_numpy()
-        if (in_view & missing).any():  # every pair in view has estimates rows: a bookkeeping bug
-            raise AssertionError(f"{int((in_view & missing).sum())} relation-instants in view without estimates")
-        fix = in_view & m["fix"].fillna(False).to_numpy(bool)
-        cm = in_view & m["cm_level"].fillna(False).to_numpy(bool)
-        method_reason = m["fix_reason"].fillna(Reason.OK).to_numpy()
-        reason = np.where(in_view, np.where(cm, Reason.OK, method_reason), m["link_reason"].to_numpy())
+    for m, method in enumerate(methods):
+        fix, cm, method_reason, found = per_pair.lookup(keys, m)
+        if (in_view & ~found).any():  # every pair in view has estimates rows: a bookkeeping bug
+            raise AssertionError(f"{int((in_view & ~found).sum())} relation-instants in view without estimates")
+        fix, cm = in_view & fix, in_view & cm
+        reason = np.where(in_view, np.where(cm, Reason.OK, method_reason), link_reason)
         out.append(
             pd.DataFrame(
                 {
-                    "time_s": m["time_s"].to_numpy(),
-                    "ego": m["ego"].to_numpy(),
-                    "target": m["target"].to_numpy(),
-                    "relation": m["relation"].astype(str).to_numpy(),
-                    "method": method,
-                    "gap_m": m["gap_m"].to_numpy(),
-                    "dx_m": m["dx_m"].to_numpy(),
-                    "dy_m": m["dy_m"].to_numpy(),
-                    "distance_m": m["distance_m"].to_numpy(),
+                    "time_s": fixed["time_s"],
+                    "ego": ego,
+                    "target": target,
+                    **{c: labels[c] for c in ("relation",)},
+                    "method": pd.Categorical.from_codes(np.full(len(rel), m), categories=methods),
+                    **{c: fixed[c] for c in ("gap_m", "dx_m", "dy_m", "distance_m")},
                     "in_view": in_view,
                     "fix": fix,
                     "cm_level": cm,
                     "reason": reason.astype(np.int8),
-                    "weather": m["weather"].astype(str).to_numpy(),
-                    "daylight": m["daylight"].astype(str).to_numpy(),
-                    "road_class": m["road_class"].astype(str).to_numpy(),
-                    "ego_x_m": m["ego_x_m"].to_numpy(),
-                    "ego_y_m": m["ego_y_m"].to_numpy(),
+                    **{c: labels[c] for c in ("weather", "daylight", "road_class")},
+                    "ego_x_m": fixed["ego_x_m"],
+                    "ego_y_m": fixed["ego_y_m"],
                 }
             )
         )
     table = pd.concat(out, ignore_index=True)
-    for col in ("ego", "target", "relation", "method", "weather", "daylight", "road_class"):
-        table[col] = table[col].astype("category")
+    for col in ("ego", "target", "method"):  # the categories of the values present, sorted
+        table[col] = _sorted_categorical(table[col])
     return table[list(AVAILABILITY_COLUMNS)]
 
 
-def _fixes_per_pair(estimates: pd.DataFrame) -> pd.DataFrame:
-    """Per (instant, ego, target, method) over the pair's face pairs: whether some has a fix,
-    a cm-level one, and the smallest reason of those without a fix."""
-    cols = ["key_t", "ego", "target", "method", "fix", "cm_level", "fix_reason"]
-    if len(estimates) == 0:
-        dtypes = (np.int64, object, object, object, bool, bool, np.int8)
-        return pd.DataFrame({c: np.zeros(0, d) for c, d in zip(cols, dtypes)})
-    est = pd.DataFrame(
-        {
-            "key_t": _time_key(estimates["time_s"]),
-            "ego": estimates["ego"].astype(str).to_numpy(),
-            "target": estimates["target"].astype(str).to_numpy(),
-            "method": estimates["method"].astype(str).to_numpy(),
-        }
+def _vocabulary(*columns) -> list[str]:
+    """The sorted names of every categorical or string column given (None: skipped)."""
+    names: set[str] = set()
+    for col in columns:
+        if col is None:
+            continue
+        names.update(
+            map(str, col.cat.categories) if isinstance(col.dtype, pd.CategoricalDtype) else map(str, pd.unique(col))
+        )
+    return sorted(names)
+
+
+def _sorted_categorical(col: pd.Series) -> pd.Categorical:
+    """``col`` as a categorical over the sorted names of its values present (as
+    ``col.astype(str).astype("category")`` gives, without making a string per row)."""
+    cat = pd.Categorical(col)
+    present = np.unique(cat.codes[cat.codes >= 0])
+    names = np.asarray(cat.categories.astype(str))[present]
+    order = np.argsort(names, kind="stable")
+    remap = np.full(len(cat.categories), -1)
+    remap[present[order]] = np.arange(present.size)
+    codes = np.where(cat.codes >= 0, remap[cat.codes], -1)
+    return pd.Categorical.from_codes(codes, categories=list(names[order]))
+
+
+def _pair_instant_keys(time_s, ego, target, instants: np.ndarray, vehicles: list[str]) -> np.ndarray:
+    """One int64 per (instant, ego, target): the instant's index in ``instants`` and the two
+    vehicles' indices in ``vehicles`` (-1 where an instant is not among them)."""
+    inst = np.searchsorted(instants, _time_key(time_s))
+    inst = np.where(
+        (inst < instants.size) & (instants[np.minimum(inst, instants.size - 1)] == _time_key(time_s)), inst, -1
     )
+    e = pd.Categorical(ego, categories=vehicles).codes.astype(np.int64)
+    g = pd.Categorical(target, categories=vehicles).codes.astype(np.int64)
+    n = np.int64(len(vehicles))
+    return np.where(inst >= 0, (inst.astype(np.int64) * n + e) * n + g, -1)
+
+
+class _PairFixes:
+    """Per (instant, ego, target) key and method index: whether some face pair has a fix, a
+    cm-level one, and the smallest reason of those without a fix (NOT_CM_LEVEL where a fix
+    misses the criterion). ``keys``: key * n_methods + method, sorted."""
+
+    def __init__(self, keys: np.ndarray, fix: np.ndarray, cm: np.ndarray, reason: np.ndarray, n_methods: int):
+        self.keys, self.fix, self.cm, self.reason, self.n_methods = keys, fix, cm, reason, n_methods
+
+    def lookup(self, keys: np.ndarray, method: int):
+        """(fix, cm_level, reason, found) of each key (-1: none) for method index ``method``."""
+        if self.keys.size == 0:
+            none = np.zeros(keys.size, bool)
+            return none, none, np.full(keys.size, Reason.OK, np.int8), none
+        wanted = keys * self.n_methods + method
+        i = np.minimum(np.searchsorted(self.keys, wanted), self.keys.size - 1)
+        found = (keys >= 0) & (self.keys[i] == wanted)
+        return found & self.fix[i], found & self.cm[i], np.where(found, self.reason[i], Reason.OK), found
+
+
+def _fixes_per_pair(
+    estimates: pd.DataFrame, instants: np.ndarray, vehicles: list[str], methods: list[str]
+) -> _PairFixes:
+    """:class:`_PairFixes` of the estimates over each pair's face pairs."""
+    n_m = len(methods)
+    if len(estimates) == 0:
+        empty = np.zeros(0, np.int64)
+        return _PairFixes(empty, empty.astype(bool), empty.astype(bool), empty.astype(np.int8), n_m)
+    keys = _pair_instant_keys(estimates["time_s"], estimates["ego"], estimates["target"], instants, vehicles)
+    method = pd.Categorical(estimates["method"], categories=methods).codes.astype(np.int64)
+    keep = (keys >= 0) & (method >= 0)
     ok = (estimates["reason"] == Reason.OK).to_numpy()
     predicted = (estimates["sqrt_crlb_m"] + estimates["mobility_error_m"]).to_numpy()
     with np.errstate(invalid="ignore"):
-        est["fix"] = ok
-        est["cm_level"] = ok & (predicted < CM_LEVEL_M)
-    # a fix that misses the criterion: NOT_CM_LEVEL
-    est["fix_reason"] = np.where(ok, Reason.NOT_CM_LEVEL, estimates["reason"].to_numpy()).astype(np.int8)
-    g = est.groupby(["key_t", "ego", "target", "method"], sort=False)
-    agg = g.agg(fix=("fix", "any"), cm_level=("cm_level", "any"), fix_reason=("fix_reason", "min")).reset_index()
-    agg.loc[agg["fix"], "fix_reason"] = Reason.NOT_CM_LEVEL
-    return agg[cols]
+        cm = ok & (predicted < CM_LEVEL_M)
+    reason = estimates["reason"].to_numpy().astype(np.int8)
+    combined = (keys * n_m + method)[keep]
+    order = np.argsort(combined, kind="stable")
+    combined, ok, cm, reason = combined[order], ok[keep][order], cm[keep][order], reason[keep][order]
+    if combined.size == 0:
+        return _PairFixes(combined, ok, cm, reason, n_m)
+    first = np.flatnonzero(np.r_[True, combined[1:] != combined[:-1]])
+    any_fix = np.logical_or.reduceat(ok, first)
+    # the smallest reason of the face pairs without a fix; a fix that misses the criterion: NOT_CM_LEVEL
+    min_reason = np.minimum.reduceat(np.where(ok, np.iinfo(np.int8).max, reason), first)
+    min_reason = np.where(any_fix, Reason.NOT_CM_LEVEL, min_reason).astype(np.int8)
+    return _PairFixes(combined[first], any_fix, np.logical_or.reduceat(cm, first), min_reason, n_m)
 
 
 def shares(av: pd.DataFrame, by: list[str]) -> pd.DataFrame:
