@@ -16,7 +16,7 @@ from vvlp_sumo.cosim.scenarios import resolve_scenario
 from vvlp_sumo.positioning import get_methods
 from vvlp_sumo.recorder import read_run
 from vvlp_sumo.safety import episodes as ep
-from vvlp_sumo.safety.run_safety import TRUTH, safety_table, warning_tables
+from vvlp_sumo.safety.run_safety import TRUTH, by_distance, safety_table, warning_tables
 
 #: SSM's output is printed with --precision 6: a value read back is within half a unit of its
 #: last digit of the double SUMO computed; ours is that double (same state, same formula)
@@ -125,11 +125,15 @@ def _warnings(relations, estimates, latency_s=0.0, spec="ttc<3"):
 def test_an_oracle_estimate_warns_exactly_with_the_truth():
     """Fixes equal to the truth: the same measures at every instant, 0 missed, 0 false, lead-time
     error 0."""
-    safety, _, s = _warnings(*_closing_pair())
+    safety, episodes, s = _warnings(*_closing_pair())
     mine, truth = safety[safety["source"] == "m"], safety[safety["source"] == TRUTH]
     for m in ("ttc", "drac", "mdrac", "tgap"):
         np.testing.assert_allclose(mine[m].to_numpy()[1:], truth[m].to_numpy()[1:], rtol=1e-9)
     assert (s.true_episodes, s.missed, s.false_warnings, s.lead_time_median_s) == (1, 0, 0, 0.0)
+    # the threat begins at 5.1 s, 14.5 m behind the leader: the 10-20 m bin
+    rows = by_distance(episodes).to_dict("records")
+    assert rows == [{"threshold": "ttc<3", "method": "m", "gap_lo_m": 10.0, "gap_hi_m": 20.0,
+                     "true_episodes": 1, "missed": 0, "false_warnings": 0}]  # fmt: skip
 
 
 @pytest.mark.parametrize("b_m", [-1.0, -0.4, 0.5, 1.5])

@@ -72,13 +72,15 @@ def parse_thresholds(text: str, where: str = "--thresholds") -> list[Threshold]:
 
 
 def episodes(frame: pd.DataFrame, threshold: Threshold, step_s: float) -> pd.DataFrame:
-    """The episodes of ``frame`` (rows: time_s, ego, target, source and the measure's column;
-    each source's instants of a pair ``step_s`` apart): columns source, ego, target, onset_s,
-    end_s (the first and last instants beyond the threshold)."""
+    """The episodes of ``frame`` (rows: time_s, ego, target, source, gap_m and the measure's
+    column; each source's instants of a pair ``step_s`` apart): columns source, ego, target,
+    onset_s, end_s (the first and last instants beyond the threshold), onset_gap_m (the
+    source's gap at the onset)."""
     keys = ["source", "ego", "target"]
-    f = frame.loc[threshold.beyond(frame[threshold.measure].to_numpy()), keys + ["time_s"]]
+    f = frame.loc[threshold.beyond(frame[threshold.measure].to_numpy()), keys + ["time_s", "gap_m"]]
     if f.empty:
-        return pd.DataFrame({k: pd.Series(dtype=object) for k in keys} | {"onset_s": [], "end_s": []})
+        empty = {"onset_s": [], "end_s": [], "onset_gap_m": []}
+        return pd.DataFrame({k: pd.Series(dtype=object) for k in keys} | empty)
     f = f.sort_values(keys + ["time_s"], kind="stable")
     t = f["time_s"].to_numpy()
     same = np.ones(len(f), bool)
@@ -91,7 +93,7 @@ def episodes(frame: pd.DataFrame, threshold: Threshold, step_s: float) -> pd.Dat
     new[1:] |= (t[1:] - t[:-1]) > 1.5 * step_s
     first, last = np.flatnonzero(new), np.r_[np.flatnonzero(new)[1:] - 1, len(f) - 1]
     out = f.iloc[first][keys].reset_index(drop=True).astype(str)
-    out["onset_s"], out["end_s"] = t[first], t[last]
+    out["onset_s"], out["end_s"], out["onset_gap_m"] = t[first], t[last], f["gap_m"].to_numpy()[first]
     return out
 
 

@@ -30,6 +30,10 @@ from .measures import MEASURES, all_measures
 
 TRUTH = "truth"
 
+#: the bins of the true gap at a threat's onset [m] of the per-distance counts (a leader within
+#: the receivers' 50 m range)
+GAP_BINS_M = (0.0, 10.0, 20.0, 30.0, 50.0)
+
 #: the safety table's columns (docs/warnings.md)
 SAFETY_COLUMNS = ("time_s", "ego", "target", "source", "gap_m", "closing_m_s", "ego_speed_m_s", *MEASURES)
 
@@ -113,7 +117,7 @@ def warning_tables(
     """(episodes, summary): every episode of every source and threshold (the true ones with
     ``detected`` and ``lead_time_s`` per method, the estimate-based ones with ``false``), and
     per threshold x method the counts: true_episodes, detected, missed, false_warnings and the
-    lead-time error's median, min and max [s]."""
+    lead-time error's median, min and max [s] (:func:`by_distance`: the same per onset gap)."""
     all_eps, rows = [], []
     methods = [s for s in pd.unique(safety["source"]) if s != TRUTH]
     for thr in thresholds:
@@ -140,6 +144,25 @@ def warning_tables(
             )
     episodes = pd.concat(all_eps, ignore_index=True) if all_eps else pd.DataFrame()
     return episodes, pd.DataFrame(rows)
+
+
+def by_distance(episodes: pd.DataFrame, edges=GAP_BINS_M) -> pd.DataFrame:
+    """Per threshold, method and bin [lo, hi) of the gap at the onset (``gap_lo_m``,
+    ``gap_hi_m``; the true gap for true episodes, the method's for its false warnings):
+    true_episodes, missed, false_warnings."""
+    e = episodes[episodes["method"] != TRUTH]
+    edges = np.asarray(edges, float)
+    i = np.searchsorted(edges, e["onset_gap_m"].to_numpy(float), side="right") - 1
+    inside = (i >= 0) & (i < edges.size - 1)
+    e = e[inside].assign(gap_lo_m=edges[i[inside]], gap_hi_m=edges[i[inside] + 1])
+    true_eps = e[e["source"] == TRUTH]
+    false_eps = e[(e["source"] != TRUTH) & (e["false"] == True)]  # noqa: E712 (object column of bools and NaN)
+    keys = ["threshold", "method", "gap_lo_m", "gap_hi_m"]
+    counts = true_eps.groupby(keys).agg(true_episodes=("detected", "size"), detected=("detected", "sum"))
+    counts["missed"] = counts["true_episodes"] - counts["detected"]
+    false = false_eps.groupby(keys).size().rename("false_warnings")
+    out = counts.drop(columns="detected").join(false, how="outer").fillna(0).astype(int)
+    return out.reset_index()
 
 
 def run_warnings(
@@ -169,11 +192,12 @@ def run_warnings(
 
 
 def write_warning_tables(out_dir: str | Path, safety: pd.DataFrame, episodes: pd.DataFrame, summary: pd.DataFrame):
-    """safety.parquet, warning_episodes.parquet and warnings.parquet in the run folder; returns
-    their paths."""
+    """safety.parquet, warning_episodes.parquet, warnings.parquet and warnings_distance.parquet
+    (:func:`by_distance`) in the run folder; returns their paths."""
     out = Path(out_dir)
     paths = []
-    for name, frame in (("safety", safety), ("warning_episodes", episodes), ("warnings", summary)):
+    tables = (("safety", safety), ("warning_episodes", episodes), ("warnings", summary))
+    for name, frame in (*tables, ("warnings_distance", by_distance(episodes))):
         path = out / f"{name}.parquet"
         frame.to_parquet(path, index=False)
         paths.append(path)
