@@ -35,9 +35,12 @@ def write_warnings_report(out_dir: str | Path, thresholds: list[Threshold], late
 
 def _text(summary: pd.DataFrame, safety: pd.DataFrame, latency_s: float) -> str:
     truth = safety[safety["source"] == TRUTH]
+    head = f"## Collision warnings (leaders; latency {latency_s:g} s; docs/warnings.md)"
+    if truth.empty:
+        return f"\n{head}\nno leader relation-instant in this run (no follower behind a leader in range)\n"
     lines = [
         "",
-        f"## Collision warnings (leaders; latency {latency_s:g} s; docs/warnings.md)",
+        head,
         f"{len(truth)} leader relation-instants, lowest true TTC "
         + (f"{np.nanmin(truth['ttc']):.2f} s" if np.isfinite(truth["ttc"]).any() else "none (never closing in)"),
         "",
@@ -100,7 +103,10 @@ def _counts_figure(summary: pd.DataFrame, methods, colours, path: Path) -> Path:
         ax.set_ylim(0, max(1.0, ax.get_ylim()[1]))
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("warning episodes")
-    axes[0][0].legend(fontsize=7)
+    if names:
+        axes[0][0].legend(fontsize=7)
+    else:
+        axes[0][0].set_title("no leader relation-instant: no warning episodes", fontsize=9)
     fig.suptitle("Missed and false warnings per method")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
