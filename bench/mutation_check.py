@@ -911,6 +911,17 @@ MUTATIONS = (
             ),
         ),
     ),
+    Mutation(
+        "replay_warning_closing_sign",
+        "a replay's closing speed with the wrong sign (an approaching target reads as pulling away)",
+        (
+            (
+                "vvlp_sumo/safety/replay_warnings.py",
+                "closing[:, 1:] = -np.diff(gap_m, axis=1)",
+                "closing[:, 1:] = np.diff(gap_m, axis=1)",
+            ),
+        ),
+    ),
 )
 
 

@@ -207,3 +207,28 @@ def test_the_paper_help_states_each_experiments_default_iterations():
     text = " ".join(next(a.help for a in paper._actions if "--iterations" in a.option_strings).split())
     stated = dict(re.findall(r"(es\d) (\d+)", text))
     assert stated == {n: str(get_experiment(n).default_iterations) for n in EXPERIMENTS}
+
+
+def test_es5_as_a_warning_case_an_oracle_warns_of_every_threat_and_nothing_else():
+    """The recorded pair's truth TTC falls below 4 s (3.52 s at its lowest): fixes equal to the
+    truth warn of that threat in every iteration, on time, with no false warning; the run's
+    table carries the truth TTC and each method's warning columns."""
+    import dataclasses
+
+    from vvlp_sumo.safety.episodes import parse_thresholds
+    from vvlp_sumo.safety.replay_warnings import replay_warnings
+
+    cfg = preset("physics")
+    traj = recorded_trajectory(str(SYN), "2", "1", None, None, cfg.positioning.recorded_pair_frame)
+    result = replay(traj, cfg, get_methods("hybrid"), 3, 0)
+    truth = result.truth_xy_m
+    oracle = (np.tile(truth[:, 0], (3, 1)), np.tile(truth[:, 1], (3, 1)), np.zeros((3, len(truth)), np.int8))
+    w = replay_warnings(dataclasses.replace(result, fixes={"oracle": oracle}), parse_thresholds("ttc<4")[0])
+    assert 3.5 < np.nanmin(w["truth"]) < 3.53
+    o = w["oracle"]
+    assert (o["true_episodes"], o["detected"], o["false_warnings"]) == (3, 3, 0)
+    np.testing.assert_array_equal(o["lead_times_s"], 0.0)
+    table = run_es5(preset("physics"), 2, 0, tracks=str(SYN), ego="2", target="1")
+    for col in ("ttc_true_s", "warning_share", "threat_detected_share", "false_warnings_per_iteration"):
+        assert col in table
+    assert np.nanmin(table["ttc_true_s"]) == pytest.approx(np.nanmin(w["truth"]), abs=1e-9)

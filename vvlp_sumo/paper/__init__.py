@@ -129,6 +129,7 @@ def replay_table(
     iterations: int,
     seed: int,
     tracked_methods: tuple[str, ...] = (),
+    on_chunk=None,
     **labels,
 ) -> "pd.DataFrame":
     """Relative-trajectory replays (:func:`vvlp_sumo.relative.replay`, in chunks of
@@ -137,7 +138,8 @@ def replay_table(
     mean of the error, sqrt(CRLB), the mean of the max error over the following period, the
     valid share and the share of iterations whose trilateration had no intersection
     (NO_INTERSECTION: the std is over the valid fixes only); ``labels`` become constant columns
-    (first)."""
+    (first). ``on_chunk(result)``: called with each chunk's
+    :class:`vvlp_sumo.relative.ReplayResult` (e.g. ES5's warnings)."""
     import numpy as np
     import pandas as pd
 
@@ -152,6 +154,8 @@ def replay_table(
     for n, s in chunk_seeds(iterations, seed):
         result = replay(traj, cfg, estimators, n, s)
         first = first or result
+        if on_chunk is not None:
+            on_chunk(result)
         for name, (x, y, reason) in result.fixes.items():
             stats.setdefault(name, SurveyStats()).add(x - result.truth_xy_m[:, 0], y - result.truth_xy_m[:, 1])
             no_meet[name] = no_meet.get(name, 0) + np.sum(reason == Reason.NO_INTERSECTION, axis=0)

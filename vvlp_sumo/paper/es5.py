@@ -31,6 +31,8 @@ from ..config import Config
 from ..errors import VvlpError
 from ..geometry import Vehicles
 from ..relative import RelativeTrajectory, from_vehicles
+from ..safety.episodes import parse_thresholds
+from ..safety.replay_warnings import ReplayWarnings
 from . import Experiment, conditions_of, replay_table, write_table_and_figure
 
 CONDITIONS = (
@@ -46,6 +48,8 @@ CONDITIONS = (
 METHODS = ("hybrid", "fused")
 TRACKED_METHODS = ("hybrid", "fused")
 SAMPLE_RATE_HZ = 1000.0
+#: ES5 as a warning case: SSM's default TTC threshold (docs/warnings.md)
+WARNING = parse_thresholds("ttc<3.0")[0]
 #: The survey's ES5 window: the first 1.5 s of the frames the pair shares (DR_DEU_Merging_MT,
 #: vehicles 24 and 25: 42.2-43.7 s); --end-ms sets another end.
 WINDOW_S = 1.5
@@ -128,6 +132,7 @@ def run_es5(
     tables = []
     for weather, daylight in CONDITIONS:
         run_cfg = cfg.replace({"weather.condition": weather, "daylight.condition": daylight}, origin="ES5")
+        warnings = ReplayWarnings(WARNING)
         table = replay_table(
             traj,
             run_cfg,
@@ -135,14 +140,34 @@ def run_es5(
             iterations,
             seed,
             TRACKED_METHODS,
+            on_chunk=warnings.add,
             trajectory=source,
             condition=f"{weather}, {daylight.replace('_', ' ')}",
             **conditions_of(run_cfg),
         )
+        table = _with_warnings(table, warnings)
         tables.append(table.rename(columns={"t_reference_s": "t_s"}))
         if progress:
             progress(1)
     return pd.concat(tables, ignore_index=True)
+
+
+def _with_warnings(table: pd.DataFrame, warnings: ReplayWarnings) -> pd.DataFrame:
+    """The replay table with each method's warning columns (:class:`ReplayWarnings`)."""
+    parts = []
+    for method, g in table.groupby("method", sort=False):
+        cols = warnings.columns(method)
+        parts.append(g.assign(**{k: (v[g["estimate"].to_numpy()] if np.ndim(v) else v) for k, v in cols.items()}))
+    return pd.concat(parts).loc[table.index]
+
+
+def warning_summary(table: pd.DataFrame) -> pd.DataFrame:
+    """Per condition and method: the share of iterations whose fixes warned of each true TTC
+    < 3 s episode (within 0.5 s before its onset to its end), the false warnings per iteration
+    and the median lead-time error [s] (docs/warnings.md)."""
+    cols = ["threat_detected_share", "false_warnings_per_iteration", "lead_time_median_s"]
+    out = table.groupby(["condition", "method"], sort=False)[cols].first().reset_index()
+    return out.assign(min_ttc_true_s=table.groupby(["condition", "method"], sort=False)["ttc_true_s"].min().to_numpy())
 
 
 def condition_summary(table: pd.DataFrame) -> pd.DataFrame:
@@ -163,7 +188,8 @@ def condition_summary(table: pd.DataFrame) -> pd.DataFrame:
 def write_es5(out_dir, table: pd.DataFrame) -> list[Path]:
     from ..report.es5_plot import plot_es5
 
-    return write_table_and_figure(out_dir, "es5", table, plot_es5, {"conditions": condition_summary(table)})
+    summaries = {"conditions": condition_summary(table), "warnings": warning_summary(table)}
+    return write_table_and_figure(out_dir, "es5", table, plot_es5, summaries)
 
 
 def summary_es5(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
@@ -173,7 +199,25 @@ def summary_es5(table: pd.DataFrame, cfg: Config, iterations: int) -> str:
         f"ES5 ({cfg.preset} preset, {iterations} iterations, {table.trajectory.iloc[0]}): "
         "hybrid, medians along the track [m]"
     )
-    return head + "\n" + s.to_string(index=False, float_format="{:.3g}".format)
+    w = warning_summary(table)
+    lowest = float(w["min_ttc_true_s"].min())
+    warn_head = (
+        f"\nES5 as a warning case (TTC < {WARNING.value:g} s; lowest true TTC {lowest:.2f} s): "
+        + (
+            "share of iterations warned of the threat, false warnings per iteration, median lead-time error [s]"
+            if np.isfinite(w["threat_detected_share"]).any()
+            else "no true episode in this window; false warnings per iteration"
+        )  # fmt: skip
+    )
+    w = w.pivot(index="condition", columns="method", values=["threat_detected_share", "false_warnings_per_iteration"])
+    return (
+        head
+        + "\n"
+        + s.to_string(index=False, float_format="{:.3g}".format)
+        + warn_head
+        + "\n"
+        + w.to_string(float_format="{:.3g}".format)
+    )
 
 
 EXPERIMENT = Experiment(

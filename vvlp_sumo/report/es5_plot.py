@@ -16,7 +16,7 @@ COLOUR = {"night": "tab:blue", "indirect_sun": "tab:orange", "direct_sun": "tab:
 
 
 def plot_es5(table: pd.DataFrame, path) -> None:
-    fig, (ax_s, ax_m) = plt.subplots(1, 2, figsize=(12, 4.6), constrained_layout=True)
+    fig, (ax_s, ax_m, ax_w) = plt.subplots(1, 3, figsize=(17, 4.6), constrained_layout=True)
     hyb = table[table.method == "hybrid"]
     for (cond, weather, daylight), g in hyb.groupby(["condition", "weather", "daylight"], sort=False):
         kw = dict(ls=STYLE[weather], color=COLOUR[daylight], label=cond)
@@ -26,8 +26,9 @@ def plot_es5(table: pd.DataFrame, path) -> None:
     ax_s.set(title="(a) hybrid: std of the positioning error", xlabel=xlabel, ylabel="[m]")
     ax_m.set(title="(b) hybrid: mean of the positioning error", xlabel=xlabel, ylabel="[m]")
     mark_cm_level((ax_s, ax_m))
-    for ax in (ax_s, ax_m):  # the whole recording: instants without a fix show as gaps
+    for ax in (ax_s, ax_m, ax_w):  # the whole recording: instants without a fix show as gaps
         ax.set_xlim(table.t_s.min(), table.t_s.max())
+    _warning_panel(ax_w, table, xlabel)
     ax_m.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     fig.suptitle(
         f"ES5 - recorded collision threat ({table.trajectory.iloc[0]}), "
@@ -35,3 +36,17 @@ def plot_es5(table: pd.DataFrame, path) -> None:
     )
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _warning_panel(ax, table: pd.DataFrame, xlabel: str) -> None:
+    """(c) the true TTC along the recording and the share of iterations whose hybrid fixes warn
+    (TTC below the threshold) per condition (docs/warnings.md)."""
+    hyb = table[table.method == "hybrid"]
+    first = hyb[hyb.condition == hyb.condition.iloc[0]]
+    ax.plot(first.t_s, first.ttc_true_s, color="black", lw=2, label="true TTC")
+    ax.axhline(3.0, color="grey", ls="--", lw=1)
+    ax.set(title="(c) TTC (truth) and hybrid's warning share", xlabel=xlabel, ylabel="TTC [s]", ylim=(0, 10))
+    share = ax.twinx()
+    for (cond, weather, daylight), g in hyb.groupby(["condition", "weather", "daylight"], sort=False):
+        share.plot(g.t_s, g.warning_share, ls=STYLE[weather], color=COLOUR[daylight], lw=1)
+    share.set(ylabel="share of iterations with TTC < 3 s", ylim=(0, 1.05))

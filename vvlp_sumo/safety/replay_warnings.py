@@ -1,0 +1,100 @@
+"""Collision warnings of a relative-trajectory replay (the paper's recorded collision threat,
+ES5): the truth's TTC along the recording and, per Monte-Carlo iteration, each method's, with
+the episode comparison of :mod:`.episodes` per iteration.
+
+The ego's receivers and the target's lights sit on the two bumpers, so TX 1's along-axis
+coordinate in the ego's front receiver frame is the space gap (truth: ``truth_xy_m``; a method:
+its fix). The closing speed is the difference of successive estimates over their spacing, for
+the truth as for every method (a method without a fix at either instant has none)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from . import episodes as ep
+from .measures import all_measures
+from .run_safety import TRUTH
+
+
+def _frame(source: str, t_s: np.ndarray, gap_m: np.ndarray) -> pd.DataFrame:
+    """Rows of one source: ``gap_m`` (n_iter, n_est), one pair per iteration (target = its
+    index), measures from the gap and its successive differences."""
+    n_iter, n_est = gap_m.shape
+    closing = np.full_like(gap_m, np.nan)
+    closing[:, 1:] = -np.diff(gap_m, axis=1) / np.diff(t_s)
+    m = all_measures(gap_m.ravel(), closing.ravel(), np.full(gap_m.size, np.nan))
+    return pd.DataFrame(
+        {
+            "time_s": np.tile(t_s, n_iter),
+            "ego": "ego",
+            "target": np.repeat(np.arange(n_iter).astype(str), n_est),
+            "source": source,
+            "gap_m": gap_m.ravel(),
+            "closing_m_s": closing.ravel(),
+            **m,
+        }
+    )
+
+
+def replay_warnings(result, threshold: ep.Threshold) -> dict[str, dict]:
+    """Per method of a :class:`vvlp_sumo.relative.ReplayResult`: the counts over its
+    iterations (true_episodes, detected, false_warnings, iterations), the lead-time errors [s]
+    of the detected episodes, and per estimate the share of iterations beyond the threshold
+    (``warning``); ``truth``: the truth's measure per estimate."""
+    t = np.asarray(result.t_estimate_s, float)
+    step_s = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    n_iter = next(iter(result.fixes.values()))[0].shape[0]
+    truth = _frame(TRUTH, t, np.tile(result.truth_xy_m[:, 1], (n_iter, 1)))
+    true_eps = ep.episodes(truth, threshold, step_s)
+    out = {"truth": truth[threshold.measure].to_numpy()[: t.size]}
+    for name, (_, y, _) in result.fixes.items():
+        mine = _frame(name, t, y)
+        detected, est = ep.compare(true_eps, ep.episodes(mine, threshold, step_s))
+        values = mine[threshold.measure].to_numpy().reshape(n_iter, t.size)
+        out[name] = {
+            "true_episodes": len(detected),
+            "detected": int(detected["detected"].sum()),
+            "false_warnings": int(est["false"].sum()),
+            "iterations": n_iter,
+            "lead_times_s": detected["lead_time_s"].dropna().to_numpy(),
+            "warning": threshold.beyond(values).mean(axis=0),
+        }
+    return out
+
+
+class ReplayWarnings:
+    """:func:`replay_warnings` summed over the chunks of one replay (the experiments draw their
+    iterations in chunks)."""
+
+    def __init__(self, threshold: ep.Threshold):
+        self.threshold = threshold
+        self.truth: np.ndarray | None = None
+        self.per_method: dict[str, dict] = {}
+
+    def add(self, result) -> None:
+        for name, w in replay_warnings(result, self.threshold).items():
+            if name == "truth":
+                self.truth = w
+                continue
+            acc = self.per_method.setdefault(
+                name, {"warning_sum": 0.0, "lead": [], "true": 0, "det": 0, "false": 0, "n": 0}
+            )
+            acc["warning_sum"] = acc["warning_sum"] + w["warning"] * w["iterations"]
+            acc["lead"].append(w["lead_times_s"])
+            acc["true"] += w["true_episodes"]
+            acc["det"] += w["detected"]
+            acc["false"] += w["false_warnings"]
+            acc["n"] += w["iterations"]
+
+    def columns(self, method: str) -> dict:
+        """The replay table's warning columns of ``method`` (docs/warnings.md)."""
+        acc = self.per_method[method]
+        lead = np.concatenate(acc["lead"]) if acc["lead"] else np.zeros(0)
+        return {
+            "ttc_true_s" if self.threshold.measure == "ttc" else f"{self.threshold.measure}_true": self.truth,
+            "warning_share": acc["warning_sum"] / max(acc["n"], 1),
+            "threat_detected_share": acc["det"] / acc["true"] if acc["true"] else np.nan,
+            "false_warnings_per_iteration": acc["false"] / max(acc["n"], 1),
+            "lead_time_median_s": float(np.median(lead)) if lead.size else np.nan,
+        }
