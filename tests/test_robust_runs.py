@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from cli_helpers import cli, one_line_error, spawn, wait_for_parts
 
-from vvlp_sumo.recorder import read_table
+from vvlp_sumo.recorder import read_run, read_table
 
 
 def manifest(folder):
@@ -191,3 +191,33 @@ def test_a_ctrl_c_that_a_library_re_raised_still_ends_the_run_as_interrupted(tmp
         with run:
             run.run()
     assert manifest(out)["status"] == "interrupted"
+
+
+def test_runs_sharing_a_warm_cache_step_the_warm_up_once_and_equal_each_other(tmp_path):
+    """run --warm-cache: the first run saves SUMO's state at --begin, the second loads it (and
+    says so); both runs' estimates are equal row for row. Without --begin it is a one-line error."""
+    cache = tmp_path / "warm"
+    args = [
+        "run",
+        "platoon",
+        "--begin",
+        "5",
+        "--duration",
+        "1",
+        "--methods",
+        "hybrid",
+        "--quiet",
+        "--warm-cache",
+        str(cache),
+    ]
+    first = cli(*args, "--out", str(tmp_path / "a"))
+    second = cli(*args, "--out", str(tmp_path / "b"))
+    assert first.returncode == 0 and "warm start: saved" in first.stderr, first.stderr
+    assert second.returncode == 0 and "warm start: loaded" in second.stderr, second.stderr
+    assert len(list(cache.glob("*.state.xml.gz"))) == 1
+    a, b = (read_run(tmp_path / d).table("estimates") for d in ("a", "b"))
+    assert len(a) > 0
+    pd.testing.assert_frame_equal(a, b)
+    one_line_error(
+        cli("run", "platoon", "--warm-cache", str(cache), "--out", str(tmp_path / "c")), "--warm-cache needs --begin"
+    )

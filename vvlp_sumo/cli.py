@@ -227,6 +227,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
             sumo_args += shlex.split(args.sumo_args)
         except ValueError as exc:
             raise VvlpError(f"--sumo-args {args.sumo_args!r}: {exc}") from None
+    if args.warm_cache is not None:  # SUMO alone up to --begin once per key, its state loaded after
+        from .cosim.warm_start import warm_state
+
+        if not (args.begin or 0.0) > 0:
+            raise VvlpError("--warm-cache needs --begin S > 0 (the warm-up it saves)")
+        state, made = warm_state(sumocfg, args.seed, tuple(sumo_args), args.begin, args.warm_cache)
+        print(f"warm start: {'saved' if made else 'loaded'} {state}", file=sys.stderr)
+        sumo_args += ["--load-state", str(state)]
     gui = None
     if args.gui:
         import os
@@ -489,6 +497,13 @@ def _add_run_commands(sub) -> None:
         help="run SUMO alone (warm-up) until S seconds, then start VLP (default 0; a replay: its first sample)",
     )
     rn.add_argument("--overwrite", action="store_true", help="replace a previous run in --out")
+    rn.add_argument(
+        "--warm-cache",
+        default=None,
+        metavar="DIR",
+        help="keep SUMO's state at --begin in DIR and load it on later runs of the same scenario, seed, "
+        "demand and --begin (docs/cosim.md)",
+    )
     rn.add_argument("--chunk-rows", type=int, default=200_000, help="rows per parquet part (default 200000)")
     rn.add_argument(
         "--measurements",
