@@ -922,6 +922,17 @@ MUTATIONS = (
             ),
         ),
     ),
+    Mutation(
+        "concat_codes_unchecked",
+        "parts' categorical codes concatenated as they are also where their categories differ",
+        (
+            (
+                "vvlp_sumo/recorder.py",
+                "    if all(longest[: len(d.categories)].equals(d.categories) for d in dtypes.values()):",
+                "    if True:",
+            ),
+        ),
+    ),
 )
 
 

@@ -127,3 +127,24 @@ def test_docs_schema_lists_exactly_the_columns_of_the_code():
     assert est[:n] == list(schema.ESTIMATES_COLUMNS)
     assert sorted(est[n:]) == sorted(schema.CONTEXT_COLUMNS)
     assert documented("links") == list(schema.LINKS_COLUMNS)
+
+
+@pytest.mark.parametrize(
+    "categories",
+    [(["a", "b"], ["a", "b", "c"], ["a", "b"]), (["a", "b"], ["b", "a"], ["c"])],
+    ids=["growing (a registry's)", "unrelated"],
+)
+def test_concatenated_parts_keep_every_name(categories):
+    """concat_frames of parts whose vehicle categories grow (a prefix of the longest: codes kept)
+    or differ (pandas' union): the same names row for row as concatenating strings, and a
+    categorical result."""
+    rng = np.random.default_rng(0)
+    frames = []
+    for cats in categories:
+        codes = rng.integers(0, len(cats), 5)
+        frames.append(pd.DataFrame({"ego": pd.Categorical.from_codes(codes, categories=cats), "x": rng.random(5)}))
+    joined = concat_frames(frames)
+    assert isinstance(joined["ego"].dtype, pd.CategoricalDtype)
+    expected = pd.concat([f.astype({"ego": str}) for f in frames], ignore_index=True)
+    assert joined["ego"].astype(str).tolist() == expected["ego"].tolist()
+    np.testing.assert_array_equal(joined["x"], expected["x"])

@@ -18,6 +18,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 from pandas.api.types import union_categoricals
@@ -189,10 +190,24 @@ def concat_frames(frames: list[pd.DataFrame]) -> pd.DataFrame:
     for c in frames[0].columns:
         parts = [f[c] for f in frames]
         if all(isinstance(p.dtype, pd.CategoricalDtype) for p in parts):
-            cols[c] = union_categoricals(parts)
+            cols[c] = _concat_categoricals(parts)
+        elif all(isinstance(p.dtype, np.dtype) for p in parts) and len({p.dtype for p in parts}) == 1:
+            cols[c] = np.concatenate([p.to_numpy() for p in parts])  # (numeric and bool columns: no index work)
         else:
             cols[c] = pd.concat(parts, ignore_index=True)
     return pd.DataFrame(cols)
+
+
+def _concat_categoricals(parts: list[pd.Series]) -> pd.Categorical:
+    """The parts as one categorical over the union of their categories. A run's vehicle
+    categories only grow (the registry appends): where every part's categories begin the
+    longest one's, the codes stand as they are; else pandas' union."""
+    dtypes = {id(p.dtype): p.dtype for p in parts}  # (frames of a run share their dtype objects)
+    longest = max((d.categories for d in dtypes.values()), key=len)
+    if all(longest[: len(d.categories)].equals(d.categories) for d in dtypes.values()):
+        codes = np.concatenate([p.cat.codes.to_numpy() for p in parts])
+        return pd.Categorical.from_codes(codes, dtype=pd.CategoricalDtype(longest, ordered=parts[0].cat.ordered))
+    return union_categoricals(parts)
 
 
 def read_table(out_dir: str | Path, table: str, columns: list[str] | None = None) -> pd.DataFrame:

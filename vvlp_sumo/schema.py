@@ -84,6 +84,22 @@ RELATIONS_COLUMNS = (
 )
 
 
+_VEHICLE_DTYPES: dict = {}
+
+
+def vehicle_dtype(registry_ids: list) -> pd.CategoricalDtype:
+    """The categorical dtype of a run's vehicle names (the registry's list, which only grows):
+    one object per length, so that a run's frames share it until a vehicle registers (their
+    concatenation then needs no union of categories)."""
+    key = (id(registry_ids), len(registry_ids))
+    dtype = _VEHICLE_DTYPES.get(key)
+    if dtype is None:
+        if len(_VEHICLE_DTYPES) > 64:  # (one run's recent lengths are what is reused)
+            _VEHICLE_DTYPES.clear()
+        dtype = _VEHICLE_DTYPES[key] = pd.CategoricalDtype(list(registry_ids))
+    return dtype
+
+
 def relations_frame(
     time_s: float,
     ego: np.ndarray,
@@ -110,7 +126,7 @@ def relations_frame(
     the network frame."""
     from .relations import RELATIONS
 
-    vehicles = pd.CategoricalDtype(registry_ids)
+    vehicles = vehicle_dtype(registry_ids)
     cols = {
         "time_s": np.full(len(ego), time_s),
         "ego": pd.Categorical.from_codes(ego, dtype=vehicles),
@@ -223,7 +239,7 @@ def _tile(a, k: int):
 
 def _names(cols: dict, registry_ids: list) -> dict:
     """Vehicle and face columns (registry / face indices) as dictionary-encoded strings."""
-    vehicles = pd.CategoricalDtype(registry_ids)
+    vehicles = vehicle_dtype(registry_ids)
     faces = pd.CategoricalDtype(list(FACE_NAMES))
     return {
         "ego": pd.Categorical.from_codes(cols["ego"], dtype=vehicles),
