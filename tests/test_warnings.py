@@ -164,6 +164,25 @@ def test_the_closing_speed_comes_from_successive_fixes():
     np.testing.assert_allclose(mine["ttc"], (mine["gap_m"] / 3.5), rtol=1e-12)
 
 
+def test_a_tracked_method_closes_in_at_its_tracks_velocity(tmp_path):
+    """A tracked method's closing speed is its track's (-vy_est_m_s), not a difference of its
+    fixes; a SUMO run writes that velocity for tracked methods' fixes only."""
+    relations, estimates = _closing_pair()
+    tracked = estimates.assign(vy_est_m_s=-3.0)  # the track says 3 m/s, the fixes 5 m/s
+    safety, *_ = _warnings(relations, tracked)
+    mine = safety[(safety["source"] == "m")]
+    np.testing.assert_allclose(mine["closing_m_s"], 3.0, rtol=0, atol=1e-12)
+    out = tmp_path / "run"
+    with SumoRun(resolve_scenario("platoon"), preset("physics"), get_methods("hybrid,hybrid_tracked"),
+                 duration_s=1.0, out_dir=out) as run:  # fmt: skip
+        run.run()
+    est = read_run(out).table("estimates")
+    ok = est["reason"] == 0
+    track = est["method"].astype(str) == "hybrid_tracked"
+    assert np.isfinite(est.loc[track & ok, "vy_est_m_s"]).all() and (track & ok).sum() >= 50
+    assert est.loc[~track, "vy_est_m_s"].isna().all() and est.loc[~ok, "vy_est_m_s"].isna().all()
+
+
 def test_no_fix_breaks_an_episode_and_an_outage_misses_the_warning():
     """Instants without a fix (reason not OK) have no measures: an outage over the whole threat
     misses it; one in its middle splits the estimate-based episode in two (both overlap the

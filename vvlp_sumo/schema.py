@@ -31,6 +31,8 @@ ESTIMATES_COLUMNS = (
     "y_true_m",
     "x_est_m",
     "y_est_m",
+    "vx_est_m_s",
+    "vy_est_m_s",
     "error_m",
     "max_error_m",
     "sqrt_crlb_m",
@@ -185,11 +187,13 @@ def estimates_frame(
     mobility_error_m: np.ndarray,
     context: dict,
     registry_ids: list,
+    velocity_xy_m_s: dict | None = None,
 ) -> pd.DataFrame:
     """The estimates rows of n pair-instants and k methods (method-major): ``fixes`` name ->
     :class:`~vvlp_sumo.positioning.Fix`; ``truth_xy_m`` (n, 2) TX 1 at the error reference;
     ``error_m``, ``max_error_m``, ``sqrt_crlb_m``, ``mobility_error_m`` (k, n); ``context``
-    per-row SUMO columns."""
+    per-row SUMO columns; ``velocity_xy_m_s`` name -> (vx, vy) (n,) each: a tracked method's
+    track velocity (the others' columns NaN)."""
     n, k = len(pairs.ego), len(fixes)
     tile = lambda a: _tile(a, k)
     cols = {
@@ -203,6 +207,7 @@ def estimates_frame(
         "y_true_m": tile(truth_xy_m[:, 1]),
         "x_est_m": np.concatenate([f.x_m for f in fixes.values()]),
         "y_est_m": np.concatenate([f.y_m for f in fixes.values()]),
+        **_velocity_columns(fixes, velocity_xy_m_s or {}, n),
         "error_m": np.ravel(error_m),
         "max_error_m": np.ravel(max_error_m),
         "sqrt_crlb_m": np.ravel(sqrt_crlb_m),
@@ -215,6 +220,20 @@ def estimates_frame(
     cols["reason"][unscored] = Reason.NO_TRUTH
     cols.update({key: tile(val) for key, val in context.items()})
     return pd.DataFrame(cols | _names(cols, registry_ids))
+
+
+def _velocity_columns(fixes: dict, velocity: dict, n: int) -> dict:
+    """vx_est_m_s, vy_est_m_s over the method-major rows: the track's velocity where a tracked
+    method has a fix, else NaN."""
+    nan = np.full(n, np.nan)
+    cols = {}
+    for axis, name in ((0, "vx_est_m_s"), (1, "vy_est_m_s")):
+        parts = []
+        for method, f in fixes.items():
+            v = velocity.get(method)
+            parts.append(nan if v is None else np.where(f.reason == Reason.OK, np.asarray(v[axis], float), np.nan))
+        cols[name] = np.concatenate(parts) if parts else np.zeros(0)
+    return cols
 
 
 def row_context(context: dict, ps: PairSet) -> dict:

@@ -473,4 +473,5 @@ class VlpPlugin:
             np.stack([np.zeros_like(p["mobility_m"]) if v in p["velocity"] else p["mobility_m"] for v in p["fixes"]]),
             p["ctx"],
             registry_ids,
+            p.get("velocity"),
         )

@@ -9,8 +9,8 @@ fix's along-axis error e = y_est - y_true is the gap's error: gap = g + e (the e
 know where its receivers and the target's lights sit on the bumpers, so the warning's error is
 the positioning error alone). The closing speed comes from two successive fixes one VLP period
 T apart, as a user without a track would have to: dv - (e(t) - e(t - T)) / T (dv the true
-closing speed, the truth's own part of the difference). A tracked method's successive fixes are
-its track's positions. An instant without both fixes (reason OK) has no estimate-based
+closing speed, the truth's own part of the difference); a tracked method's is its track's
+velocity (-vy_est_m_s, the estimates table). An instant without both fixes (reason OK) has no estimate-based
 measures (no warning). A latency L: the measures at t are those of the fixes of t - L (L in
 whole sampling steps).
 """
@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow.parquet as pq
 
 from ..errors import VvlpError
 from ..reasons import Reason
@@ -66,7 +67,9 @@ def safety_table(
     for name in methods:
         e = est[est["method"] == name]
         now = lead.merge(
-            e.rename(columns={"err": "now"})[["key", "ego", "target", "now"]], how="left", on=["key", "ego", "target"]
+            e.rename(columns={"err": "now"})[["key", "ego", "target", "now", "vy"]],
+            how="left",
+            on=["key", "ego", "target"],
         )
         before = e.assign(key=e["key"] + _us(period_s)).rename(columns={"err": "prev"})[
             ["key", "ego", "target", "prev"]
@@ -74,7 +77,9 @@ def safety_table(
         both = now.merge(before, how="left", on=["key", "ego", "target"])
         mine = lead[["key", "ego", "target", "time_s"]].copy()
         mine["gap_m"] = both["gap_m"].to_numpy() + both["now"].to_numpy()
-        mine["closing_m_s"] = both["closing_m_s"].to_numpy() - (both["now"] - both["prev"]).to_numpy() / period_s
+        differenced = both["closing_m_s"].to_numpy() - (both["now"] - both["prev"]).to_numpy() / period_s
+        track = -both["vy"].to_numpy()  # a tracked method's own closing speed: its track's
+        mine["closing_m_s"] = np.where(np.isfinite(track), track, differenced)
         mine["ego_speed_m_s"] = both["ego_speed_m_s"].to_numpy()
         if shift:  # the fixes of t - L serve the instant t
             mine = lead[["key", "ego", "target", "time_s"]].merge(
@@ -85,10 +90,11 @@ def safety_table(
 
 
 def _front_rear_errors(estimates: pd.DataFrame, methods: list[str]) -> pd.DataFrame:
-    """key, ego, target, method, err = y_est - y_true [m] (NaN without a fix) of the pairs seen
-    front face to rear face."""
+    """key, ego, target, method, err = y_est - y_true [m] (NaN without a fix) and a tracked
+    method's along-axis track velocity vy [m/s] (NaN for the others) of the pairs seen front
+    face to rear face."""
     if estimates.empty:
-        return pd.DataFrame({"key": [], "ego": [], "target": [], "method": [], "err": []})
+        return pd.DataFrame({"key": [], "ego": [], "target": [], "method": [], "err": [], "vy": []})
     e = estimates[(estimates["ego_face"].astype(str) == "front") & (estimates["target_face"].astype(str) == "rear")]
     e = e[e["method"].astype(str).isin(methods)]
     ok = e["reason"].to_numpy() == Reason.OK
@@ -99,6 +105,7 @@ def _front_rear_errors(estimates: pd.DataFrame, methods: list[str]) -> pd.DataFr
             "target": e["target"].astype(str).to_numpy(),
             "method": e["method"].astype(str).to_numpy(),
             "err": np.where(ok, (e["y_est_m"] - e["y_true_m"]).to_numpy(), np.nan),
+            "vy": np.where(ok, e["vy_est_m_s"].to_numpy(), np.nan) if "vy_est_m_s" in e else np.nan,
         }
     )
 
@@ -185,6 +192,9 @@ def run_warnings(
     step_s = float(man["step_length_s"])
     latency_s = round(latency_s / step_s) * step_s  # whole sampling steps
     columns = ["time_s", "ego", "target", "ego_face", "target_face", "method", "y_est_m", "y_true_m", "reason"]
+    parts = sorted((out / "estimates").glob("part-*.parquet"))
+    if parts and "vy_est_m_s" in pq.read_schema(parts[0]).names:  # (runs of older versions lack it)
+        columns.append("vy_est_m_s")
     estimates = data.table("estimates", columns)
     safety = safety_table(relations, estimates, list(man["methods"]), data.config.timing.period_s(), latency_s)
     episodes, summary = warning_tables(safety, thresholds, step_s)
