@@ -4,6 +4,7 @@ their missed / false warnings on series whose answers are known, bad input."""
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -238,3 +239,46 @@ def test_warnings_need_relations_and_fixes(tmp_path):
         cli("run", "platoon", "--fidelity", "bound", "--warnings", "--out", str(tmp_path / "b")), "bound fidelity"
     )
     one_line_error(cli("warnings", str(out), "--thresholds", "ttc<3", "--latency", "-1"), "no relations table")
+
+
+def test_an_interaction_replay_shows_its_recorded_threat(tmp_path):
+    """A recorded rear-end near miss (tests/data/interaction/synthetic/rear_end_tracks_000.csv:
+    the follower brakes late behind a braking leader, lowest TTC 1.77 s) imported and replayed
+    with --warnings: the truth's TTC equals the recording's gap / closing speed at every frame
+    (the replay is exact), one true TTC < 3 s episode from 3.2 s, and the run's figures."""
+    tracks = Path(__file__).parent / "data" / "interaction" / "synthetic" / "rear_end_tracks_000.csv"
+    imp, out = tmp_path / "imp", tmp_path / "run"
+    assert cli("import-interaction", str(tracks), "--out", str(imp)).returncode == 0
+    r = cli("run", str(imp / "rear_end_tracks_000.sumocfg"), "--warnings", "ttc<3", "--methods", "fused_tracked",
+            "--out", str(out), "--quiet")  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    rec = pd.read_csv(tracks).pivot(index="timestamp_ms", columns="track_id", values=["x", "vx"])
+    gap, dv = rec["x"][1] - rec["x"][2] - 4.5, rec["vx"][2] - rec["vx"][1]
+    recorded = pd.Series(np.where(dv > 0, gap / dv.where(dv > 0), np.nan), index=np.round(rec.index / 100).astype(int))
+    safety = pd.read_parquet(out / "safety.parquet")
+    truth = safety[safety["source"] == TRUTH].set_index(
+        np.round(safety.loc[safety["source"] == TRUTH, "time_s"] * 10).astype(int)
+    )
+    both = truth.join(recorded.rename("recorded"), how="inner")
+    assert len(both) >= 55
+    np.testing.assert_allclose(both["ttc"], both["recorded"], rtol=1e-9, equal_nan=True)
+    summary = pd.read_parquet(out / "warnings.parquet").iloc[0]
+    episodes = pd.read_parquet(out / "warning_episodes.parquet")
+    true_eps = episodes[(episodes["source"] == TRUTH) & (episodes["method"] == TRUTH)]
+    assert summary.true_episodes == 1 and true_eps["onset_s"].tolist() == pytest.approx([3.2])
+    assert (out / "warnings_ttc.png").is_file()
+
+
+def test_overlapping_vehicles_closing_in_have_no_time_left():
+    """g <= 0 while closing in (a collision, or SUMO's overlap at a junction): TTC 0, DRAC and
+    MDRAC +inf; pulling away: none; a gap of 10 m at 5 m/s: TTC 2 s, DRAC 1.25 m/s^2, MDRAC
+    2.5 m/s^2 (after SSM's 1 s reaction), TGAP 0.5 s at 20 m/s."""
+    from vvlp_sumo.safety.measures import all_measures
+
+    m = all_measures(
+        np.array([-1.0, 0.0, -1.0, 10.0]), np.array([2.0, 2.0, -2.0, 5.0]), np.array([20.0, 20.0, 20.0, 20.0])
+    )
+    np.testing.assert_array_equal(m["ttc"], [0.0, 0.0, np.nan, 2.0])
+    np.testing.assert_array_equal(m["drac"], [np.inf, np.inf, np.nan, 1.25])
+    np.testing.assert_array_equal(m["mdrac"], [np.inf, np.inf, np.nan, 2.5])
+    np.testing.assert_array_equal(m["tgap"], [-0.05, 0.0, -0.05, 0.5])

@@ -24,17 +24,21 @@ MEASURES = {"ttc": "s", "drac": "m/s^2", "mdrac": "m/s^2", "tgap": "s"}
 
 
 def ttc_s(gap_m, closing_m_s):
-    """Time to collision [s]; NaN where not closing in (dv <= 0) or unknown."""
+    """Time to collision [s]; 0 where the two already overlap (g <= 0: a collision, or SUMO's
+    overlapping vehicles at a junction) while closing in; NaN where not closing in (dv <= 0) or
+    unknown."""
     gap_m, closing_m_s = np.asarray(gap_m, float), np.asarray(closing_m_s, float)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(closing_m_s > 0, gap_m / closing_m_s, np.nan)
+        return np.where(closing_m_s > 0, np.maximum(gap_m, 0.0) / closing_m_s, np.nan)
 
 
 def drac_m_s2(gap_m, closing_m_s):
-    """Deceleration rate to avoid the crash [m/s^2]; NaN where not closing in."""
+    """Deceleration rate to avoid the crash [m/s^2]; +inf where the two overlap (g <= 0) while
+    closing in; NaN where not closing in."""
     gap_m, closing_m_s = np.asarray(gap_m, float), np.asarray(closing_m_s, float)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(closing_m_s > 0, 0.5 * closing_m_s**2 / gap_m, np.nan)
+        drac = np.where(gap_m > 0, 0.5 * closing_m_s**2 / gap_m, np.inf)
+        return np.where(closing_m_s > 0, drac, np.nan)
 
 
 def mdrac_m_s2(gap_m, closing_m_s, prt_s: float = MDRAC_PRT_S):
