@@ -228,6 +228,10 @@ def test_es5_as_a_warning_case_an_oracle_warns_of_every_threat_and_nothing_else(
     o = w["oracle"]
     assert (o["true_episodes"], o["detected"], o["false_warnings"]) == (3, 3, 0)
     np.testing.assert_array_equal(o["lead_times_s"], 0.0)
+    tracked = replay(traj, cfg, get_methods("hybrid_tracked"), 3, 0)
+    vx, vy = tracked.velocity_xy_m_s["hybrid_tracked"]  # the track's velocity where it has a fix
+    fix = np.isfinite(tracked.fixes["hybrid_tracked"][1])
+    assert fix.sum() > 100 and np.isfinite(vy[fix]).all() and np.isnan(vy[~fix]).all()
     table = run_es5(preset("physics"), 2, 0, tracks=str(SYN), ego="2", target="1")
     for col in ("ttc_true_s", "warning_share", "threat_detected_share", "false_warnings_per_iteration"):
         assert col in table

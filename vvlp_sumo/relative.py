@@ -16,7 +16,7 @@ and the bounds. Timing (PHYSICS.md 5): estimate k's window starts at k T
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -131,6 +131,9 @@ class ReplayResult:
     crlb_xy_m2: dict  # method -> (n_est, 2) CRLB of the x and y variances (tracked: NaN, no CRLB)
     follow_t_s: np.ndarray  # (n_est, n_follow) instants of the following period
     follow_xy_m: np.ndarray  # (n_est, n_follow, 2) TX 1 truth at those instants
+    #: tracked method -> (vx, vy) (n_iter, n_est) its track's velocity of TX 1 [m/s] (NaN
+    #: without a fix)
+    velocity_xy_m_s: dict = field(default_factory=dict)
 
 
 def replay(
@@ -183,7 +186,7 @@ def replay(
     follow_t = t_ref[:, None] + np.linspace(0.0, period, n_follow)[None, :]
     follow_xy = traj.at(follow_t)[0][..., 0, :2]  # (n_est, n_follow, 2)
     found, bounds, velocity = stage.run(batch, rng_odo)
-    fixes, max_err, crlbs = {}, {}, {}
+    fixes, max_err, crlbs, velocities = {}, {}, {}, {}
     tracked = {m.name for m in methods if isinstance(m, Tracked)}
     for name, f in found.items():
         # a fix counts only with reason OK (an IMPLAUSIBLE one keeps its coordinates in the stage)
@@ -193,13 +196,14 @@ def replay(
         fixes[name] = (x, y, f.reason.reshape(iterations, n_est))
         if name in tracked:  # the track moves on over the following period
             v = tuple(a.reshape(iterations, n_est) for a in velocity[name])
+            velocities[name] = tuple(np.where(ok.reshape(iterations, n_est), a, np.nan) for a in v)
             max_err[name] = pair_stage.errors_m(x, y, truth_xy, follow_xy, v, follow_t - t_ref[:, None])[1]
             crlbs[name] = np.full((n_est, 2), np.nan)  # (the filter's variance is no CRLB)
         else:
             max_err[name] = pair_stage.errors_m(x, y, truth_xy, follow_xy)[1]
             crlbs[name] = np.stack(bounds[name], -1)
     return ReplayResult(
-        t0, t_ref, pair_stage.window_middle_s(cfg, t1), truth_xy, fixes, max_err, crlbs, follow_t, follow_xy
+        t0, t_ref, pair_stage.window_middle_s(cfg, t1), truth_xy, fixes, max_err, crlbs, follow_t, follow_xy, velocities
     )
 
 

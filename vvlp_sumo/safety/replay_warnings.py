@@ -5,7 +5,8 @@ the episode comparison of :mod:`.episodes` per iteration.
 The ego's receivers and the target's lights sit on the two bumpers, so TX 1's along-axis
 coordinate in the ego's front receiver frame is the space gap (truth: ``truth_xy_m``; a method:
 its fix). The closing speed is the difference of successive estimates over their spacing, for
-the truth as for every method (a method without a fix at either instant has none)."""
+the truth as for every untracked method (without a fix at either instant: none); a tracked
+method closes in at its track's velocity."""
 
 from __future__ import annotations
 
@@ -17,12 +18,15 @@ from .measures import all_measures
 from .run_safety import TRUTH
 
 
-def _frame(source: str, t_s: np.ndarray, gap_m: np.ndarray) -> pd.DataFrame:
+def _frame(source: str, t_s: np.ndarray, gap_m: np.ndarray, track_vy_m_s: np.ndarray | None = None) -> pd.DataFrame:
     """Rows of one source: ``gap_m`` (n_iter, n_est), one pair per iteration (target = its
-    index), measures from the gap and its successive differences."""
+    index), measures from the gap and its successive differences (a tracked method: its
+    track's along-axis velocity ``track_vy_m_s`` instead)."""
     n_iter, n_est = gap_m.shape
     closing = np.full_like(gap_m, np.nan)
     closing[:, 1:] = -np.diff(gap_m, axis=1) / np.diff(t_s)
+    if track_vy_m_s is not None:
+        closing = -np.asarray(track_vy_m_s, float)
     m = all_measures(gap_m.ravel(), closing.ravel(), np.full(gap_m.size, np.nan))
     return pd.DataFrame(
         {
@@ -49,7 +53,8 @@ def replay_warnings(result, threshold: ep.Threshold) -> dict[str, dict]:
     true_eps = ep.episodes(truth, threshold, step_s)
     out = {"truth": truth[threshold.measure].to_numpy()[: t.size]}
     for name, (_, y, _) in result.fixes.items():
-        mine = _frame(name, t, y)
+        vy = result.velocity_xy_m_s.get(name, (None, None))[1]
+        mine = _frame(name, t, y, vy)
         detected, est = ep.compare(true_eps, ep.episodes(mine, threshold, step_s))
         values = mine[threshold.measure].to_numpy().reshape(n_iter, t.size)
         out[name] = {
