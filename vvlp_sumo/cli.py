@@ -383,6 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_paper(sub)
     _add_scenario_commands(sub)
     _add_run_commands(sub)
+    _add_warnings_command(sub)
     _add_study(sub)
     _add_config(sub)
     _add_installed_commands(sub)
@@ -577,6 +578,9 @@ def _add_run_commands(sub) -> None:
     rp.add_argument("dir", metavar="DIR", help="the run's --out folder")
     rp.set_defaults(func=_cmd_report)
 
+
+def _add_warnings_command(sub) -> None:
+    """The sub-parser of ``warnings``: a run's collision warnings (docs/warnings.md)."""
     wr = sub.add_parser(
         "warnings", help="collision warnings of a run from the truth and each method (docs/warnings.md)"
     )
