@@ -864,8 +864,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/safety/measures.py",
-                "np.where(closing_m_s > 0, gap_m / closing_m_s, np.nan)",
-                "np.where(closing_m_s != 0, gap_m / closing_m_s, np.nan)",
+                "np.where(closing_m_s > 0, np.maximum(gap_m, 0.0) / closing_m_s, np.nan)",
+                "np.where(closing_m_s != 0, np.maximum(gap_m, 0.0) / closing_m_s, np.nan)",
             ),
         ),
     ),
