@@ -906,8 +906,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/study/availability.py",
-                "    inst = np.searchsorted(instants, _time_key(time_s))\n",
-                "    inst = np.searchsorted(instants, _time_key(time_s)) + 1\n",
+                "    inst = np.searchsorted(instants, key)\n",
+                "    inst = np.searchsorted(instants, key) + 1\n",
             ),
         ),
     ),
@@ -932,6 +932,11 @@ MUTATIONS = (
                 "    if True:",
             ),
         ),
+    ),
+    Mutation(
+        "vehicle_dtype_of_another_list",
+        "the vehicle dtype cache serves another run's list of the same length",
+        (("vvlp_sumo/schema.py", "    if owner is not registry_ids:\n", "    if owner is None:\n"),),
     ),
 )
 

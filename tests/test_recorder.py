@@ -148,3 +148,20 @@ def test_concatenated_parts_keep_every_name(categories):
     expected = pd.concat([f.astype({"ego": str}) for f in frames], ignore_index=True)
     assert joined["ego"].astype(str).tolist() == expected["ego"].tolist()
     np.testing.assert_array_equal(joined["x"], expected["x"])
+
+
+def test_each_registry_list_gets_its_own_vehicle_dtype():
+    """One dtype object per length of a run's (growing) registry list; another run's list of
+    the same length, even one allocated where a freed list stood, gets its own names."""
+    from vvlp_sumo.schema import vehicle_dtype
+
+    ids = ["a", "b"]
+    first = vehicle_dtype(ids)
+    assert vehicle_dtype(ids) is first
+    ids.append("c")
+    assert list(vehicle_dtype(ids).categories) == ["a", "b", "c"]
+    del ids, first
+    for _ in range(20):  # new lists of the same length, likely at a freed one's address
+        other = ["p", "q"]
+        assert list(vehicle_dtype(other).categories) == ["p", "q"]
+        del other

@@ -86,19 +86,29 @@ RELATIONS_COLUMNS = (
 )
 
 
-_VEHICLE_DTYPES: dict = {}
+def time_key(t_s) -> np.ndarray:
+    """Instants as whole microseconds: the join key of tables' float times (VLP instants are
+    multiples of the period; a SUMO step's end is one of them)."""
+    return np.rint(np.asarray(t_s, float) * 1e6).astype(np.int64)
+
+
+#: the latest registry list seen and its dtype per length (:func:`vehicle_dtype`)
+_VEHICLE_DTYPES: tuple[list | None, dict] = (None, {})
 
 
 def vehicle_dtype(registry_ids: list) -> pd.CategoricalDtype:
     """The categorical dtype of a run's vehicle names (the registry's list, which only grows):
     one object per length, so that a run's frames share it until a vehicle registers (their
-    concatenation then needs no union of categories)."""
-    key = (id(registry_ids), len(registry_ids))
-    dtype = _VEHICLE_DTYPES.get(key)
+    concatenation then needs no union of categories). The cache holds the list itself, so
+    another list (another run) starts a new cache."""
+    global _VEHICLE_DTYPES
+    owner, by_length = _VEHICLE_DTYPES
+    if owner is not registry_ids:
+        owner, by_length = registry_ids, {}
+        _VEHICLE_DTYPES = (owner, by_length)
+    dtype = by_length.get(len(registry_ids))
     if dtype is None:
-        if len(_VEHICLE_DTYPES) > 64:  # (one run's recent lengths are what is reused)
-            _VEHICLE_DTYPES.clear()
-        dtype = _VEHICLE_DTYPES[key] = pd.CategoricalDtype(list(registry_ids))
+        dtype = by_length[len(registry_ids)] = pd.CategoricalDtype(list(registry_ids))
     return dtype
 
 
