@@ -26,6 +26,7 @@ import pyarrow.parquet as pq
 from ..errors import VvlpError
 from ..reasons import Reason
 from ..recorder import read_run
+from ..schema import time_key
 from . import episodes as ep
 from .measures import MEASURES, all_measures
 
@@ -37,11 +38,6 @@ GAP_BINS_M = (0.0, 10.0, 20.0, 30.0, 50.0)
 
 #: the safety table's columns (docs/warnings.md)
 SAFETY_COLUMNS = ("time_s", "ego", "target", "source", "gap_m", "closing_m_s", "ego_speed_m_s", *MEASURES)
-
-
-def _us(t_s) -> np.ndarray:
-    """Times as whole microseconds: a join key (VLP instants are multiples of the period)."""
-    return np.round(np.asarray(t_s, float) * 1e6).astype(np.int64)
 
 
 def safety_table(
@@ -60,10 +56,10 @@ def safety_table(
             "ego_speed_m_s": lead["ego_speed_m_s"].to_numpy(),
         }
     )
-    lead["key"] = _us(lead["time_s"])
+    lead["key"] = time_key(lead["time_s"])
     frames = [_with_measures(lead, TRUTH)]
     est = _front_rear_errors(estimates, methods)
-    shift = _us(latency_s)
+    shift = time_key(latency_s)
     for name in methods:
         e = est[est["method"] == name]
         now = lead.merge(
@@ -71,7 +67,7 @@ def safety_table(
             how="left",
             on=["key", "ego", "target"],
         )
-        before = e.assign(key=e["key"] + _us(period_s)).rename(columns={"err": "prev"})[
+        before = e.assign(key=e["key"] + time_key(period_s)).rename(columns={"err": "prev"})[
             ["key", "ego", "target", "prev"]
         ]
         both = now.merge(before, how="left", on=["key", "ego", "target"])
@@ -100,7 +96,7 @@ def _front_rear_errors(estimates: pd.DataFrame, methods: list[str]) -> pd.DataFr
     ok = e["reason"].to_numpy() == Reason.OK
     return pd.DataFrame(
         {
-            "key": _us(e["time_s"]),
+            "key": time_key(e["time_s"]),
             "ego": e["ego"].astype(str).to_numpy(),
             "target": e["target"].astype(str).to_numpy(),
             "method": e["method"].astype(str).to_numpy(),
@@ -163,7 +159,7 @@ def by_distance(episodes: pd.DataFrame, edges=GAP_BINS_M) -> pd.DataFrame:
     inside = (i >= 0) & (i < edges.size - 1)
     e = e[inside].assign(gap_lo_m=edges[i[inside]], gap_hi_m=edges[i[inside] + 1])
     true_eps = e[e["source"] == TRUTH]
-    false_eps = e[(e["source"] != TRUTH) & (e["false"] == True)]  # noqa: E712 (object column of bools and NaN)
+    false_eps = e[(e["source"] != TRUTH) & e["false"].eq(True)]  # (NaN on the true episodes' rows)
     keys = ["threshold", "method", "gap_lo_m", "gap_hi_m"]
     counts = true_eps.groupby(keys).agg(true_episodes=("detected", "size"), detected=("detected", "sum"))
     counts["missed"] = counts["true_episodes"] - counts["detected"]

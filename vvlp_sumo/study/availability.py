@@ -33,6 +33,7 @@ import pandas as pd
 
 from ..metrics import CM_LEVEL_M  # the survey's cm-level: mean + std of the error < 10 cm
 from ..reasons import Reason
+from ..schema import time_key
 
 #: Bins of the availability-versus-gap table [m] (the receivers' default range is 50 m); the
 #: first, (-10, 0], holds leaders overlapping their follower (SUMO's negative gaps on junctions
@@ -67,11 +68,6 @@ AVAILABILITY_COLUMNS = (
 CELL_M = 100.0
 
 
-def _time_key(t_s: pd.Series) -> np.ndarray:
-    """Instants as integer microseconds (the join key of the two tables' float times)."""
-    return np.rint(np.asarray(t_s, float) * 1e6).astype(np.int64)
-
-
 def availability_table(relations: pd.DataFrame, estimates: pd.DataFrame, methods: list[str]) -> pd.DataFrame:
     """One row per relation-instant and method (columns :data:`AVAILABILITY_COLUMNS`).
 
@@ -83,9 +79,9 @@ def availability_table(relations: pd.DataFrame, estimates: pd.DataFrame, methods
         return pd.DataFrame({c: [] for c in AVAILABILITY_COLUMNS})
     rel = relations
     if len(estimates):
-        rel = rel[_time_key(rel["time_s"]) <= _time_key(estimates["time_s"]).max()]
+        rel = rel[time_key(rel["time_s"]) <= time_key(estimates["time_s"]).max()]
     vehicles = _vocabulary(rel["ego"], rel["target"], estimates.get("ego"), estimates.get("target"))
-    instants = np.unique(_time_key(rel["time_s"]))
+    instants = np.unique(time_key(rel["time_s"]))
     keys = _pair_instant_keys(rel["time_s"], rel["ego"], rel["target"], instants, vehicles)
     per_pair = _fixes_per_pair(estimates, instants, vehicles, methods)
     link_reason = rel["link_reason"].to_numpy()
@@ -153,10 +149,9 @@ def _sorted_categorical(col: pd.Series) -> pd.Categorical:
 def _pair_instant_keys(time_s, ego, target, instants: np.ndarray, vehicles: list[str]) -> np.ndarray:
     """One int64 per (instant, ego, target): the instant's index in ``instants`` and the two
     vehicles' indices in ``vehicles`` (-1 where an instant is not among them)."""
-    inst = np.searchsorted(instants, _time_key(time_s))
-    inst = np.where(
-        (inst < instants.size) & (instants[np.minimum(inst, instants.size - 1)] == _time_key(time_s)), inst, -1
-    )
+    key = time_key(time_s)
+    inst = np.searchsorted(instants, key)
+    inst = np.where((inst < instants.size) & (instants[np.minimum(inst, instants.size - 1)] == key), inst, -1)
     e = pd.Categorical(ego, categories=vehicles).codes.astype(np.int64)
     g = pd.Categorical(target, categories=vehicles).codes.astype(np.int64)
     n = np.int64(len(vehicles))
@@ -306,11 +301,11 @@ def _sampled_estimates(run_dir: Path, relations: pd.DataFrame) -> pd.DataFrame:
     from ..recorder import concat_frames
 
     cols = ["time_s", "ego", "target", "method", "reason", "sqrt_crlb_m", "mobility_error_m"]
-    sampled = np.unique(_time_key(relations["time_s"])) if len(relations) else np.zeros(0, np.int64)
+    sampled = np.unique(time_key(relations["time_s"])) if len(relations) else np.zeros(0, np.int64)
     frames = []
     for part in sorted((run_dir / "estimates").glob("part-*.parquet")):
         frame = pd.read_parquet(part, columns=cols)
-        frames.append(frame[np.isin(_time_key(frame["time_s"]), sampled)])
+        frames.append(frame[np.isin(time_key(frame["time_s"]), sampled)])
     frames = [f for f in frames if len(f)]
     return concat_frames(frames) if frames else pd.DataFrame({c: [] for c in cols})
 
