@@ -75,31 +75,26 @@ class ReplayWarnings:
     def __init__(self, threshold: ep.Threshold):
         self.threshold = threshold
         self.truth: np.ndarray | None = None
-        self.per_method: dict[str, dict] = {}
+        #: method -> its :func:`replay_warnings` of each chunk
+        self.chunks: dict[str, list[dict]] = {}
 
     def add(self, result) -> None:
         for name, w in replay_warnings(result, self.threshold).items():
             if name == "truth":
                 self.truth = w
-                continue
-            acc = self.per_method.setdefault(
-                name, {"warning_sum": 0.0, "lead": [], "true": 0, "det": 0, "false": 0, "n": 0}
-            )
-            acc["warning_sum"] = acc["warning_sum"] + w["warning"] * w["iterations"]
-            acc["lead"].append(w["lead_times_s"])
-            acc["true"] += w["true_episodes"]
-            acc["det"] += w["detected"]
-            acc["false"] += w["false_warnings"]
-            acc["n"] += w["iterations"]
+            else:
+                self.chunks.setdefault(name, []).append(w)
 
     def columns(self, method: str) -> dict:
         """The replay table's warning columns of ``method`` (docs/warnings.md)."""
-        acc = self.per_method[method]
-        lead = np.concatenate(acc["lead"]) if acc["lead"] else np.zeros(0)
+        chunks = self.chunks[method]
+        total = {k: sum(w[k] for w in chunks) for k in ("iterations", "true_episodes", "detected", "false_warnings")}
+        n = max(total["iterations"], 1)
+        lead = np.concatenate([w["lead_times_s"] for w in chunks])
         return {
             "ttc_true_s" if self.threshold.measure == "ttc" else f"{self.threshold.measure}_true": self.truth,
-            "warning_share": acc["warning_sum"] / max(acc["n"], 1),
-            "threat_detected_share": acc["det"] / acc["true"] if acc["true"] else np.nan,
-            "false_warnings_per_iteration": acc["false"] / max(acc["n"], 1),
+            "warning_share": sum(w["warning"] * w["iterations"] for w in chunks) / n,
+            "threat_detected_share": total["detected"] / total["true_episodes"] if total["true_episodes"] else np.nan,
+            "false_warnings_per_iteration": total["false_warnings"] / n,
             "lead_time_median_s": float(np.median(lead)) if lead.size else np.nan,
         }
