@@ -853,8 +853,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/safety/run_safety.py",
-                '"gap_m": lead["gap_m"].to_numpy(),',
-                '"gap_m": lead["gap_m"].to_numpy() - 2.5,',
+                '"gap_m": np.where(leader[keep], r["gap_m"].to_numpy(), np.nan),',
+                '"gap_m": np.where(leader[keep], r["gap_m"].to_numpy() - 2.5, np.nan),',
             ),
         ),
     ),
@@ -887,7 +887,23 @@ MUTATIONS = (
     Mutation(
         "warn_closing_from_truth",
         "the estimate-based closing speed is the true one (fixes not differenced)",
-        (("vvlp_sumo/safety/run_safety.py", '- (both["now"] - both["prev"]).to_numpy() / period_s', ""),),
+        (("vvlp_sumo/safety/run_safety.py", ' + (both[err] - both[err + "0"]).to_numpy() / period_s', ""),),
+    ),
+    Mutation(
+        "warn_box_target_size_ignored",
+        "the relative-motion TTC takes the target as a point (its rectangle left out)",
+        (
+            (
+                "vvlp_sumo/safety/measures.py",
+                "            radius += tgt[:, 0] * np.abs(dot(ahead)) + tgt[:, 1] * np.abs(dot(right))\n",
+                "",
+            ),
+        ),
+    ),
+    Mutation(
+        "warn_crossing_velocity_along_ego",
+        "a crossing target's true velocity taken along the ego's heading, not its own",
+        (("vvlp_sumo/safety/run_safety.py", 'base["vx_m_s"] = v_target * np.sin(h)', 'base["vx_m_s"] = 0.0 * h'),),
     ),
     Mutation(
         "availability_reason_largest",

@@ -4,7 +4,7 @@ night and in direct sun, over several seeds (noise realisations of the same SUMO
     python bench/warnings_table.py [--seeds 5] [--out /tmp/warnings_table]
 
 Runs ``vvlp-sumo run merge_braking --warnings`` per condition and seed, then prints per
-threshold and method the true episodes, missed and false warnings summed over the seeds and the
+threshold, method and relation the true episodes, missed and false warnings summed over the seeds and the
 lead-time error's median, as markdown.
 """
 
@@ -40,21 +40,22 @@ def main() -> int:
             summary = pd.read_parquet(out / "warnings.parquet")
             rows.append(summary.assign(daylight=daylight, seed=seed))
     table = pd.concat(rows)
-    agg = table.groupby(["threshold", "method", "daylight"], sort=False).agg(
+    agg = table.groupby(["threshold", "method", "relation", "daylight"], sort=False).agg(
         true=("true_episodes", "sum"),
         missed=("missed", "sum"),
         false=("false_warnings", "sum"),
         lead=("lead_time_median_s", "median"),
     )
-    print(f"| threshold | method | {' | '.join(f'{d}: missed / false of true, lead [s]' for d in CONDITIONS)} |")
-    print("|---|---|" + "---|" * len(CONDITIONS))
-    for (thr, method), g in agg.groupby(level=[0, 1], sort=False):
+    heads = " | ".join(f"{d}: missed / false of true, lead [s]" for d in CONDITIONS)
+    print(f"| threshold | method | relation | {heads} |")
+    print("|---|---|---|" + "---|" * len(CONDITIONS))
+    for (thr, method, relation), g in agg.groupby(level=[0, 1, 2], sort=False):
         cells = []
         for d in CONDITIONS:
             r = g.xs(d, level="daylight").iloc[0]
             lead = f"{r['lead']:+.2f}" if pd.notna(r["lead"]) else "-"
             cells.append(f"{int(r['missed'])} / {int(r['false'])} of {int(r['true'])}, {lead}")
-        print(f"| {thr} | {method} | {' | '.join(cells)} |")
+        print(f"| {thr} | {method} | {relation} | {' | '.join(cells)} |")
     return 0
 
 

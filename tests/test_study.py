@@ -368,7 +368,9 @@ def test_a_study_with_warnings_reports_them_per_condition(tmp_path):
     r = cli("study", "run", str(study), "--out", str(out), "--quiet", timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     table = pd.read_parquet(out / "warnings.parquet")
-    assert len(table) == 2 * 2  # 2 runs x 1 threshold x 2 methods
-    assert set(table["daylight"]) == {"night", "direct_sun"} and (table["true_episodes"] >= 1).all()
+    relations = sorted(set(table["relation"]))
+    assert "leader" in relations and len(table) == 2 * 2 * len(relations)  # runs x methods x relations
+    leaders = table[table["relation"] == "leader"]
+    assert set(table["daylight"]) == {"night", "direct_sun"} and (leaders["true_episodes"] >= 1).all()
     assert (table["detected"] + table["missed"] == table["true_episodes"]).all()
-    assert "Collision warnings of leaders" in (out / "summary.md").read_text()
+    assert "Collision warnings per relation" in (out / "summary.md").read_text()

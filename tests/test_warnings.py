@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from cli_helpers import cli, one_line_error
+from sumo_cases import crossing_scenario
 
 from vvlp_sumo.config import preset
 from vvlp_sumo.cosim.runner import SumoRun
@@ -17,7 +18,8 @@ from vvlp_sumo.cosim.scenarios import resolve_scenario
 from vvlp_sumo.positioning import get_methods
 from vvlp_sumo.recorder import read_run
 from vvlp_sumo.safety import episodes as ep
-from vvlp_sumo.safety.run_safety import TRUTH, by_distance, safety_table, warning_tables
+from vvlp_sumo.safety.measures import all_measures, box_measures
+from vvlp_sumo.safety.run_safety import TRUTH, by_condition, by_distance, safety_table, warning_tables
 
 #: SSM's output is printed with --precision 6: a value read back is within half a unit of its
 #: last digit of the double SUMO computed; ours is that double (same state, same formula)
@@ -132,8 +134,9 @@ def test_an_oracle_estimate_warns_exactly_with_the_truth():
         np.testing.assert_allclose(mine[m].to_numpy()[1:], truth[m].to_numpy()[1:], rtol=1e-9)
     assert (s.true_episodes, s.missed, s.false_warnings, s.lead_time_median_s) == (1, 0, 0, 0.0)
     # the threat begins at 5.1 s, 14.5 m behind the leader: the 10-20 m bin
-    rows = by_distance(episodes).to_dict("records")
-    assert rows == [{"threshold": "ttc<3", "method": "m", "gap_lo_m": 10.0, "gap_hi_m": 20.0,
+    rows = by_distance(episodes)[["threshold", "method", "relation", "gap_lo_m", "gap_hi_m", "true_episodes",
+                                  "missed", "false_warnings"]].to_dict("records")  # fmt: skip
+    assert rows == [{"threshold": "ttc<3", "method": "m", "relation": "leader", "gap_lo_m": 10.0, "gap_hi_m": 20.0,
                      "true_episodes": 1, "missed": 0, "false_warnings": 0}]  # fmt: skip
 
 
@@ -214,6 +217,106 @@ def test_a_warning_far_from_any_threat_is_false_and_an_early_one_is_not():
     far.loc[far["time_s"] > 2.0, "reason"] = 2
     *_, s = _warnings(relations, far)
     assert (s.missed, s.false_warnings) == (1, 1)
+
+
+def test_counts_per_condition_take_the_onsets_condition():
+    """A daylight schedule inside one run: night until 3 s, then direct sun. A false warning at
+    1-2 s counts under night, the threat (onset 5.1 s, missed: no fix after 2 s) under direct sun."""
+    relations, estimates = _closing_pair()
+    relations["daylight"] = np.where(relations["time_s"] < 3.0, "night", "direct_sun")
+    relations["weather"] = "clear"
+    far = estimates.copy()
+    far.loc[(far["time_s"] >= 1.0) & (far["time_s"] <= 2.0), "y_est_m"] -= 25.0
+    far.loc[far["time_s"] > 2.0, "reason"] = 2
+    _, episodes, _ = _warnings(relations, far)
+    rows = by_condition(episodes).set_index("daylight")
+    assert (rows.loc["night", "false_warnings"], rows.loc["night", "true_episodes"]) == (1, 0)
+    assert (rows.loc["direct_sun", "missed"], rows.loc["direct_sun", "false_warnings"]) == (1, 0)
+
+
+def test_box_measures_of_two_in_line_are_ssms():
+    """A target straight ahead in the ego's lane (heading 0): the separating-axis gap is the
+    bumper gap, the relative speed the closing speed, and TTC, DRAC, MDRAC SSM's formulas."""
+    rng = np.random.default_rng(5)
+    n = 200
+    gap, dv = rng.uniform(0.5, 50, n), rng.uniform(0.1, 20, n)
+    size = np.column_stack([rng.uniform(3, 12, n), rng.uniform(1.5, 2.6, n)])
+    other = np.column_stack([rng.uniform(3, 12, n), rng.uniform(1.5, 2.6, n)])
+    centre = np.column_stack([np.zeros(n), gap + (size[:, 0] + other[:, 0]) / 2])
+    box = box_measures(centre, np.column_stack([np.zeros(n), -dv]), np.zeros(n), size, other)
+    ssm = all_measures(gap, dv, np.full(n, 10.0))
+    np.testing.assert_allclose(box["gap_m"], gap, rtol=1e-12)
+    for m in ("ttc", "drac", "mdrac"):
+        np.testing.assert_allclose(box[m], ssm[m], rtol=1e-9)
+
+
+def test_box_measures_of_crossing_and_parallel_paths():
+    """Known answers: a car from the right at 90 deg whose path meets the ego's (contact when
+    both rectangles' projections overlap on all four axes: t in [1.685, 2.315] s on the one,
+    [1.685, 2.315] on the other), one that passes 10 m ahead (no contact), a neighbour on the
+    next lane at the same speed (never), and two that already overlap (0 while closing in)."""
+    car = [[4.5, 1.8]]
+    hit = box_measures([[20, 20]], [[-10, -10]], [-np.pi / 2], car, car)
+    assert hit["ttc"][0] == pytest.approx(1.685, abs=1e-12)
+    assert hit["drac"][0] == pytest.approx(0.5 * np.hypot(10, 10) / 1.685, rel=1e-12)
+    assert np.isnan(box_measures([[10, 20]], [[-10, -10]], [-np.pi / 2], car, car)["ttc"][0])
+    assert np.isnan(box_measures([[3.5, 5]], [[0, -1]], [0], car, car)["ttc"][0])
+    assert box_measures([[1, 1]], [[0, -1]], [0.3], car, car)["ttc"][0] == 0
+    assert np.isnan(box_measures([[1, 1]], [[0, 1]], [0.3], car, car)["ttc"][0])
+
+
+@pytest.fixture(scope="module")
+def crossing_collision(tmp_path_factory):
+    """A SUMO run of tests/sumo_cases.crossing_scenario with relations (both cars held at
+    10 m/s, no braking) and the SUMO time of the first step whose state has them collide."""
+    folder = tmp_path_factory.mktemp("crossing")
+    out, collided = folder / "run", []
+    with SumoRun(crossing_scenario(folder), preset("physics"), get_methods("hybrid"), duration_s=16.0,
+                 out_dir=out, availability=True) as run:  # fmt: skip
+        api = run.sumo
+        while not run.finished:
+            for v in api.vehicle.getIDList():
+                api.vehicle.setSpeedMode(v, 0)  # no safety checks: constant speed into the crash
+                api.vehicle.setSpeed(v, 10.0)
+            run.step()
+            collided += [api.simulation.getTime() for c in api.simulation.getCollisions()]
+        step_s = api.simulation.getDeltaT()
+    return read_run(out), min(collided), step_s
+
+
+def test_a_crossing_cars_truth_ttc_predicts_sumos_junction_collision(crossing_collision):
+    """Two cars at constant speed on crossing roads: at every instant before the crash, each
+    one's crossing relation to the other has t + TTC(t) = the instant their rectangles touch,
+    which lies within the step before SUMO's first collision state (SUMO tests for overlap after
+    each step)."""
+    run, t_collision_s, step_s = crossing_collision
+    truth = safety_table(run.table("relations"), pd.DataFrame(), [], 0.01)
+    before = truth[(truth["relation"] == "crossing") & (truth["time_s"] < t_collision_s - step_s)]
+    assert set(before["ego"]) == {"main", "side"} and len(before) >= 40
+    assert np.isfinite(before["ttc"]).all()
+    contact = (before["time_s"] + before["ttc"]).to_numpy()
+    assert (contact > t_collision_s - step_s - 1e-9).all() and (contact <= t_collision_s + 1e-9).all()
+
+
+@pytest.mark.parametrize("b_m", [0.0, -1.0, 2.0])
+def test_a_crossing_fix_biased_along_the_approach_shifts_the_warning(crossing_collision, b_m):
+    """The run's fixes replaced by the truth moved by b along the target's relative velocity
+    (b > 0: the target seems further along its path to the ego): 0 missed, 0 false, and the
+    onset moves by -b / |v| (|v| = 14.1 m/s here) within one step; b = 0 is the oracle."""
+    run, _, step_s = crossing_collision
+    relations = run.table("relations")
+    est = run.table("estimates")
+    est = est[(est["method"].astype(str) == "hybrid") & (est["ego_face"].astype(str) == "front")].copy()
+    h = {"main": -np.pi / 2, "side": np.pi / 2}  # the other's heading relative to each ego's
+    v = np.array([[10 * np.sin(h[e]), 10 * np.cos(h[e]) - 10] for e in est["ego"].astype(str)])
+    unit = v / np.linalg.norm(v, axis=1, keepdims=True)
+    est["reason"] = np.where(np.isfinite(est["x_true_m"]), 0, est["reason"])
+    est["x_est_m"], est["y_est_m"] = est["x_true_m"] + b_m * unit[:, 0], est["y_true_m"] + b_m * unit[:, 1]
+    safety = safety_table(relations, est, ["hybrid"], 0.01)
+    _, summary = warning_tables(safety, ep.parse_thresholds("ttc<1.5"), step_s)
+    s = summary.set_index("relation").loc["crossing"]
+    assert (s.true_episodes, s.missed, s.false_warnings) == (2, 0, 0)
+    assert abs(s.lead_time_median_s + b_m / np.hypot(10, 10)) <= step_s + 1e-9
 
 
 @pytest.mark.parametrize(

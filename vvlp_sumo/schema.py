@@ -75,6 +75,11 @@ RELATIONS_COLUMNS = (
     "dx_m",
     "dy_m",
     "distance_m",
+    "heading_rad",
+    "ego_length_m",
+    "ego_width_m",
+    "target_length_m",
+    "target_width_m",
     "ego_equipped",
     "target_equipped",
     "link_reason",
@@ -128,6 +133,8 @@ def relations_frame(
     road_classes: list[str],
     ego_xy_m: np.ndarray,
     speed_m_s: np.ndarray,
+    heading_rad: np.ndarray,
+    size_m: np.ndarray,
 ) -> pd.DataFrame:
     """The relations rows of one instant: pairs (registry indices) with their relation codes
     (:data:`vvlp_sumo.relations.RELATIONS`), SUMO gap, SUMO speeds ``speed_m_s`` (by registry
@@ -135,7 +142,8 @@ def relations_frame(
     frame ``dxy_m`` (n, 2), ``equipped`` per registry index, why there is no link, the
     instant's weather and daylight, the road class of the ego's edge (codes ``road_class`` into
     ``road_classes``: :mod:`vvlp_sumo.cosim.network`) and the ego's centre ``ego_xy_m`` (n, 2) in
-    the network frame."""
+    the network frame; the target's heading relative to the ego's ``heading_rad`` (n,) and the
+    vehicles' (length, width) ``size_m`` (registry index, 2) [m]."""
     from .relations import RELATIONS
 
     vehicles = vehicle_dtype(registry_ids)
@@ -150,6 +158,11 @@ def relations_frame(
         "dx_m": dxy_m[:, 0],
         "dy_m": dxy_m[:, 1],
         "distance_m": np.hypot(dxy_m[:, 0], dxy_m[:, 1]),
+        "heading_rad": heading_rad,
+        "ego_length_m": size_m[ego, 0],
+        "ego_width_m": size_m[ego, 1],
+        "target_length_m": size_m[target, 0],
+        "target_width_m": size_m[target, 1],
         "ego_equipped": equipped[ego],
         "target_equipped": equipped[target],
         "link_reason": np.asarray(link_reason, np.int8),

@@ -80,4 +80,6 @@ def relation_rows(
         lanes.network.classes,
         centre[e],
         ctx["speed_m_s"],
+        np.angle(np.exp(1j * (angle[g] - angle[e]))),
+        np.column_stack([reg.length_m, reg.width_m]),
     )

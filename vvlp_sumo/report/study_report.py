@@ -144,12 +144,13 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
 
 
 def _warnings_lines(warnings: pd.DataFrame, axes: list[str]) -> list[str]:
-    """The collision warnings (``study.warnings``): per threshold, method and every varied axis
-    the true episodes, missed and false warnings summed over the runs, the lead-time error's
+    """The collision warnings (``study.warnings``): per threshold, method, relation and every
+    varied axis the true episodes, missed and false warnings summed over the runs, the lead-time error's
     median of the runs' medians (docs/warnings.md)."""
     if not len(warnings):
         return []
-    by = ["threshold", "method", *_unique(["daylight", "weather", *axes])]
+    relation = ["relation"] if "relation" in warnings else []  # (studies of older versions: leaders only)
+    by = ["threshold", "method", *relation, *_unique(["daylight", "weather", *axes])]
     table = warnings.groupby(by, sort=False, observed=True).agg(
         true_episodes=("true_episodes", "sum"),
         missed=("missed", "sum"),
@@ -158,7 +159,7 @@ def _warnings_lines(warnings: pd.DataFrame, axes: list[str]) -> list[str]:
     )
     return [
         "",
-        "Collision warnings of leaders (warnings.parquet; summed over the runs of each setting; docs/warnings.md):",
+        "Collision warnings per relation (warnings.parquet; summed over the runs of each setting; docs/warnings.md):",
         "",
         "```",
         table.reset_index().to_string(index=False, float_format="%.2f"),

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from ..safety.episodes import Threshold
-from ..safety.run_safety import TRUTH, run_warnings, write_warning_tables
+from ..safety.run_safety import TRUTH, WARNED_RELATIONS, run_warnings, write_warning_tables
 from ..style import method_colours
 
 #: the TTC figure's upper limit [s] (TTC above it is no threat in any threshold used)
@@ -35,26 +35,29 @@ def write_warnings_report(out_dir: str | Path, thresholds: list[Threshold], late
 
 def _text(summary: pd.DataFrame, safety: pd.DataFrame, latency_s: float) -> str:
     truth = safety[safety["source"] == TRUTH]
-    head = f"## Collision warnings (leaders; latency {latency_s:g} s; docs/warnings.md)"
+    head = f"## Collision warnings (latency {latency_s:g} s; docs/warnings.md)"
     if truth.empty:
-        return f"\n{head}\nno leader relation-instant in this run (no follower behind a leader in range)\n"
+        return f"\n{head}\nno relation-instant ahead of an ego in this run (no leader, crossing, oncoming, adjacent)\n"
+    per = truth["relation"].value_counts()
+    instants = ", ".join(f"{per[r]} {r}" for r in WARNED_RELATIONS if r in per)
     lines = [
         "",
         head,
-        f"{len(truth)} leader relation-instants, lowest true TTC "
+        f"relation-instants ahead: {instants}; lowest true TTC "
         + (f"{np.nanmin(truth['ttc']):.2f} s" if np.isfinite(truth["ttc"]).any() else "none (never closing in)"),
         "",
-        "| threshold | method | true episodes | missed | false | lead-time error median [s] |",
-        "|---|---|---|---|---|---|",
+        "| threshold | method | relation | true episodes | missed | false | lead-time error median [s] |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in summary.itertuples():
         lead = f"{r.lead_time_median_s:+.2f}" if np.isfinite(r.lead_time_median_s) else "-"
-        lines.append(f"| {r.threshold} | {r.method} | {r.true_episodes} | {r.missed} | {r.false_warnings} | {lead} |")
+        counts = f"{r.true_episodes} | {r.missed} | {r.false_warnings}"
+        lines.append(f"| {r.threshold} | {r.method} | {r.relation} | {counts} | {lead} |")
     return "\n".join(lines) + "\n"
 
 
 def _ttc_figure(safety, thresholds, methods, colours, path: Path) -> Path:
-    """TTC over time of the pair with the lowest true TTC (or the first leader pair)."""
+    """TTC over time of the pair with the lowest true TTC."""
     truth = safety[safety["source"] == TRUTH]
     fig, ax = plt.subplots(figsize=(8, 4.2))
     if np.isfinite(truth["ttc"]).any():
@@ -69,10 +72,11 @@ def _ttc_figure(safety, thresholds, methods, colours, path: Path) -> Path:
             if thr.measure == "ttc":
                 ax.axhline(thr.value, color="grey", ls="--", lw=1)
                 ax.text(g["time_s"].min(), thr.value, f" TTC {thr.value:g} s", va="bottom", fontsize=8, color="grey")
-        title = f"TTC of {worst['ego']} behind {worst['target']} (lowest true TTC {worst['ttc']:.2f} s)"
+        who = f"{worst['ego']} to its {worst['relation']} {worst['target']}"
+        title = f"TTC of {who} (lowest true TTC {worst['ttc']:.2f} s)"
         ax.legend(fontsize=7, ncol=3, loc="upper right")
     else:
-        title = "TTC: no leader closes in on its follower in this run"
+        title = "TTC: no target ahead closes in on an ego in this run"
     ax.set(xlabel="time [s]", ylabel="TTC [s]", ylim=(0, TTC_AXIS_MAX_S), title=title)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -86,7 +90,7 @@ def _counts_figure(summary: pd.DataFrame, methods, colours, path: Path) -> Path:
     names = list(pd.unique(summary["threshold"])) if len(summary) else []
     fig, axes = plt.subplots(1, max(len(names), 1), figsize=(3.2 * max(len(names), 1), 3.8), squeeze=False)
     for ax, name in zip(axes[0], names):
-        s = summary[summary["threshold"] == name].set_index("method").reindex(methods)
+        s = summary[summary["threshold"] == name].groupby("method").sum(numeric_only=True).reindex(methods)
         x = np.arange(len(methods))
         ax.bar(x - 0.2, s["missed"], 0.4, color=[colours[m] for m in methods], label="missed")
         ax.bar(
@@ -106,8 +110,8 @@ def _counts_figure(summary: pd.DataFrame, methods, colours, path: Path) -> Path:
     if names:
         axes[0][0].legend(fontsize=7)
     else:
-        axes[0][0].set_title("no leader relation-instant: no warning episodes", fontsize=9)
-    fig.suptitle("Missed and false warnings per method")
+        axes[0][0].set_title("no relation-instant ahead: no warning episodes", fontsize=9)
+    fig.suptitle("Missed and false warnings per method (all relations ahead)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -29,6 +29,9 @@ EARLY_S = 0.5
 #: default too) and NHTSA's forward-collision-warning TTC (2.1 s)
 DEFAULT_THRESHOLDS = "ttc<3.0,ttc<2.1,drac>3.0,tgap<0.5"
 
+#: what an episode keeps of its onset instant besides the gap, where the rows have it
+ONSET_COLUMNS = ("relation", "weather", "daylight")
+
 
 @dataclass(frozen=True)
 class Threshold:
@@ -75,12 +78,15 @@ def episodes(frame: pd.DataFrame, threshold: Threshold, step_s: float) -> pd.Dat
     """The episodes of ``frame`` (rows: time_s, ego, target, source, gap_m and the measure's
     column; each source's instants of a pair ``step_s`` apart): columns source, ego, target,
     onset_s, end_s (the first and last instants beyond the threshold), onset_gap_m (the
-    source's gap at the onset)."""
+    source's gap at the onset), and the frame's ONSET_COLUMNS at the onset where it has them
+    (the relation and the conditions: a pair's episode may go on across a change of relation,
+    e.g. a cut-in from the adjacent lane)."""
     keys = ["source", "ego", "target"]
-    f = frame.loc[threshold.beyond(frame[threshold.measure].to_numpy()), keys + ["time_s", "gap_m"]]
+    onset = [c for c in ONSET_COLUMNS if c in frame]
+    f = frame.loc[threshold.beyond(frame[threshold.measure].to_numpy()), keys + ["time_s", "gap_m", *onset]]
     if f.empty:
         empty = {"onset_s": [], "end_s": [], "onset_gap_m": []}
-        return pd.DataFrame({k: pd.Series(dtype=object) for k in keys} | empty)
+        return pd.DataFrame({k: pd.Series(dtype=object) for k in keys + onset} | empty)
     f = f.sort_values(keys + ["time_s"], kind="stable")
     t = f["time_s"].to_numpy()
     same = np.ones(len(f), bool)
@@ -94,6 +100,8 @@ def episodes(frame: pd.DataFrame, threshold: Threshold, step_s: float) -> pd.Dat
     first, last = np.flatnonzero(new), np.r_[np.flatnonzero(new)[1:] - 1, len(f) - 1]
     out = f.iloc[first][keys].reset_index(drop=True).astype(str)
     out["onset_s"], out["end_s"], out["onset_gap_m"] = t[first], t[last], f["gap_m"].to_numpy()[first]
+    for c in onset:
+        out[c] = f[c].astype(str).to_numpy()[first]
     return out
 
 
