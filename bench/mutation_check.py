@@ -906,6 +906,49 @@ MUTATIONS = (
         (("vvlp_sumo/safety/run_safety.py", 'base["vx_m_s"] = v_target * np.sin(h)', 'base["vx_m_s"] = 0.0 * h'),),
     ),
     Mutation(
+        "control_engine_without_lag",
+        "the engine applies the command at once (no first-order lag)",
+        (("vvlp_sumo/control/engine.py", "alpha = dt_s / (self.tau_s + dt_s)", "alpha = 1.0"),),
+    ),
+    Mutation(
+        "control_acc_gap_sign",
+        "the ACC's gap term with the wrong sign",
+        (
+            (
+                "vvlp_sumo/control/acc.py",
+                "lambda_per_s * (h_s * v + standstill_m - g)",
+                "lambda_per_s * (h_s * v + standstill_m + g)",
+            ),
+        ),
+    ),
+    Mutation(
+        "control_vlp_gap_lateral",
+        "the VLP gap taken from the fix's lateral coordinate",
+        (
+            (
+                "vvlp_sumo/control/sources.py",
+                'cur["tx1_xy_m"][np.maximum(row, 0), 1]',
+                'cur["tx1_xy_m"][np.maximum(row, 0), 0]',
+            ),
+        ),
+    ),
+    Mutation(
+        "control_latency_ignored",
+        "the source latency is ignored",
+        (("vvlp_sumo/control/sources.py", "self._delay = int(round(self.latency_s / self.dt_s))", "self._delay = 0"),),
+    ),
+    Mutation(
+        "control_brake_policy_inert",
+        "the brake outage policy does not brake",
+        (
+            (
+                "vvlp_sumo/control/loop.py",
+                'u = np.where(mode == "coast", -decel, u)',
+                'u = np.where(mode == "coast", u, u)',
+            ),
+        ),
+    ),
+    Mutation(
         "availability_reason_largest",
         "a pair's reason without a fix is the largest of its face pairs', not the smallest",
         (

@@ -197,7 +197,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .cosim.replay import replay_path
     from .cosim.run_options import check_run_options
     from .cosim.runner import SumoRun
-    from .cosim.scenarios import resolve_scenario
+    from .cosim.scenarios import config_end_s, resolve_scenario
     from .positioning import get_methods
 
     if args.vlp_rate is not None and not args.vlp_rate > 0:
@@ -216,7 +216,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     cfg = resolve(args.preset, args.config, overrides)
     methods = get_methods(args.methods)
     sumocfg = resolve_scenario(args.scenario)
+    control = _control_loop(args, methods)
     duration = args.duration
+    if duration is None and control is not None:  # a controlled scenario's whole span
+        duration = config_end_s(sumocfg) - (args.begin or 0.0) if config_end_s(sumocfg) else DEFAULT_DURATION_S
     if duration is None and not replay_path(Path(sumocfg)).is_file():
         duration = DEFAULT_DURATION_S  # a replay's default is its recorded span (SumoRun)
     sumo_args = ["--scale", str(args.demand_scale)] if args.demand_scale is not None else []
@@ -264,12 +267,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
         out_dir=args.out,
         sumo_args=tuple(sumo_args),
         gui=gui,
-        manifest_extra={"command": "run", "scenario": args.scenario, "warnings": args.warnings},
+        manifest_extra={
+            "command": "run",
+            "scenario": args.scenario,
+            "warnings": args.warnings,
+            "control": control.options if control else None,
+        },
         begin_s=args.begin,
         overwrite=args.overwrite,
         chunk_rows=args.chunk_rows,
         measurements=args.measurements,
         availability=args.availability or args.warnings is not None,  # the warnings' truth: relations
+        control=control,
     )
     return _run_with_progress(run, run.duration_s or 0.0, Path(sumocfg).stem, args.quiet, args.out)
 
@@ -566,6 +575,7 @@ def _add_run_commands(sub) -> None:
         help='options passed on to SUMO, e.g. --sumo-args "--window-size 1600,1000"',
     )
     rn.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_control_args(rn)
     _add_config_args(rn)
     rn.set_defaults(func=_cmd_run)
 
@@ -577,6 +587,44 @@ def _add_run_commands(sub) -> None:
     rp = sub.add_parser("report", help="regenerate summary and figures of a finished run")
     rp.add_argument("dir", metavar="DIR", help="the run's --out folder")
     rp.set_defaults(func=_cmd_report)
+
+
+def _add_control_args(rn) -> None:
+    """The options of a controlled run: followers driving on a measured gap (docs/control.md)."""
+    g = rn.add_argument_group("VLP in the loop (docs/control.md)")
+    g.add_argument("--control", metavar="SPEC", help="drive the platoon's followers: acc[:h=1.2], ploeg, path")
+    g.add_argument(
+        "--source", metavar="SPEC", help="what the followers measure: truth (default), radar, v2v, vlp:METHOD"
+    )
+    g.add_argument("--source-latency", type=float, metavar="S", help="the measurements' latency (default 0)")
+    g.add_argument("--outage", metavar="POLICY", help="hold, coast (default), fallback[:h=2], brake[:decel=..]")
+    g.add_argument("--leader", metavar="PROFILE", help="the leader's speed profile (default the scenario's)")
+    g.add_argument("--blackout", metavar="A-B", help="no measurement reaches the followers from A to B [s]")
+    g.add_argument("--link", metavar="SPEC", help="the CACCs' V2V link: period=0.1,loss=0,timeout=0.5")
+
+
+def _control_loop(args, methods: list[str]):
+    """The run's control loop (None without --control); one-line errors for control options
+    without --control."""
+    names = ("source", "source_latency", "outage", "leader", "blackout", "link")
+    if args.control is None:
+        given = [n for n in names if getattr(args, n) is not None]
+        if given:
+            raise VvlpError(f"--{given[0].replace('_', '-')} needs --control (a controlled run)")
+        return None
+    from .control.loop import build_loop
+
+    return build_loop(
+        args.control,
+        [m.name for m in methods],
+        args.seed,
+        source=args.source or "truth",
+        latency_s=args.source_latency or 0.0,
+        outage=args.outage or "coast",
+        leader=args.leader,
+        blackout=args.blackout,
+        link=args.link or "",
+    )
 
 
 def _add_warnings_command(sub) -> None:

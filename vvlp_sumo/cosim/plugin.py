@@ -137,7 +137,8 @@ class VlpPlugin:
         self.pending: list[dict] = []
         self.keep_links, self.keep_unseen, self.keep_rows = keep.links, keep.unseen, keep.rows
         self._links: list[dict] = []  # with keep.links: the latest step's link rows (take_links)
-        #: the latest instant's pairs, measurements and fixes (run-time API)
+        #: the latest instant's pairs, measurements, fixes, tracked methods' velocities (vx, vy)
+        #: and the true TX 1 in the ego face frame ``tx1_xy_m`` (run-time API)
         self.current: dict = {}
         self.pair_filter = pair_filter
         self.obstacles = obstacles
@@ -160,6 +161,8 @@ class VlpPlugin:
             "time_s": float(step.times_s[-1]),
             "pairs": ps,
             "fixes": {},
+            "velocity": {},
+            "tx1_xy_m": None,
             "measurements": None,
             "unseen": None,
         }
@@ -323,8 +326,16 @@ class VlpPlugin:
         if self.keep_links:
             self._links.append({"time_s": t_rows[sel], "pairs": rows_ps, "m": m})
         last = np.flatnonzero(t_rows[sel] == times_s[-1])
-        pick = (lambda c: c) if last.size == sel.size else (lambda c: take_rows(c, last))
-        self.current.update(pairs=pick(rows_ps), measurements=pick(m), fixes={k: pick(f) for k, f in fixes.items()})
+        every = last.size == sel.size
+        pick = (lambda c: c) if every else (lambda c: take_rows(c, last))
+        tx1_xy = rows(np.ascontiguousarray(tx1[:, 0, :2]), sel)
+        self.current.update(
+            pairs=pick(rows_ps),
+            measurements=pick(m),
+            fixes={k: pick(f) for k, f in fixes.items()},
+            velocity={k: tuple(v if every else v[last] for v in vxy) for k, vxy in velocity.items()},
+            tx1_xy_m=tx1_xy if every else tx1_xy[last],  # the truth a perfect receiver would fix
+        )
         if not self.keep_rows:
             return counts
         self.pending.append(

@@ -10,6 +10,7 @@ independent), and writes finished estimates in chunks. Its parts: the SUMO proce
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from pathlib import Path
@@ -33,6 +34,15 @@ from .run_outputs import RunOutputs, RunStats, run_manifest
 from .session import SumoSession
 from .step_snapshot import StepSnapshots
 from .vlp_clock import VlpClock
+
+
+def _controlled(manifest: Path) -> bool:
+    """Whether a run folder's manifest says it was a controlled run (False where it cannot be
+    read: resuming then says what is wrong with it)."""
+    try:
+        return bool(json.loads(manifest.read_text()).get("control"))
+    except (OSError, ValueError, AttributeError):  # (UnicodeDecodeError is a ValueError)
+        return False
 
 
 def vlp_span(replay: Replay | None, begin_s: float | None, duration_s: float | None):
@@ -70,6 +80,7 @@ class SumoRun:
         gui: bool | GuiOptions = False,
         manifest_extra: dict | None = None,
         overwrite: bool = False,
+        control=None,
         **option_fields,
     ):
         options = options or RunOptions(**option_fields)
@@ -98,6 +109,9 @@ class SumoRun:
         self._view: GuiView | None = None
         self.t_s = 0.0
         self.stats = RunStats()
+        #: a per-step hook driving vehicles (:class:`vvlp_sumo.control.loop.ControlLoop`): its
+        #: ``before_step(run)`` before SUMO moves, ``after_step(run)`` after the step's VLP
+        self.control = control
 
     @classmethod
     def resume(cls, out_dir: str | Path) -> SumoRun:
@@ -108,6 +122,11 @@ class SumoRun:
         Noise depends only on the seed and the step, so the result equals an uninterrupted run."""
         from ..positioning import get_methods
 
+        if _controlled(Path(out_dir) / "manifest.json"):
+            raise VvlpError(
+                f"{out_dir}: a controlled run does not resume (its controllers' state is not saved); "
+                "run it again with --overwrite: the same seed drives the same way"
+            )
         outputs, options, config = RunOutputs.reopen(out_dir)
         man = outputs.manifest
         return cls(man["sumocfg_resolved"], config, get_methods(",".join(man["methods"])), options, outputs=outputs)
@@ -136,6 +155,8 @@ class SumoRun:
             self.outputs.note(**facts, obstacle_polygons=len(shapes))
         self.t_s = self.session.t_s
         while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP
+            self.t_s = self.session.step()
+        while self.control is not None and not self.control.prepare(self):  # until its vehicles are in
             self.t_s = self.session.step()
         # VLP starts here: at --begin, or later where the scenario starts later (a loaded state)
         self.vlp_begin_s = self.t_s
@@ -169,6 +190,8 @@ class SumoRun:
                 self._cover_pending()
                 self.outputs.write(self.plugin.finalize(self.t_s, self.registry.ids, force=True))
             self.session.close(complete=status == "complete")
+        if self.outputs and self.control is not None:  # what the loop drove, also when cut short
+            self.control.write(self.outputs.recorder.out)
         if self.outputs:
             summary = self.stats.summary(self.registry, self.snapshots.teleports if self.snapshots else 0)
             self.outputs.close(
@@ -211,6 +234,8 @@ class SumoRun:
         """One SUMO step and the VLP instants inside it; returns the pairs evaluated."""
         t0 = time.perf_counter()
         t_before = self.t_s
+        if self.control is not None:
+            self.control.before_step(self)
         self.t_s = self.session.step(finish=False)
         present, equipped, ctx = self.snapshots.take(self.t_s)
         self.stats.vehicle_s += (len(present) - self.snapshots.persons_present) * (self.t_s - t_before)
@@ -236,6 +261,8 @@ class SumoRun:
                     times[-1], self.history, ctx, self.plugin, self.cfg, snaps.lanes, snaps.parked
                 )
             self.outputs.write(self.plugin.finalize(self.t_s, ids), self.plugin.take_links(ids), relations)
+        if self.control is not None:
+            self.control.after_step(self)
         wall = self.stats.wall_s
         wall["sumo"] += t1 - t0
         wall["vlp"] += time.perf_counter() - t1 - gui_s

@@ -19,6 +19,9 @@ SCENARIOS = {
     "merge_braking": "a vehicle merges from an on-ramp in front of the ego and brakes hard (ES5)",
     "platoon": "a leader and 4 CACC followers on a curved road; the leader slows from 30 to 20 m/s",
     "highway": "6 km 3-lane highway with two on-ramps, ~210 vehicles at demand scale 1 (the default main job)",
+    "platoon_sine": "8 controlled cars at 100 km/h, the leader +-10 km/h at 0.2 Hz (Plexe's case; run with --control)",
+    "platoon_brake": "8 controlled cars at 100 km/h, the leader brakes at 8 m/s^2 to a stop (run with --control)",
+    "platoon_urban": "8 controlled cars at 50 km/h +-5 km/h at 0.2 Hz: CACC gaps, VLP's range (run with --control)",
 }
 
 
@@ -41,6 +44,15 @@ def resolve_scenario(name_or_path: str) -> Path:
     raise VvlpError(
         f"unknown scenario '{name_or_path}'; expected one of {', '.join(SCENARIOS)} or a path to a .sumocfg file"
     )
+
+
+def config_end_s(sumocfg: str | Path) -> float | None:
+    """The ``<time><end>`` of a .sumocfg [s] (None: not set or not readable)."""
+    try:
+        end = ET.parse(sumocfg).getroot().find("time/end")
+        return float(end.get("value")) if end is not None else None
+    except (OSError, ET.ParseError, TypeError, ValueError):
+        return None
 
 
 #: Files a run reads beside its .sumocfg when they exist (a replay's recording and pairs,

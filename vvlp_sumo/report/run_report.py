@@ -304,6 +304,12 @@ def write_report(out_dir: str | Path) -> tuple[str, list[Path]]:
         more, w_paths = write_warnings_report(out, parse_thresholds(manifest["warnings"]))
         text += more
         paths += w_paths
+    if (out / "control.parquet").is_file():
+        from .control_report import write_control_report
+
+        more, c_paths = write_control_report(out)
+        text += more
+        paths += c_paths
     (out / "summary.md").write_text(text)
     return text, [out / "summary.md"] + paths
 
