@@ -4,7 +4,8 @@ the leader's sinusoid after the first).
 
     python bench/control_table.py [--scenario platoon_sine] [--duration 30] [--processes 2]
 
-Per run (one process each, no output files): the largest gamma over the followers, the largest
+Per run (one process each, no output files): the largest gamma over the followers (braking: the
+largest infinity-norm ratio of successive spacing errors), the largest
 spacing-error RMS, the smallest true gap, SUMO's collisions and the outage share (steps without
 a fresh measurement, over the followers), printed as markdown.
 """
@@ -43,7 +44,8 @@ def one(job: tuple) -> dict:
     f = cars[cars["position"] > 0]
     return {
         "control": control, "source": source, "daylight": daylight,
-        "gamma_max": f["gamma"].max(), "error_rms_max_m": f["spacing_error_rms_m"].max(),
+        "gamma_max": f["gamma"].max() if f0 > 0 else f["error_inf_ratio"].max(),
+        "error_rms_max_m": f["spacing_error_rms_m"].max(),
         "min_gap_m": f["min_gap_m"].min(), "collisions": len(loop.collisions), "outage_share": f["outage_share"].mean(),
     }  # fmt: skip
 
@@ -62,8 +64,8 @@ def main() -> int:
     with mp.get_context("spawn").Pool(a.processes, maxtasksperchild=1) as pool:
         rows = pool.map(one, jobs, chunksize=1)
     print(
-        f"{a.scenario}, {a.duration:g} s: max gamma / max spacing-error RMS [m] / min gap [m] / collisions"
-        " / outage share"
+        f"{a.scenario}, {a.duration:g} s: max gamma (a sinusoid leader; else the largest infinity-norm ratio"
+        " of the spacing errors) / max spacing-error RMS [m] / min gap [m] / collisions / outage share"
     )
     print("| controller | source | " + " | ".join(DAYLIGHTS) + " |")
     print("|---|---|" + "---|" * len(DAYLIGHTS))
