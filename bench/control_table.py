@@ -46,7 +46,8 @@ def one(job: tuple) -> dict:
         "control": control, "source": source, "daylight": daylight,
         "gamma_max": f["gamma"].max() if f0 > 0 else f["error_inf_ratio"].max(),
         "error_rms_max_m": f["spacing_error_rms_m"].max(),
-        "min_gap_m": f["min_gap_m"].min(), "collisions": len(loop.collisions), "outage_share": f["outage_share"].mean(),
+        "min_gap_m": f["min_gap_m"].min(), "collisions": len({(c[1], c[2]) for c in loop.collisions}),
+        "outage_share": f["outage_share"].mean(),
     }  # fmt: skip
 
 

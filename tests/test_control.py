@@ -176,3 +176,13 @@ def test_gamma_and_the_broadband_rms_from_known_sinusoids():
     assert abs(cars.loc[1, "gamma"] - 0.6) <= 5 * 0.05 / np.sqrt(n / 2)
     assert abs(cars.loc[1, "speed_noise_rms_m_s"] - 0.05) <= 5 * 0.05 / np.sqrt(2 * n)
     assert cars.loc[0, "speed_noise_rms_m_s"] < 1e-9 and cars.loc[1, "outage_share"] == 0.0
+
+
+def test_a_collision_counts_once_however_many_steps_the_two_overlap():
+    """SUMO lists a collision at every step two vehicles overlap; a car's count is the vehicles
+    it ran into."""
+    from vvlp_sumo.control.metrics import _collisions
+
+    listed = pd.DataFrame({"time_s": [1.0, 1.01, 1.02, 2.0], "collider": ["b", "b", "b", "b"],
+                           "victim": ["a", "a", "a", "c"], "type": "collision"})  # fmt: skip
+    assert _collisions(listed, "b") == 2 and _collisions(listed, "a") == 0 and _collisions(None, "b") == 0

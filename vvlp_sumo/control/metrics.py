@@ -10,7 +10,8 @@ table (:meth:`.loop.ControlLoop.table`) after the followers started to follow.
 * the braking case: ||e_i||_2 / ||e_{i-1}||_2 and the infinity-norm ratio (from the second
   follower on);
 * safety: the minimum true gap, TTC (gap over closing speed while closing in) and time headway
-  (gap over speed); collisions are SUMO's (control_collisions.parquet);
+  (gap over speed); collisions: the vehicles each car ran into (SUMO's, control_collisions.parquet,
+  which lists a collision at every step the two overlap);
 * comfort: RMS acceleration and jerk (the difference of successive accelerations over the
   step), peak deceleration;
 * the measurements: the share of steps not ``normal`` (an outage: held, coasting, fallback,
@@ -87,7 +88,7 @@ def car_metrics(
             "longest_outage_s": _longest(outage) * dt_s if car["position"].iloc[0] > 0 else np.nan,
             "fallback_s": float(car["mode"].isin(["fallback", "brake"]).sum() * dt_s),
             "age_mean_s": float(np.mean(age[np.isfinite(age)])) if np.isfinite(age).any() else np.nan,
-            "collisions": int((collisions["collider"] == vehicle).sum()) if collisions is not None else 0,
+            "collisions": _collisions(collisions, vehicle),
             "_e": e,
         }
         if prev is not None and np.isfinite(prev["_e"]).any():
@@ -114,6 +115,14 @@ def _sine_fit(t: np.ndarray, v: np.ndarray, f0_hz: float, start_s: float) -> tup
     coef, *_ = np.linalg.lstsq(design, v[keep], rcond=None)
     residual = v[keep] - design @ coef
     return float(np.hypot(coef[1], coef[2])), float(np.sqrt(np.mean(residual**2)))
+
+
+def _collisions(collisions: pd.DataFrame | None, vehicle: str) -> int:
+    """The vehicles ``vehicle`` ran into (SUMO lists a collision at every step the two overlap:
+    one per victim counts)."""
+    if collisions is None or not len(collisions):
+        return 0
+    return int(collisions.loc[collisions["collider"] == vehicle, "victim"].nunique())
 
 
 def _ratio(a: float, b: float) -> float:

@@ -42,7 +42,8 @@ def write_control_report(out_dir: str | Path) -> tuple[str, list[Path]]:
         paths += [_speeds_figure(table, facts, out / "control_speeds.png"), _error_figure(table, facts, out)]
         if np.isfinite(cars["gamma"]).any():
             paths.append(_gamma_figure(cars, facts, out / "control_gamma.png"))
-    return _text(cars, facts, len(pd.read_parquet(out / "control_collisions.parquet"))), paths
+    collided = pd.read_parquet(out / "control_collisions.parquet")
+    return _text(cars, facts, len(collided.drop_duplicates(["collider", "victim"]))), paths
 
 
 def _title(facts: dict) -> str:
@@ -54,7 +55,8 @@ def _text(cars: pd.DataFrame, facts: dict, collisions: int) -> str:
     lines = [
         "",
         f"## VLP in the loop: {_title(facts)}",
-        f"leader {facts['profile']}; following from {facts['begin_s']:g} s; {collisions} collisions (SUMO)",
+        f"leader {facts['profile']}; following from {facts['begin_s']:g} s; "
+        f"{collisions} collisions (SUMO; pairs of vehicles)",
         "",
         "| car | spacing error RMS / max [m] | gamma | min gap [m] | min TTC [s] | outage share | longest outage [s] |",
         "|---|---|---|---|---|---|---|",
