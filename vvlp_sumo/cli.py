@@ -219,7 +219,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     control = _control_loop(args, methods)
     duration = args.duration
     if duration is None and control is not None:  # a controlled scenario's whole span
-        duration = config_end_s(sumocfg) - (args.begin or 0.0) if config_end_s(sumocfg) else DEFAULT_DURATION_S
+        end_s = config_end_s(sumocfg)
+        duration = end_s - (args.begin or 0.0) if end_s else DEFAULT_DURATION_S
     if duration is None and not replay_path(Path(sumocfg)).is_file():
         duration = DEFAULT_DURATION_S  # a replay's default is its recorded span (SumoRun)
     sumo_args = ["--scale", str(args.demand_scale)] if args.demand_scale is not None else []

@@ -134,7 +134,7 @@ def relations_frame(
     ego_xy_m: np.ndarray,
     speed_m_s: np.ndarray,
     heading_rad: np.ndarray,
-    size_m: np.ndarray,
+    sizes_m: tuple[np.ndarray, np.ndarray],
 ) -> pd.DataFrame:
     """The relations rows of one instant: pairs (registry indices) with their relation codes
     (:data:`vvlp_sumo.relations.RELATIONS`), SUMO gap, SUMO speeds ``speed_m_s`` (by registry
@@ -143,7 +143,7 @@ def relations_frame(
     instant's weather and daylight, the road class of the ego's edge (codes ``road_class`` into
     ``road_classes``: :mod:`vvlp_sumo.cosim.network`) and the ego's centre ``ego_xy_m`` (n, 2) in
     the network frame; the target's heading relative to the ego's ``heading_rad`` (n,) and the
-    vehicles' (length, width) ``size_m`` (registry index, 2) [m]."""
+    vehicles' lengths and widths ``sizes_m`` (two arrays by registry index) [m]."""
     from .relations import RELATIONS
 
     vehicles = vehicle_dtype(registry_ids)
@@ -159,10 +159,10 @@ def relations_frame(
         "dy_m": dxy_m[:, 1],
         "distance_m": np.hypot(dxy_m[:, 0], dxy_m[:, 1]),
         "heading_rad": heading_rad,
-        "ego_length_m": size_m[ego, 0],
-        "ego_width_m": size_m[ego, 1],
-        "target_length_m": size_m[target, 0],
-        "target_width_m": size_m[target, 1],
+        "ego_length_m": sizes_m[0][ego],
+        "ego_width_m": sizes_m[1][ego],
+        "target_length_m": sizes_m[0][target],
+        "target_width_m": sizes_m[1][target],
         "ego_equipped": equipped[ego],
         "target_equipped": equipped[target],
         "link_reason": np.asarray(link_reason, np.int8),

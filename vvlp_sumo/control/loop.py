@@ -92,6 +92,21 @@ class Inputs:
     dt_s: float
 
 
+def platoon_members(api, where) -> list[str]:
+    """The platoon among the vehicles in: the one with ``control.role`` ``leader``, then those
+    with ``follower`` from the front back; one-line errors (``where``: the scenario) without
+    exactly one leader or without followers."""
+    present = api.vehicle.getIDList()
+    roles = {v: api.vehicle.getParameter(v, "control.role") for v in present}
+    leaders = [v for v in present if roles[v] == "leader"]
+    followers = [v for v in present if roles[v] == "follower"]
+    if len(leaders) != 1:
+        raise VvlpError(f"{where}: a controlled run needs one vehicle with control.role=leader, found {len(leaders)}")
+    if not followers:
+        raise VvlpError(f"{where}: a controlled run needs vehicles with control.role=follower behind the leader")
+    return [leaders[0], *sorted(followers, key=lambda v: -api.vehicle.getLanePosition(v))]
+
+
 def place_platoon(api, members: list[str], spacing_m, speed_m_s: float) -> None:
     """Move the followers (``members[1:]``) onto the leader's lane behind it, each ``spacing_m(v)``
     bumper to bumper behind the one ahead, all at ``speed_m_s`` (speed mode 0: SUMO's checks off)."""
@@ -142,23 +157,14 @@ class ControlLoop:
         present = api.vehicle.getIDList()
         if not present and api.simulation.getMinExpectedNumber() > 0:
             return False  # (not inserted yet)
-        roles = {v: api.vehicle.getParameter(v, "control.role") for v in present}
-        leaders = [v for v, r in roles.items() if r == "leader"]
-        followers = [v for v, r in roles.items() if r == "follower"]
-        if len(leaders) != 1:
-            where = f"{run.sumocfg}: a controlled run needs"
-            raise VvlpError(f"{where} one vehicle with control.role=leader, found {len(leaders)}")
-        if not followers:
-            raise VvlpError(
-                f"{run.sumocfg}: a controlled run needs vehicles with control.role=follower behind the leader"
-            )
+        self.members = platoon_members(api, run.sumocfg)
+        lead, followers = self.members[0], self.members[1:]
         dt = api.simulation.getDeltaT()
         if dt > MAX_STEP_S + 1e-12:
             raise VvlpError(
                 f"{run.sumocfg}: step length {dt:g} s is too long for the controllers (at most {MAX_STEP_S:g} s, "
                 "the engine lag over 10; the shipped control scenarios step 0.01 s)"
             )
-        lead = leaders[0]
         if self.profile is None:
             text = api.vehicle.getParameter(lead, "control.profile")
             text = text or f"constant:mean={api.vehicle.getSpeed(lead)}"
@@ -166,11 +172,12 @@ class ControlLoop:
         if self.begin_s is None:
             text = api.vehicle.getParameter(lead, "control.begin")
             self.begin_s = float(text) if text else BEGIN_S
-        self.members = [lead] + sorted(followers, key=lambda v: -api.vehicle.getLanePosition(v))
         place_platoon(api, self.members, self.controller.spacing_m, self.profile.speed_m_s(run.t_s))
         n = len(followers)
-        limits = [(api.vehicle.getAccel(v), api.vehicle.getDecel(v)) for v in followers]
-        self.engine = FirstOrderLag(*(np.array(x) for x in zip(*limits)))
+        # the followers' constants: the vType's limits, minGap and cruise speed (maxSpeed)
+        per_car = lambda get: np.array([get(v) for v in followers], float)
+        self.engine = FirstOrderLag(per_car(api.vehicle.getAccel), per_car(api.vehicle.getDecel))
+        self._min_gap_m, self._v_des_m_s = per_car(api.vehicle.getMinGap), per_car(api.vehicle.getMaxSpeed)
         self.delivery = Delivery(self.latency_s, dt, n)
         self.u_prev = np.zeros(len(self.members))  # each member's latest command (the beacon's u)
         self._beacon = np.full((n, 4), np.nan)  # per follower: u_pred, v_lead, u_lead, time
@@ -181,9 +188,10 @@ class ControlLoop:
     # -------------------------------------------------------------- each step
     def before_step(self, run) -> None:
         api, t, dt = run.sumo, run.t_s, self.dt_s
-        members = [v for v in self.members if v in set(api.vehicle.getIDList())]
-        if len(members) < len(self.members):
+        present = set(api.vehicle.getIDList())
+        if not all(v in present for v in self.members):
             return  # a member left (its route ended): the loop stops driving
+        members = self.members
         lead, followers = members[0], members[1:]
         v_all = np.array([api.vehicle.getSpeed(v) for v in members])
         a_all = np.array([api.vehicle.getAcceleration(v) for v in members])
@@ -195,8 +203,8 @@ class ControlLoop:
         held = self.delivery.push(Measured.none(len(followers)) if blacked else measured)
         age = self.delivery.age_s(t)
         inputs, mode = self._inputs(world, held, age, members, v_all, a_all, t)
-        u = np.asarray(self.controller.command(inputs, self._v_des(api, followers)), float)
-        u, mode = self._policy(u, inputs, mode, followers, api)
+        u = np.asarray(self.controller.command(inputs, self._v_des_m_s), float)
+        u, mode = self._policy(u, inputs, mode)
         if t < self.begin_s - 1e-9:
             u, mode = np.zeros(len(followers)), np.full(len(followers), "start", object)
             v_next = world.v_m_s.copy()
@@ -215,11 +223,11 @@ class ControlLoop:
     def _world(self, run, followers, v, a) -> World:
         api = run.sumo
         pred_id, gap = [], []
-        for f in followers:
+        for f, min_gap in zip(followers, self._min_gap_m):
             found = api.vehicle.getLeader(f, RANGE_M)
             if found and found[0]:
                 pred_id.append(found[0])
-                gap.append(found[1] + api.vehicle.getMinGap(f))  # getLeader leaves the minGap out
+                gap.append(found[1] + min_gap)  # getLeader leaves the minGap out
             else:
                 pred_id.append("")
                 gap.append(np.nan)
@@ -263,22 +271,17 @@ class ControlLoop:
         inputs = Inputs(world.v_m_s, world.a_m_s2, gap, v_pred, self.u_prev[1:].copy(), *beacon[:, :3].T, self.dt_s)
         return inputs, mode
 
-    def _policy(self, u, inputs: Inputs, mode, followers, api):
+    def _policy(self, u, inputs: Inputs, mode):
         out = self.outage
         if out.policy == "fallback":
-            safer = Acc(h_s=out.fallback_h_s).command(inputs, self._v_des(api, followers))
+            safer = Acc(h_s=out.fallback_h_s).command(inputs, self._v_des_m_s)
             u = np.where(mode == "coast", safer, u)
             mode = np.where(mode == "coast", "fallback", mode)
         elif out.policy == "brake":
-            decel = np.array([out.brake_m_s2 or api.vehicle.getDecel(v) for v in followers])
+            decel = out.brake_m_s2 or self.engine.decel_m_s2
             u = np.where(mode == "coast", -decel, u)
             mode = np.where(mode == "coast", "brake", mode)
         return u, mode
-
-    @staticmethod
-    def _v_des(api, followers) -> np.ndarray:
-        """Each follower's cruise speed: its maximum speed (the vType's maxSpeed)."""
-        return np.array([api.vehicle.getMaxSpeed(v) for v in followers])
 
     # -------------------------------------------------------------- output
     def _record(self, t, members, v_all, a_all, world, held, age, u, mode) -> None:

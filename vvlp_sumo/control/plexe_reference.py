@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..cosim.scenarios import config_inputs
 from .acc import Acc
-from .loop import place_platoon
+from .loop import place_platoon, platoon_members
 from .profiles import parse_profile
 
 
@@ -48,12 +48,9 @@ def cc_acc_speeds(sumocfg: str | Path, h_s: float, duration_s: float) -> pd.Data
 def _drive(api, h_s: float, duration_s: float) -> pd.DataFrame:
     while not api.vehicle.getIDList():
         api.simulationStep()
-    ids = api.vehicle.getIDList()
-    roles = {v: api.vehicle.getParameter(v, "control.role") for v in ids}
-    lead = next(v for v in ids if roles[v] == "leader")
-    followers = sorted((v for v in ids if roles[v] == "follower"), key=lambda v: -api.vehicle.getLanePosition(v))
+    members = platoon_members(api, "the CC reference")
+    lead, followers = members[0], members[1:]
     profile = parse_profile(api.vehicle.getParameter(lead, "control.profile"), f"{lead} control.profile")
-    members = [lead, *followers]
     t0, dt = api.simulation.getTime(), api.simulation.getDeltaT()
     place_platoon(api, members, Acc(h_s=h_s).spacing_m, profile.speed_m_s(t0))
     for v in followers:  # SUMO's own ACC from here on, its checks on

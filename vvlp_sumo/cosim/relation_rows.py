@@ -30,7 +30,8 @@ def relation_rows(
     light_count = reg.light_counts()
     whole &= light_count[snap.idx] > 0  # bicycles, pedestrians: occluders, no relation
     idx, angle = snap.idx[whole], snap.angle_rad[whole]
-    length = np.asarray(reg.length_m)[idx]
+    sizes = reg.arrays(slice(None))[:2]  # (length, width) by registry index [m]
+    length = sizes[0][idx]
     x, y = snap.x_m[whole], snap.y_m[whole]
     centre = np.column_stack([x - np.sin(angle) * length / 2, y - np.cos(angle) * length / 2])
     pos_of = np.full(len(reg.ids), -1)
@@ -81,5 +82,5 @@ def relation_rows(
         centre[e],
         ctx["speed_m_s"],
         np.angle(np.exp(1j * (angle[g] - angle[e]))),
-        np.column_stack([reg.length_m, reg.width_m]),
+        sizes,
     )
