@@ -111,17 +111,50 @@ def test_braking_through_an_outage_collides_without_a_fallback_and_not_with_it()
     assert (t.loc[(t["time_s"] > 9.75) & (t["time_s"] < 14) & (t["position"] > 0), "mode"].astype(str) == "brake").all()
 
 
-def test_a_controlled_run_writes_its_tables_and_figures(tmp_path):
-    out = tmp_path / "run"
-    r = cli("run", "platoon_urban", "--duration", "16", "--methods", "fused_tracked", "--control", "ploeg",
-            "--source", "vlp:fused_tracked", "--out", str(out), "--quiet")  # fmt: skip
+URBAN_RUN = ("platoon_urban", "--duration", "16", "--methods", "fused_tracked", "--control", "ploeg",
+             "--source", "vlp:fused_tracked")  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def urban_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("control") / "run"
+    r = cli("run", *URBAN_RUN, "--out", str(out), "--quiet")
     assert r.returncode == 0, r.stderr[-2000:]
+    return out
+
+
+def test_a_controlled_run_writes_its_tables_and_figures(urban_run):
+    out = urban_run
     cars = pd.read_parquet(out / "control_summary.parquet")
     assert list(cars["position"]) == list(range(8)) and np.isfinite(cars.loc[1:, "gamma"]).all()
     for name in ("control_speeds.png", "control_spacing_error.png", "control_gamma.png", "control.parquet"):
         assert (out / name).is_file()
     assert "VLP in the loop: ploeg on vlp:fused_tracked" in (out / "summary.md").read_text()
     one_line_error(cli("resume", str(out)), "a controlled run does not resume")
+
+
+def test_a_study_sweeps_the_control_loop_and_its_runs_equal_a_single_run(urban_run, tmp_path):
+    """A study with the control loop as axes (controller fixed, the source varied) runs each
+    setting as ``vvlp-sumo run`` does: the per-car metrics of its vlp:fused_tracked run equal the
+    single run's exactly (same seed, same loop), and the report has a row per setting."""
+    study = tmp_path / "s.toml"
+    study.write_text(
+        '[study]\nscenario = "platoon_urban"\nduration_s = 16.0\nmethods = "fused_tracked"\ncontrol = "ploeg"\n'
+        '[grid]\nsource = ["vlp:fused_tracked", "truth"]\n'
+    )
+    r = cli("study", "run", str(study), "--out", str(tmp_path / "o"), "--processes", "2", "--quiet")
+    assert r.returncode == 0, r.stderr[-2000:]
+    table = pd.read_parquet(tmp_path / "o" / "control_summary.parquet")
+    assert table.groupby("source").size().to_dict() == {"truth": 8, "vlp:fused_tracked": 8}
+    assert set(table["control"]) == {"ploeg"} and set(table["outage"]) == {"coast"}
+    ours = table[table["source"] == "vlp:fused_tracked"].reset_index(drop=True)
+    single = pd.read_parquet(urban_run / "control_summary.parquet")
+    pd.testing.assert_frame_equal(ours[list(single.columns)], single)
+    r = cli("study", "report", str(tmp_path / "o"))
+    assert r.returncode == 0, r.stderr[-2000:]
+    text = (tmp_path / "o" / "summary.md").read_text()
+    assert "VLP in the loop per setting" in text and text.count("ploeg") >= 2
+    assert (tmp_path / "o" / "control_gamma_max.png").is_file()
 
 
 @pytest.mark.parametrize(

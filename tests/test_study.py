@@ -151,6 +151,12 @@ def test_changing_any_input_file_behind_the_scenario_changes_the_run_id(tmp_path
         ("[study]\nscenario='platoon'\nwarnings='ttc<-1'\n", "expected a positive threshold"),
         ("[study]\nscenario='platoon'\nwarnings=3\n", "study.warnings = 3: expected true or thresholds"),
         ("[study]\nscenario='platoon'\nwarnings=true\n[grid]\nfidelity=['bound']\n", "bound fidelity has no fixes"),
+        ("[study]\nscenario='platoon'\nsource='radar'\n", "s.toml: source: needs control"),
+        ("[study]\nscenario='platoon'\n[grid]\nsource_latency_s=[0.1]\n", "source_latency_s: needs control"),
+        ("[study]\nscenario='platoon'\n[grid]\ncontrol=['acc:h=0']\n", "h must be positive"),
+        ("[study]\nscenario='platoon'\ncontrol='acc'\n[grid]\nsource=['sonar']\n", "unknown source 'sonar'"),
+        ("[study]\nscenario='platoon'\ncontrol='acc'\nmethods='hybrid'\nsource='vlp:fused'\n", "method of the run"),
+        ("[study]\nscenario='platoon'\ncontrol='acc'\nsource_latency_s='1'\n", "expected a number"),
     ],
 )
 def test_bad_study_files_get_a_one_line_error(tmp_path, text, message):

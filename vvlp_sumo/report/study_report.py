@@ -131,7 +131,15 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
             "```",
         ]
     lines += _warnings_lines(_read_optional(out / "warnings.parquet"), axes)
+    control = _read_optional(out / "control_summary.parquet")
+    control_paths = []
+    if len(control):
+        table = control_settings(control, axes)
+        lines += _control_lines(table)
+        if table["gamma_max"].notna().any():
+            control_paths.append(_control_figure(table, out / "control_gamma_max.png"))
     paths = [
+        *control_paths,
         *_cell_figures(out, _read_optional(out / "availability_cells.parquet"), method),
         _penetration_figure(summary, method, out / "availability_vs_penetration.png"),
         _gap_figure(pd.read_parquet(out / "availability_gap.parquet"), method, out / "availability_vs_gap.png"),
@@ -165,6 +173,79 @@ def _warnings_lines(warnings: pd.DataFrame, axes: list[str]) -> list[str]:
         table.reset_index().to_string(index=False, float_format="%.2f"),
         "```",
     ]
+
+
+#: the control loop's columns of a controlled study's tables (RunSpec.columns)
+CONTROL_SETTING = ("control", "source", "source_latency_s", "outage")
+
+
+def control_settings(control: pd.DataFrame, axes: list[str]) -> pd.DataFrame:
+    """The platoon metrics of a controlled study (control_summary.parquet, one row per run and
+    car) per setting: the loop (controller, source, latency, outage policy), the daylight and
+    weather and every other varied axis, over the runs of the setting (seeds) and their
+    followers: runs, runs string stable (every follower's gamma <= 1), the largest gamma, the
+    spacing error's RMS over followers and runs and its largest value, the smallest true gap and
+    TTC, collisions (pairs of vehicles, summed), the mean outage share and the time in fallback
+    or braking summed."""
+    f = control[control["position"] > 0].copy()
+    by = _unique([*CONTROL_SETTING, "daylight", "weather", *axes])
+    f["e2"] = f["spacing_error_rms_m"] ** 2
+    per_run = f.groupby([*by, "run_id"], sort=False, observed=True).agg(
+        gamma_max=("gamma", "max"),
+        e2=("e2", "mean"),
+        spacing_error_max_m=("spacing_error_max_m", "max"),
+        min_gap_m=("min_gap_m", "min"),
+        min_ttc_s=("min_ttc_s", "min"),
+        collisions=("collisions", "sum"),
+        outage_share=("outage_share", "mean"),
+        fallback_s=("fallback_s", "sum"),
+    )
+    per_run["stable"] = per_run["gamma_max"] <= 1.0
+    table = per_run.groupby(by, sort=False, observed=True).agg(
+        runs=("e2", "size"),
+        stable_runs=("stable", "sum"),
+        gamma_max=("gamma_max", "max"),
+        e2=("e2", "mean"),
+        spacing_error_max_m=("spacing_error_max_m", "max"),
+        min_gap_m=("min_gap_m", "min"),
+        min_ttc_s=("min_ttc_s", "min"),
+        collisions=("collisions", "sum"),
+        outage_share=("outage_share", "mean"),
+        fallback_s=("fallback_s", "sum"),
+    )
+    table.insert(3, "spacing_error_rms_m", np.sqrt(table.pop("e2")))
+    if table["gamma_max"].isna().all():  # (no sinusoid leader: no gamma, no stability count)
+        table = table.drop(columns=["gamma_max", "stable_runs"])
+    return table.reset_index()
+
+
+def _control_lines(table: pd.DataFrame) -> list[str]:
+    return [
+        "",
+        "VLP in the loop per setting (control_summary.parquet; followers of every run of the setting; "
+        "stable: every gamma <= 1; docs/control.md):",
+        "",
+        "```",
+        table.to_string(index=False, float_format="%.3f"),
+        "```",
+    ]
+
+
+def _control_figure(table: pd.DataFrame, path: Path) -> Path:
+    """The largest gamma per setting (red: amplifies, some follower's gamma above 1)."""
+    labels = table.drop(columns=[c for c in table.columns if table[c].dtype.kind == "f" or c in ("runs", "stable_runs",
+                        "collisions")])  # fmt: skip
+    labels = labels.loc[:, labels.astype(str).nunique() > 1] if len(table) > 1 else labels
+    names = [" ".join(map(str, r)) for r in labels.itertuples(index=False)]
+    fig, ax = plt.subplots(figsize=(7, 0.9 + 0.32 * len(table)))
+    gamma = table["gamma_max"].to_numpy(float)
+    ax.barh(np.arange(len(table)), gamma, color=["tab:red" if g > 1 else "tab:blue" for g in gamma])
+    ax.axvline(1.0, color="black", lw=1, ls="--")
+    ax.set_yticks(np.arange(len(table)), names, fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlabel("largest gamma = A_i / A_(i-1) over the followers (> 1: the string amplifies)")
+    ax.grid(axis="x", alpha=0.3)
+    return _save(fig, "String stability per setting", path)
 
 
 def _unique(names: list[str]) -> list[str]:

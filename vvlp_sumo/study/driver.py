@@ -6,14 +6,16 @@ Study folder::
 
     study.toml                 the study file as run
     runs/<run_id>/meta.json    the run's parameters, status (complete / failed), error, times
-    runs/<run_id>/*.parquet    its tables (summary, gap, bearing, map, road, cells, outages)
+    runs/<run_id>/*.parquet    its tables (summary, gap, bearing, map, road, cells, outages;
+                               warnings and control where the study has them)
     runs/<run_id>/sumo.log     what SUMO printed during the run (its end), not shown on the terminal
     warm/<key>.state.xml.gz    SUMO's state at a warm-up's end, shared by the runs of one scenario,
                                demand, seed and begin (local executor)
     availability.parquet       every complete run's summary rows with the run's parameters
     availability_gap.parquet, availability_bearing.parquet, availability_map.parquet,
     availability_road.parquet, availability_cells.parquet,
-    outages.parquet            the same for the other tables
+    outages.parquet, warnings.parquet,
+    control_summary.parquet    the same for the other tables
     runs.csv                   one line per run of the study: parameters, status, error, wall time
 
 A run's folder is written under a temporary name and renamed into place, so a study killed at
@@ -46,6 +48,7 @@ AGGREGATES = {
     "cells": "availability_cells.parquet",
     "outages": "outages.parquet",
     "warnings": "warnings.parquet",
+    "control": "control_summary.parquet",
 }
 
 

@@ -29,9 +29,10 @@ from .spec import RunSpec
 #: in 5 m cells.
 MAP_DX_BINS_M = tuple(range(-70, 71, 5))
 MAP_DY_BINS_M = tuple(range(-70, 71, 5))
-RUN_TABLES = ("summary", "gap", "bearing", "map", "road", "cells", "outages", "warnings")
-#: the run tables only some studies have (``study.warnings``)
-OPTIONAL_RUN_TABLES = ("warnings",)
+RUN_TABLES = ("summary", "gap", "bearing", "map", "road", "cells", "outages", "warnings", "control")
+#: the run tables only some studies have (``study.warnings``; ``study.control``: the per-car
+#: metrics of a controlled run, docs/control.md)
+OPTIONAL_RUN_TABLES = ("warnings", "control")
 
 
 def run_tables(av_table: pd.DataFrame, sample_s: float) -> dict[str, pd.DataFrame]:
@@ -123,6 +124,7 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
             state, result["warmed"] = warm_state(spec.scenario, spec.seed, sumo_args, spec.begin_s, warm_dir)
             result["warm_state"] = state.name
             sumo_args = (*sumo_args, "--load-state", str(state))
+        loop = _control_loop(spec)
         run = SumoRun(
             spec.scenario,
             spec.config(),
@@ -135,7 +137,8 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
             begin_s=spec.begin_s,
             overwrite=True,
             availability=True,
-            manifest_extra={"command": "study", "run_id": run_id},
+            manifest_extra={"command": "study", "run_id": run_id, "control": loop.options if loop else None},
+            control=loop,
         )
         with run:
             run.run()
@@ -146,6 +149,10 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
             from ..safety.run_safety import run_warnings
 
             result["tables"]["warnings"] = run_warnings(out, parse_thresholds(spec.warnings))[2]
+        if loop is not None:
+            from ..report.control_report import control_metrics
+
+            result["tables"]["control"] = control_metrics(out)[1]
         result.update(status="complete", sim_s=run.t_s - spec.begin_s, vehicle_s=run.stats.vehicle_s)
     except KeyboardInterrupt:
         raise
@@ -154,3 +161,17 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
         result["error"] = lines[0] if lines else type(exc).__name__
         if not isinstance(exc, VvlpError):  # not one of our one-line errors: keep the details
             result["traceback"] = traceback.format_exc()
+
+
+def _control_loop(spec: RunSpec):
+    """The run's control loop (None: SUMO drives every vehicle)."""
+    if spec.control is None:
+        return None
+    from ..control.loop import build_loop
+    from ..positioning import get_methods
+
+    c = spec.control
+    return build_loop(
+        c["control"], [m.name for m in get_methods(spec.methods)], spec.seed, source=c["source"],
+        latency_s=c["source_latency_s"], outage=c["outage"], leader=c["leader"], blackout=c["blackout"], link=c["link"],
+    )  # fmt: skip

@@ -24,7 +24,10 @@ A study file is TOML::
 
 Axes (in ``[grid]`` and ``[random]``): ``scenario``, ``seed``, ``penetration``, ``demand`` (SUMO
 ``--scale``), ``weather``, ``daylight``, ``day_on_share`` (``lights.day_on_share``),
-``fidelity`` (``measure.fidelity``), ``methods``, or any configuration key ``section.field``.
+``fidelity`` (``measure.fidelity``), ``methods``, or any configuration key ``section.field``;
+for VLP in the loop (docs/control.md) ``control`` (the followers' controller: a run drives its
+platoon only with it), ``source``, ``source_latency_s``, ``outage``, ``leader``, ``link`` and
+``blackout``, as the options of ``vvlp-sumo run``.
 
 Each run is a pure function of its :class:`RunSpec` (configuration, scenario, seed...): its id
 is a hash of that content (and of the scenario file's bytes), so a study re-run finds the runs
@@ -62,8 +65,14 @@ AXES = {
     "daylight": "daylight.condition",
     "day_on_share": "lights.day_on_share",
     "fidelity": "measure.fidelity",
+    **{name: None for name in ("control", "source", "source_latency_s", "outage", "leader", "link", "blackout")},
 }
-STUDY_KEYS = ("scenario", "begin_s", "duration_s", "methods", "preset", "seed", "penetration", "demand", "warnings")
+#: the control loop's arguments (``vvlp_sumo.control.loop.build_loop``) and their defaults
+CONTROL_KEYS = {"source": "truth", "source_latency_s": 0.0, "outage": "coast", "leader": None, "blackout": None, "link": ""}
+STUDY_KEYS = (
+    "scenario", "begin_s", "duration_s", "methods", "preset", "seed", "penetration", "demand", "warnings",
+    "control", *CONTROL_KEYS,
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -82,6 +91,9 @@ class RunSpec:
     axes: dict = field(default_factory=dict)  # the axis values that made this run (for the tables)
     #: collision-warning thresholds (docs/warnings.md), None: no warnings table
     warnings: str | None = None
+    #: a controlled run's loop (docs/control.md): ``control`` and :data:`CONTROL_KEYS`; None:
+    #: SUMO drives every vehicle
+    control: dict | None = None
 
     def config(self):
         return resolve(self.preset, None, self.overrides)
@@ -98,6 +110,8 @@ class RunSpec:
         content.pop("axes")
         if content["warnings"] is None:  # (run ids of studies without warnings as before)
             content.pop("warnings")
+        if content["control"] is None:  # (nor of runs without a control loop)
+            content.pop("control")
         cfg = self.config()
         content["config"] = cfg.to_dict()  # the resolved physics, not its spelling
         if cfg.tx.pattern_file:
@@ -110,7 +124,13 @@ class RunSpec:
     def columns(self) -> dict[str, Any]:
         """The run's parameters as table columns (docs/studies.md)."""
         cfg = self.config()
-        return {
+        control = {} if self.control is None else {
+            "control": self.control["control"],
+            "source": self.control["source"],
+            "source_latency_s": float(self.control["source_latency_s"]),
+            "outage": self.control["outage"],
+        }  # fmt: skip
+        return control | {
             "scenario": Path(self.scenario).stem,
             "seed": self.seed,
             "penetration": self.penetration,
@@ -163,6 +183,8 @@ def load_study(path: str | Path) -> Study:
         "penetration": study.get("penetration", 1.0),
         "demand": study.get("demand"),
         "warnings": _warnings(path, study.get("warnings")),
+        "control": study.get("control"),
+        **{key: study.get(key, default) for key, default in CONTROL_KEYS.items()},
     }
     overrides = _flatten(data.get("config", {}))
     grid = data.get("grid", {})
@@ -278,6 +300,7 @@ def _run_spec(path: Path, base: dict, overrides: dict, axes: dict) -> RunSpec:
             overrides=cfg_over,
             axes=dict(axes),
             warnings=args["warnings"],
+            control=_control(path, args),
         )
         cfg = resolve(spec.preset, None, spec.overrides, origin=str(path))  # every override checked, named by its key
         if spec.warnings and cfg.measure.fidelity == "bound":
@@ -285,6 +308,30 @@ def _run_spec(path: Path, base: dict, overrides: dict, axes: dict) -> RunSpec:
     except VvlpError as exc:  # ConfigError included; the scenario and methods lookups do not know the file
         raise VvlpError(str(exc) if str(exc).startswith(f"{path}: ") else f"{path}: {exc}") from None
     return spec
+
+
+def _control(path, args: dict) -> dict | None:
+    """A run's control-loop arguments (None without ``control``), checked as ``vvlp-sumo run``
+    checks its options: one line naming the study file and the option."""
+    from ..control.loop import build_loop
+    from ..positioning import get_methods
+
+    given = [k for k, default in CONTROL_KEYS.items() if args[k] != default]
+    if args["control"] is None:
+        if given:
+            raise VvlpError(f"{_where(path, given[0])}: needs control (the followers' controller, e.g. 'acc:h=1.2')")
+        return None
+    control = {"control": args["control"], **{k: args[k] for k in CONTROL_KEYS}}
+    for key, value in control.items():
+        want = (int, float) if key == "source_latency_s" else str
+        if value is not None and (isinstance(value, bool) or not isinstance(value, want)):
+            raise VvlpError(f"{_where(path, key)} = {value!r}: expected {'a number' if want is not str else 'a string'}")
+    control["source_latency_s"] = float(control["source_latency_s"])
+    build_loop(
+        control["control"], [m.name for m in get_methods(args["methods"])], latency_s=control["source_latency_s"],
+        **{k: control[k] for k in ("source", "outage", "leader", "blackout", "link")},
+    )  # fmt: skip
+    return control
 
 
 def _warnings(path, value) -> str | None:
