@@ -150,7 +150,7 @@ def running_fix_run(overrides):
         overrides=overrides,
     )
     plugin.estimate(times, idx, np.ones(2, bool))
-    est = plugin.finalize(times[-1], ["ego", "target"], force=True)
+    est = plugin.finalize(times[-1], ["ego", "target"], force=True).frame()
     return est[(est.ego == "ego") & (est.target == "target")].sort_values(["method", "time_s"])
 
 
@@ -194,7 +194,7 @@ def tracked_run(duration_s=3.0, methods="hybrid,hybrid_tracked,fused,fused_track
             plugin.estimate(t - 0.1 + np.arange(1, 11) * 0.01, idx, np.ones(2, bool))
             frames.append(plugin.finalize(t, ["ego", "target"]))
     frames.append(plugin.finalize(duration_s, ["ego", "target"], force=True))
-    est = pd.concat([f for f in frames if f is not None])
+    est = pd.concat([f.frame() for f in frames if f is not None])
     return est[(est.ego == "ego") & (est.target == "target") & (est.ego_face == "front")]
 
 
@@ -328,9 +328,9 @@ def test_a_fix_without_a_truth_is_not_counted():
     fix = Fix(np.array([0.12, -0.3]), np.array([9.9, 8.0]), np.array([Reason.OK, Reason.OK], np.int8))
     other = Fix(np.array([np.nan, np.nan]), np.array([np.nan, np.nan]), np.full(2, Reason.OCCLUDED, np.int8))
     two = np.zeros((2, 2))
-    frame = schema.estimates_frame(
+    frame = schema.estimates_block(
         np.array([1.0, 1.0]), ps, {"a": fix, "b": other}, truth, two, two, np.ones((2, 2)), two, {}, ["v0", "v1"]
-    )
+    ).frame()
     assert list(frame["reason"]) == [Reason.OK, Reason.NO_TRUTH, Reason.OCCLUDED, Reason.OCCLUDED]
     assert frame["x_est_m"].iloc[1] == -0.3
 

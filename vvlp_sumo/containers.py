@@ -4,20 +4,25 @@ or pair (structure of arrays)."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
 
+@functools.cache
+def _field_names(kind: type) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(kind))
+
+
 def take_rows(container, idx):
-    """A copy of a dataclass of per-row arrays keeping rows ``idx`` (scalar fields as they are;
-    a slice keeps views)."""
-    return type(container)(
-        **{
-            f.name: (rows(v, idx) if np.ndim(v) else v)
-            for f in dataclasses.fields(container)
-            for v in [getattr(container, f.name)]
-        }
-    )
+    """A copy of a dataclass of per-row arrays keeping rows ``idx`` (scalar fields as they are,
+    None fields None; a slice keeps views)."""
+    kind = type(container)
+    out = {}
+    for name in _field_names(kind):
+        v = getattr(container, name)
+        out[name] = rows(v, idx) if (v.ndim if isinstance(v, np.ndarray) else np.ndim(v)) else v
+    return kind(**out)
 
 
 def rows(a: np.ndarray, idx) -> np.ndarray:

@@ -25,7 +25,7 @@ from pandas.api.types import union_categoricals
 
 from .config import Config
 from .errors import VvlpError
-from .schema import SCHEMA_VERSION
+from .schema import SCHEMA_VERSION, Block
 
 
 def _manifest_status(out: Path) -> str | None:
@@ -62,9 +62,10 @@ class Recorder:
             )
         self.out.mkdir(parents=True, exist_ok=True)
         self.chunk_rows = chunk_rows
-        self.buffers: dict[str, list[pd.DataFrame]] = {}
+        self.buffers: dict[str, list[Block]] = {}
         self.parts: dict[str, list[str]] = {}
         self.rows: dict[str, int] = {}
+        self._buffered: dict[str, int] = {}  # rows in each table's buffer
         self.manifest = {
             "schema_version": SCHEMA_VERSION,
             "status": "running",
@@ -92,7 +93,7 @@ class Recorder:
         self = cls.__new__(cls)
         self.out, self.manifest = out, manifest
         self.chunk_rows = int(manifest.get("chunk_rows", 200_000))
-        self.buffers, self.parts, self.rows = {}, {}, {}
+        self.buffers, self.parts, self.rows, self._buffered = {}, {}, {}, {}
         for folder in sorted(p for p in out.iterdir() if p.is_dir() and any(p.glob("part-*.parquet"))):
             for tmp in folder.glob("*.tmp"):  # a part that was being written when the run died
                 tmp.unlink()
@@ -132,24 +133,32 @@ class Recorder:
             break
         self._write_manifest()
 
-    def add(self, table: str, frame: pd.DataFrame | None) -> None:
-        if frame is None or frame.empty:
+    def add(self, table: str, rows: Block | pd.DataFrame | None) -> None:
+        """A table's rows (a :class:`~vvlp_sumo.schema.Block`, or a DataFrame); written as a
+        part once ``chunk_rows`` are buffered."""
+        if rows is None:
             return
-        self.buffers.setdefault(table, []).append(frame)
-        self.rows[table] = self.rows.get(table, 0) + len(frame)
-        if sum(len(f) for f in self.buffers[table]) >= self.chunk_rows:
+        block = rows if isinstance(rows, Block) else Block(rows)
+        n = block.n_rows
+        if n == 0:
+            return
+        self.buffers.setdefault(table, []).append(block)
+        self.rows[table] = self.rows.get(table, 0) + n
+        self._buffered[table] = self._buffered.get(table, 0) + n
+        if self._buffered[table] >= self.chunk_rows:
             self.flush(table)
 
     def flush(self, table: str | None = None) -> None:
         for name in [table] if table else list(self.buffers):
-            frames = self.buffers.pop(name, [])
-            if not frames:
+            blocks = self.buffers.pop(name, [])
+            self._buffered.pop(name, None)
+            if not blocks:
                 continue
             folder = self.out / name
             folder.mkdir(exist_ok=True)
             part = folder / f"part-{len(self.parts.get(name, [])):05d}.parquet"
             tmp = part.with_name(part.name + ".tmp")
-            write_part(concat_frames(frames), tmp)
+            write_part(concat_blocks(blocks).frame(), tmp)
             os.replace(tmp, part)
             self.parts.setdefault(name, []).append(str(part.relative_to(self.out)))
         self._write_manifest()
@@ -186,28 +195,39 @@ def concat_frames(frames: list[pd.DataFrame]) -> pd.DataFrame:
     categorical over the union of their categories (pd.concat would fall back to objects)."""
     if len(frames) == 1:
         return frames[0].reset_index(drop=True)
-    cols = {}
-    for c in frames[0].columns:
-        parts = [f[c] for f in frames]
-        if all(isinstance(p.dtype, pd.CategoricalDtype) for p in parts):
-            cols[c] = _concat_categoricals(parts)
-        elif all(isinstance(p.dtype, np.dtype) for p in parts) and len({p.dtype for p in parts}) == 1:
-            cols[c] = np.concatenate([p.to_numpy() for p in parts])  # (numeric and bool columns: no index work)
-        else:
-            cols[c] = pd.concat(parts, ignore_index=True)
-    return pd.DataFrame(cols)
+    return concat_blocks([Block(f) for f in frames]).frame()
 
 
-def _concat_categoricals(parts: list[pd.Series]) -> pd.Categorical:
-    """The parts as one categorical over the union of their categories. A run's vehicle
-    categories only grow (the registry appends): where every part's categories begin the
-    longest one's, the codes stand as they are; else pandas' union."""
+def concat_blocks(blocks: list[Block]) -> Block:
+    """Row-wise concatenation of blocks with the same columns: numeric columns as one numpy
+    array, categorical ones over the union of their categories."""
+    if len(blocks) == 1:
+        return blocks[0]
+    return Block({c: _concat_column([b[c] for b in blocks]) for c in blocks[0]})
+
+
+def _concat_column(parts: list):
+    if all(isinstance(p.dtype, pd.CategoricalDtype) for p in parts):
+        return _concat_categoricals(parts)
+    if all(isinstance(p.dtype, np.dtype) for p in parts) and len({p.dtype for p in parts}) == 1:
+        return np.concatenate([np.asarray(p) for p in parts])  # (numeric and bool columns: no index work)
+    return pd.concat([pd.Series(p) for p in parts], ignore_index=True)
+
+
+def _codes(part) -> np.ndarray:
+    return np.asarray(part.cat.codes if isinstance(part, pd.Series) else part.codes)
+
+
+def _concat_categoricals(parts: list) -> pd.Categorical:
+    """The parts (Series or Categoricals) as one categorical over the union of their
+    categories. A run's vehicle categories only grow (the registry appends): where every part's
+    categories begin the longest one's, the codes stand as they are; else pandas' union."""
     dtypes = {id(p.dtype): p.dtype for p in parts}  # (frames of a run share their dtype objects)
     longest = max((d.categories for d in dtypes.values()), key=len)
     if all(longest[: len(d.categories)].equals(d.categories) for d in dtypes.values()):
-        codes = np.concatenate([p.cat.codes.to_numpy() for p in parts])
-        return pd.Categorical.from_codes(codes, dtype=pd.CategoricalDtype(longest, ordered=parts[0].cat.ordered))
-    return union_categoricals(parts)
+        codes = np.concatenate([_codes(p) for p in parts])
+        return pd.Categorical.from_codes(codes, dtype=pd.CategoricalDtype(longest, ordered=parts[0].dtype.ordered))
+    return union_categoricals([pd.Series(p) if isinstance(p, pd.Categorical) else p for p in parts])
 
 
 def read_table(out_dir: str | Path, table: str, columns: list[str] | None = None) -> pd.DataFrame:

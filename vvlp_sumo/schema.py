@@ -8,12 +8,29 @@ dictionary), reasons int8 codes of :class:`vvlp_sumo.reasons.Reason`.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pandas as pd
 
 from .config import DAYLIGHTS, WEATHERS
 from .geometry import FACE_NAMES, PairSet
 from .reasons import Reason
+
+
+class Block(dict):
+    """Rows of a table as its columns (name -> numpy array or pandas Categorical, all of one
+    length) in the table's order: what the pipeline hands the recorder each step. A DataFrame
+    is built only when the recorder writes a part (:meth:`frame`): pandas' cost per frame
+    (~1-5 ms for a step's few rows) would otherwise dominate a run at 100 Hz."""
+
+    @property
+    def n_rows(self) -> int:
+        return len(next(iter(self.values()))) if self else 0
+
+    def frame(self) -> pd.DataFrame:
+        return pd.DataFrame(self, copy=False)
+
 
 #: Version of the tables and manifest layout; :func:`vvlp_sumo.recorder.read_run` refuses others.
 SCHEMA_VERSION = 1
@@ -117,7 +134,20 @@ def vehicle_dtype(registry_ids: list) -> pd.CategoricalDtype:
     return dtype
 
 
-def relations_frame(
+@functools.lru_cache(maxsize=64)
+def fixed_dtype(categories: tuple) -> pd.CategoricalDtype:
+    """One dtype object per fixed list of categories (faces, relations, conditions, methods, a
+    network's road classes): building a dtype validates its categories (~0.2 ms), and blocks
+    sharing one concatenate without a union."""
+    return pd.CategoricalDtype(list(categories))
+
+
+def categorical(codes: np.ndarray, dtype: pd.CategoricalDtype) -> pd.Categorical:
+    """Codes the pipeline made (valid by construction) as a categorical of ``dtype``."""
+    return pd.Categorical.from_codes(codes, dtype=dtype, validate=False)
+
+
+def relations_block(
     time_s: float,
     ego: np.ndarray,
     target: np.ndarray,
@@ -135,7 +165,7 @@ def relations_frame(
     speed_m_s: np.ndarray,
     heading_rad: np.ndarray,
     sizes_m: tuple[np.ndarray, np.ndarray],
-) -> pd.DataFrame:
+) -> Block:
     """The relations rows of one instant: pairs (registry indices) with their relation codes
     (:data:`vvlp_sumo.relations.RELATIONS`), SUMO gap, SUMO speeds ``speed_m_s`` (by registry
     index), the target's centre in the ego's vehicle
@@ -149,9 +179,9 @@ def relations_frame(
     vehicles = vehicle_dtype(registry_ids)
     cols = {
         "time_s": np.full(len(ego), time_s),
-        "ego": pd.Categorical.from_codes(ego, dtype=vehicles),
-        "target": pd.Categorical.from_codes(target, dtype=vehicles),
-        "relation": pd.Categorical.from_codes(relation, categories=list(RELATIONS)),
+        "ego": categorical(ego, vehicles),
+        "target": categorical(target, vehicles),
+        "relation": categorical(relation, fixed_dtype(tuple(RELATIONS))),
         "gap_m": gap_m,
         "ego_speed_m_s": speed_m_s[ego],
         "target_speed_m_s": speed_m_s[target],
@@ -166,16 +196,21 @@ def relations_frame(
         "ego_equipped": equipped[ego],
         "target_equipped": equipped[target],
         "link_reason": np.asarray(link_reason, np.int8),
-        "weather": pd.Categorical([weather] * len(ego), categories=list(WEATHERS)),
-        "daylight": pd.Categorical([daylight] * len(ego), categories=list(DAYLIGHTS)),
-        "road_class": pd.Categorical.from_codes(np.asarray(road_class, np.int64), categories=list(road_classes)),
+        "weather": _constant(weather, WEATHERS, len(ego)),
+        "daylight": _constant(daylight, DAYLIGHTS, len(ego)),
+        "road_class": categorical(np.asarray(road_class, np.int64), fixed_dtype(tuple(road_classes))),
         "ego_x_m": ego_xy_m[:, 0],
         "ego_y_m": ego_xy_m[:, 1],
     }
-    return pd.DataFrame(cols)[list(RELATIONS_COLUMNS)]
+    return Block({c: cols[c] for c in RELATIONS_COLUMNS})
 
 
-def links_frame(time_s: np.ndarray, pairs: PairSet, m, registry_ids: list) -> pd.DataFrame:
+def _constant(value: str, categories, n: int) -> pd.Categorical:
+    """``value`` n times as a categorical over ``categories``."""
+    return categorical(np.full(n, list(categories).index(value), np.int8), fixed_dtype(tuple(categories)))
+
+
+def links_block(time_s: np.ndarray, pairs: PairSet, m, registry_ids: list) -> Block:
     """The links rows of pair-instants ``time_s`` (n,) with their measurements ``m``
     (:class:`vvlp_sumo.face_pairs.FaceMeasurements`, (n, 2, 2) [rx, tx])."""
     rep = lambda a: np.repeat(a, 4)  # pair-major, then rx, tx
@@ -196,10 +231,11 @@ def links_frame(time_s: np.ndarray, pairs: PairSet, m, registry_ids: list) -> pd
         "range_reason": m.range_reason.ravel().astype(np.int8),
         "snr_window_db": m.snr_window_db.ravel(),
     }
-    return pd.DataFrame(cols | _names(cols, registry_ids))[list(LINKS_COLUMNS)]
+    cols |= _names(cols, registry_ids)
+    return Block({c: cols[c] for c in LINKS_COLUMNS})
 
 
-def estimates_frame(
+def estimates_block(
     time_s: np.ndarray,
     pairs: PairSet,
     fixes: dict,
@@ -211,7 +247,7 @@ def estimates_frame(
     context: dict,
     registry_ids: list,
     velocity_xy_m_s: dict | None = None,
-) -> pd.DataFrame:
+) -> Block:
     """The estimates rows of n pair-instants and k methods (method-major): ``fixes`` name ->
     :class:`~vvlp_sumo.positioning.Fix`; ``truth_xy_m`` (n, 2) TX 1 at the error reference;
     ``error_m``, ``max_error_m``, ``sqrt_crlb_m``, ``mobility_error_m`` (k, n); ``context``
@@ -225,7 +261,7 @@ def estimates_frame(
         "target": tile(pairs.target),
         "ego_face": tile(pairs.ego_face),
         "target_face": tile(pairs.target_face),
-        "method": pd.Categorical.from_codes(np.repeat(np.arange(k), n), categories=list(fixes)),
+        "method": categorical(np.repeat(np.arange(k), n), fixed_dtype(tuple(fixes))),
         "x_true_m": tile(truth_xy_m[:, 0]),
         "y_true_m": tile(truth_xy_m[:, 1]),
         "x_est_m": np.concatenate([f.x_m for f in fixes.values()]),
@@ -242,7 +278,7 @@ def estimates_frame(
     unscored = (cols["reason"] == Reason.OK) & ~np.isfinite(cols["x_true_m"] + cols["y_true_m"])
     cols["reason"][unscored] = Reason.NO_TRUTH
     cols.update({key: tile(val) for key, val in context.items()})
-    return pd.DataFrame(cols | _names(cols, registry_ids))
+    return Block(cols | _names(cols, registry_ids))
 
 
 def _velocity_columns(fixes: dict, velocity: dict, n: int) -> dict:
@@ -275,17 +311,17 @@ def row_context(context: dict, ps: PairSet) -> dict:
 def _tile(a, k: int):
     """np.tile that keeps a pandas Categorical categorical."""
     if isinstance(a, pd.Categorical):
-        return pd.Categorical.from_codes(np.tile(a.codes, k), dtype=a.dtype)
+        return categorical(np.tile(a.codes, k), a.dtype)
     return np.tile(a, k)
 
 
 def _names(cols: dict, registry_ids: list) -> dict:
     """Vehicle and face columns (registry / face indices) as dictionary-encoded strings."""
     vehicles = vehicle_dtype(registry_ids)
-    faces = pd.CategoricalDtype(list(FACE_NAMES))
+    faces = fixed_dtype(tuple(FACE_NAMES))
     return {
-        "ego": pd.Categorical.from_codes(cols["ego"], dtype=vehicles),
-        "target": pd.Categorical.from_codes(cols["target"], dtype=vehicles),
-        "ego_face": pd.Categorical.from_codes(cols["ego_face"], dtype=faces),
-        "target_face": pd.Categorical.from_codes(cols["target_face"], dtype=faces),
+        "ego": categorical(cols["ego"], vehicles),
+        "target": categorical(cols["target"], vehicles),
+        "ego_face": categorical(cols["ego_face"], faces),
+        "target_face": categorical(cols["target_face"], faces),
     }

@@ -28,7 +28,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 
 from .. import pair_stage, schema
 from ..channel import ChannelModel
@@ -50,7 +49,7 @@ from ..geometry import (
 )
 from ..positioning import Estimator
 from ..reasons import Reason
-from ..recorder import concat_frames
+from ..recorder import concat_blocks
 from .history import PoseHistory
 
 #: Slack [m] added to the step's motion margin: SUMO paths bend between snapshots, so a pose
@@ -380,13 +379,13 @@ class VlpPlugin:
         self.estimate(times_s, present_idx, equipped_mask, context)
         self.pending, self._links = [], []
 
-    def take_links(self, registry_ids: list) -> pd.DataFrame | None:
+    def take_links(self, registry_ids: list) -> schema.Block | None:
         """The links table rows gathered since the last call (docs/schema.md, links)."""
         if not self._links:
             return None
-        frames = [schema.links_frame(item["time_s"], item["pairs"], item["m"], registry_ids) for item in self._links]
+        frames = [schema.links_block(item["time_s"], item["pairs"], item["m"], registry_ids) for item in self._links]
         self._links = []
-        return concat_frames(frames)
+        return concat_blocks(frames)
 
     def link_reasons(self, ego: np.ndarray, target: np.ndarray) -> np.ndarray:
         """(n,) for vehicle pairs (registry indices) at the latest instant: OK where some face pair
@@ -398,17 +397,23 @@ class VlpPlugin:
         want = key(ego, target)
         unseen = self.current.get("unseen")
         if unseen is not None and len(unseen[0].ego):
-            # a pair with several unseen face pairs: the smallest reason among them
-            reason = pd.Series(unseen[1]).groupby(key(unseen[0].ego, unseen[0].target)).min()
-            hit = np.isin(want, reason.index.to_numpy())
-            out[hit] = reason.reindex(want[hit]).to_numpy()
+            # a pair with several unseen face pairs: the smallest reason among them (sorted by
+            # pair, then reason: the first row of each pair's run)
+            keys, reasons = key(unseen[0].ego, unseen[0].target), np.asarray(unseen[1])
+            order = np.lexsort((reasons, keys))
+            keys, reasons = keys[order], reasons[order]
+            first = np.r_[True, keys[1:] != keys[:-1]]
+            keys, reasons = keys[first], reasons[first]
+            at = np.clip(np.searchsorted(keys, want), 0, len(keys) - 1)
+            hit = keys[at] == want
+            out[hit] = reasons[at[hit]]
         seen = self.current.get("pairs")
         if seen is not None and len(seen.ego) and self.current.get("measurements") is not None:
             out[np.isin(want, key(seen.ego, seen.target))] = 0
         return out
 
     # ----------------------------------------------------------------- errors
-    def finalize(self, up_to_s: float, registry_ids: list, force: bool = False) -> pd.DataFrame | None:
+    def finalize(self, up_to_s: float, registry_ids: list, force: bool = False) -> schema.Block | None:
         """Rows of pending estimates whose following period is covered by the history (or all,
         with ``force``: the run's end, where the period is cut to what is known)."""
         ready = [
@@ -419,7 +424,7 @@ class VlpPlugin:
         if not ready:
             return None
         self.pending = self.pending[len(ready) :] if not force else []
-        return concat_frames([self._columns(p, registry_ids) for p in ready])
+        return concat_blocks([self._columns(p, registry_ids) for p in ready])
 
     def covered_until_s(self) -> float | None:
         """The time the history must reach for every pending estimate's following period (None
@@ -456,7 +461,7 @@ class VlpPlugin:
         xy = self._tx1_face_xy(tile(ps.ego), tile(ps.target), tile(ps.ego_face), tile(ps.target_face), t)
         return xy.reshape(k, len(t0), 2).transpose(1, 0, 2), (t.reshape(k, len(t0)) - t0).T
 
-    def _columns(self, p: dict, registry_ids: list) -> pd.DataFrame:
+    def _columns(self, p: dict, registry_ids: list) -> schema.Block:
         """The estimates rows of one pending batch (docs/schema.md, estimates): errors against
         the truth over the following period (pair_stage), now that the history covers it."""
         if self.stage.bound_only:  # no fixes, no errors: the truth at the error reference only
@@ -472,7 +477,7 @@ class VlpPlugin:
                 pair_stage.errors_m(f.x_m, f.y_m, truth, follow, p["velocity"].get(name), follow_dt)
                 for name, f in p["fixes"].items()
             ]
-        return schema.estimates_frame(
+        return schema.estimates_block(
             p["time_s"],
             p["pairs"],
             p["fixes"],

@@ -6,7 +6,6 @@ runner read (lanes, edges, leaders and gaps)."""
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 
 from .. import relations, schema
 from ..config import Config
@@ -18,7 +17,7 @@ from .network import LaneCodes
 
 def relation_rows(
     t_s: float, history: PoseHistory, ctx: dict, plugin, cfg: Config, lanes: LaneCodes, parked: np.ndarray
-) -> pd.DataFrame:
+) -> schema.Block:
     """The rows at the step's last VLP instant ``t_s`` of the vehicles of ``history``'s latest
     snapshot present over the whole window, not ``parked`` (by registry index), with lights;
     ``plugin`` (:class:`.plugin.VlpPlugin`) says which pairs were in view and why not."""
@@ -65,7 +64,7 @@ def relation_rows(
     reason = np.where(dark, Reason.LIGHTS_OFF, reason)
     reason = np.where(equipped[ego] & equipped[target], reason, Reason.NOT_EQUIPPED)
     road_class = lanes.road_class_of(edge[e])  # the ego's edge's
-    return schema.relations_frame(
+    return schema.relations_block(
         t_s,
         ego,
         target,

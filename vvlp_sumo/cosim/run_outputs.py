@@ -8,12 +8,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from .. import __version__
 from ..config import Config
 from ..errors import VvlpError
 from ..recorder import Recorder, read_run
+from ..schema import Block
 from .replay import Replay
 from .run_options import RunOptions
 
@@ -121,7 +121,7 @@ class RunOutputs:
         """Facts learnt while the run starts (SUMO's version, the step length, the network)."""
         self.recorder.manifest.update(facts)
 
-    def write(self, estimates: pd.DataFrame | None, links=None, relations=None) -> None:
+    def write(self, estimates: Block | None, links: Block | None = None, relations: Block | None = None) -> None:
         """A step's finished rows of each table (None or empty: none)."""
         self.recorder.add("estimates", estimates)
         if self.links:

@@ -68,7 +68,9 @@ AXES = {
     **{name: None for name in ("control", "source", "source_latency_s", "outage", "leader", "link", "blackout")},
 }
 #: the control loop's arguments (``vvlp_sumo.control.loop.build_loop``) and their defaults
-CONTROL_KEYS = {"source": "truth", "source_latency_s": 0.0, "outage": "coast", "leader": None, "blackout": None, "link": ""}
+CONTROL_KEYS = {
+    "source": "truth", "source_latency_s": 0.0, "outage": "coast", "leader": None, "blackout": None, "link": "",
+}  # fmt: skip
 STUDY_KEYS = (
     "scenario", "begin_s", "duration_s", "methods", "preset", "seed", "penetration", "demand", "warnings",
     "control", *CONTROL_KEYS,
@@ -325,7 +327,8 @@ def _control(path, args: dict) -> dict | None:
     for key, value in control.items():
         want = (int, float) if key == "source_latency_s" else str
         if value is not None and (isinstance(value, bool) or not isinstance(value, want)):
-            raise VvlpError(f"{_where(path, key)} = {value!r}: expected {'a number' if want is not str else 'a string'}")
+            expected = "a string" if want is str else "a number"
+            raise VvlpError(f"{_where(path, key)} = {value!r}: expected {expected}")
     control["source_latency_s"] = float(control["source_latency_s"])
     build_loop(
         control["control"], [m.name for m in get_methods(args["methods"])], latency_s=control["source_latency_s"],
