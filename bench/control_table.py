@@ -3,9 +3,11 @@ clear night and in direct sun, on a scenario (default platoon_sine, 30 s: four w
 the leader's sinusoid after the first).
 
     python bench/control_table.py [--scenario platoon_sine] [--duration 30] [--processes 2]
+        [--controllers acc:h=0.6,acc:h=1.2]
 
 Per run (one process each, no output files): the largest gamma over the followers (braking: the
-largest infinity-norm ratio of successive spacing errors), the largest
+largest infinity-norm ratio of successive spacing errors; a constant leader, as in
+platoon_merge: the smallest TTC), the largest
 spacing-error RMS, the smallest true gap, SUMO's collisions and the outage share (steps without
 a fresh measurement, over the followers), printed as markdown.
 """
@@ -44,7 +46,9 @@ def one(job: tuple) -> dict:
     f = cars[cars["position"] > 0]
     return {
         "control": control, "source": source, "daylight": daylight,
-        "gamma_max": f["gamma"].max() if f0 > 0 else f["error_inf_ratio"].max(),
+        "first": (f["gamma"].max() if f0 > 0 else f["error_inf_ratio"].max() if p.kind == "brake"
+                  else f["min_ttc_s"].min()),
+        "first_name": "max gamma" if f0 > 0 else "max infinity-norm ratio" if p.kind == "brake" else "min TTC [s]",
         "error_rms_max_m": f["spacing_error_rms_m"].max(),
         "min_gap_m": f["min_gap_m"].min(), "collisions": len({(c[1], c[2]) for c in loop.collisions}),
         "outage_share": f["outage_share"].mean(),
@@ -56,23 +60,25 @@ def main() -> int:
     ap.add_argument("--scenario", default="platoon_sine")
     ap.add_argument("--duration", type=float, default=30.0)
     ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--controllers", default=",".join(CONTROLLERS))
     a = ap.parse_args()
+    controllers = a.controllers.split(",")
     jobs = []
-    for control in CONTROLLERS:
+    for control in controllers:
         for source in SOURCES:
             for daylight in DAYLIGHTS if source.startswith("vlp") else DAYLIGHTS[:1]:
                 jobs.append((a.scenario, a.duration, control, source, daylight))
     with mp.get_context("spawn").Pool(a.processes, maxtasksperchild=1) as pool:
         rows = pool.map(one, jobs, chunksize=1)
     print(
-        f"{a.scenario}, {a.duration:g} s: max gamma (a sinusoid leader; else the largest infinity-norm ratio"
-        " of the spacing errors) / max spacing-error RMS [m] / min gap [m] / collisions / outage share"
+        f"{a.scenario}, {a.duration:g} s: {rows[0]['first_name']} / max spacing-error RMS [m] / min gap [m] / "
+        "collisions / outage share"
     )
     print("| controller | source | " + " | ".join(DAYLIGHTS) + " |")
     print("|---|---|" + "---|" * len(DAYLIGHTS))
-    f = lambda r: (f"{r['gamma_max']:.3f} / {r['error_rms_max_m']:.2f} / {r['min_gap_m']:.2f} / "
+    f = lambda r: (f"{r['first']:.3f} / {r['error_rms_max_m']:.2f} / {r['min_gap_m']:.2f} / "
                    f"{r['collisions']} / {r['outage_share']:.3f}")  # fmt: skip
-    for control in CONTROLLERS:
+    for control in controllers:
         for source in SOURCES:
             mine = {r["daylight"]: r for r in rows if r["control"] == control and r["source"] == source}
             cells = [f(mine[d]) if d in mine else "(as night: no VLP)" for d in DAYLIGHTS]

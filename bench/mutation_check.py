@@ -949,6 +949,33 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "control_hold_across_predecessors",
+        "a held measurement outlives a change of predecessor (the controller drives on another car's gap)",
+        (
+            (
+                "vvlp_sumo/control/sources.py",
+                "changed = self._held_of != pred_index",
+                "changed = np.zeros(self.n, bool)",
+            ),
+            (
+                "vvlp_sumo/control/sources.py",
+                "new = np.isfinite(arrived.gap_m) & (of == pred_index)",
+                "new = np.isfinite(arrived.gap_m)",
+            ),
+        ),
+    ),
+    Mutation(
+        "control_leader_without_lag",
+        "the leader drives its profile's speed directly, past the engine lag",
+        (
+            (
+                "vvlp_sumo/control/profiles.py",
+                "return float(v_next[0]), float(u)",
+                "return float(self.profile.speed_m_s(t1)), float(u)",
+            ),
+        ),
+    ),
+    Mutation(
         "availability_reason_largest",
         "a pair's reason without a fix is the largest of its face pairs', not the smallest",
         (

@@ -111,6 +111,35 @@ def test_braking_through_an_outage_collides_without_a_fallback_and_not_with_it()
     assert (t.loc[(t["time_s"] > 9.75) & (t["time_s"] < 14) & (t["position"] > 0), "mode"].astype(str) == "brake").all()
 
 
+def test_an_acc_follower_brakes_for_a_car_cutting_in_from_the_on_ramp():
+    """platoon_merge: SUMO's merger changes into the ACC follower's lane at a fraction of its
+    time gap. From the step its predecessor changes, the follower never drives on the leader's
+    gap again: what it measures is the merger's (within 0.1 m of the truth: fused_tracked is
+    cm-level at 10 m, the leader's gap is 15 m longer), the first fix of it within two steps;
+    the ACC brakes and opens the gap again without a collision."""
+    loop = _drive("platoon_merge", "acc:h=1.2", "vlp:fused_tracked", methods="fused_tracked", duration_s=25.0)
+    f = loop.table().query("position == 1")
+    cut = f.loc[f["predecessor"] == "merger", "time_s"].min()
+    assert 11.0 < cut < 14.0 and (f.loc[f["time_s"] < cut, "predecessor"] == "c0").all()
+    after = f[f["time_s"] >= cut]
+    measured = after.dropna(subset=["gap_meas_m"])
+    assert np.abs(measured["gap_meas_m"] - measured["gap_true_m"]).max() < 0.1
+    assert measured["time_s"].iloc[0] - cut < 0.025 and len(measured) > 0.95 * len(after)
+    first = after.head(10)
+    assert first["gap_true_m"].max() < 0.6 * 26.0  # the cut-in leaves well under the 26 m the ACC keeps
+    assert f["accel_m_s2"].min() < -2.0 and not loop.collisions
+    assert f["gap_true_m"].min() > 4.0 and f["gap_true_m"].iloc[-1] > first["gap_true_m"].iloc[0] + 5.0
+
+
+def test_the_leader_drives_its_profile_through_the_engine_lag():
+    """platoon_brake: the profile steps to -8 m/s^2 at 10 s; the leader's deceleration builds up
+    over the lag (tau = 0.5 s: 1 - exp(-0.1 / 0.5) = 18 % of the command after 0.1 s, the
+    cruise term adding a little as the speed falls behind) instead of jumping to 8 m/s^2."""
+    t = _drive("platoon_brake", duration_s=10.3).table().query("position == 0").set_index("time_s")["accel_m_s2"]
+    a = t[np.isclose(t.index, 10.1)].iloc[0]
+    assert -0.35 * 8.0 < a < -0.1 * 8.0
+
+
 URBAN_RUN = ("platoon_urban", "--duration", "16", "--methods", "fused_tracked", "--control", "ploeg",
              "--source", "vlp:fused_tracked")  # fmt: skip
 

@@ -5,8 +5,10 @@ passes the engine lag, and SUMO is told the speed to drive (``vehicle.setSpeed``
 
 The platoon: the vehicles whose ``control.role`` parameter is ``leader`` (one) or ``follower``,
 in the order of their position at the start. The leader drives its speed profile
-(``control.profile`` or ``--leader``). Each follower follows whatever vehicle SUMO sees ahead
-(``vehicle.getLeader`` within 250 m); the CACCs' link carries the predecessor's last command and
+(``control.profile`` or ``--leader``) through the same engine lag (:class:`.profiles.Leader`).
+Each follower follows whatever vehicle SUMO sees ahead (``vehicle.getLeader`` within 250 m: a
+car that cuts in becomes its predecessor, and what was held of the previous one is dropped,
+:class:`.sources.Delivery`); the CACCs' link carries the predecessor's last command and
 the leader's speed and command when the predecessor is a member (a beacon every
 ``Link.period_s``, lost with ``Link.loss``, given up after ``Link.timeout_s``). Until
 ``begin_s`` the followers keep their speed (every source has had a first measurement by then).
@@ -32,7 +34,7 @@ import pandas as pd
 from ..errors import VvlpError
 from .acc import RANGE_M, Acc
 from .engine import TAU_S, FirstOrderLag
-from .profiles import Profile, parse_profile
+from .profiles import Leader, Profile, parse_profile
 from .sources import Delivery, Measured, World, parse_params, parse_source
 
 #: a controlled run's longest step [s]: the engine lag's time constant over 10 (the discrete lag
@@ -107,6 +109,11 @@ def platoon_members(api, where) -> list[str]:
     return [leaders[0], *sorted(followers, key=lambda v: -api.vehicle.getLanePosition(v))]
 
 
+def leader_drive(api, lead: str, profile: Profile) -> Leader:
+    """The leader ``lead`` driving ``profile`` through the engine lag with its vType's limits."""
+    return Leader(profile, FirstOrderLag(api.vehicle.getAccel(lead), api.vehicle.getDecel(lead)))
+
+
 def place_platoon(api, members: list[str], spacing_m, speed_m_s: float) -> None:
     """Move the followers (``members[1:]``) onto the leader's lane behind it, each ``spacing_m(v)``
     bumper to bumper behind the one ahead, all at ``speed_m_s`` (speed mode 0: SUMO's checks off)."""
@@ -177,6 +184,7 @@ class ControlLoop:
         # the followers' constants: the vType's limits, minGap and cruise speed (maxSpeed)
         per_car = lambda get: np.array([get(v) for v in followers], float)
         self.engine = FirstOrderLag(per_car(api.vehicle.getAccel), per_car(api.vehicle.getDecel))
+        self.leader = leader_drive(api, lead, self.profile)
         self._min_gap_m, self._v_des_m_s = per_car(api.vehicle.getMinGap), per_car(api.vehicle.getMaxSpeed)
         self.delivery = Delivery(self.latency_s, dt, n)
         self.u_prev = np.zeros(len(self.members))  # each member's latest command (the beacon's u)
@@ -195,12 +203,12 @@ class ControlLoop:
         lead, followers = members[0], members[1:]
         v_all = np.array([api.vehicle.getSpeed(v) for v in members])
         a_all = np.array([api.vehicle.getAcceleration(v) for v in members])
-        v_lead_next = self.profile.speed_m_s(t + dt)
+        v_lead_next, u_lead = self.leader.next_speed(t, v_all[0], a_all[0], dt)
         api.vehicle.setSpeed(lead, v_lead_next)
         world = self._world(run, followers, v_all[1:], a_all[1:])
         blacked = self.blackout_s is not None and self.blackout_s[0] <= t < self.blackout_s[1]
         measured = self.source.measure(world, run)
-        held = self.delivery.push(Measured.none(len(followers)) if blacked else measured)
+        held = self.delivery.push(Measured.none(len(followers)) if blacked else measured, world.pred_index)
         age = self.delivery.age_s(t)
         inputs, mode = self._inputs(world, held, age, members, v_all, a_all, t)
         u = np.asarray(self.controller.command(inputs, self._v_des_m_s), float)
@@ -212,7 +220,7 @@ class ControlLoop:
             v_next, _ = self.engine.next_speed(world.v_m_s, world.a_m_s2, u, dt)
         for v, s in zip(followers, v_next):
             api.vehicle.setSpeed(v, float(s))
-        self.u_prev[0] = (v_lead_next - v_all[0]) / dt
+        self.u_prev[0] = u_lead
         self.u_prev[1:] = (np.maximum(0.0, world.v_m_s + u * dt) - world.v_m_s) / dt
         self._record(t, members, v_all, a_all, world, held, age, u, mode)
 

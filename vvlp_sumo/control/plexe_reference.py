@@ -1,7 +1,8 @@
 """SUMO's own Plexe controller as the reference of ours: the same scenario with the followers'
 vType switched to carFollowModel CC (compiled into PyPI's SUMO; CLOSED_LOOP.md) and its ACC
 selected through the CC parameters (``carFollowModel.ccac`` = 1, ``ccaht`` the time gap,
-``ccds`` the cruise speed), the leader driven by the same profile, the platoon placed as
+``ccds`` the cruise speed), the leader driven as our loop drives it (its profile through the
+engine lag, :func:`.loop.leader_drive`), the platoon placed as
 :func:`.loop.place_platoon` does. CC reads the true gap inside SUMO: a check of our ACC on true
 inputs (tests/test_control.py), not a controller to build on.
 """
@@ -17,7 +18,7 @@ import pandas as pd
 
 from ..cosim.scenarios import config_inputs
 from .acc import Acc
-from .loop import place_platoon, platoon_members
+from .loop import leader_drive, place_platoon, platoon_members
 from .profiles import parse_profile
 
 
@@ -58,9 +59,12 @@ def _drive(api, h_s: float, duration_s: float) -> pd.DataFrame:
         api.vehicle.setSpeedMode(v, 31)
         for key, value in (("ccac", 1), ("ccaht", h_s), ("ccds", api.vehicle.getMaxSpeed(v))):
             api.vehicle.setParameter(v, f"carFollowModel.{key}", str(value))
+    leader = leader_drive(api, lead, profile)
     rows = []
     for _ in range(int(round(duration_s / dt))):
-        api.vehicle.setSpeed(lead, profile.speed_m_s(api.simulation.getTime() + dt))
+        t = api.simulation.getTime()
+        v_next, _ = leader.next_speed(t, api.vehicle.getSpeed(lead), api.vehicle.getAcceleration(lead), dt)
+        api.vehicle.setSpeed(lead, v_next)
         api.simulationStep()
         t = api.simulation.getTime()
         rows += [(t, v, api.vehicle.getSpeed(v)) for v in members]

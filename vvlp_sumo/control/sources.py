@@ -180,7 +180,9 @@ def _pair_rows(pairs, ego: np.ndarray, target: np.ndarray) -> np.ndarray:
 class Delivery:
     """A source's measurements as the controller gets them: ``latency_s`` later (whole steps),
     each held until the next (sample-and-hold); ``age_s`` the time since the instant the held one
-    describes (inf: none yet)."""
+    describes (inf: none yet). A measurement is of one predecessor: when a follower's
+    predecessor changes (a car cuts in, the predecessor changes lanes), what is held or on its
+    way of the previous one is dropped, so the controller never drives on another car's gap."""
 
     latency_s: float
     dt_s: float
@@ -191,14 +193,20 @@ class Delivery:
     def __post_init__(self):
         self._delay = int(round(self.latency_s / self.dt_s))
         self.held = Measured.none(self.n)
+        self._held_of = np.full(self.n, -1)  # the predecessor (registry index) each held value is of
 
-    def push(self, m: Measured) -> Measured:
-        """Take this step's measurement; returns the held one after the latency."""
-        self._queue.append(m)
+    def push(self, m: Measured, pred_index: np.ndarray) -> Measured:
+        """Take this step's measurement of the predecessors ``pred_index`` (registry indices,
+        -1: none); returns the held one after the latency."""
+        self._queue.append((m, np.asarray(pred_index).copy()))
+        changed = self._held_of != pred_index
+        for name in ("gap_m", "v_pred_m_s", "t_s"):
+            getattr(self.held, name)[changed] = np.nan
+        self._held_of = np.asarray(pred_index).copy()
         if len(self._queue) <= self._delay:
             return self.held
-        arrived = self._queue.popleft()
-        new = np.isfinite(arrived.gap_m)
+        arrived, of = self._queue.popleft()
+        new = np.isfinite(arrived.gap_m) & (of == pred_index)
         for name in ("gap_m", "v_pred_m_s", "t_s"):
             getattr(self.held, name)[new] = getattr(arrived, name)[new]
         return self.held

@@ -22,6 +22,7 @@ SCENARIOS = {
     "platoon_sine": "8 controlled cars at 100 km/h, the leader +-10 km/h at 0.2 Hz (Plexe's case; run with --control)",
     "platoon_brake": "8 controlled cars at 100 km/h, the leader brakes at 8 m/s^2 to a stop (run with --control)",
     "platoon_urban": "8 controlled cars at 50 km/h +-5 km/h at 0.2 Hz: CACC gaps, VLP's range (run with --control)",
+    "platoon_merge": "an ACC follower at 72 km/h; a car from the on-ramp cuts in ahead of it (run with --control)",
 }
 
 
