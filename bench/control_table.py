@@ -76,7 +76,8 @@ def main() -> int:
     )
     print("| controller | source | " + " | ".join(DAYLIGHTS) + " |")
     print("|---|---|" + "---|" * len(DAYLIGHTS))
-    f = lambda r: (f"{r['first']:.3f} / {r['error_rms_max_m']:.2f} / {r['min_gap_m']:.2f} / "
+    first = lambda x: "> 60" if "TTC" in rows[0]["first_name"] and not x <= 60 else f"{x:.3f}"  # (no threat)
+    f = lambda r: (f"{first(r['first'])} / {r['error_rms_max_m']:.2f} / {r['min_gap_m']:.2f} / "
                    f"{r['collisions']} / {r['outage_share']:.3f}")  # fmt: skip
     for control in controllers:
         for source in SOURCES:

@@ -380,3 +380,10 @@ def test_a_study_with_warnings_reports_them_per_condition(tmp_path):
     assert set(table["daylight"]) == {"night", "direct_sun"} and (leaders["true_episodes"] >= 1).all()
     assert (table["detected"] + table["missed"] == table["true_episodes"]).all()
     assert "Collision warnings per relation" in (out / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "studies").glob("*.toml")), ids=lambda p: p.name)
+def test_every_shipped_study_file_is_valid(path):
+    """Each study file in studies/ resolves every run (configuration, scenario, methods, control
+    loop) before anything runs."""
+    assert load_study(path).runs

@@ -116,7 +116,9 @@ def leader_drive(api, lead: str, profile: Profile) -> Leader:
 
 def place_platoon(api, members: list[str], spacing_m, speed_m_s: float) -> None:
     """Move the followers (``members[1:]``) onto the leader's lane behind it, each ``spacing_m(v)``
-    bumper to bumper behind the one ahead, all at ``speed_m_s`` (speed mode 0: SUMO's checks off)."""
+    bumper to bumper behind the one ahead, all at ``speed_m_s`` (speed mode 0: SUMO's checks off)
+    and keeping their lane (lane-change mode 0: SUMO would otherwise move a follower aside for a
+    merging car; Plexe fixes its platoon's lane too)."""
     lead = members[0]
     lane, pos = api.vehicle.getLaneID(lead), api.vehicle.getLanePosition(lead)
     gap = float(np.asarray(spacing_m(speed_m_s)).ravel()[0])
@@ -127,6 +129,7 @@ def place_platoon(api, members: list[str], spacing_m, speed_m_s: float) -> None:
         api.vehicle.moveTo(v, lane, pos)
     for v in members:
         api.vehicle.setSpeedMode(v, 0)
+        api.vehicle.setLaneChangeMode(v, 0)
         api.vehicle.setSpeed(v, speed_m_s)
 
 
