@@ -235,7 +235,10 @@ def _control_figure(table: pd.DataFrame, path: Path) -> Path:
     """The largest gamma per setting (red: amplifies, some follower's gamma above 1)."""
     labels = table.drop(columns=[c for c in table.columns if table[c].dtype.kind == "f" or c in ("runs", "stable_runs",
                         "collisions")])  # fmt: skip
-    labels = labels.loc[:, labels.astype(str).nunique() > 1] if len(table) > 1 else labels
+    varied = labels.astype(str).nunique() > 1
+    same = labels.loc[:, ~varied].iloc[0] if len(table) > 1 else labels.iloc[0, :0]
+    fixed = ", ".join(f"{k} {v}" for k, v in same.items())
+    labels = labels.loc[:, varied] if len(table) > 1 else labels
     names = [" ".join(map(str, r)) for r in labels.itertuples(index=False)]
     fig, ax = plt.subplots(figsize=(7, 0.9 + 0.32 * len(table)))
     gamma = table["gamma_max"].to_numpy(float)
@@ -245,7 +248,7 @@ def _control_figure(table: pd.DataFrame, path: Path) -> Path:
     ax.invert_yaxis()
     ax.set_xlabel("largest gamma = A_i / A_(i-1) over the followers (> 1: the string amplifies)")
     ax.grid(axis="x", alpha=0.3)
-    return _save(fig, "String stability per setting", path)
+    return _save(fig, "String stability per setting" + (f" ({fixed})" if fixed else ""), path)
 
 
 def _unique(names: list[str]) -> list[str]:
