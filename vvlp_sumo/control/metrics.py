@@ -21,8 +21,14 @@ table (:meth:`.loop.ControlLoop.table`) after the followers started to follow.
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
+
+from .controllers import parse_controller
+from .profiles import parse_profile
 
 #: the per-car columns (docs/control.md)
 CAR_COLUMNS = (
@@ -152,3 +158,18 @@ def _longest(flags: np.ndarray) -> int:
         return 0
     edges = np.diff(np.r_[0, flags.astype(np.int8), 0])
     return int((np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)).max())
+
+
+def run_metrics(out_dir: str | Path) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """(the control table, its per-car metrics, control_run.json) of a controlled run's folder
+    (what :meth:`.loop.ControlLoop.write` wrote there)."""
+    out = Path(out_dir)
+    facts = json.loads((out / "control_run.json").read_text())
+    table = pd.read_parquet(out / "control.parquet")
+    collisions = pd.read_parquet(out / "control_collisions.parquet")
+    controller = parse_controller(facts["control"])
+    profile = parse_profile(facts["profile"], "control_run.json profile") if facts.get("profile") else None
+    f0 = profile.frequency_hz if profile is not None and profile.kind == "sine" else 0.0
+    start = profile.start_s if profile else 0.0
+    cars = car_metrics(table, controller.spacing_m, facts["begin_s"], facts["step_s"], f0, start, collisions)
+    return table, cars, facts

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import VvlpError
+from .acc import CRUISE_KP_PER_S
 from .sources import parse_params
 
 
@@ -67,8 +68,6 @@ class Leader:
     def next_speed(self, t_s: float, v_m_s: float, a_m_s2: float, dt_s: float) -> tuple[float, float]:
         """(the speed after the step [m/s], the command [m/s^2]) from the speed and acceleration
         now."""
-        from .acc import CRUISE_KP_PER_S
-
         t1 = t_s + dt_s
         u = self.profile.accel_m_s2(t1) + CRUISE_KP_PER_S * (self.profile.speed_m_s(t1) - v_m_s)
         v_next, _ = self.engine.next_speed(np.array([v_m_s]), np.array([a_m_s2]), np.array([u]), dt_s)

@@ -4,7 +4,6 @@ the speed of every car over time, gamma per car (a sinusoid leader), the spacing
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib
@@ -15,27 +14,12 @@ import numpy as np
 import pandas as pd
 
 from ..control.controllers import parse_controller
-from ..control.metrics import car_metrics
-from ..control.profiles import parse_profile
-
-
-def control_metrics(out_dir: str | Path) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
-    """(the control table, its per-car metrics, control_run.json) of a run folder."""
-    out = Path(out_dir)
-    facts = json.loads((out / "control_run.json").read_text())
-    table = pd.read_parquet(out / "control.parquet")
-    collisions = pd.read_parquet(out / "control_collisions.parquet")
-    controller = parse_controller(facts["control"])
-    profile = parse_profile(facts["profile"], "control_run.json profile") if facts.get("profile") else None
-    f0 = profile.frequency_hz if profile is not None and profile.kind == "sine" else 0.0
-    start = profile.start_s if profile else 0.0
-    cars = car_metrics(table, controller.spacing_m, facts["begin_s"], facts["step_s"], f0, start, collisions)
-    return table, cars, facts
+from ..control.metrics import run_metrics
 
 
 def write_control_report(out_dir: str | Path) -> tuple[str, list[Path]]:
     out = Path(out_dir)
-    table, cars, facts = control_metrics(out)
+    table, cars, facts = run_metrics(out)
     paths = [out / "control_summary.parquet"]
     cars.to_parquet(paths[0], index=False)
     if len(table):

@@ -177,6 +177,17 @@ def _warnings_lines(warnings: pd.DataFrame, axes: list[str]) -> list[str]:
 
 #: the control loop's columns of a controlled study's tables (RunSpec.columns)
 CONTROL_SETTING = ("control", "source", "source_latency_s", "outage")
+#: how a per-car metric pools over a run's followers, then over the runs of a setting (e2: the
+#: squared spacing-error RMS)
+CONTROL_POOL = {
+    "e2": "mean",
+    "spacing_error_max_m": "max",
+    "min_gap_m": "min",
+    "min_ttc_s": "min",
+    "collisions": "sum",
+    "outage_share": "mean",
+    "fallback_s": "sum",
+}
 
 
 def control_settings(control: pd.DataFrame, axes: list[str]) -> pd.DataFrame:
@@ -190,28 +201,11 @@ def control_settings(control: pd.DataFrame, axes: list[str]) -> pd.DataFrame:
     f = control[control["position"] > 0].copy()
     by = _unique([*CONTROL_SETTING, "daylight", "weather", *axes])
     f["e2"] = f["spacing_error_rms_m"] ** 2
-    per_run = f.groupby([*by, "run_id"], sort=False, observed=True).agg(
-        gamma_max=("gamma", "max"),
-        e2=("e2", "mean"),
-        spacing_error_max_m=("spacing_error_max_m", "max"),
-        min_gap_m=("min_gap_m", "min"),
-        min_ttc_s=("min_ttc_s", "min"),
-        collisions=("collisions", "sum"),
-        outage_share=("outage_share", "mean"),
-        fallback_s=("fallback_s", "sum"),
-    )
+    pool = {c: (c, how) for c, how in CONTROL_POOL.items()}
+    per_run = f.groupby([*by, "run_id"], sort=False, observed=True).agg(gamma_max=("gamma", "max"), **pool)
     per_run["stable"] = per_run["gamma_max"] <= 1.0
     table = per_run.groupby(by, sort=False, observed=True).agg(
-        runs=("e2", "size"),
-        stable_runs=("stable", "sum"),
-        gamma_max=("gamma_max", "max"),
-        e2=("e2", "mean"),
-        spacing_error_max_m=("spacing_error_max_m", "max"),
-        min_gap_m=("min_gap_m", "min"),
-        min_ttc_s=("min_ttc_s", "min"),
-        collisions=("collisions", "sum"),
-        outage_share=("outage_share", "mean"),
-        fallback_s=("fallback_s", "sum"),
+        runs=("e2", "size"), stable_runs=("stable", "sum"), gamma_max=("gamma_max", "max"), **pool
     )
     table.insert(3, "spacing_error_rms_m", np.sqrt(table.pop("e2")))
     if table["gamma_max"].isna().all():  # (no sinusoid leader: no gamma, no stability count)

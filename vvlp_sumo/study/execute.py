@@ -150,9 +150,9 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
 
             result["tables"]["warnings"] = run_warnings(out, parse_thresholds(spec.warnings))[2]
         if loop is not None:
-            from ..report.control_report import control_metrics
+            from ..control.metrics import run_metrics
 
-            result["tables"]["control"] = control_metrics(out)[1]
+            result["tables"]["control"] = run_metrics(out)[1]
         result.update(status="complete", sim_s=run.t_s - spec.begin_s, vehicle_s=run.stats.vehicle_s)
     except KeyboardInterrupt:
         raise
