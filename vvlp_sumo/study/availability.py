@@ -208,10 +208,40 @@ def _fixes_per_pair(
 
 def shares(av: pd.DataFrame, by: list[str]) -> pd.DataFrame:
     """Shares of relation-instants with a link in view, a fix and a cm-level fix, grouped by
-    ``by`` (with the number of relation-instants ``n``)."""
-    g = av.groupby(by, observed=True, sort=True)
-    out = g.agg(n=("in_view", "size"), in_view=("in_view", "mean"), fix=("fix", "mean"), cm_level=("cm_level", "mean"))
-    return out.reset_index()
+    ``by`` (with the number of relation-instants ``n``), in the order of the groups' keys
+    (categories in their order, other values ascending); rows with a missing key are left out.
+
+    The groups are counted on integer codes (``np.bincount`` over one key per row), not by a
+    pandas group-by: a city's minute has millions of rows (pandas' group-by took 2 s of a
+    20 s MoST run's 4 s of study tables)."""
+    codes, levels = [], []
+    for c in by:
+        col = av[c]
+        if isinstance(col.dtype, pd.CategoricalDtype):
+            codes.append(col.cat.codes.to_numpy(np.int64))
+            levels.append(col.dtype)
+        else:
+            k, values = pd.factorize(col, sort=True)
+            codes.append(np.asarray(k, np.int64))
+            levels.append(np.asarray(values))
+    valid = np.logical_and.reduce([k >= 0 for k in codes]) if codes else np.ones(len(av), bool)
+    sizes = tuple(len(lv.categories) if isinstance(lv, pd.CategoricalDtype) else len(lv) for lv in levels)
+    key = np.ravel_multi_index([k[valid] for k in codes], sizes) if codes else np.zeros(int(valid.sum()), np.int64)
+    space = int(np.prod(sizes, dtype=np.int64)) if codes else 1
+    if space <= max(4 * len(key), 1 << 16):  # a dense count over every possible key: no sort
+        n = np.bincount(key, minlength=space)
+        groups = np.flatnonzero(n)
+        n, weights = n[groups], lambda w: np.bincount(key, weights=w, minlength=space)[groups]
+    else:
+        groups, inverse = np.unique(key, return_inverse=True)
+        n, weights = np.bincount(inverse), lambda w: np.bincount(inverse, weights=w, minlength=len(groups))
+    out = {}
+    for c, k, lv in zip(by, np.unravel_index(groups, sizes), levels):
+        out[c] = pd.Categorical.from_codes(k, dtype=lv) if isinstance(lv, pd.CategoricalDtype) else lv[k]
+    out["n"] = n.astype(np.int64)
+    for name in ("in_view", "fix", "cm_level"):
+        out[name] = weights(av[name].to_numpy(bool)[valid]) / n
+    return pd.DataFrame(out)
 
 
 def fleet_summary(av: pd.DataFrame, conditions: bool = False) -> pd.DataFrame:
