@@ -214,20 +214,23 @@ def shares(av: pd.DataFrame, by: list[str]) -> pd.DataFrame:
     The groups are counted on integer codes (``np.bincount`` over one key per row), not by a
     pandas group-by: a city's minute has millions of rows (pandas' group-by took 2 s of a
     20 s MoST run's 4 s of study tables)."""
-    codes, levels = [], []
-    for c in by:
+    sizes, levels, key, valid = [], [], np.zeros(len(av), np.int64), None
+    for c in by:  # the row's key: its codes in mixed radix (the first column most significant)
         col = av[c]
         if isinstance(col.dtype, pd.CategoricalDtype):
-            codes.append(col.cat.codes.to_numpy(np.int64))
-            levels.append(col.dtype)
+            k, level = col.cat.codes.to_numpy(), col.dtype
         else:
-            k, values = pd.factorize(col, sort=True)
-            codes.append(np.asarray(k, np.int64))
-            levels.append(np.asarray(values))
-    valid = np.logical_and.reduce([k >= 0 for k in codes]) if codes else np.ones(len(av), bool)
-    sizes = tuple(len(lv.categories) if isinstance(lv, pd.CategoricalDtype) else len(lv) for lv in levels)
-    key = np.ravel_multi_index([k[valid] for k in codes], sizes) if codes else np.zeros(int(valid.sum()), np.int64)
-    space = int(np.prod(sizes, dtype=np.int64)) if codes else 1
+            k, level = pd.factorize(col, sort=True)
+        size = len(level.categories) if isinstance(level, pd.CategoricalDtype) else len(level)
+        missing = k < 0
+        if missing.any():
+            valid = ~missing if valid is None else valid & ~missing
+        key = key * size + k
+        sizes.append(size)
+        levels.append(level)
+    take = (lambda a: a) if valid is None else (lambda a: a[valid])
+    key = take(key)
+    space = int(np.prod(sizes, dtype=np.int64))
     if space <= max(4 * len(key), 1 << 16):  # a dense count over every possible key: no sort
         n = np.bincount(key, minlength=space)
         groups = np.flatnonzero(n)
@@ -236,11 +239,11 @@ def shares(av: pd.DataFrame, by: list[str]) -> pd.DataFrame:
         groups, inverse = np.unique(key, return_inverse=True)
         n, weights = np.bincount(inverse), lambda w: np.bincount(inverse, weights=w, minlength=len(groups))
     out = {}
-    for c, k, lv in zip(by, np.unravel_index(groups, sizes), levels):
-        out[c] = pd.Categorical.from_codes(k, dtype=lv) if isinstance(lv, pd.CategoricalDtype) else lv[k]
+    for c, k, level in zip(by, np.unravel_index(groups, sizes), levels):
+        out[c] = pd.Categorical.from_codes(k, dtype=level) if isinstance(level, pd.CategoricalDtype) else level[k]
     out["n"] = n.astype(np.int64)
     for name in ("in_view", "fix", "cm_level"):
-        out[name] = weights(av[name].to_numpy(bool)[valid]) / n
+        out[name] = weights(take(av[name].to_numpy(bool))) / n
     return pd.DataFrame(out)
 
 
@@ -297,31 +300,36 @@ def outages(av: pd.DataFrame, sample_s: float) -> pd.DataFrame:
     if len(av) == 0:
         return pd.DataFrame({c: [] for c in cols})
     keys = ["ego", "target", "relation", "method"]
-    d = av.sort_values(keys + ["time_s"]).reset_index(drop=True)
-    t = d["time_s"].to_numpy()
-    same = np.ones(len(d), bool)
-    for k in keys:
-        codes = d[k].cat.codes.to_numpy() if hasattr(d[k], "cat") else pd.factorize(d[k])[0]
-        same[1:] &= codes[1:] == codes[:-1]
+    codes = [av[k].cat.codes.to_numpy() if hasattr(av[k], "cat") else pd.factorize(av[k])[0] for k in keys]
+    t_all = av["time_s"].to_numpy()
+    order = np.lexsort([t_all, *codes[::-1]])  # by ego, target, relation, method, then time (stable)
+    t = t_all[order]
+    same = np.ones(len(order), bool)
+    for k in codes:
+        k = k[order]
+        same[1:] &= k[1:] == k[:-1]
     same[0] = False
     contiguous = same.copy()
     contiguous[1:] &= np.abs(t[1:] - t[:-1] - sample_s) < 1e-6
-    spell = np.cumsum(~contiguous)  # one id per uninterrupted stretch of a relation
-    down = ~d["cm_level"].to_numpy(bool)
+    spell = np.cumsum(~contiguous) - 1  # one id per uninterrupted stretch of a relation (0, 1, ...)
+    down = ~av["cm_level"].to_numpy(bool)[order]
     start = down & ~(np.r_[False, down[:-1]] & contiguous)
-    run_id = np.cumsum(start)
     sel = np.flatnonzero(down)
     if sel.size == 0:
         return pd.DataFrame({c: [] for c in cols})
-    g = pd.DataFrame({"run": run_id[sel], "row": sel, "spell": spell[sel]}).groupby("run")
-    first, last, n = g["row"].min().to_numpy(), g["row"].max().to_numpy(), g["row"].size().to_numpy()
-    spell_first = pd.Series(np.arange(len(d))).groupby(spell).transform("min").to_numpy()
-    spell_last = pd.Series(np.arange(len(d))).groupby(spell).transform("max").to_numpy()
-    out = d.loc[first, keys].reset_index(drop=True)
+    # the outages: runs of down rows, each within one spell (rows sorted: a run is contiguous)
+    run_of = np.cumsum(start)[sel]
+    opens = np.r_[True, run_of[1:] != run_of[:-1]]
+    first, last = sel[opens], sel[np.r_[opens[1:], True]]
+    n = np.diff(np.r_[np.flatnonzero(opens), sel.size])
+    spell_starts = np.flatnonzero(np.r_[True, spell[1:] != spell[:-1]])
+    spell_ends = np.r_[spell_starts[1:] - 1, len(order) - 1]
+    rows = order[first]
+    out = av.iloc[rows][keys].reset_index(drop=True)
     out["begin_s"] = t[first]
     out["duration_s"] = n * sample_s
-    out["reason"] = d["reason"].to_numpy()[first]
-    out["censored"] = (first == spell_first[first]) | (last == spell_last[last])
+    out["reason"] = av["reason"].to_numpy()[rows]
+    out["censored"] = (first == spell_starts[spell[first]]) | (last == spell_ends[spell[last]])
     return out[cols]
 
 
