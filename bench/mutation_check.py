@@ -976,6 +976,11 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "shares_key_radix_swapped",
+        "the study tables' group key mixes its columns' codes in the wrong radix (groups mislabelled)",
+        (("vvlp_sumo/study/availability.py", "key = key * size + k", "key = key + k * size"),),
+    ),
+    Mutation(
         "availability_reason_largest",
         "a pair's reason without a fix is the largest of its face pairs', not the smallest",
         (
