@@ -32,8 +32,8 @@ from vvlp_sumo.positioning import get_methods
 
 #: (label, file suffix, function name): the stages, in the pipeline's order
 STAGES = (
-    ("SUMO step (libsumo)", "runner.py", "_sumo_step"),
-    ("snapshot: poses, lanes, leaders (TraCI reads)", "runner.py", "_snapshot"),
+    ("SUMO step (libsumo)", "session.py", "step"),
+    ("snapshot: poses, lanes, leaders (TraCI reads)", "step_snapshot.py", "take"),
     ("candidate face pairs (k-d tree)", "geometry.py", "candidate_face_pairs"),
     ("poses at the window edges (history)", "history.py", "vehicles_at"),
     ("face-pair geometry", "geometry.py", "face_pair_geometry"),
@@ -50,7 +50,7 @@ STAGES = (
 #: functions of the line profile (module, qualified name): the step, each stage, their hot helpers
 LINE_TARGETS = (
     ("vvlp_sumo.cosim.runner", "SumoRun.step"),
-    ("vvlp_sumo.cosim.runner", "SumoRun._snapshot"),
+    ("vvlp_sumo.cosim.step_snapshot", "StepSnapshots.take"),
     ("vvlp_sumo.cosim.plugin", "VlpPlugin.estimate"),
     ("vvlp_sumo.channel", "link_budget"),
     ("vvlp_sumo.face_pairs", "measure_from_budgets"),
