@@ -77,6 +77,15 @@ def availability_table(relations: pd.DataFrame, estimates: pd.DataFrame, methods
     minute has millions of relation-instants."""
     if len(relations) == 0:
         return pd.DataFrame({c: [] for c in AVAILABILITY_COLUMNS})
+    return pd.concat(list(availability_by_method(relations, estimates, methods)), ignore_index=True)
+
+
+def availability_by_method(relations: pd.DataFrame, estimates: pd.DataFrame, methods: list[str]):
+    """:func:`availability_table`'s rows one method at a time (the same columns and dtypes):
+    a 300 s MoST run's whole table (~60 million rows) would not fit a worker's memory, one
+    method's is an eighth of it."""
+    if len(relations) == 0:
+        return
     rel = relations
     if len(estimates):
         rel = rel[time_key(rel["time_s"]) <= time_key(estimates["time_s"]).max()]
@@ -88,37 +97,34 @@ def availability_table(relations: pd.DataFrame, estimates: pd.DataFrame, methods
     in_view = link_reason == Reason.OK
     fixed = {c: rel[c].to_numpy() for c in ("time_s", "gap_m", "dx_m", "dy_m", "distance_m", "ego_x_m", "ego_y_m")}
     labels = {c: _sorted_categorical(rel[c]) for c in ("relation", "weather", "daylight", "road_class")}
-    ego, target = (pd.Categorical(rel[c], categories=vehicles) for c in ("ego", "target"))
-    out = []
+    # the vehicles and methods as categoricals over the sorted names present
+    ego, target = (_sorted_categorical(pd.Categorical(rel[c], categories=vehicles)) for c in ("ego", "target"))
+    method_dtype = pd.CategoricalDtype(sorted(methods))
     for m, method in enumerate(methods):
         fix, cm, method_reason, found = per_pair.lookup(keys, m)
         if (in_view & ~found).any():  # every pair in view has estimates rows: a bookkeeping bug
             raise AssertionError(f"{int((in_view & ~found).sum())} relation-instants in view without estimates")
         fix, cm = in_view & fix, in_view & cm
         reason = np.where(in_view, np.where(cm, Reason.OK, method_reason), link_reason)
-        out.append(
-            pd.DataFrame(
-                {
-                    "time_s": fixed["time_s"],
-                    "ego": ego,
-                    "target": target,
-                    **{c: labels[c] for c in ("relation",)},
-                    "method": pd.Categorical.from_codes(np.full(len(rel), m), categories=methods),
-                    **{c: fixed[c] for c in ("gap_m", "dx_m", "dy_m", "distance_m")},
-                    "in_view": in_view,
-                    "fix": fix,
-                    "cm_level": cm,
-                    "reason": reason.astype(np.int8),
-                    **{c: labels[c] for c in ("weather", "daylight", "road_class")},
-                    "ego_x_m": fixed["ego_x_m"],
-                    "ego_y_m": fixed["ego_y_m"],
-                }
-            )
-        )
-    table = pd.concat(out, ignore_index=True)
-    for col in ("ego", "target", "method"):  # the categories of the values present, sorted
-        table[col] = _sorted_categorical(table[col])
-    return table[list(AVAILABILITY_COLUMNS)]
+        yield pd.DataFrame(
+            {
+                "time_s": fixed["time_s"],
+                "ego": ego,
+                "target": target,
+                **{c: labels[c] for c in ("relation",)},
+                "method": pd.Categorical.from_codes(
+                    np.full(len(rel), method_dtype.categories.get_loc(method)), dtype=method_dtype
+                ),
+                **{c: fixed[c] for c in ("gap_m", "dx_m", "dy_m", "distance_m")},
+                "in_view": in_view,
+                "fix": fix,
+                "cm_level": cm,
+                "reason": reason.astype(np.int8),
+                **{c: labels[c] for c in ("weather", "daylight", "road_class")},
+                "ego_x_m": fixed["ego_x_m"],
+                "ego_y_m": fixed["ego_y_m"],
+            }
+        )[list(AVAILABILITY_COLUMNS)]
 
 
 def _vocabulary(*columns) -> list[str]:
@@ -351,6 +357,13 @@ def _sampled_estimates(run_dir: Path, relations: pd.DataFrame) -> pd.DataFrame:
 def run_availability(run_dir) -> tuple[pd.DataFrame, float]:
     """The availability table of a run folder written with ``--availability``, and its sampling
     interval [s] (the SUMO step)."""
+    relations, est, methods, sample_s = run_inputs(run_dir)
+    return availability_table(relations, est, methods), sample_s
+
+
+def run_inputs(run_dir) -> tuple[pd.DataFrame, pd.DataFrame, list[str], float]:
+    """What a run folder's availability is made of: its relations, the estimates rows at their
+    instants, its methods and its sampling interval [s] (the SUMO step)."""
     from ..recorder import read_run
 
     data = read_run(run_dir)
@@ -360,5 +373,4 @@ def run_availability(run_dir) -> tuple[pd.DataFrame, float]:
 
         raise VvlpError(f"{run_dir}: no relations table (run with --availability)")
     sample_s = float(data.manifest["step_length_s"])
-    est = _sampled_estimates(data.path, relations)
-    return availability_table(relations, est, list(data.manifest["methods"])), sample_s
+    return relations, _sampled_estimates(data.path, relations), list(data.manifest["methods"]), sample_s

@@ -53,6 +53,27 @@ def run_tables(av_table: pd.DataFrame, sample_s: float) -> dict[str, pd.DataFram
     }
 
 
+def run_tables_by_method(relations, estimates, methods: list[str], sample_s: float) -> dict[str, pd.DataFrame]:
+    """:func:`run_tables` of the run's availability, built and counted one method at a time
+    (:func:`.availability.availability_by_method`: a long city run's whole table would not fit
+    a worker's memory) and merged into the rows and order of the whole table's."""
+    parts = [run_tables(t, sample_s) for t in av.availability_by_method(relations, estimates, methods)]
+    if not parts:
+        return run_tables(av.availability_table(relations, estimates, methods), sample_s)
+    return {name: _in_key_order(pd.concat([p[name] for p in parts], ignore_index=True), name) for name in parts[0]}
+
+
+def _in_key_order(table: pd.DataFrame, name: str) -> pd.DataFrame:
+    """A run table's rows in the order of its keys (the group columns of the shares, categories
+    in their order and values ascending; outages by pair, relation, method and begin)."""
+    if name == "outages":
+        by = ["ego", "target", "relation", "method", "begin_s"]
+    else:
+        by = list(table.columns[: table.columns.get_loc("n")])
+    keys = [table[c].cat.codes.to_numpy() if hasattr(table[c], "cat") else table[c].to_numpy() for c in by]
+    return table.iloc[np.lexsort(keys[::-1])].reset_index(drop=True)
+
+
 def _bin_lo(values: pd.Series, edges) -> np.ndarray:
     """Lower edge of each value's bin [lo, hi) over ``edges`` (NaN outside)."""
     edges = np.asarray(edges, float)
@@ -142,8 +163,7 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
         )
         with run:
             run.run()
-        table, sample_s = av.run_availability(out)
-        result["tables"] = run_tables(table, sample_s)
+        result["tables"] = run_tables_by_method(*av.run_inputs(out))
         if spec.warnings:
             from ..safety.episodes import parse_thresholds
             from ..safety.run_safety import run_warnings
