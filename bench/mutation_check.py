@@ -981,6 +981,17 @@ MUTATIONS = (
         (("vvlp_sumo/study/availability.py", "key = key * size + k", "key = key + k * size"),),
     ),
     Mutation(
+        "by_method_tables_unsorted",
+        "a study run's tables counted method by method are concatenated without their key order",
+        (
+            (
+                "vvlp_sumo/study/execute.py",
+                "return table.iloc[np.lexsort(keys[::-1])].reset_index(drop=True)",
+                "return table",
+            ),
+        ),
+    ),
+    Mutation(
         "availability_reason_largest",
         "a pair's reason without a fix is the largest of its face pairs', not the smallest",
         (
