@@ -87,7 +87,8 @@ def local_results(
         attempt += 1
         if broken and attempt > retries:
             for spec in broken:
-                yield failed(spec, f"its worker process died ({retries + 1} attempts: a crash inside SUMO, or killed for memory)")
+                why = "a crash inside SUMO, or killed for memory"
+                yield failed(spec, f"its worker process died ({retries + 1} attempts: {why})")
             return
         pending = broken
 
