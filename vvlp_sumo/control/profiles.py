@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import VvlpError
 from .acc import CRUISE_KP_PER_S
+from .engine import FirstOrderLag
 from .sources import parse_params
 
 
@@ -63,7 +64,7 @@ class Leader:
     reaches its deceleration over the lag), as Plexe's leader does."""
 
     profile: Profile
-    engine: object  # engine.FirstOrderLag of the leader
+    engine: FirstOrderLag  # the leader's, with its vType's limits
 
     def next_speed(self, t_s: float, v_m_s: float, a_m_s2: float, dt_s: float) -> tuple[float, float]:
         """(the speed after the step [m/s], the command [m/s^2]) from the speed and acceleration

@@ -227,13 +227,10 @@ def _control_lines(table: pd.DataFrame) -> list[str]:
 
 def _control_figure(table: pd.DataFrame, path: Path) -> Path:
     """The largest gamma per setting (red: amplifies, some follower's gamma above 1)."""
-    labels = table.drop(columns=[c for c in table.columns if table[c].dtype.kind == "f" or c in ("runs", "stable_runs",
-                        "collisions")])  # fmt: skip
-    varied = labels.astype(str).nunique() > 1
-    same = labels.loc[:, ~varied].iloc[0] if len(table) > 1 else labels.iloc[0, :0]
-    fixed = ", ".join(f"{k} {v}" for k, v in same.items())
-    labels = labels.loc[:, varied] if len(table) > 1 else labels
-    names = [" ".join(map(str, r)) for r in labels.itertuples(index=False)]
+    labels = table.iloc[:, : table.columns.get_loc("runs")].astype(str)  # the setting's columns
+    varied = labels.nunique() > 1
+    fixed = ", ".join(f"{k} {v}" for k, v in labels.loc[:, ~varied].iloc[0].items()) if varied.any() else ""
+    names = [" ".join(r) for r in labels.loc[:, varied if varied.any() else slice(None)].itertuples(index=False)]
     fig, ax = plt.subplots(figsize=(7, 0.9 + 0.32 * len(table)))
     gamma = table["gamma_max"].to_numpy(float)
     ax.barh(np.arange(len(table)), gamma, color=["tab:red" if g > 1 else "tab:blue" for g in gamma])

@@ -145,7 +145,7 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
             state, result["warmed"] = warm_state(spec.scenario, spec.seed, sumo_args, spec.begin_s, warm_dir)
             result["warm_state"] = state.name
             sumo_args = (*sumo_args, "--load-state", str(state))
-        loop = _control_loop(spec)
+        loop = spec.control_loop()
         run = SumoRun(
             spec.scenario,
             spec.config(),
@@ -181,17 +181,3 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
         result["error"] = lines[0] if lines else type(exc).__name__
         if not isinstance(exc, VvlpError):  # not one of our one-line errors: keep the details
             result["traceback"] = traceback.format_exc()
-
-
-def _control_loop(spec: RunSpec):
-    """The run's control loop (None: SUMO drives every vehicle)."""
-    if spec.control is None:
-        return None
-    from ..control.loop import build_loop
-    from ..positioning import get_methods
-
-    c = spec.control
-    return build_loop(
-        c["control"], [m.name for m in get_methods(spec.methods)], spec.seed, source=c["source"],
-        latency_s=c["source_latency_s"], outage=c["outage"], leader=c["leader"], blackout=c["blackout"], link=c["link"],
-    )  # fmt: skip

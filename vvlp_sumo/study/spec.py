@@ -54,6 +54,10 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
+#: the control loop's arguments (``vvlp_sumo.control.loop.build_loop``) and their defaults
+CONTROL_KEYS = {
+    "source": "truth", "source_latency_s": 0.0, "outage": "coast", "leader": None, "blackout": None, "link": "",
+}  # fmt: skip
 #: axis name -> configuration key it sets (None: a run argument, not configuration)
 AXES = {
     "scenario": None,
@@ -65,12 +69,8 @@ AXES = {
     "daylight": "daylight.condition",
     "day_on_share": "lights.day_on_share",
     "fidelity": "measure.fidelity",
-    **{name: None for name in ("control", "source", "source_latency_s", "outage", "leader", "link", "blackout")},
+    **{name: None for name in ("control", *CONTROL_KEYS)},
 }
-#: the control loop's arguments (``vvlp_sumo.control.loop.build_loop``) and their defaults
-CONTROL_KEYS = {
-    "source": "truth", "source_latency_s": 0.0, "outage": "coast", "leader": None, "blackout": None, "link": "",
-}  # fmt: skip
 STUDY_KEYS = (
     "scenario", "begin_s", "duration_s", "methods", "preset", "seed", "penetration", "demand", "warnings",
     "control", *CONTROL_KEYS,
@@ -99,6 +99,21 @@ class RunSpec:
 
     def config(self):
         return resolve(self.preset, None, self.overrides)
+
+    def control_loop(self):
+        """The run's control loop (:func:`vvlp_sumo.control.loop.build_loop`; None: SUMO drives
+        every vehicle)."""
+        if self.control is None:
+            return None
+        from ..control.loop import build_loop
+        from ..positioning import get_methods
+
+        c = self.control
+        return build_loop(
+            c["control"], [m.name for m in get_methods(self.methods)], self.seed, source=c["source"],
+            latency_s=c["source_latency_s"], outage=c["outage"], leader=c["leader"], blackout=c["blackout"],
+            link=c["link"],
+        )  # fmt: skip
 
     @property
     def run_id(self) -> str:
@@ -305,6 +320,7 @@ def _run_spec(path: Path, base: dict, overrides: dict, axes: dict) -> RunSpec:
             control=_control(path, args),
         )
         cfg = resolve(spec.preset, None, spec.overrides, origin=str(path))  # every override checked, named by its key
+        spec.control_loop()  # the control options checked as `run` checks them
         if spec.warnings and cfg.measure.fidelity == "bound":
             raise VvlpError(f"{_where(path, 'study.warnings')}: the bound fidelity has no fixes to warn from")
     except VvlpError as exc:  # ConfigError included; the scenario and methods lookups do not know the file
@@ -313,11 +329,8 @@ def _run_spec(path: Path, base: dict, overrides: dict, axes: dict) -> RunSpec:
 
 
 def _control(path, args: dict) -> dict | None:
-    """A run's control-loop arguments (None without ``control``), checked as ``vvlp-sumo run``
-    checks its options: one line naming the study file and the option."""
-    from ..control.loop import build_loop
-    from ..positioning import get_methods
-
+    """A run's control-loop arguments (None without ``control``), their types checked (their
+    values by :meth:`RunSpec.control_loop`): one line naming the study file and the option."""
     given = [k for k, default in CONTROL_KEYS.items() if args[k] != default]
     if args["control"] is None:
         if given:
@@ -330,10 +343,6 @@ def _control(path, args: dict) -> dict | None:
             expected = "a string" if want is str else "a number"
             raise VvlpError(f"{_where(path, key)} = {value!r}: expected {expected}")
     control["source_latency_s"] = float(control["source_latency_s"])
-    build_loop(
-        control["control"], [m.name for m in get_methods(args["methods"])], latency_s=control["source_latency_s"],
-        **{k: control[k] for k in ("source", "outage", "leader", "blackout", "link")},
-    )  # fmt: skip
     return control
 
 
