@@ -180,3 +180,17 @@ def test_occluder_candidates_are_every_vehicle_within_both_distances(link_m, wid
     p, q = np.nonzero(within & (off <= near_m) & ~own)
     assert len(p) > 50  # the case is not empty
     assert sorted(zip(pair_of.tolist(), occ.tolist())) == sorted(zip(p.tolist(), known[q].tolist()))
+
+
+def test_occluder_candidates_beyond_the_first_pass_room_are_all_kept():
+    """A pair with more candidates than the kernel's first-pass room (16 per pair plus 1024: a
+    jammed ramp's queue along one long link) gets every one of them, from its counted second
+    pass: none dropped, none repeated."""
+    rng = np.random.default_rng(11)
+    rx_mid, tx_mid = np.array([[0.0, 0.0]]), np.array([[100.0, 0.0]])
+    centres = np.column_stack([rng.uniform(0, 100, 3000), rng.uniform(-2, 2, 3000)])
+    known, e, g = np.arange(3000), np.array([0]), np.array([1])
+    mid, radius = 0.5 * (rx_mid + tx_mid), np.array([60.0])
+    pair_of, occ = occluder_candidates(mid, radius, rx_mid, tx_mid, centres, known, 4.0, e, g)
+    assert sorted(occ.tolist()) == list(range(2, 3000))
+    assert (pair_of == 0).all()

@@ -209,73 +209,73 @@ def segment_hits_box(p0x, p0y, p1x, p1y, cx, cy, ux, uy, half_len, half_wid):
 def occluder_candidates(mid, radius, rx_mid, tx_mid, centres, known, near_m, e_pos, g_pos):
     """(pair, vehicle) candidates of :func:`occluded_links`: the vehicles ``known`` (positions
     in ``centres``) whose centre lies within ``radius[p]`` of ``mid[p]`` and within ``near_m``
-    of the segment rx_mid[p] -> tx_mid[p], other than the pair's own ego and target. The
-    vehicles are binned on a square grid with cells at least the largest radius, so each pair
-    looks at the 3 x 3 cells around its middle (work proportional to the pairs and their
-    neighbours)."""
+    of the segment rx_mid[p] -> tx_mid[p], other than the pair's own ego and target.
+
+    The vehicles are sorted by the square cell of side ``near_m`` they lie in (column-major
+    keys); each pair scans the cells of its segment's bounding box widened by ``near_m`` (and
+    cut to its disc's), one binary search per column of cells: work proportional to the pairs
+    and the vehicles within a strip of the line, however large the network (cells of the
+    largest radius, on a city, held hundreds of vehicles each)."""
     n, nk = mid.shape[0], known.size
     near2 = near_m * near_m  # (squared distances: no square roots)
     x0, y0, x1, y1 = np.inf, np.inf, -np.inf, -np.inf
     for q in range(nk):
         x0, y0 = min(x0, centres[known[q], 0]), min(y0, centres[known[q], 1])
         x1, y1 = max(x1, centres[known[q], 0]), max(y1, centres[known[q], 1])
-    # cells no smaller than one vehicle's share of the area either: at most ~nk cells however
-    # large the network (a city of 20 km x 20 km would otherwise hold millions)
-    r_max = 0.0
-    for p in range(n):
-        if np.isfinite(radius[p]):
-            r_max = max(r_max, radius[p])
-    cell = max(r_max, np.sqrt((x1 - x0) * (y1 - y0) / nk), 1e-9)
-    gx, gy = np.empty(nk, np.int64), np.empty(nk, np.int64)
+    # the cells' side: the strip's half width, and no finer than 2^-20 of the extent (keys in range)
+    cell = max(near_m, max(x1 - x0, y1 - y0) * 2.0**-20, 1e-9)
+    nx, ny = int((x1 - x0) / cell) + 1, int((y1 - y0) / cell) + 1
+    key = np.empty(nk, np.int64)
     for q in range(nk):
-        gx[q] = int((centres[known[q], 0] - x0) / cell)
-        gy[q] = int((centres[known[q], 1] - y0) / cell)
-    nx, ny = gx.max() + 1, gy.max() + 1
-    # the vehicles cell by cell (a counting sort): cell key's vehicles are order[start[key]:start[key + 1]]
-    start = np.zeros(nx * ny + 1, np.int64)
-    for q in range(nk):
-        start[gx[q] * ny + gy[q] + 1] += 1
-    for key in range(nx * ny):
-        start[key + 1] += start[key]
-    order, filled = np.empty(nk, np.int64), start[:-1].copy()
-    for q in range(nk):
-        key = gx[q] * ny + gy[q]
-        order[filled[key]] = known[q]
-        filled[key] += 1
-    count = 0
-    pair_of, occ = np.empty(0, np.int64), np.empty(0, np.int64)
-    for fill in range(2):  # count, then fill
-        if fill:
-            pair_of, occ = np.empty(count, np.int64), np.empty(count, np.int64)
-            count = 0
+        key[q] = int((centres[known[q], 0] - x0) / cell) * ny + int((centres[known[q], 1] - y0) / cell)
+    order = np.argsort(key)
+    keys, members = key[order], known[order]
+    # one pass into room for 16 candidates per pair (a queue in a city has ~8); a second one,
+    # into the exact room counted, only where the first ran out
+    room = 16 * n + 1024
+    for _ in range(2):
+        pair_of, occ = np.empty(room, np.int64), np.empty(room, np.int64)
+        count = 0
         for p in range(n):
-            mx, my, r2 = mid[p, 0], mid[p, 1], radius[p] * radius[p]
-            if not (np.isfinite(mx) and np.isfinite(my) and np.isfinite(r2)):
-                continue  # a pair without a pose has no occluder (NaN would not fail the tests below)
+            mx, my, r = mid[p, 0], mid[p, 1], radius[p]
             ax, ay = rx_mid[p, 0], rx_mid[p, 1]
-            abx, aby = tx_mid[p, 0] - ax, tx_mid[p, 1] - ay
+            bx, by = tx_mid[p, 0], tx_mid[p, 1]
+            if not (np.isfinite(mx) and np.isfinite(my) and np.isfinite(r)):
+                continue  # a pair without a pose has no occluder (NaN would not fail the tests below)
+            r2 = r * r
+            abx, aby = bx - ax, by - ay
             ab2 = max(abx * abx + aby * aby, 1e-12)
-            cx = int(np.floor((mx - x0) / cell))
-            cy = int(np.floor((my - y0) / cell))
-            for ix in range(max(cx - 1, 0), min(cx + 2, nx)):
-                for iy in range(max(cy - 1, 0), min(cy + 2, ny)):
-                    key = ix * ny + iy
-                    for s in range(start[key], start[key + 1]):
-                        o = order[s]
-                        if o == e_pos[p] or o == g_pos[p]:
-                            continue
-                        dx, dy = centres[o, 0] - mx, centres[o, 1] - my
-                        if dx * dx + dy * dy > r2:
-                            continue
-                        acx, acy = centres[o, 0] - ax, centres[o, 1] - ay
-                        f = min(max((acx * abx + acy * aby) / ab2, 0.0), 1.0)
-                        ox, oy = acx - f * abx, acy - f * aby
-                        if ox * ox + oy * oy > near2:
-                            continue
-                        if fill:
-                            pair_of[count], occ[count] = p, o
-                        count += 1
-    return pair_of, occ
+            # where a candidate's centre can lie: the strip's box cut to the disc's
+            lo_x = max(min(ax, bx) - near_m, mx - r, x0)
+            hi_x = min(max(ax, bx) + near_m, mx + r, x1)
+            lo_y = max(min(ay, by) - near_m, my - r, y0)
+            hi_y = min(max(ay, by) + near_m, my + r, y1)
+            if lo_x > hi_x or lo_y > hi_y:
+                continue
+            iy_lo, iy_hi = int((lo_y - y0) / cell), min(int((hi_y - y0) / cell), ny - 1)
+            for ix in range(int((lo_x - x0) / cell), min(int((hi_x - x0) / cell), nx - 1) + 1):
+                last_key = ix * ny + iy_hi
+                s = np.searchsorted(keys, ix * ny + iy_lo)
+                while s < nk and keys[s] <= last_key:
+                    o = members[s]
+                    s += 1
+                    if o == e_pos[p] or o == g_pos[p]:
+                        continue
+                    dx, dy = centres[o, 0] - mx, centres[o, 1] - my
+                    if dx * dx + dy * dy > r2:
+                        continue
+                    acx, acy = centres[o, 0] - ax, centres[o, 1] - ay
+                    f = min(max((acx * abx + acy * aby) / ab2, 0.0), 1.0)
+                    ox, oy = acx - f * abx, acy - f * aby
+                    if ox * ox + oy * oy > near2:
+                        continue
+                    if count < room:
+                        pair_of[count], occ[count] = p, o
+                    count += 1
+        if count <= room:
+            break
+        room = count
+    return pair_of[:count].copy(), occ[:count].copy()
 
 
 @kernel
