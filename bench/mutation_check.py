@@ -246,12 +246,45 @@ MUTATIONS = (
     ),
     Mutation(
         "occluder_grid_too_narrow",
-        "occluder candidates searched in 2 x 3 grid cells instead of 3 x 3 (misses neighbours)",
+        "occluder candidates searched in the cell columns of the strip's box but its last (misses neighbours)",
         (
             (
                 "vvlp_sumo/geometry.py",
-                "for ix in range(max(cx - 1, 0), min(cx + 2, nx)):",
-                "for ix in range(max(cx - 1, 0), min(cx + 1, nx)):",
+                "min(int((hi_x - x0) / cell), nx - 1) + 1):",
+                "min(int((hi_x - x0) / cell), nx - 1)):",
+            ),
+        ),
+    ),
+    Mutation(
+        "memory_tables_drop_oldest_instant",
+        "a study run's in-memory estimates lose the oldest sampled instant of each step's rows",
+        (
+            (
+                "vvlp_sumo/cosim/run_outputs.py",
+                "self._sampled = self._sampled[self._sampled >= keys.min()]",
+                "self._sampled = self._sampled[self._sampled > keys.min()]",
+            ),
+        ),
+    ),
+    Mutation(
+        "study_span_from_zero",
+        "a study run's simulated span counted from 0 instead of from where its VLP began",
+        (
+            (
+                "vvlp_sumo/study/execute.py",
+                "sim_s=run.t_s - run.vlp_begin_s,",
+                "sim_s=run.t_s - spec.begin_s,",
+            ),
+        ),
+    ),
+    Mutation(
+        "occluder_room_overflow_dropped",
+        "occluder candidates beyond the first pass's room dropped (no counted second pass)",
+        (
+            (
+                "vvlp_sumo/geometry.py",
+                "        if count <= room:\n            break",
+                "        if True:\n            count = min(count, room)\n            break",
             ),
         ),
     ),

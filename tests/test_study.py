@@ -230,12 +230,25 @@ def _alive(pid: int) -> bool:
         return False
 
 
+#: a fast run and a slow one (the waveform fidelity: 2.3 s against the analytic run's 0.8 s
+#: here), so that the study is killed between the two runs' ends (a study of three equal runs
+#: at times finished all of them between two polls of its folder)
+FAST_AND_SLOW = """
+[study]
+scenario = "platoon"
+duration_s = 2.0
+methods = "hybrid"
+[grid]
+fidelity = ["analytic", "waveform"]
+"""
+
+
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to list the study's processes")
 def test_a_killed_study_reruns_only_its_missing_runs(tmp_path):
     """SIGKILL on the study driver alone: its worker processes end with it (none left 10 s
-    later); the half-done folder reports its finished runs; a rerun runs only the missing ones
+    later); the half-done folder reports its finished run; a rerun runs only the missing one
     and its tables equal an uninterrupted study's."""
-    study = write(tmp_path, SMALL)
+    study = write(tmp_path, FAST_AND_SLOW)
     out = tmp_path / "killed"
     cmd = _study_cmd(study, out)
     cmd[cmd.index("--processes") + 1] = "2"
@@ -255,13 +268,13 @@ def test_a_killed_study_reruns_only_its_missing_runs(tmp_path):
         os.kill(p, signal.SIGKILL)
     assert not left, f"study processes still running 10 s after the driver was killed: {left}"
     finished = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("runs/*/meta.json")}
-    assert 1 <= len(finished) < 3, "the study should be killed part-way"
+    assert len(finished) == 1, "the study should be killed part-way"
     report = cli("study", "report", str(out))
     assert report.returncode == 0, report.stderr
-    assert f"3 runs: {len(finished)} complete, {3 - len(finished)} not finished" in report.stdout
+    assert "2 runs: 1 complete, 1 not finished" in report.stdout
     again = subprocess.run(_study_cmd(study, out), cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
-    assert f"3 runs, {len(finished)} finished before, {3 - len(finished)} to run" in again.stderr
+    assert "2 runs, 1 finished before, 1 to run" in again.stderr
     for run_id, mtime in finished.items():  # finished runs were not run again
         assert (out / "runs" / run_id / "meta.json").stat().st_mtime_ns == mtime
     fresh = tmp_path / "fresh"
@@ -356,6 +369,50 @@ def test_runs_sharing_a_warm_up_run_it_once_and_equal_runs_warmed_separately(tmp
         assert alone["status"] == "complete" and alone["warmed"]
         for name, table in alone["tables"].items():
             pd.testing.assert_frame_equal(pd.read_parquet(driver.run_dir(out, spec.run_id) / f"{name}.parquet"), table)
+
+
+def test_a_study_runs_tables_from_memory_equal_those_read_back_from_its_folder(tmp_path):
+    """A study's run keeps its availability inputs in memory (the relations, the estimates at
+    their instants) instead of writing parts and reading them back: its tables equal, row for
+    row, those of the same run through its folder (a run with warnings reads the folder). 2 s
+    of the highway at the analytic fidelity: ten VLP instants per SUMO step, one of them
+    sampled."""
+    from dataclasses import replace
+
+    from vvlp_sumo.study.execute import execute_run
+
+    study = write(
+        tmp_path,
+        '[study]\nscenario = "highway"\nbegin_s = 60.0\nduration_s = 2.0\nmethods = "all"\n'
+        '[config]\nmeasure.fidelity = "analytic"\ndaylight.condition = "indirect_sun"\n',
+    )
+    (spec,) = load_study(study).runs
+    warm = tmp_path / "warm"
+    warm.mkdir()
+    memory = execute_run(spec, str(tmp_path), str(warm))
+    folder = execute_run(replace(spec, warnings="ttc<2"), str(tmp_path), str(warm))
+    assert memory["status"] == folder["status"] == "complete", (memory["error"], folder["error"])
+    assert set(folder["tables"]) - set(memory["tables"]) == {"warnings"}
+    assert memory["tables"]["summary"]["n"].sum() > 1000
+    for name, table in memory["tables"].items():
+        pd.testing.assert_frame_equal(table, folder["tables"][name], obj=name)
+
+
+def test_a_run_of_a_scenario_that_begins_later_counts_its_own_span(tmp_path):
+    """A scenario whose .sumocfg begins at 30 s (as one that loads a saved state does), studied
+    for 1 s from its start: the run's simulated span is 1 s (within a step), not the time since
+    0."""
+    from vvlp_sumo.study.execute import execute_run
+
+    routes = ROOT / "routes"
+    text = (routes / "highway.sumocfg").read_text().replace('<begin value="0"/>', '<begin value="30"/>')
+    text = text.replace("../networks/", f"{ROOT}/networks/").replace('"highway.rou.xml"', f'"{routes}/highway.rou.xml"')
+    (tmp_path / "late.sumocfg").write_text(text)
+    study = write(tmp_path, '[study]\nscenario = "late.sumocfg"\nduration_s = 1.0\nmethods = "hybrid"\n')
+    (spec,) = load_study(study).runs
+    result = execute_run(spec, str(tmp_path))
+    assert result["status"] == "complete", result["error"]
+    assert result["vehicle_s"] > 0 and result["sim_s"] == pytest.approx(1.0, abs=0.1 + 1e-9)
 
 
 def test_a_study_with_warnings_reports_them_per_condition(tmp_path):

@@ -66,6 +66,10 @@ class SumoRun:
     Run-time API: after :meth:`start`, ``plugin.current`` holds the latest instant's pairs
     (registry indices; names in ``registry.ids``), measurements and fixes per method; :attr:`sumo`
     the SUMO API for queries of one's own between steps.
+
+    ``tables_in_memory``: keep the availability inputs in memory instead of writing them
+    (:class:`.run_outputs.RunOutputs`' ``in_memory``: the estimates columns kept), for a study's
+    run (:func:`vvlp_sumo.study.execute.execute_run`).
     """
 
     def __init__(
@@ -81,6 +85,7 @@ class SumoRun:
         manifest_extra: dict | None = None,
         overwrite: bool = False,
         control=None,
+        tables_in_memory: tuple[str, ...] | None = None,
         **option_fields,
     ):
         options = options or RunOptions(**option_fields)
@@ -98,7 +103,8 @@ class SumoRun:
         self.clock = VlpClock(cfg)
         if outputs is None and out_dir is not None:
             manifest = run_manifest(self.sumocfg, cfg, [m.name for m in methods], options, span, self.replay)
-            outputs = RunOutputs.create(out_dir, {**manifest, **(manifest_extra or {})}, options, overwrite)
+            manifest = {**manifest, **(manifest_extra or {})}
+            outputs = RunOutputs.create(out_dir, manifest, options, overwrite, in_memory=tables_in_memory)
         self.outputs = outputs
         #: when resuming: the last VLP instant already written; earlier steps only move SUMO
         self.replay_until_s = outputs.written_until_s if outputs else None

@@ -63,6 +63,8 @@ AVAILABILITY_COLUMNS = (
     "ego_x_m",
     "ego_y_m",
 )
+#: The estimates columns the availability is made of (:func:`availability_table`)
+ESTIMATES_INPUTS = ("time_s", "ego", "target", "method", "reason", "sqrt_crlb_m", "mobility_error_m")
 #: Side of the map cells [m] of :func:`per_cell` (ours: a city block; MoST's 10 km x 6.4 km are
 #: ~6 400 cells, a few hundred of them with traffic).
 CELL_M = 100.0
@@ -344,7 +346,7 @@ def _sampled_estimates(run_dir: Path, relations: pd.DataFrame) -> pd.DataFrame:
     part plus the sampled rows, a tenth of the table at 100 Hz and 0.1 s steps)."""
     from ..recorder import concat_frames
 
-    cols = ["time_s", "ego", "target", "method", "reason", "sqrt_crlb_m", "mobility_error_m"]
+    cols = list(ESTIMATES_INPUTS)
     sampled = np.unique(time_key(relations["time_s"])) if len(relations) else np.zeros(0, np.int64)
     frames = []
     for part in sorted((run_dir / "estimates").glob("part-*.parquet")):

@@ -160,10 +160,18 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
             availability=True,
             manifest_extra={"command": "study", "run_id": run_id, "control": loop.options if loop else None},
             control=loop,
+            # the warnings read the whole estimates table of the folder; else the availability's
+            # inputs stay in memory (written and read back they took ~15 % of a city run)
+            tables_in_memory=None if spec.warnings else av.ESTIMATES_INPUTS,
         )
         with run:
             run.run()
-        result["tables"] = run_tables_by_method(*av.run_inputs(out))
+        if spec.warnings:
+            inputs = av.run_inputs(out)
+        else:
+            manifest = run.outputs.manifest
+            inputs = (*run.outputs.kept_tables(), list(manifest["methods"]), float(manifest["step_length_s"]))
+        result["tables"] = run_tables_by_method(*inputs)
         if spec.warnings:
             from ..safety.episodes import parse_thresholds
             from ..safety.run_safety import run_warnings
@@ -173,7 +181,7 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str) -> None:
             from ..control.metrics import run_metrics
 
             result["tables"]["control"] = run_metrics(out)[1]
-        result.update(status="complete", sim_s=run.t_s - spec.begin_s, vehicle_s=run.stats.vehicle_s)
+        result.update(status="complete", sim_s=run.t_s - run.vlp_begin_s, vehicle_s=run.stats.vehicle_s)
     except KeyboardInterrupt:
         raise
     except Exception as exc:  # the run's own failure: reported, the study goes on
