@@ -632,8 +632,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/study/availability.py",
-                'cell_x_m=np.floor(av["ego_x_m"].to_numpy(float) / cell_m) * cell_m,',
-                'cell_x_m=np.trunc(av["ego_x_m"].to_numpy(float) / cell_m) * cell_m,',
+                'cell_x_m=np.floor(table["ego_x_m"].to_numpy(float) / cell_m) * cell_m,',
+                'cell_x_m=np.trunc(table["ego_x_m"].to_numpy(float) / cell_m) * cell_m,',
             ),
         ),
     ),
@@ -1014,13 +1014,24 @@ MUTATIONS = (
         (("vvlp_sumo/study/availability.py", "key = key * size + k", "key = key + k * size"),),
     ),
     Mutation(
-        "by_method_tables_unsorted",
-        "a study run's tables counted method by method are concatenated without their key order",
+        "counted_tables_method_last",
+        "a study run's counted share tables order their rows with the method's code last in the key",
         (
             (
-                "vvlp_sumo/study/execute.py",
-                "return table.iloc[np.lexsort(keys[::-1])].reset_index(drop=True)",
-                "return table",
+                "vvlp_sumo/study/run_tables.py",
+                "whole = ((g // below) * n_m + code) * below + g % below",
+                "whole = g * n_m + code",
+            ),
+        ),
+    ),
+    Mutation(
+        "counted_outages_unsorted",
+        "a study run's counted outages left method by method instead of in pair and begin order",
+        (
+            (
+                "vvlp_sumo/study/run_tables.py",
+                "at = np.lexsort([begin_s, code, *(c[rows] for c in codes[::-1])])",
+                "at = np.arange(rows.size)",
             ),
         ),
     ),

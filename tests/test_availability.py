@@ -306,17 +306,18 @@ def test_bound_fidelity_cm_level_availability_within_2_points_of_analytic(highwa
         assert len(rows) > 1000 and 0.5 <= ratio <= 2.0, (method, len(rows), ratio)
 
 
-def test_a_study_runs_tables_counted_one_method_at_a_time_equal_the_whole_tables(highway_by_fidelity):
-    """The study's run tables built method by method (bounded memory) are the tables of the
-    whole availability table, row for row and in its order (2 s of the highway, six methods)."""
-    from vvlp_sumo.study.execute import run_tables, run_tables_by_method
+def test_a_study_runs_tables_counted_per_relation_instant_equal_the_whole_tables(highway_by_fidelity):
+    """The study's run tables counted per relation-instant, each method's shares and outages
+    on groups keyed once (no long table), are the tables of the whole availability table, row
+    for row and in its order (2 s of the highway, eight methods)."""
+    from vvlp_sumo.study.run_tables import count_run_tables, run_tables
 
     folder = highway_by_fidelity["analytic"]
     whole = run_tables(*av.run_availability(folder))
-    by_method = run_tables_by_method(*av.run_inputs(folder))
-    assert set(whole) == set(by_method) and len(whole["summary"]) > 6
+    counted = count_run_tables(*av.run_inputs(folder))
+    assert set(whole) == set(counted) and len(whole["summary"]) > 6 and len(whole["outages"]) > 100
     for name, table in whole.items():
-        pd.testing.assert_frame_equal(by_method[name], table, obj=name)
+        pd.testing.assert_frame_equal(counted[name], table, obj=name)
 
 
 def test_bound_fidelity_refuses_tracked_methods():

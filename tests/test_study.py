@@ -371,28 +371,27 @@ def test_runs_sharing_a_warm_up_run_it_once_and_equal_runs_warmed_separately(tmp
             pd.testing.assert_frame_equal(pd.read_parquet(driver.run_dir(out, spec.run_id) / f"{name}.parquet"), table)
 
 
-def test_a_study_runs_tables_from_memory_equal_those_read_back_from_its_folder(tmp_path):
+@pytest.mark.parametrize("fidelity", ["analytic", "bound"])
+def test_a_study_runs_tables_from_memory_equal_those_read_back_from_its_folder(tmp_path, fidelity):
     """A study's run keeps its availability inputs in memory (the relations, the estimates at
     their instants) instead of writing parts and reading them back: its tables equal, row for
-    row, those of the same run through its folder (a run with warnings reads the folder). 2 s
-    of the highway at the analytic fidelity: ten VLP instants per SUMO step, one of them
-    sampled."""
-    from dataclasses import replace
-
+    row, those of the same run written to its folder and read back. 2 s
+    of the highway: at the analytic fidelity ten VLP instants per SUMO step, one of them
+    sampled; at the bound fidelity only the sampled one."""
     from vvlp_sumo.study.execute import execute_run
 
     study = write(
         tmp_path,
         '[study]\nscenario = "highway"\nbegin_s = 60.0\nduration_s = 2.0\nmethods = "all"\n'
-        '[config]\nmeasure.fidelity = "analytic"\ndaylight.condition = "indirect_sun"\n',
+        f'[config]\nmeasure.fidelity = "{fidelity}"\ndaylight.condition = "indirect_sun"\n',
     )
     (spec,) = load_study(study).runs
     warm = tmp_path / "warm"
     warm.mkdir()
     memory = execute_run(spec, str(tmp_path), str(warm))
-    folder = execute_run(replace(spec, warnings="ttc<2"), str(tmp_path), str(warm))
+    folder = execute_run(spec, str(tmp_path), str(warm), in_memory=False)
     assert memory["status"] == folder["status"] == "complete", (memory["error"], folder["error"])
-    assert set(folder["tables"]) - set(memory["tables"]) == {"warnings"}
+    assert set(folder["tables"]) == set(memory["tables"])
     assert memory["tables"]["summary"]["n"].sum() > 1000
     for name, table in memory["tables"].items():
         pd.testing.assert_frame_equal(table, folder["tables"][name], obj=name)

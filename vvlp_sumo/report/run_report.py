@@ -319,7 +319,7 @@ def _availability(out: Path, manifest: dict) -> tuple[str, list[Path]]:
     each relation's share of the relation-instants, what lies outside the relative-position map,
     per road class for one method) and its tables and map figure (per road class, per map cell)."""
     from ..study import availability as av
-    from ..study.execute import MAP_DX_BINS_M, MAP_DY_BINS_M
+    from ..study.run_tables import MAP_DX_BINS_M, MAP_DY_BINS_M
     from .cell_map import cells_figure
 
     table, sample_s = av.run_availability(out)

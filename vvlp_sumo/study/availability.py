@@ -26,6 +26,7 @@ time an ego has a leader in range; for adjacent and oncoming vehicles the share 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -86,8 +87,43 @@ def availability_by_method(relations: pd.DataFrame, estimates: pd.DataFrame, met
     """:func:`availability_table`'s rows one method at a time (the same columns and dtypes):
     a 300 s MoST run's whole table (~60 million rows) would not fit a worker's memory, one
     method's is an eighth of it."""
+    ra = relation_availability(relations, estimates, methods)
+    for m in range(len(methods)) if ra is not None else ():
+        yield ra.method_frame(m)
+
+
+#: the columns of :data:`AVAILABILITY_COLUMNS` that are the relation-instant's (the same for
+#: every method)
+RELATION_COLUMNS = tuple(c for c in AVAILABILITY_COLUMNS if c not in ("method", "fix", "cm_level", "reason"))
+
+
+@dataclass
+class RelationAvailability:
+    """A run's availability with the methods as arrays: ``frame`` one row per relation-instant
+    (:data:`RELATION_COLUMNS`), ``fix``, ``cm_level``, ``reason`` (methods, relation-instants) in
+    the order of ``methods``; ``method_dtype`` the table's method categories (sorted)."""
+
+    frame: pd.DataFrame
+    methods: list[str]
+    fix: np.ndarray
+    cm_level: np.ndarray
+    reason: np.ndarray
+    method_dtype: pd.CategoricalDtype
+
+    def method_frame(self, m: int) -> pd.DataFrame:
+        """The availability table's rows of method ``methods[m]`` (:data:`AVAILABILITY_COLUMNS`)."""
+        n, code = len(self.frame), self.method_dtype.categories.get_loc(self.methods[m])
+        method = pd.Categorical.from_codes(np.full(n, code), dtype=self.method_dtype)
+        per_method = {"method": method, "fix": self.fix[m], "cm_level": self.cm_level[m], "reason": self.reason[m]}
+        return pd.DataFrame({c: per_method[c] if c in per_method else self.frame[c] for c in AVAILABILITY_COLUMNS})
+
+
+def relation_availability(
+    relations: pd.DataFrame, estimates: pd.DataFrame, methods: list[str]
+) -> RelationAvailability | None:
+    """:func:`availability_table` as a :class:`RelationAvailability` (None without relations)."""
     if len(relations) == 0:
-        return
+        return None
     rel = relations
     if len(estimates):
         rel = rel[time_key(rel["time_s"]) <= time_key(estimates["time_s"]).max()]
@@ -97,36 +133,21 @@ def availability_by_method(relations: pd.DataFrame, estimates: pd.DataFrame, met
     per_pair = _fixes_per_pair(estimates, instants, vehicles, methods)
     link_reason = rel["link_reason"].to_numpy()
     in_view = link_reason == Reason.OK
-    fixed = {c: rel[c].to_numpy() for c in ("time_s", "gap_m", "dx_m", "dy_m", "distance_m", "ego_x_m", "ego_y_m")}
-    labels = {c: _sorted_categorical(rel[c]) for c in ("relation", "weather", "daylight", "road_class")}
-    # the vehicles and methods as categoricals over the sorted names present
-    ego, target = (_sorted_categorical(pd.Categorical(rel[c], categories=vehicles)) for c in ("ego", "target"))
-    method_dtype = pd.CategoricalDtype(sorted(methods))
-    for m, method in enumerate(methods):
-        fix, cm, method_reason, found = per_pair.lookup(keys, m)
+    columns = {c: rel[c].to_numpy() for c in ("time_s", "gap_m", "dx_m", "dy_m", "distance_m", "ego_x_m", "ego_y_m")}
+    columns |= {c: _sorted_categorical(rel[c]) for c in ("relation", "weather", "daylight", "road_class")}
+    # the vehicles as categoricals over the sorted names present
+    columns |= {c: _sorted_categorical(pd.Categorical(rel[c], categories=vehicles)) for c in ("ego", "target")}
+    columns["in_view"] = in_view
+    shape = (len(methods), len(rel))
+    fix, cm, reason = np.empty(shape, bool), np.empty(shape, bool), np.empty(shape, np.int8)
+    for m in range(len(methods)):
+        fix_m, cm_m, method_reason, found = per_pair.lookup(keys, m)
         if (in_view & ~found).any():  # every pair in view has estimates rows: a bookkeeping bug
             raise AssertionError(f"{int((in_view & ~found).sum())} relation-instants in view without estimates")
-        fix, cm = in_view & fix, in_view & cm
-        reason = np.where(in_view, np.where(cm, Reason.OK, method_reason), link_reason)
-        yield pd.DataFrame(
-            {
-                "time_s": fixed["time_s"],
-                "ego": ego,
-                "target": target,
-                **{c: labels[c] for c in ("relation",)},
-                "method": pd.Categorical.from_codes(
-                    np.full(len(rel), method_dtype.categories.get_loc(method)), dtype=method_dtype
-                ),
-                **{c: fixed[c] for c in ("gap_m", "dx_m", "dy_m", "distance_m")},
-                "in_view": in_view,
-                "fix": fix,
-                "cm_level": cm,
-                "reason": reason.astype(np.int8),
-                **{c: labels[c] for c in ("weather", "daylight", "road_class")},
-                "ego_x_m": fixed["ego_x_m"],
-                "ego_y_m": fixed["ego_y_m"],
-            }
-        )[list(AVAILABILITY_COLUMNS)]
+        fix[m], cm[m] = in_view & fix_m, in_view & cm_m
+        reason[m] = np.where(in_view, np.where(cm[m], Reason.OK, method_reason), link_reason)
+    frame = pd.DataFrame({c: columns[c] for c in RELATION_COLUMNS})
+    return RelationAvailability(frame, list(methods), fix, cm, reason, pd.CategoricalDtype(sorted(methods)))
 
 
 def _vocabulary(*columns) -> list[str]:
@@ -222,37 +243,67 @@ def shares(av: pd.DataFrame, by: list[str]) -> pd.DataFrame:
     The groups are counted on integer codes (``np.bincount`` over one key per row), not by a
     pandas group-by: a city's minute has millions of rows (pandas' group-by took 2 s of a
     20 s MoST run's 4 s of study tables)."""
-    sizes, levels, key, valid = [], [], np.zeros(len(av), np.int64), None
-    for c in by:  # the row's key: its codes in mixed radix (the first column most significant)
-        col = av[c]
-        if isinstance(col.dtype, pd.CategoricalDtype):
-            k, level = col.cat.codes.to_numpy(), col.dtype
-        else:
-            k, level = pd.factorize(col, sort=True)
-        size = len(level.categories) if isinstance(level, pd.CategoricalDtype) else len(level)
-        missing = k < 0
-        if missing.any():
-            valid = ~missing if valid is None else valid & ~missing
-        key = key * size + k
-        sizes.append(size)
-        levels.append(level)
-    take = (lambda a: a) if valid is None else (lambda a: a[valid])
-    key = take(key)
-    space = int(np.prod(sizes, dtype=np.int64))
-    if space <= max(4 * len(key), 1 << 16):  # a dense count over every possible key: no sort
-        n = np.bincount(key, minlength=space)
-        groups = np.flatnonzero(n)
-        n, weights = n[groups], lambda w: np.bincount(key, weights=w, minlength=space)[groups]
-    else:
-        groups, inverse = np.unique(key, return_inverse=True)
-        n, weights = np.bincount(inverse), lambda w: np.bincount(inverse, weights=w, minlength=len(groups))
-    out = {}
-    for c, k, level in zip(by, np.unravel_index(groups, sizes), levels):
-        out[c] = pd.Categorical.from_codes(k, dtype=level) if isinstance(level, pd.CategoricalDtype) else level[k]
-    out["n"] = n.astype(np.int64)
+    groups = GroupKey(av, by)
+    out = groups.columns()
+    out["n"] = groups.n
     for name in ("in_view", "fix", "cm_level"):
-        out[name] = weights(take(av[name].to_numpy(bool))) / n
+        out[name] = groups.share(av[name].to_numpy(bool))
     return pd.DataFrame(out)
+
+
+class GroupKey:
+    """The groups of :func:`shares`: each row's key, its columns' codes in mixed radix (the
+    first column most significant; rows with a missing value left out), counted densely where
+    the key space is small, else over the sorted keys present. ``groups`` the keys present (in
+    order), ``n`` their rows, :meth:`share` a column's mean per group, :meth:`columns` the
+    groups' values per column."""
+
+    def __init__(self, frame: pd.DataFrame, by: list[str]):
+        self.by, self.sizes, self.levels = list(by), [], []
+        key, valid = np.zeros(len(frame), np.int64), None
+        for c in by:
+            col = frame[c]
+            if isinstance(col.dtype, pd.CategoricalDtype):
+                k, level = col.cat.codes.to_numpy(), col.dtype
+            else:
+                k, level = pd.factorize(col, sort=True)
+            size = len(level.categories) if isinstance(level, pd.CategoricalDtype) else len(level)
+            missing = k < 0
+            if missing.any():
+                valid = ~missing if valid is None else valid & ~missing
+            key = key * size + k
+            self.sizes.append(size)
+            self.levels.append(level)
+        self.valid = valid
+        key = self.take(key)
+        space = int(np.prod(self.sizes, dtype=np.int64))
+        if space <= max(4 * len(key), 1 << 16):  # a dense count over every possible key: no sort
+            n = np.bincount(key, minlength=space)
+            self.groups = np.flatnonzero(n)
+            self.n = n[self.groups].astype(np.int64)
+            self._index, self._space = key, space
+        else:
+            self.groups, self._index = np.unique(key, return_inverse=True)
+            self.n, self._space = np.bincount(self._index).astype(np.int64), None
+
+    def take(self, values: np.ndarray) -> np.ndarray:
+        """``values`` (one per row) of the rows with a key."""
+        return values if self.valid is None else values[self.valid]
+
+    def share(self, flags: np.ndarray) -> np.ndarray:
+        """The mean of ``flags`` (one per row of the frame) per group."""
+        w = self.take(flags)
+        if self._space is not None:
+            return np.bincount(self._index, weights=w, minlength=self._space)[self.groups] / self.n
+        return np.bincount(self._index, weights=w, minlength=len(self.groups)) / self.n
+
+    def columns(self, groups: np.ndarray | None = None) -> dict:
+        """The values of the ``by`` columns of ``groups`` (default: every group, in order)."""
+        groups = self.groups if groups is None else groups
+        out = {}
+        for c, k, level in zip(self.by, np.unravel_index(groups, self.sizes), self.levels):
+            out[c] = pd.Categorical.from_codes(k, dtype=level) if isinstance(level, pd.CategoricalDtype) else level[k]
+        return out
 
 
 def fleet_summary(av: pd.DataFrame, conditions: bool = False) -> pd.DataFrame:
@@ -275,11 +326,15 @@ def per_road_class(av: pd.DataFrame) -> pd.DataFrame:
 def per_cell(av: pd.DataFrame, cell_m: float = CELL_M) -> pd.DataFrame:
     """Per relation, method and square map cell of the ego's centre (``cell_x_m``, ``cell_y_m``:
     the cell's lower-left corner in the network frame, ``cell_m`` a side) (:func:`shares`)."""
-    cells = av.assign(
-        cell_x_m=np.floor(av["ego_x_m"].to_numpy(float) / cell_m) * cell_m,
-        cell_y_m=np.floor(av["ego_y_m"].to_numpy(float) / cell_m) * cell_m,
+    return shares(with_cells(av, cell_m), ["relation", "method", "cell_x_m", "cell_y_m"])
+
+
+def with_cells(table: pd.DataFrame, cell_m: float = CELL_M) -> pd.DataFrame:
+    """``table`` with the map cell of its ego's centre (:func:`per_cell`)."""
+    return table.assign(
+        cell_x_m=np.floor(table["ego_x_m"].to_numpy(float) / cell_m) * cell_m,
+        cell_y_m=np.floor(table["ego_y_m"].to_numpy(float) / cell_m) * cell_m,
     )
-    return shares(cells, ["relation", "method", "cell_x_m", "cell_y_m"])
 
 
 def versus(av: pd.DataFrame, column: str, edges) -> pd.DataFrame:
@@ -288,14 +343,25 @@ def versus(av: pd.DataFrame, column: str, edges) -> pd.DataFrame:
     target's centre seen from the ego's, 0 ahead, positive right), and per weather and daylight
     where the table has them; rows outside the bins (no gap: not a leader or follower) are left
     out."""
-    values = np.degrees(np.arctan2(av["dx_m"], av["dy_m"])) if column == "bearing_deg" else av[column]
+    table, by = binned(av, column, edges)
+    return shares(table, by)
+
+
+def binned(table: pd.DataFrame, column: str, edges) -> tuple[pd.DataFrame, list[str]]:
+    """The rows of ``table`` inside the bins of :func:`versus` with their bins (``bin_lo``,
+    ``bin_hi``), and the columns :func:`versus` groups them by."""
+    values = np.degrees(np.arctan2(table["dx_m"], table["dy_m"])) if column == "bearing_deg" else table[column]
     edges = np.asarray(edges, float)
     i = np.searchsorted(edges, np.asarray(values, float), side="left") - 1
     i = np.where(np.asarray(values) == edges[0], 0, i)  # the first bin includes its lower edge
     inside = (i >= 0) & (i < edges.size - 1)
-    binned = av[inside].assign(bin_lo=edges[i[inside]], bin_hi=edges[i[inside] + 1])
-    conditions = [c for c in ("weather", "daylight") if c in av.columns]
-    return shares(binned, ["relation", "method", *conditions, "bin_lo", "bin_hi"])
+    out = table[inside].assign(bin_lo=edges[i[inside]], bin_hi=edges[i[inside] + 1])
+    conditions = [c for c in ("weather", "daylight") if c in table.columns]
+    return out, ["relation", "method", *conditions, "bin_lo", "bin_hi"]
+
+
+#: the columns of :func:`outages`
+OUTAGE_COLUMNS = ("ego", "target", "relation", "method", "begin_s", "duration_s", "reason", "censored")
 
 
 def outages(av: pd.DataFrame, sample_s: float) -> pd.DataFrame:
@@ -304,41 +370,62 @@ def outages(av: pd.DataFrame, sample_s: float) -> pd.DataFrame:
     lasts. Columns: ego, target, relation, method, begin_s, duration_s (instants x
     ``sample_s``), reason (the first instant's), censored (the run touches the relation's
     first or last instant, so the outage may be longer)."""
-    cols = ["ego", "target", "relation", "method", "begin_s", "duration_s", "reason", "censored"]
+    cols = list(OUTAGE_COLUMNS)
     if len(av) == 0:
         return pd.DataFrame({c: [] for c in cols})
     keys = ["ego", "target", "relation", "method"]
     codes = [av[k].cat.codes.to_numpy() if hasattr(av[k], "cat") else pd.factorize(av[k])[0] for k in keys]
-    t_all = av["time_s"].to_numpy()
-    order = np.lexsort([t_all, *codes[::-1]])  # by ego, target, relation, method, then time (stable)
-    t = t_all[order]
-    same = np.ones(len(order), bool)
-    for k in codes:
-        k = k[order]
-        same[1:] &= k[1:] == k[:-1]
-    same[0] = False
-    contiguous = same.copy()
-    contiguous[1:] &= np.abs(t[1:] - t[:-1] - sample_s) < 1e-6
-    spell = np.cumsum(~contiguous) - 1  # one id per uninterrupted stretch of a relation (0, 1, ...)
-    down = ~av["cm_level"].to_numpy(bool)[order]
-    start = down & ~(np.r_[False, down[:-1]] & contiguous)
-    sel = np.flatnonzero(down)
-    if sel.size == 0:
+    rows, begin_s, n, censored = Spells(codes, av["time_s"].to_numpy(), sample_s).outages(
+        ~av["cm_level"].to_numpy(bool)
+    )
+    if rows.size == 0:
         return pd.DataFrame({c: [] for c in cols})
-    # the outages: runs of down rows, each within one spell (rows sorted: a run is contiguous)
-    run_of = np.cumsum(start)[sel]
-    opens = np.r_[True, run_of[1:] != run_of[:-1]]
-    first, last = sel[opens], sel[np.r_[opens[1:], True]]
-    n = np.diff(np.r_[np.flatnonzero(opens), sel.size])
-    spell_starts = np.flatnonzero(np.r_[True, spell[1:] != spell[:-1]])
-    spell_ends = np.r_[spell_starts[1:] - 1, len(order) - 1]
-    rows = order[first]
     out = av.iloc[rows][keys].reset_index(drop=True)
-    out["begin_s"] = t[first]
+    out["begin_s"] = begin_s
     out["duration_s"] = n * sample_s
     out["reason"] = av["reason"].to_numpy()[rows]
-    out["censored"] = (first == spell_starts[spell[first]]) | (last == spell_ends[spell[last]])
+    out["censored"] = censored
     return out[cols]
+
+
+class Spells:
+    """The rows (``codes``: one array of integer codes per key column; ``t_all`` their times)
+    sorted by key, then time (stable), cut into spells: uninterrupted stretches of one key at
+    consecutive instants ``sample_s`` apart."""
+
+    def __init__(self, codes: list[np.ndarray], t_all: np.ndarray, sample_s: float):
+        self.order = order = np.lexsort([t_all, *codes[::-1]])  # by the keys in order, then time
+        self.t = t = t_all[order]
+        same = np.ones(len(order), bool)
+        for k in codes:
+            k = k[order]
+            same[1:] &= k[1:] == k[:-1]
+        same[0] = False
+        contiguous = same.copy()
+        contiguous[1:] &= np.abs(t[1:] - t[:-1] - sample_s) < 1e-6
+        self.contiguous = contiguous
+        self.spell = spell = np.cumsum(~contiguous) - 1  # one id per spell (0, 1, ...)
+        self.spell_starts = np.flatnonzero(np.r_[True, spell[1:] != spell[:-1]])
+        self.spell_ends = np.r_[self.spell_starts[1:] - 1, len(order) - 1]
+
+    def outages(self, down_rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The runs of rows that are ``down`` (one flag per row, in the rows' order) within a
+        spell: (each run's first row, its time, its length in instants, whether it touches its
+        spell's first or last instant), in the sorted order."""
+        order, spell = self.order, self.spell
+        down = down_rows[order]
+        start = down & ~(np.r_[False, down[:-1]] & self.contiguous)
+        sel = np.flatnonzero(down)
+        if sel.size == 0:
+            empty = np.zeros(0, np.int64)
+            return empty, empty.astype(float), empty, empty.astype(bool)
+        # the outages: runs of down rows, each within one spell (rows sorted: a run is contiguous)
+        run_of = np.cumsum(start)[sel]
+        opens = np.r_[True, run_of[1:] != run_of[:-1]]
+        first, last = sel[opens], sel[np.r_[opens[1:], True]]
+        n = np.diff(np.r_[np.flatnonzero(opens), sel.size])
+        censored = (first == self.spell_starts[spell[first]]) | (last == self.spell_ends[spell[last]])
+        return order[first], self.t[first], n, censored
 
 
 def _sampled_estimates(run_dir: Path, relations: pd.DataFrame) -> pd.DataFrame:

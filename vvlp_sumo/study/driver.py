@@ -34,8 +34,8 @@ from pathlib import Path
 import pandas as pd
 
 from ..errors import VvlpError
-from .execute import OPTIONAL_RUN_TABLES, RUN_TABLES
 from .executors import EXECUTORS, local_results, ray_results
+from .run_tables import OPTIONAL_RUN_TABLES, RUN_TABLES
 from .spec import RunSpec, Study, load_study
 
 #: aggregated file of each per-run table
