@@ -6,10 +6,13 @@ Runs, one after the other, each as its own process tree (CPU time of the childre
    vehicle-seconds (vehicles on the road x step length);
 2. ``vvlp-sumo study run`` of ``--runs`` runs (seeds 0, 1, ...) of the same span with
    ``--fidelity`` (default bound) on ``--processes`` local processes, its vehicle-seconds from
-   the study's runs.csv.
+   the study's runs.csv;
+3. SUMO alone again (its rate is the mean of 1 and 3: the machine's speed drifts over minutes).
+
+``--repeats`` rounds of the three; the median ratio closes.
 
     vvlp-sumo build-most ../shared/data/most --out /tmp/most --state-at 1150
-    python bench/bench_study_most.py --config /tmp/most/most_from_state.sumocfg [--duration 60]
+    python bench/bench_study_most.py --config /tmp/most/most_from_state.sumocfg [--duration 60] [--repeats 3]
 
 Prints both rates and their ratio (the study's share of SUMO alone's throughput).
 """
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -51,6 +55,27 @@ def measured(cmd: list[str]) -> tuple[str, float, float]:
     return out, children_cpu_s() - cpu0, time.perf_counter() - wall0
 
 
+def sumo_alone(cfg: str, duration_s: float) -> tuple[float, float]:
+    """(vehicle-hours, CPU seconds) of SUMO alone over ``duration_s`` from ``cfg``'s state."""
+    out, cpu, _ = measured([sys.executable, "-c", SUMO_ALONE, cfg, str(duration_s)])
+    return float(out.strip().splitlines()[-1]) / 3600, cpu
+
+
+def study(cfg: str, a) -> tuple[float, float, float]:
+    """(vehicle-hours, CPU seconds, wall seconds) of the whole study command."""
+    with tempfile.TemporaryDirectory(prefix="bench-study-") as tmp:
+        path = Path(tmp) / "study.toml"
+        seeds = ", ".join(str(s) for s in range(a.runs))
+        path.write_text(
+            f'[study]\nscenario = "{cfg}"\nduration_s = {a.duration}\nmethods = "all"\n'
+            f'[config]\nmeasure.fidelity = "{a.fidelity}"\n[grid]\nseed = [{seeds}]\n'
+        )
+        cmd = [sys.executable, "-m", "vvlp_sumo", "study", "run", str(path), "--out", f"{tmp}/out"]
+        _, cpu_s, wall_s = measured([*cmd, "--processes", str(a.processes), "--quiet"])
+        runs = pd.read_csv(f"{tmp}/out/runs.csv")
+        return runs["vehicle_s"].sum() / 3600, cpu_s, wall_s
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", required=True, help="a .sumocfg that loads the city's saved state")
@@ -58,30 +83,27 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=2)
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--fidelity", default="bound")
+    ap.add_argument("--repeats", type=int, default=1, help="rounds of SUMO alone, study, SUMO alone")
     a = ap.parse_args()
     cfg = str(Path(a.config).resolve())
 
-    out, cpu, wall = measured([sys.executable, "-c", SUMO_ALONE, cfg, str(a.duration)])
-    sumo_rate = float(out.strip().splitlines()[-1]) / 3600 / (cpu / 3600)
-    print(f"SUMO alone: {float(out.strip().splitlines()[-1]) / 3600:.2f} vehicle-h in {cpu:.1f} CPU-s ({wall:.1f} s)")
-
-    with tempfile.TemporaryDirectory(prefix="bench-study-") as tmp:
-        study = Path(tmp) / "study.toml"
-        seeds = ", ".join(str(s) for s in range(a.runs))
-        study.write_text(
-            f'[study]\nscenario = "{cfg}"\nduration_s = {a.duration}\nmethods = "all"\n'
-            f'[config]\nmeasure.fidelity = "{a.fidelity}"\n[grid]\nseed = [{seeds}]\n'
+    ratios = []
+    for r in range(a.repeats):
+        # SUMO alone before and after the study: the machine's speed drifts over minutes, and the
+        # mean of the two brackets the study's moment
+        before = sumo_alone(cfg, a.duration)
+        veh_h, cpu_s, wall_s = study(cfg, a)
+        after = sumo_alone(cfg, a.duration)
+        sumo_rate = (before[0] + after[0]) / ((before[1] + after[1]) / 3600)
+        study_rate = veh_h / (cpu_s / 3600)
+        ratios.append(study_rate / sumo_rate)
+        print(
+            f"round {r + 1}: SUMO alone {before[0]:.2f} vehicle-h in {before[1]:.1f} / {after[1]:.1f} CPU-s "
+            f"(before / after); study ({a.runs} runs, {a.fidelity}) {veh_h:.2f} vehicle-h in {cpu_s:.1f} CPU-s "
+            f"({wall_s:.1f} s); vehicle-hours per CPU-hour: SUMO alone {sumo_rate:.0f}, study {study_rate:.0f} "
+            f"(study / SUMO alone {ratios[-1]:.2f})"
         )
-        cmd = [sys.executable, "-m", "vvlp_sumo", "study", "run", str(study), "--out", f"{tmp}/out"]
-        _, cpu_s, wall_s = measured([*cmd, "--processes", str(a.processes), "--quiet"])
-        runs = pd.read_csv(f"{tmp}/out/runs.csv")
-        veh_h = runs["vehicle_s"].sum() / 3600
-    study_rate = veh_h / (cpu_s / 3600)
-    print(f"study ({a.runs} runs, {a.fidelity}): {veh_h:.2f} vehicle-h in {cpu_s:.1f} CPU-s ({wall_s:.1f} s)")
-    print(
-        f"vehicle-hours per CPU-hour: SUMO alone {sumo_rate:.0f}, study {study_rate:.0f} "
-        f"(study / SUMO alone {study_rate / sumo_rate:.2f})"
-    )
+    print(f"study / SUMO alone: median {statistics.median(ratios):.2f} of {len(ratios)} rounds")
     return 0
 
 

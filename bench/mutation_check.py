@@ -256,13 +256,26 @@ MUTATIONS = (
         ),
     ),
     Mutation(
-        "memory_tables_drop_oldest_instant",
-        "a study run's in-memory estimates lose the oldest sampled instant of each step's rows",
+        "step_join_one_instant_late",
+        "a study run's per-instant join waits for estimates after an instant instead of at it",
         (
             (
-                "vvlp_sumo/cosim/run_outputs.py",
-                "self._sampled = self._sampled[self._sampled >= keys.min()]",
-                "self._sampled = self._sampled[self._sampled > keys.min()]",
+                "vvlp_sumo/study/availability.py",
+                "ready = [rel for key, rel in self._waiting if key <= self._last_key]\n"
+                "        self._waiting = [(key, rel) for key, rel in self._waiting if key > self._last_key]",
+                "ready = [rel for key, rel in self._waiting if key < self._last_key]\n"
+                "        self._waiting = [(key, rel) for key, rel in self._waiting if key >= self._last_key]",
+            ),
+        ),
+    ),
+    Mutation(
+        "step_join_names_unsorted",
+        "a study run's joined availability keeps each part's category order instead of the run's sorted names",
+        (
+            (
+                "vvlp_sumo/study/availability.py",
+                "            frame[c] = _sorted_categorical(frame[c])  # (the whole run's sorted names)",
+                "            frame[c] = pd.Categorical(frame[c])",
             ),
         ),
     ),

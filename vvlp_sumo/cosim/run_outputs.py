@@ -8,13 +8,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from .. import __version__
 from ..config import Config
 from ..errors import VvlpError
-from ..recorder import Recorder, concat_blocks, read_run
-from ..schema import Block, time_key
+from ..recorder import Recorder, read_run
+from ..schema import Block
 from .replay import Replay
 from .run_options import RunOptions
 
@@ -73,32 +72,22 @@ class RunOutputs:
     besides the estimates the run writes; ``written_until_s``: when resuming, the last VLP
     instant every table holds (None: a fresh run, or nothing written yet).
 
-    ``in_memory``: the availability inputs kept in memory instead of written (a study's run,
-    whose folder is scratch: its parts would be written once and read back once): the
-    relations, and of the estimates the columns ``in_memory`` names at the relations' instants
-    (what :func:`vvlp_sumo.study.availability.run_inputs` reads of a folder);
-    :meth:`kept_tables` returns them."""
+    ``sink``: an object whose ``write(estimates, relations)`` takes the estimates and relations
+    instead of the folder (a study's run joins them as they come,
+    :class:`vvlp_sumo.study.availability.StepJoin`: its folder is scratch, its parts would be
+    written once and read back once)."""
 
     def __init__(
-        self,
-        recorder: Recorder,
-        links: bool,
-        relations: bool,
-        written_until_s: float | None = None,
-        in_memory: tuple[str, ...] | None = None,
+        self, recorder: Recorder, links: bool, relations: bool, written_until_s: float | None = None, sink=None
     ):
         self.recorder, self.links, self.relations = recorder, links, relations
         self.written_until_s = written_until_s
-        self.in_memory = in_memory
-        self._kept: dict[str, list[Block]] = {"relations": [], "estimates": []}
-        self._sampled = np.zeros(0, np.int64)  # the relations' instants not yet passed by the estimates (time keys)
+        self.sink = sink
 
     @classmethod
-    def create(
-        cls, out_dir, manifest: dict, options: RunOptions, overwrite: bool = False, in_memory=None
-    ) -> RunOutputs:
+    def create(cls, out_dir, manifest: dict, options: RunOptions, overwrite: bool = False, sink=None) -> RunOutputs:
         recorder = Recorder(out_dir, manifest, overwrite=overwrite, chunk_rows=options.chunk_rows)
-        return cls(recorder, options.measurements, options.availability, in_memory=in_memory)
+        return cls(recorder, options.measurements, options.availability, sink=sink)
 
     @classmethod
     def reopen(cls, out_dir) -> tuple[RunOutputs, RunOptions, Config]:
@@ -142,38 +131,14 @@ class RunOutputs:
 
     def write(self, estimates: Block | None, links: Block | None = None, relations: Block | None = None) -> None:
         """A step's finished rows of each table (None or empty: none)."""
-        if self.in_memory is not None:
-            self._keep(estimates, relations)
+        if self.sink is not None:
+            self.sink.write(estimates, relations if self.relations else None)
         else:
             self.recorder.add("estimates", estimates)
+            if self.relations:
+                self.recorder.add("relations", relations)
         if self.links:
             self.recorder.add("links", links)
-        if self.relations and self.in_memory is None:
-            self.recorder.add("relations", relations)
-
-    def _keep(self, estimates: Block | None, relations: Block | None) -> None:
-        """:meth:`write` of the availability inputs kept in memory (a step's relations come
-        before its estimates, which are finished in a later step)."""
-        if relations is not None and relations.n_rows:
-            self._kept["relations"].append(relations)
-            self._sampled = np.union1d(self._sampled, time_key(relations["time_s"]))
-        if estimates is None or estimates.n_rows == 0:
-            return
-        keys = time_key(estimates["time_s"])
-        self._sampled = self._sampled[self._sampled >= keys.min()]  # (estimates come in time order)
-        at = np.isin(keys, self._sampled)
-        if at.any():
-            self._kept["estimates"].append(Block({c: estimates[c][at] for c in self.in_memory}))
-
-    def kept_tables(self) -> tuple[pd.DataFrame, pd.DataFrame]:
-        """The relations and the sampled estimates kept in memory (``in_memory``)."""
-        relations, estimates = (
-            concat_blocks(self._kept[name]).frame() if self._kept[name] else pd.DataFrame()
-            for name in ("relations", "estimates")
-        )
-        if estimates.empty:
-            estimates = pd.DataFrame({c: [] for c in self.in_memory})
-        return relations, estimates
 
     def close(self, status: str, **summary) -> None:
         """The run's end: the tables flushed, the manifest saying ``status`` with ``summary``."""

@@ -67,9 +67,9 @@ class SumoRun:
     (registry indices; names in ``registry.ids``), measurements and fixes per method; :attr:`sumo`
     the SUMO API for queries of one's own between steps.
 
-    ``tables_in_memory``: keep the availability inputs in memory instead of writing them
-    (:class:`.run_outputs.RunOutputs`' ``in_memory``: the estimates columns kept), for a study's
-    run (:func:`vvlp_sumo.study.execute.execute_run`).
+    ``availability_sink``: takes the estimates and relations instead of the folder
+    (:class:`.run_outputs.RunOutputs`' ``sink``: a study's run,
+    :func:`vvlp_sumo.study.execute.execute_run`).
     """
 
     def __init__(
@@ -85,7 +85,7 @@ class SumoRun:
         manifest_extra: dict | None = None,
         overwrite: bool = False,
         control=None,
-        tables_in_memory: tuple[str, ...] | None = None,
+        availability_sink=None,
         **option_fields,
     ):
         options = options or RunOptions(**option_fields)
@@ -104,7 +104,7 @@ class SumoRun:
         if outputs is None and out_dir is not None:
             manifest = run_manifest(self.sumocfg, cfg, [m.name for m in methods], options, span, self.replay)
             manifest = {**manifest, **(manifest_extra or {})}
-            outputs = RunOutputs.create(out_dir, manifest, options, overwrite, in_memory=tables_in_memory)
+            outputs = RunOutputs.create(out_dir, manifest, options, overwrite, sink=availability_sink)
         self.outputs = outputs
         #: when resuming: the last VLP instant already written; earlier steps only move SUMO
         self.replay_until_s = outputs.written_until_s if outputs else None

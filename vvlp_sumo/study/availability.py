@@ -34,6 +34,7 @@ import pandas as pd
 
 from ..metrics import CM_LEVEL_M  # the survey's cm-level: mean + std of the error < 10 cm
 from ..reasons import Reason
+from ..recorder import concat_frames
 from ..schema import time_key
 
 #: Bins of the availability-versus-gap table [m] (the receivers' default range is 50 m); the
@@ -119,24 +120,26 @@ class RelationAvailability:
 
 
 def relation_availability(
-    relations: pd.DataFrame, estimates: pd.DataFrame, methods: list[str]
+    relations: pd.DataFrame, estimates: pd.DataFrame, methods: list[str], sort_names: bool = True
 ) -> RelationAvailability | None:
-    """:func:`availability_table` as a :class:`RelationAvailability` (None without relations)."""
+    """:func:`availability_table` as a :class:`RelationAvailability` (None without relations);
+    ``sort_names=False`` leaves the categorical columns' categories as they come (a part of a
+    run, whose names are sorted once over the whole run: :class:`StepJoin`)."""
     if len(relations) == 0:
         return None
     rel = relations
     if len(estimates):
         rel = rel[time_key(rel["time_s"]) <= time_key(estimates["time_s"]).max()]
-    vehicles = _vocabulary(rel["ego"], rel["target"], estimates.get("ego"), estimates.get("target"))
+    codes, n_vehicles = _vehicle_codes(rel["ego"], rel["target"], estimates.get("ego"), estimates.get("target"))
     instants = np.unique(time_key(rel["time_s"]))
-    keys = _pair_instant_keys(rel["time_s"], rel["ego"], rel["target"], instants, vehicles)
-    per_pair = _fixes_per_pair(estimates, instants, vehicles, methods)
+    keys = _pair_instant_keys(rel["time_s"], *codes[:2], instants, n_vehicles)
+    per_pair = _fixes_per_pair(estimates, codes[2:], instants, n_vehicles, methods)
     link_reason = rel["link_reason"].to_numpy()
     in_view = link_reason == Reason.OK
     columns = {c: rel[c].to_numpy() for c in ("time_s", "gap_m", "dx_m", "dy_m", "distance_m", "ego_x_m", "ego_y_m")}
-    columns |= {c: _sorted_categorical(rel[c]) for c in ("relation", "weather", "daylight", "road_class")}
-    # the vehicles as categoricals over the sorted names present
-    columns |= {c: _sorted_categorical(pd.Categorical(rel[c], categories=vehicles)) for c in ("ego", "target")}
+    # the names as categoricals over the sorted names present
+    names = _sorted_categorical if sort_names else pd.Categorical
+    columns |= {c: names(rel[c]) for c in ("relation", "weather", "daylight", "road_class", "ego", "target")}
     columns["in_view"] = in_view
     shape = (len(methods), len(rel))
     fix, cm, reason = np.empty(shape, bool), np.empty(shape, bool), np.empty(shape, np.int8)
@@ -148,6 +151,62 @@ def relation_availability(
         reason[m] = np.where(in_view, np.where(cm[m], Reason.OK, method_reason), link_reason)
     frame = pd.DataFrame({c: columns[c] for c in RELATION_COLUMNS})
     return RelationAvailability(frame, list(methods), fix, cm, reason, pd.CategoricalDtype(sorted(methods)))
+
+
+class StepJoin:
+    """A run's availability joined instant by instant as the run writes its rows (a study's run:
+    :func:`vvlp_sumo.study.execute.execute_run`), so that neither the estimates nor the long
+    table are ever held: :meth:`write` takes a step's relations (one sampled instant) and its
+    finished estimates (whole steps, in time order, after their instants' relations), joins
+    each waiting instant once estimates at or after it have come, and keeps only its
+    :class:`RelationAvailability`; :meth:`result` the run's, equal to
+    :func:`relation_availability` of the whole relations and estimates tables."""
+
+    def __init__(self, methods: list[str]):
+        self.methods = list(methods)
+        self._waiting: list[tuple[int, pd.DataFrame]] = []  # (time key, relation rows) to join
+        self._parts: list[RelationAvailability] = []
+        self._last_key: int | None = None  # the latest estimates instant (time key)
+
+    def write(self, estimates, relations) -> None:
+        """A step's rows (:class:`vvlp_sumo.schema.Block`, DataFrame or None)."""
+        if relations is not None and len(relations["time_s"]):
+            frame = pd.DataFrame({c: relations[c] for c in _RELATION_INPUTS}, copy=False)
+            self._waiting.append((int(time_key(frame["time_s"]).max()), frame))
+        if estimates is None or len(estimates["time_s"]) == 0:
+            return
+        est = pd.DataFrame({c: estimates[c] for c in ESTIMATES_INPUTS}, copy=False)
+        self._last_key = int(time_key(est["time_s"]).max())
+        ready = [rel for key, rel in self._waiting if key <= self._last_key]
+        self._waiting = [(key, rel) for key, rel in self._waiting if key > self._last_key]
+        if ready:
+            self._parts.append(relation_availability(concat_frames(ready), est, self.methods, sort_names=False))
+
+    def result(self) -> RelationAvailability | None:
+        """The run's availability (None without relations): instants after the last estimates'
+        are left out (an interrupted run), unless the run has no estimates at all."""
+        late = [rel for key, rel in self._waiting if self._last_key is None or key <= self._last_key]
+        if late:
+            empty = pd.DataFrame({c: [] for c in ESTIMATES_INPUTS})
+            self._parts.append(relation_availability(concat_frames(late), empty, self.methods, sort_names=False))
+        self._waiting = []
+        parts = [p for p in self._parts if p is not None]
+        if not parts:
+            return None
+        frame = concat_frames([p.frame for p in parts])
+        for c in ("ego", "target", "relation", "weather", "daylight", "road_class"):
+            frame[c] = _sorted_categorical(frame[c])  # (the whole run's sorted names)
+        arrays = {
+            name: np.concatenate([getattr(p, name) for p in parts], axis=1) for name in ("fix", "cm_level", "reason")
+        }
+        return RelationAvailability(frame, self.methods, **arrays, method_dtype=parts[0].method_dtype)
+
+
+#: the relations columns :func:`relation_availability` reads
+_RELATION_INPUTS = (
+    "time_s", "ego", "target", "relation", "gap_m", "dx_m", "dy_m", "distance_m", "link_reason",
+    "weather", "daylight", "road_class", "ego_x_m", "ego_y_m",
+)  # fmt: skip
 
 
 def _vocabulary(*columns) -> list[str]:
@@ -175,16 +234,31 @@ def _sorted_categorical(col: pd.Series) -> pd.Categorical:
     return pd.Categorical.from_codes(codes, categories=list(names[order]))
 
 
-def _pair_instant_keys(time_s, ego, target, instants: np.ndarray, vehicles: list[str]) -> np.ndarray:
+def _vehicle_codes(*columns) -> tuple[list[np.ndarray | None], int]:
+    """Each column's vehicles as integer codes over one vocabulary, and its size (None: a column
+    not given). Categoricals of one run share their vehicle names' order (the registry's,
+    :func:`vvlp_sumo.schema.vehicle_dtype`, which only grows): their codes are used as they
+    are, over the longest one's names; else the sorted names of all (:func:`_vocabulary`)."""
+    given = [c for c in columns if c is not None]
+    cats = [c.dtype.categories for c in given if isinstance(c.dtype, pd.CategoricalDtype)]
+    if len(cats) == len(given) and cats:
+        longest = max(cats, key=len)
+        if all(c is longest or longest[: len(c)].equals(c) for c in cats):  # (one run's: mostly one object)
+            return [None if c is None else c.cat.codes.to_numpy().astype(np.int64) for c in columns], len(longest)
+    names = _vocabulary(*columns)
+    codes = [None if c is None else pd.Categorical(c, categories=names).codes.astype(np.int64) for c in columns]
+    return codes, len(names)
+
+
+def _pair_instant_keys(time_s, ego: np.ndarray, target: np.ndarray, instants: np.ndarray, n: int) -> np.ndarray:
     """One int64 per (instant, ego, target): the instant's index in ``instants`` and the two
-    vehicles' indices in ``vehicles`` (-1 where an instant is not among them)."""
+    vehicles' codes (:func:`_vehicle_codes`, ``n`` of them; -1 where an instant is not among
+    them)."""
     key = time_key(time_s)
     inst = np.searchsorted(instants, key)
     inst = np.where((inst < instants.size) & (instants[np.minimum(inst, instants.size - 1)] == key), inst, -1)
-    e = pd.Categorical(ego, categories=vehicles).codes.astype(np.int64)
-    g = pd.Categorical(target, categories=vehicles).codes.astype(np.int64)
-    n = np.int64(len(vehicles))
-    return np.where(inst >= 0, (inst.astype(np.int64) * n + e) * n + g, -1)
+    n = np.int64(n)
+    return np.where(inst >= 0, (inst.astype(np.int64) * n + ego) * n + target, -1)
 
 
 class _PairFixes:
@@ -207,14 +281,15 @@ class _PairFixes:
 
 
 def _fixes_per_pair(
-    estimates: pd.DataFrame, instants: np.ndarray, vehicles: list[str], methods: list[str]
+    estimates: pd.DataFrame, codes: list[np.ndarray], instants: np.ndarray, n_vehicles: int, methods: list[str]
 ) -> _PairFixes:
-    """:class:`_PairFixes` of the estimates over each pair's face pairs."""
+    """:class:`_PairFixes` of the estimates (their ego and target ``codes``, over ``n_vehicles``)
+    over each pair's face pairs."""
     n_m = len(methods)
     if len(estimates) == 0:
         empty = np.zeros(0, np.int64)
         return _PairFixes(empty, empty.astype(bool), empty.astype(bool), empty.astype(np.int8), n_m)
-    keys = _pair_instant_keys(estimates["time_s"], estimates["ego"], estimates["target"], instants, vehicles)
+    keys = _pair_instant_keys(estimates["time_s"], *codes, instants, n_vehicles)
     method = pd.Categorical(estimates["method"], categories=methods).codes.astype(np.int64)
     keep = (keys >= 0) & (method >= 0)
     ok = (estimates["reason"] == Reason.OK).to_numpy()
@@ -431,8 +506,6 @@ class Spells:
 def _sampled_estimates(run_dir: Path, relations: pd.DataFrame) -> pd.DataFrame:
     """The estimates rows at the relations' sampled instants, read part by part (memory: one
     part plus the sampled rows, a tenth of the table at 100 Hz and 0.1 s steps)."""
-    from ..recorder import concat_frames
-
     cols = list(ESTIMATES_INPUTS)
     sampled = np.unique(time_key(relations["time_s"])) if len(relations) else np.zeros(0, np.int64)
     frames = []

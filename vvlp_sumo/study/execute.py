@@ -18,7 +18,7 @@ from pathlib import Path
 from ..cosim.sumo_output import redirected
 from ..errors import VvlpError
 from . import availability as av
-from .run_tables import count_run_tables
+from .run_tables import count_run_tables, count_tables
 from .spec import RunSpec
 
 #: Most of a run's SUMO log a study keeps [bytes]: its end (a city's teleport warnings can run to
@@ -57,8 +57,10 @@ def execute_run(
     tables however it was warmed); ``warmed`` says whether this run made it.
 
     ``in_memory`` (unless the run has warnings, which read the folder's whole estimates): the
-    run keeps its availability inputs in memory instead of writing them to its folder and
-    reading them back (on a city that was ~15 % of a run); the tables are the same."""
+    run joins its relations and estimates instant by instant as it writes them
+    (:class:`.availability.StepJoin`) instead of writing them to its folder and reading them
+    back (on a city that was ~15 % of a run, and the whole estimates in memory); the tables are
+    the same."""
     t0 = time.perf_counter()
     run_id = spec.run_id
     out = Path(tempfile.mkdtemp(prefix=f"run-{run_id}-", dir=scratch_dir))
@@ -93,10 +95,12 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str, in_memory: b
             result["warm_state"] = state.name
             sumo_args = (*sumo_args, "--load-state", str(state))
         loop = spec.control_loop()
+        methods = get_methods(spec.methods)
+        join = av.StepJoin([m.name for m in methods]) if in_memory else None
         run = SumoRun(
             spec.scenario,
             spec.config(),
-            get_methods(spec.methods),
+            methods,
             seed=spec.seed,
             penetration=spec.penetration,
             duration_s=spec.duration_s,
@@ -107,16 +111,14 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str, in_memory: b
             availability=True,
             manifest_extra={"command": "study", "run_id": run_id, "control": loop.options if loop else None},
             control=loop,
-            tables_in_memory=av.ESTIMATES_INPUTS if in_memory else None,
+            availability_sink=join,
         )
         with run:
             run.run()
-        if in_memory:
-            manifest = run.outputs.manifest
-            inputs = (*run.outputs.kept_tables(), list(manifest["methods"]), float(manifest["step_length_s"]))
+        if join is not None:
+            result["tables"] = count_tables(join.result(), float(run.outputs.manifest["step_length_s"]))
         else:
-            inputs = av.run_inputs(out)
-        result["tables"] = count_run_tables(*inputs)
+            result["tables"] = count_run_tables(*av.run_inputs(out))
         if spec.warnings:
             from ..safety.episodes import parse_thresholds
             from ..safety.run_safety import run_warnings

@@ -55,9 +55,13 @@ def count_run_tables(relations, estimates, methods: list[str], sample_s: float) 
     """:func:`run_tables` of the availability of ``relations`` and ``estimates`` (the estimates
     at the relations' instants, columns :data:`.availability.ESTIMATES_INPUTS`) for ``methods``,
     counted per relation-instant (:class:`.availability.RelationAvailability`)."""
-    ra = av.relation_availability(relations, estimates, methods)
-    if ra is None:  # no relation-instants: the definition's empty tables
-        return run_tables(av.availability_table(relations, estimates, methods), sample_s)
+    return count_tables(av.relation_availability(relations, estimates, methods), sample_s)
+
+
+def count_tables(ra: av.RelationAvailability | None, sample_s: float) -> dict[str, pd.DataFrame]:
+    """:func:`run_tables` of the availability ``ra`` (None: no relation-instants)."""
+    if ra is None:  # the definition's empty tables
+        return run_tables(pd.DataFrame({c: [] for c in av.AVAILABILITY_COLUMNS}), sample_s)
     frame = ra.frame
     tables = {
         "summary": _method_shares(ra, frame, SHARE_GROUPS["summary"]),
