@@ -9,7 +9,8 @@ Runs, one after the other, each as its own process tree (CPU time of the childre
    the study's runs.csv;
 3. SUMO alone again (its rate is the mean of 1 and 3: the machine's speed drifts over minutes).
 
-``--repeats`` rounds of the three; the median ratio closes.
+``--repeats`` rounds of the three; the median ratio closes. ``--sample-interval`` sets the
+study's ``measure.bound_sample_interval_s`` (default 0: every SUMO step).
 
     vvlp-sumo build-most ../shared/data/most --out /tmp/most --state-at 1150
     python bench/bench_study_most.py --config /tmp/most/most_from_state.sumocfg [--duration 60] [--repeats 3]
@@ -68,7 +69,8 @@ def study(cfg: str, a) -> tuple[float, float, float]:
         seeds = ", ".join(str(s) for s in range(a.runs))
         path.write_text(
             f'[study]\nscenario = "{cfg}"\nduration_s = {a.duration}\nmethods = "all"\n'
-            f'[config]\nmeasure.fidelity = "{a.fidelity}"\n[grid]\nseed = [{seeds}]\n'
+            f'[config]\nmeasure.fidelity = "{a.fidelity}"\n'
+            f"measure.bound_sample_interval_s = {a.sample_interval}\n[grid]\nseed = [{seeds}]\n"
         )
         cmd = [sys.executable, "-m", "vvlp_sumo", "study", "run", str(path), "--out", f"{tmp}/out"]
         _, cpu_s, wall_s = measured([*cmd, "--processes", str(a.processes), "--quiet"])
@@ -84,6 +86,9 @@ def main() -> int:
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--fidelity", default="bound")
     ap.add_argument("--repeats", type=int, default=1, help="rounds of SUMO alone, study, SUMO alone")
+    ap.add_argument(
+        "--sample-interval", type=float, default=0.0, help="measure.bound_sample_interval_s [s] (0: every SUMO step)"
+    )
     a = ap.parse_args()
     cfg = str(Path(a.config).resolve())
 
@@ -100,7 +105,8 @@ def main() -> int:
         print(
             f"round {r + 1}: SUMO alone {before[0]:.2f} vehicle-h in {before[1]:.1f} / {after[1]:.1f} CPU-s "
             f"(before / after); study ({a.runs} runs, {a.fidelity}) {veh_h:.2f} vehicle-h in {cpu_s:.1f} CPU-s "
-            f"({wall_s:.1f} s); vehicle-hours per CPU-hour: SUMO alone {sumo_rate:.0f}, study {study_rate:.0f} "
+            f"({wall_s:.1f} s, sampled every {a.sample_interval or 'step'}); "
+            f"vehicle-hours per CPU-hour: SUMO alone {sumo_rate:.0f}, study {study_rate:.0f} "
             f"(study / SUMO alone {ratios[-1]:.2f})"
         )
     print(f"study / SUMO alone: median {statistics.median(ratios):.2f} of {len(ratios)} rounds")

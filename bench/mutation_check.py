@@ -291,6 +291,28 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "study_outages_in_steps_when_sampled_coarser",
+        "a study run counts its outages in SUMO steps although it samples every bound_sample_interval_s",
+        (
+            (
+                "vvlp_sumo/study/execute.py",
+                'count_tables(join.result(), float(run.outputs.manifest["availability_sample_s"]))',
+                'count_tables(join.result(), float(run.outputs.manifest["step_length_s"]))',
+            ),
+        ),
+    ),
+    Mutation(
+        "coarser_sample_starts_unaligned",
+        "a coarser bound sample starts at the first step instead of the first multiple of its interval",
+        (
+            (
+                "vvlp_sumo/cosim/vlp_clock.py",
+                "            self._sampled_slot = math.floor(t_s / self.sample_interval_s + 1e-9)",
+                "            self._sampled_slot = None",
+            ),
+        ),
+    ),
+    Mutation(
         "occluder_room_overflow_dropped",
         "occluder candidates beyond the first pass's room dropped (no counted second pass)",
         (

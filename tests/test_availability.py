@@ -514,3 +514,34 @@ def test_a_pairs_reason_is_the_smallest_of_its_face_pairs_without_a_fix():
     av = availability_table(rel, est, ["hybrid"])
     assert av["reason"].tolist() == [Reason.OUT_OF_FOV, Reason.NOT_CM_LEVEL, Reason.OK, Reason.OCCLUDED]
     assert av["fix"].tolist() == [False, True, True, False] and av["cm_level"].tolist() == [False, False, True, False]
+
+
+def test_a_coarser_bound_sample_gives_the_every_step_rows_at_its_instants(tmp_path):
+    """``measure.bound_sample_interval_s = 0.5`` on the highway (0.1 s steps): relations and
+    estimates only at the multiples of 0.5 s after the start, each row equal to the every-step
+    run's at that instant; the run's sampling interval (the outages' unit) is 0.5 s; an
+    interval that is not a multiple of the step is refused."""
+    from vvlp_sumo.cosim.scenarios import resolve_scenario
+    from vvlp_sumo.errors import VvlpError
+
+    rel, est = {}, {}
+    for every in (0.0, 0.5):
+        cfg = preset("physics").replace({"measure.fidelity": "bound", "measure.bound_sample_interval_s": every})
+        folder = tmp_path / f"every-{every}"
+        with SumoRun(
+            resolve_scenario("highway"), cfg, get_methods("all"), duration_s=3.0, begin_s=60.0, out_dir=folder,
+            availability=True,
+        ) as run:  # fmt: skip
+            run.run()
+        rel[every], est[every] = read_table(folder, "relations"), read_table(folder, "estimates")
+    instants = np.round(rel[0.5]["time_s"].unique(), 6)
+    np.testing.assert_allclose(instants, np.arange(60.5, 63.01, 0.5))
+    assert av.run_inputs(folder)[3] == 0.5
+    for every_step, sampled in ((rel[0.0], rel[0.5]), (est[0.0], est[0.5])):
+        at = every_step[np.isin(np.round(every_step["time_s"], 6), instants)].reset_index(drop=True)
+        assert len(sampled) > 500
+        pd.testing.assert_frame_equal(at, sampled, check_categorical=False)
+    cfg = preset("physics").replace({"measure.fidelity": "bound", "measure.bound_sample_interval_s": 0.15})
+    with pytest.raises(VvlpError, match="bound_sample_interval_s = 0.15: expected a multiple of SUMO's step length"):
+        with SumoRun(resolve_scenario("highway"), cfg, get_methods("hybrid"), duration_s=1.0, out_dir=tmp_path / "bad"):
+            pass

@@ -371,19 +371,21 @@ def test_runs_sharing_a_warm_up_run_it_once_and_equal_runs_warmed_separately(tmp
             pd.testing.assert_frame_equal(pd.read_parquet(driver.run_dir(out, spec.run_id) / f"{name}.parquet"), table)
 
 
-@pytest.mark.parametrize("fidelity", ["analytic", "bound"])
-def test_a_study_runs_tables_from_memory_equal_those_read_back_from_its_folder(tmp_path, fidelity):
+@pytest.mark.parametrize("fidelity,sample_s", [("analytic", 0.0), ("bound", 0.0), ("bound", 0.5)])
+def test_a_study_runs_tables_from_memory_equal_those_read_back_from_its_folder(tmp_path, fidelity, sample_s):
     """A study's run keeps its availability inputs in memory (the relations, the estimates at
     their instants) instead of writing parts and reading them back: its tables equal, row for
     row, those of the same run written to its folder and read back. 2 s
     of the highway: at the analytic fidelity ten VLP instants per SUMO step, one of them
-    sampled; at the bound fidelity only the sampled one."""
+    sampled; at the bound fidelity only the sampled one, also every 0.5 s (the outages in
+    that unit)."""
     from vvlp_sumo.study.execute import execute_run
 
     study = write(
         tmp_path,
         '[study]\nscenario = "highway"\nbegin_s = 60.0\nduration_s = 2.0\nmethods = "all"\n'
-        f'[config]\nmeasure.fidelity = "{fidelity}"\ndaylight.condition = "indirect_sun"\n',
+        f'[config]\nmeasure.fidelity = "{fidelity}"\ndaylight.condition = "indirect_sun"\n'
+        f"measure.bound_sample_interval_s = {sample_s}\n",
     )
     (spec,) = load_study(study).runs
     warm = tmp_path / "warm"
@@ -392,7 +394,9 @@ def test_a_study_runs_tables_from_memory_equal_those_read_back_from_its_folder(t
     folder = execute_run(spec, str(tmp_path), str(warm), in_memory=False)
     assert memory["status"] == folder["status"] == "complete", (memory["error"], folder["error"])
     assert set(folder["tables"]) == set(memory["tables"])
-    assert memory["tables"]["summary"]["n"].sum() > 1000
+    assert memory["tables"]["summary"]["n"].sum() > 200
+    outages = memory["tables"]["outages"]
+    assert (outages["duration_s"] > (sample_s or 0.1) + 1e-9).any()  # (spells of several instants)
     for name, table in memory["tables"].items():
         pd.testing.assert_frame_equal(table, folder["tables"][name], obj=name)
 

@@ -310,6 +310,10 @@ class MeasureConfig:
     #: each SUMO step, the instant availability samples; a running fix's bound needs only the
     #: displacement over one period, taken from the truth) or "every" instant.
     bound_instants: str = _choice("sampled", ("sampled", "every"), source="ours (docs/availability.md)")
+    #: With "sampled": the interval [s] between the sampled instants (the last instant of the
+    #: SUMO step that reaches each multiple of it; a multiple of the step length); 0: every
+    #: SUMO step. A coarser sample costs the plugin, the relations and the join in proportion.
+    bound_sample_interval_s: float = _num(0.0, 0.0, 3600.0, unit="s", source="ours (docs/availability.md)")
     #: Lock-in reference for the per-quadrant amplitudes: "estimated" (phase of the summed
     #: signal) or "genie" (the true delay; SURVEY_PRESET.md 8).
     bearing_reference: str = _choice("estimated", ("estimated", "genie"), source="PHYSICS.md 4 / SURVEY_PRESET.md 8")

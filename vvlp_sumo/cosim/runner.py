@@ -152,12 +152,14 @@ class SumoRun:
         # poses are needed from a window before the earliest pending estimate to one period after
         # it; three more snapshots cover the estimates waiting for their follow period
         step_s = api.simulation.getDeltaT()
+        self.clock.check_step(step_s)
         self.history.resize(math.ceil((self.clock.window_s + self.clock.period_s) / step_s) + 3)
         self.network = RoadNetwork.from_sumo(api)
         shapes = obstacle_polygons(api.polygon, self.cfg.obstacles.polygon_types)
         self._build_stages(api, Obstacles.from_polygons(shapes) if shapes else None)
         if self.outputs:
             facts = {"sumo_version": api.getVersion()[1], "step_length_s": step_s, "net_file": self.network.net_file}
+            facts["availability_sample_s"] = self.clock.sample_s or step_s  # (the relations' instants apart)
             self.outputs.note(**facts, obstacle_polygons=len(shapes))
         self.t_s = self.session.t_s
         while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP

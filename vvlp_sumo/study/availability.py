@@ -525,7 +525,8 @@ def run_availability(run_dir) -> tuple[pd.DataFrame, float]:
 
 def run_inputs(run_dir) -> tuple[pd.DataFrame, pd.DataFrame, list[str], float]:
     """What a run folder's availability is made of: its relations, the estimates rows at their
-    instants, its methods and its sampling interval [s] (the SUMO step)."""
+    instants, its methods and its sampling interval [s] (the SUMO step, or
+    ``measure.bound_sample_interval_s``)."""
     from ..recorder import read_run
 
     data = read_run(run_dir)
@@ -534,5 +535,5 @@ def run_inputs(run_dir) -> tuple[pd.DataFrame, pd.DataFrame, list[str], float]:
         from ..errors import VvlpError
 
         raise VvlpError(f"{run_dir}: no relations table (run with --availability)")
-    sample_s = float(data.manifest["step_length_s"])
+    sample_s = float(data.manifest.get("availability_sample_s", data.manifest["step_length_s"]))
     return relations, _sampled_estimates(data.path, relations), list(data.manifest["methods"]), sample_s

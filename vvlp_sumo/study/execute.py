@@ -116,7 +116,7 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str, in_memory: b
         with run:
             run.run()
         if join is not None:
-            result["tables"] = count_tables(join.result(), float(run.outputs.manifest["step_length_s"]))
+            result["tables"] = count_tables(join.result(), float(run.outputs.manifest["availability_sample_s"]))
         else:
             result["tables"] = count_run_tables(*av.run_inputs(out))
         if spec.warnings:
