@@ -159,7 +159,7 @@ class SumoRun:
         self._build_stages(api, Obstacles.from_polygons(shapes) if shapes else None)
         if self.outputs:
             facts = {"sumo_version": api.getVersion()[1], "step_length_s": step_s, "net_file": self.network.net_file}
-            facts["availability_sample_s"] = self.clock.sample_s or step_s  # (the relations' instants apart)
+            facts["availability_sample_s"] = self.clock.sample_interval_s or step_s  # (the relations' instants apart)
             self.outputs.note(**facts, obstacle_polygons=len(shapes))
         self.t_s = self.session.t_s
         while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP

@@ -31,11 +31,6 @@ class VlpClock:
                 f"measure.bound_sample_interval_s = {every:g}: expected a multiple of SUMO's step length {step_s:g} s"
             )
 
-    @property
-    def sample_s(self) -> float | None:
-        """The interval [s] between sampled instants (None: every SUMO step's)."""
-        return self.sample_interval_s or None
-
     def start(self, t_s: float) -> None:
         """VLP starts at ``t_s``: the first instant is the next period after it."""
         self._next_k = int(math.floor(t_s / self.period_s + 1e-9)) + 1

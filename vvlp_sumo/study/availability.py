@@ -79,18 +79,10 @@ def availability_table(relations: pd.DataFrame, estimates: pd.DataFrame, methods
     mobility_error_m``; instants after its last one are left out (an interrupted run). The
     tables are joined on integer codes (instant, ego, target, method), not on strings: a city's
     minute has millions of relation-instants."""
-    if len(relations) == 0:
-        return pd.DataFrame({c: [] for c in AVAILABILITY_COLUMNS})
-    return pd.concat(list(availability_by_method(relations, estimates, methods)), ignore_index=True)
-
-
-def availability_by_method(relations: pd.DataFrame, estimates: pd.DataFrame, methods: list[str]):
-    """:func:`availability_table`'s rows one method at a time (the same columns and dtypes):
-    a 300 s MoST run's whole table (~60 million rows) would not fit a worker's memory, one
-    method's is an eighth of it."""
     ra = relation_availability(relations, estimates, methods)
-    for m in range(len(methods)) if ra is not None else ():
-        yield ra.method_frame(m)
+    if ra is None:
+        return pd.DataFrame({c: [] for c in AVAILABILITY_COLUMNS})
+    return pd.concat([ra.method_frame(m) for m in range(len(methods))], ignore_index=True)
 
 
 #: the columns of :data:`AVAILABILITY_COLUMNS` that are the relation-instant's (the same for
@@ -129,7 +121,8 @@ def relation_availability(
         return None
     rel = relations
     if len(estimates):
-        rel = rel[time_key(rel["time_s"]) <= time_key(estimates["time_s"]).max()]
+        known = time_key(rel["time_s"]) <= time_key(estimates["time_s"]).max()
+        rel = rel if known.all() else rel[known]  # (a copy only where rows are cut)
     codes, n_vehicles = _vehicle_codes(rel["ego"], rel["target"], estimates.get("ego"), estimates.get("target"))
     instants = np.unique(time_key(rel["time_s"]))
     keys = _pair_instant_keys(rel["time_s"], *codes[:2], instants, n_vehicles)
@@ -190,7 +183,7 @@ class StepJoin:
             empty = pd.DataFrame({c: [] for c in ESTIMATES_INPUTS})
             self._parts.append(relation_availability(concat_frames(late), empty, self.methods, sort_names=False))
         self._waiting = []
-        parts = [p for p in self._parts if p is not None]
+        parts = self._parts
         if not parts:
             return None
         frame = concat_frames([p.frame for p in parts])

@@ -63,17 +63,15 @@ def count_tables(ra: av.RelationAvailability | None, sample_s: float) -> dict[st
     if ra is None:  # the definition's empty tables
         return run_tables(pd.DataFrame({c: [] for c in av.AVAILABILITY_COLUMNS}), sample_s)
     frame = ra.frame
-    tables = {
+    return {
         "summary": _method_shares(ra, frame, SHARE_GROUPS["summary"]),
+        "gap": _method_shares(ra, *av.binned(frame, "gap_m", av.GAP_BINS_M)),
+        "bearing": _method_shares(ra, *av.binned(frame, "bearing_deg", av.BEARING_BINS_DEG)),
         "map": _method_shares(ra, _with_bins(frame), SHARE_GROUPS["map"]),
         "road": _method_shares(ra, frame, SHARE_GROUPS["road"]),
         "cells": _method_shares(ra, av.with_cells(frame), SHARE_GROUPS["cells"]),
+        "outages": _method_outages(ra, sample_s),
     }
-    for name, column, edges in (("gap", "gap_m", av.GAP_BINS_M), ("bearing", "bearing_deg", av.BEARING_BINS_DEG)):
-        binned, by = av.binned(frame, column, edges)
-        tables[name] = _method_shares(ra, binned, by)
-    tables["outages"] = _method_outages(ra, sample_s)
-    return {name: tables[name] for name in ("summary", "gap", "bearing", "map", "road", "cells", "outages")}
 
 
 def _with_bins(table: pd.DataFrame) -> pd.DataFrame:
