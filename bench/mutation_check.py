@@ -43,6 +43,28 @@ MUTATIONS = (
         (("vvlp_sumo/cosim/plugin.py", "            if not lit.all():", "            if False:"),),
     ),
     Mutation(
+        "relation_filter_drops_pairs",
+        "a run evaluating its relations only skips the face pairs of every other relation's vehicles",
+        (
+            (
+                "vvlp_sumo/cosim/relation_rows.py",
+                "        return self._keys[at] == want\n",
+                "        return (self._keys[at] == want) & (np.arange(want.size) % 2 == 0)\n",
+            ),
+        ),
+    ),
+    Mutation(
+        "relation_filter_at_every_fidelity",
+        "a run evaluates its relations only also where other instants' pairs feed its results (analytic)",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                "        if not self.clock.last_only:\n            return",
+                "        if False:\n            return",
+            ),
+        ),
+    ),
+    Mutation(
         "far_leaders_kept",
         "SUMO leaders beyond the receivers' range kept as leader relations",
         (

@@ -15,6 +15,7 @@ import pytest
 from vvlp_sumo import relations
 from vvlp_sumo.config import preset
 from vvlp_sumo.cosim.runner import SumoRun
+from vvlp_sumo.cosim.scenarios import resolve_scenario
 from vvlp_sumo.positioning import get_methods
 from vvlp_sumo.reasons import Reason
 from vvlp_sumo.recorder import read_table
@@ -48,9 +49,11 @@ def platoon(tmp_path: Path, params: dict[str, dict[str, str]] | None = None) -> 
     return tmp_path / "p.sumocfg"
 
 
-def run_platoon(tmp_path, params=None, penetration=1.0, overrides=None, methods="hybrid", measurements=False):
+def run_platoon(
+    tmp_path, params=None, penetration=1.0, overrides=None, methods="hybrid", measurements=False, out="run", **kwargs
+):
     cfg = preset("physics").replace(overrides or {})
-    out = tmp_path / "run"
+    out = tmp_path / out
     with SumoRun(
         platoon(tmp_path, params),
         cfg,
@@ -60,6 +63,7 @@ def run_platoon(tmp_path, params=None, penetration=1.0, overrides=None, methods=
         out_dir=out,
         availability=True,
         measurements=measurements,
+        **kwargs,
     ) as run:
         run.run()
     table, sample_s = av.run_availability(out)
@@ -90,6 +94,46 @@ def test_relations_of_the_platoon_are_the_hand_computed_ones(tmp_path):
     np.testing.assert_allclose(lead["dx_m"], 0.0, atol=1e-6)
     s = shares_of(table)
     assert (s["in_view"] == 1.0).all() and (s["fix"] == 1.0).all() and (s["cm_level"] == 1.0).all()
+
+
+@pytest.mark.parametrize("fidelity", ["bound", "analytic"])
+def test_a_run_evaluating_its_relations_only_has_their_rows_and_the_same_availability(tmp_path, fidelity):
+    """``relation_pairs_only``: at the bound fidelity (one sampled instant per 0.1 s step, no
+    pair's result depending on another instant) the run evaluates only its relations' face
+    pairs: v0's receivers facing v2 (20 m behind it, in range by its budget, no relation: v1
+    is between them) are not evaluated, the relations' estimates rows are those of the run
+    evaluating every pair, and so is the availability. At the analytic fidelity it evaluates
+    every pair (its noise is drawn over the step's links, its running fixes read the previous
+    instant), and says so."""
+    import json
+
+    kwargs = {"overrides": {"measure.fidelity": fidelity}, "methods": "hybrid,fused"}
+    every, _, every_out = run_platoon(tmp_path, out="every", **kwargs)
+    only, _, only_out = run_platoon(tmp_path, out="only", relation_pairs_only=True, **kwargs)
+    pd.testing.assert_frame_equal(only, every)
+    manifest = lambda out: json.loads((out / "manifest.json").read_text())
+    keys = ["time_s", "ego", "target", "ego_face", "target_face", "method"]
+    est = [read_table(out, "estimates").sort_values(keys, ignore_index=True) for out in (every_out, only_out)]
+    pd.testing.assert_frame_equal(est[1], est[0], check_categorical=False)  # (in view: the relations only)
+    assert manifest(only_out)["evaluated_pairs"] == ("all" if fidelity == "analytic" else "relations")
+
+
+def test_a_highway_run_evaluating_its_relations_only_sees_fewer_pairs_and_the_same_availability(tmp_path):
+    """On the shipped highway (three lanes, on-ramps) many face pairs in view are no relation
+    (two lanes over, diagonally behind): the run evaluating its relations only has fewer pairs
+    in view per instant, and the same availability table."""
+    import json
+
+    cfg = preset("physics").replace({"measure.fidelity": "bound"})
+    tables, pairs = [], []
+    for name, only in (("every", False), ("only", True)):
+        with SumoRun(resolve_scenario("highway"), cfg, get_methods("all"), begin_s=60.0, duration_s=1.0,
+                     out_dir=tmp_path / name, availability=True, relation_pairs_only=only) as run:  # fmt: skip
+            run.run()
+        tables.append(av.run_availability(tmp_path / name)[0])
+        pairs.append(json.loads((tmp_path / name / "manifest.json").read_text())["mean_pairs_per_instant"])
+    pd.testing.assert_frame_equal(tables[1], tables[0])
+    assert len(tables[0]) > 1000 and pairs[1] < 0.8 * pairs[0], pairs
 
 
 def test_the_hybrid_prediction_at_the_platoon_gap_is_cm_level(tmp_path):
@@ -232,7 +276,6 @@ def highway_by_fidelity(tmp_path_factory):
     for fidelity in ("analytic", "bound"):
         cfg = preset("physics").replace({"measure.fidelity": fidelity, "daylight.condition": "indirect_sun"})
         folder = tmp_path_factory.mktemp(fidelity) / "run"
-        from vvlp_sumo.cosim.scenarios import resolve_scenario
 
         with SumoRun(
             resolve_scenario("highway"),
@@ -521,7 +564,7 @@ def test_a_coarser_bound_sample_gives_the_every_step_rows_at_its_instants(tmp_pa
     estimates only at the multiples of 0.5 s after the start, each row equal to the every-step
     run's at that instant; the run's sampling interval (the outages' unit) is 0.5 s; an
     interval that is not a multiple of the step is refused."""
-    from vvlp_sumo.cosim.scenarios import resolve_scenario
+
     from vvlp_sumo.errors import VvlpError
 
     rel, est = {}, {}

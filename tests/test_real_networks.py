@@ -97,3 +97,26 @@ def test_a_configuration_that_begins_late_counts_its_duration_from_there(tmp_pat
     assert "VLP from 5.0 s to 6.0 s" in r.stdout, r.stdout
     est = read_table(out, "estimates")
     assert est["time_s"].min() > 5.0 and est["time_s"].max() == pytest.approx(6.0, abs=1e-9)
+
+
+@needs_most
+def test_a_city_study_run_evaluating_its_relations_only_keeps_its_tables(most, tmp_path):
+    """A study's bound run evaluates only the face pairs of each step's relations (junctions,
+    oncoming and crossing traffic, motorcycles, pedestrians, heights): its tables equal, row
+    for row, those of the same run evaluating every candidate pair, written to its folder and
+    read back."""
+    import pandas as pd
+
+    from vvlp_sumo.study.execute import execute_run
+    from vvlp_sumo.study.spec import RunSpec
+
+    spec = RunSpec(scenario=str(most / "most_from_state.sumocfg"), begin_s=0.0, duration_s=3.0, seed=0,
+                   penetration=1.0, demand=None, methods="all", preset="physics",
+                   overrides={"measure.fidelity": "bound"})  # fmt: skip
+    memory = execute_run(spec, str(tmp_path))
+    folder = execute_run(spec, str(tmp_path), in_memory=False)
+    assert memory["status"] == folder["status"] == "complete", (memory["error"], folder["error"])
+    summary = memory["tables"]["summary"]
+    assert summary["n"].sum() > 1000 and set(summary["relation"]) >= {"leader", "crossing", "oncoming"}
+    for name, table in memory["tables"].items():
+        pd.testing.assert_frame_equal(table, folder["tables"][name], obj=name)

@@ -1,9 +1,15 @@
 """The relations rows of a SUMO run (docs/availability.md): each vehicle's relations at a
 sampled instant (:mod:`vvlp_sumo.relations`: SUMO's leader, adjacent lanes, oncoming and crossing
 traffic) with why a pair has no link in view, from the latest snapshot and the SUMO context the
-runner read (lanes, edges, leaders and gaps)."""
+runner read (lanes, edges, leaders and gaps).
+
+Two parts, either side of the plugin's step: :func:`step_relations` (the pairs, from SUMO's
+poses and context alone) before it, so that a study's run can evaluate only those pairs
+(:class:`RelationPairs`), and :func:`relation_rows` (with the plugin's reasons) after it."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -15,22 +21,48 @@ from .history import PoseHistory
 from .network import LaneCodes
 
 
-def relation_rows(
-    t_s: float, history: PoseHistory, ctx: dict, plugin, cfg: Config, lanes: LaneCodes, parked: np.ndarray
-) -> schema.Block:
-    """The rows at the step's last VLP instant ``t_s`` of the vehicles of ``history``'s latest
-    snapshot present over the whole window, not ``parked`` (by registry index), with lights;
-    ``plugin`` (:class:`.plugin.VlpPlugin`) says which pairs were in view and why not."""
+@dataclass(frozen=True)
+class StepRelations:
+    """One sampled instant's relations: ``ego``, ``target`` (registry indices) and ``relation``
+    (codes of :data:`vvlp_sumo.relations.RELATIONS`) per relation, with what their rows need:
+    the vehicles' positions ``e``, ``g`` into ``idx`` (the vehicles considered, registry
+    indices), their centres [m] and angles [rad] (SUMO's), lengths [m] and edge codes."""
+
+    t_s: float
+    idx: np.ndarray
+    e: np.ndarray
+    g: np.ndarray
+    relation: np.ndarray
+    centre_xy_m: np.ndarray
+    angle_rad: np.ndarray
+    length_m: np.ndarray
+    edge: np.ndarray
+
+    @property
+    def ego(self) -> np.ndarray:
+        return self.idx[self.e]
+
+    @property
+    def target(self) -> np.ndarray:
+        return self.idx[self.g]
+
+
+def step_relations(
+    t_s: float, history: PoseHistory, ctx: dict, cfg: Config, lanes: LaneCodes, parked: np.ndarray
+) -> StepRelations:
+    """The relations at the step's last VLP instant ``t_s`` among the vehicles of ``history``'s
+    latest snapshot present over the whole window, not ``parked`` (by registry index), with
+    lights; an ego has two receivers."""
     snap, reg = history.snaps[-1], history.registry
     # vehicles present over the whole window only (one inserted in this step has no
     # measurement yet: not a relation VLP could have served)
-    whole = np.isfinite(history.vehicles_at(np.full(len(snap.idx), t_s - plugin.window_s), snap.idx).x_m)
+    window_s = cfg.timing.window_length_s()
+    whole = np.isfinite(history.vehicles_at(np.full(len(snap.idx), t_s - window_s), snap.idx).x_m)
     whole &= ~parked[snap.idx]  # a parked vehicle is no traffic VLP serves
     light_count = reg.light_counts()
     whole &= light_count[snap.idx] > 0  # bicycles, pedestrians: occluders, no relation
     idx, angle = snap.idx[whole], snap.angle_rad[whole]
-    sizes = reg.arrays(slice(None))[:2]  # (length, width) by registry index [m]
-    length = sizes[0][idx]
+    length = reg.arrays(slice(None))[0][idx]  # [m]
     x, y = snap.x_m[whole], snap.y_m[whole]
     centre = np.column_stack([x - np.sin(angle) * length / 2, y - np.cos(angle) * length / 2])
     pos_of = np.full(len(reg.ids), -1)
@@ -48,8 +80,44 @@ def relation_rows(
         level = ~different_levels(np.hypot(*(centre[e] - centre[g]).T), z[e] - z[g])
         e, g, rel = e[level], g[level], rel[level]
     receives = light_count[idx[e]] == 2  # an ego needs two receivers (a motorcycle is a target only)
-    e, g, rel = e[receives], g[receives], rel[receives]
-    ego, target = idx[e], idx[g]
+    return StepRelations(t_s, idx, e[receives], g[receives], rel[receives], centre, angle, length, edge)
+
+
+class RelationPairs:
+    """The plugin's pair filter of a run that needs the estimates of its relations only (a
+    study's availability run at the bound fidelity, :class:`vvlp_sumo.cosim.runner.SumoRun`'s
+    ``relation_pairs_only``): keeps the candidate face pairs whose ego and target vehicles are
+    a relation of the step's instant (:meth:`set` before the plugin's step)."""
+
+    def __init__(self):
+        self._t_s = None
+        self._keys = np.zeros(0, np.int64)
+
+    @staticmethod
+    def _key(ego, target) -> np.ndarray:
+        return (np.asarray(ego, np.int64) << 32) | np.asarray(target, np.int64)
+
+    def set(self, rels: StepRelations) -> None:
+        self._t_s, self._keys = rels.t_s, np.unique(self._key(rels.ego, rels.target))
+
+    def __call__(self, t_s: float, ego: np.ndarray, target: np.ndarray) -> np.ndarray:
+        if self._t_s is None or abs(t_s - self._t_s) > 1e-9:  # a bookkeeping bug, not an input's
+            raise AssertionError(f"the relation pairs are of {self._t_s} s, the plugin's step ends at {t_s} s")
+        want = self._key(ego, target)
+        if self._keys.size == 0:
+            return np.zeros(want.size, bool)
+        at = np.minimum(np.searchsorted(self._keys, want), self._keys.size - 1)
+        return self._keys[at] == want
+
+
+def relation_rows(
+    rels: StepRelations, history: PoseHistory, ctx: dict, plugin, cfg: Config, lanes: LaneCodes
+) -> schema.Block:
+    """The relations rows of ``rels``; ``plugin`` (:class:`.plugin.VlpPlugin`, after its step
+    at ``rels.t_s``) says which pairs were in view and why not."""
+    reg = history.registry
+    e, g, rel, centre, angle, length = rels.e, rels.g, rels.relation, rels.centre_xy_m, rels.angle_rad, rels.length_m
+    ego, target = rels.ego, rels.target
     gap = ctx["leader_gap_m"]
     gap_m = np.where(rel == relations.LEADER, gap[ego], np.where(rel == relations.FOLLOWER, gap[target], np.nan))
     dxy = relations.relative_xy(centre, angle, e, g)
@@ -59,11 +127,12 @@ def relation_rows(
     # or faces not toward each other
     apart = np.hypot(dxy[:, 0], dxy[:, 1]) - 0.5 * (length[e] + length[g]) > cfg.qrx.max_range_m
     reason = np.where(reason >= 0, reason, np.where(apart, Reason.OUT_OF_RANGE, Reason.OUT_OF_FOV))
+    t_s = rels.t_s
     weather, daylight = cfg.weather.at(t_s), cfg.daylight.at(t_s)
     dark = ~reg.lit(daylight == "night")[target, relations.facing_face(centre, angle, e, g)]
     reason = np.where(dark, Reason.LIGHTS_OFF, reason)
     reason = np.where(equipped[ego] & equipped[target], reason, Reason.NOT_EQUIPPED)
-    road_class = lanes.road_class_of(edge[e])  # the ego's edge's
+    road_class = lanes.road_class_of(rels.edge[e])  # the ego's edge's
     return schema.relations_block(
         t_s,
         ego,
@@ -81,5 +150,5 @@ def relation_rows(
         centre[e],
         ctx["speed_m_s"],
         np.angle(np.exp(1j * (angle[g] - angle[e]))),
-        sizes,
+        reg.arrays(slice(None))[:2],
     )

@@ -27,7 +27,7 @@ from .gui import GuiOptions, GuiView
 from .history import PoseHistory, Registry
 from .network import LaneCodes, RoadNetwork, obstacle_polygons
 from .plugin import Keep, VlpPlugin
-from .relation_rows import relation_rows
+from .relation_rows import RelationPairs, relation_rows, step_relations
 from .replay import Replay
 from .run_options import RunOptions
 from .run_outputs import RunOutputs, RunStats, run_manifest
@@ -69,7 +69,12 @@ class SumoRun:
 
     ``availability_sink``: takes the estimates and relations instead of the folder
     (:class:`.run_outputs.RunOutputs`' ``sink``: a study's run,
-    :func:`vvlp_sumo.study.execute.execute_run`).
+    :func:`vvlp_sumo.study.execute.execute_run`). ``relation_pairs_only``: evaluate only the
+    face pairs of each step's relations where that leaves their results as they are (a run whose
+    estimates serve its availability alone, docs/availability.md): with the relations table,
+    uncontrolled, the ``bound`` fidelity sampling instants more than a VLP period apart (no
+    pair's result then depends on another instant's); else every pair. The manifest's
+    ``evaluated_pairs`` says which (``relations`` or ``all``).
     """
 
     def __init__(
@@ -86,6 +91,7 @@ class SumoRun:
         overwrite: bool = False,
         control=None,
         availability_sink=None,
+        relation_pairs_only: bool = False,
         **option_fields,
     ):
         options = options or RunOptions(**option_fields)
@@ -118,6 +124,8 @@ class SumoRun:
         #: a per-step hook driving vehicles (:class:`vvlp_sumo.control.loop.ControlLoop`): its
         #: ``before_step(run)`` before SUMO moves, ``after_step(run)`` after the step's VLP
         self.control = control
+        self.relation_pairs_only = relation_pairs_only
+        self._relation_pairs: RelationPairs | None = None  # set by start where relation_pairs_only
 
     @classmethod
     def resume(cls, out_dir: str | Path) -> SumoRun:
@@ -153,13 +161,15 @@ class SumoRun:
         # it; three more snapshots cover the estimates waiting for their follow period
         step_s = api.simulation.getDeltaT()
         self.clock.check_step(step_s)
+        only_relations = self.relation_pairs_only and self._relation_pairs_unused(step_s) is None
         self.history.resize(math.ceil((self.clock.window_s + self.clock.period_s) / step_s) + 3)
         self.network = RoadNetwork.from_sumo(api)
         shapes = obstacle_polygons(api.polygon, self.cfg.obstacles.polygon_types)
-        self._build_stages(api, Obstacles.from_polygons(shapes) if shapes else None)
+        self._build_stages(api, Obstacles.from_polygons(shapes) if shapes else None, only_relations)
         if self.outputs:
             facts = {"sumo_version": api.getVersion()[1], "step_length_s": step_s, "net_file": self.network.net_file}
             facts["availability_sample_s"] = self.clock.sample_interval_s or step_s  # (the relations' instants apart)
+            facts["evaluated_pairs"] = "relations" if only_relations else "all"
             self.outputs.note(**facts, obstacle_polygons=len(shapes))
         self.t_s = self.session.t_s
         while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP
@@ -173,18 +183,36 @@ class SumoRun:
         self.snapshots.take(self.t_s)
         self.clock.start(self.t_s)
 
-    def _build_stages(self, api, obstacles: Obstacles | None) -> None:
-        """The plugin (keeping what the outputs write) and the step snapshots over SUMO's API."""
+    def _build_stages(self, api, obstacles: Obstacles | None, only_relations: bool) -> None:
+        """The plugin (keeping what the outputs write; ``only_relations``: evaluating the face
+        pairs of the step's relations only) and the step snapshots over SUMO's API."""
         out = self.outputs
         keep = Keep(rows=out is not None, links=bool(out and out.links), unseen=bool(out and out.relations))
         seed = self.options.seed
         pairs = self.replay.pair_filter(self.registry.ids) if self.replay else None
+        if only_relations:
+            self._relation_pairs = RelationPairs()
+            pairs = self._relation_pairs if pairs is None else _both(pairs, self._relation_pairs)
         self.plugin = VlpPlugin(self.cfg, self.methods, self.history, seed, keep, pairs, obstacles)
         reader = FleetReader(api, self.registry, self.cfg, seed, self.options.penetration, self.replay, self.gui)
         underground = obstacles is not None and self.network.has_tunnels
         lanes, forget = LaneCodes(self.network), self.plugin.stage.forget
         context = keep.rows or keep.unseen
         self.snapshots = StepSnapshots(api, reader, self.history, lanes, forget, context, underground)
+
+    def _relation_pairs_unused(self, step_s: float) -> str | None:
+        """Why ``relation_pairs_only`` would change results (None: it would not): other pairs'
+        estimates are read, or a pair's result depends on its previous instant (a running fix's
+        measurements one VLP period back, or noise drawn over all the step's links)."""
+        if not (self.outputs and self.outputs.relations):
+            return "no relations table"
+        if self.control is not None:
+            return "a controlled run (its controllers read their predecessors' fixes)"
+        if not self.clock.last_only:
+            return "not the bound fidelity at one sampled instant per step"
+        if (self.clock.sample_interval_s or step_s) < self.clock.period_s + 1e-9:
+            return "instants one VLP period apart (a running fix reads the previous one)"
+        return None
 
     def close(self, status: str = "complete", error: str | None = None) -> None:
         """End the run: ``complete`` (the last estimates finished and written), ``interrupted``
@@ -254,6 +282,11 @@ class SumoRun:
             if times[-1] >= self.replay_until_s - 1e-9:
                 self.plugin.restore(np.array(times), present, equipped, ctx)
             times = []
+        rels = None
+        if self.outputs and self.outputs.relations and times:  # the relations of the latest snapshot
+            rels = step_relations(times[-1], self.history, ctx, self.cfg, self.snapshots.lanes, self.snapshots.parked)
+            if self._relation_pairs is not None:
+                self._relation_pairs.set(rels)
         counts = self.plugin.estimate(np.array(times), present, equipped, ctx) if times else []
         self.stats.pairs_per_instant += counts
         gui_s = 0.0
@@ -263,11 +296,10 @@ class SumoRun:
             )
             self.stats.wall_s["gui"] = self.stats.wall_s.get("gui", 0.0) + gui_s
         if self.outputs:
-            ids, snaps, relations = self.registry.ids, self.snapshots, None
-            if self.outputs.relations and times:  # the relations of the latest snapshot
-                relations = relation_rows(
-                    times[-1], self.history, ctx, self.plugin, self.cfg, snaps.lanes, snaps.parked
-                )
+            ids = self.registry.ids
+            relations = None
+            if rels is not None:
+                relations = relation_rows(rels, self.history, ctx, self.plugin, self.cfg, self.snapshots.lanes)
             self.outputs.write(self.plugin.finalize(self.t_s, ids), self.plugin.take_links(ids), relations)
         if self.control is not None:
             self.control.after_step(self)
@@ -284,3 +316,8 @@ class SumoRun:
             if progress:
                 progress(self.t_s - last)
                 last = self.t_s
+
+
+def _both(first, second):
+    """A pair filter keeping the pairs both filters keep."""
+    return lambda t_s, ego, target: first(t_s, ego, target) & second(t_s, ego, target)

@@ -59,8 +59,10 @@ def execute_run(
     ``in_memory`` (unless the run has warnings, which read the folder's whole estimates): the
     run joins its relations and estimates instant by instant as it writes them
     (:class:`.availability.StepJoin`) instead of writing them to its folder and reading them
-    back (on a city that was ~15 % of a run, and the whole estimates in memory); the tables are
-    the same."""
+    back (on a city that was ~15 % of a run, and the whole estimates in memory), and at the
+    bound fidelity evaluates the face pairs of its relations only (SumoRun's
+    ``relation_pairs_only``: on a city a third of the candidate pairs); the tables are the
+    same."""
     t0 = time.perf_counter()
     run_id = spec.run_id
     out = Path(tempfile.mkdtemp(prefix=f"run-{run_id}-", dir=scratch_dir))
@@ -112,6 +114,7 @@ def _execute(spec: RunSpec, out: Path, result: dict, warm_dir: str, in_memory: b
             manifest_extra={"command": "study", "run_id": run_id, "control": loop.options if loop else None},
             control=loop,
             availability_sink=join,
+            relation_pairs_only=join is not None,  # (where that changes nothing: SumoRun)
         )
         with run:
             run.run()
