@@ -65,6 +65,22 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "warm_up_in_this_process",
+        "the warm-up runs libsumo in the worker's own process (its route handler's draws counted on)",
+        (
+            (
+                "vvlp_sumo/cosim/warm_start.py",
+                "        sys.stdout.flush()\n",
+                '        sys.argv = ["w", *args, repr(float(begin_s)), str(partial)]\n        exec(_WARM_UP, {})\n',
+            ),
+            (
+                "vvlp_sumo/cosim/warm_start.py",
+                '[sys.executable, "-c", _WARM_UP, *args, repr(float(begin_s)), str(partial)]',
+                '[sys.executable, "-c", "pass"]',
+            ),
+        ),
+    ),
+    Mutation(
         "far_leaders_kept",
         "SUMO leaders beyond the receivers' range kept as leader relations",
         (

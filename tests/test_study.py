@@ -371,6 +371,26 @@ def test_runs_sharing_a_warm_up_run_it_once_and_equal_runs_warmed_separately(tmp
             pd.testing.assert_frame_equal(pd.read_parquet(driver.run_dir(out, spec.run_id) / f"{name}.parquet"), table)
 
 
+def test_warm_states_made_one_after_another_in_one_process_are_equal(tmp_path):
+    """libsumo counts its route handler's random draws across the simulations of one process, and
+    a state records that count (docs/studies.md): the same warm-up made three times in this
+    process (after whatever it simulated before) saves the same state, all but its creation
+    time, so a study worker's second run gets the traffic of its first."""
+    import gzip
+
+    from vvlp_sumo.cosim.warm_start import warm_state
+
+    scenario = str(ROOT / "routes" / "highway.sumocfg")
+    states = []
+    for i in range(3):
+        path, made = warm_state(scenario, 3, (), 60.0, tmp_path / f"w{i}")
+        assert made
+        text = gzip.open(path).read().decode()
+        states.append([line for line in text.splitlines() if "generated on" not in line])
+    assert 'routeHandler="' in "\n".join(states[0])
+    assert states[1] == states[0] and states[2] == states[0]
+
+
 @pytest.mark.parametrize("fidelity,sample_s", [("analytic", 0.0), ("bound", 0.0), ("bound", 0.5)])
 def test_a_study_runs_tables_from_memory_equal_those_read_back_from_its_folder(tmp_path, fidelity, sample_s):
     """A study's run keeps its availability inputs in memory (the relations, the estimates at
