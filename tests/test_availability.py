@@ -136,6 +136,31 @@ def test_a_highway_run_evaluating_its_relations_only_sees_fewer_pairs_and_the_sa
     assert len(tables[0]) > 1000 and pairs[1] < 0.8 * pairs[0], pairs
 
 
+def test_a_run_evaluating_its_relations_only_resumes_as_it_began(tmp_path):
+    """A run evaluating its relations only, interrupted after half its steps and resumed, goes
+    on evaluating its relations only (the manifest's ``evaluated_pairs``): its estimates equal
+    the run done in one go (on the highway, where other pairs would be in view)."""
+    cfg = preset("physics").replace({"measure.fidelity": "bound"})
+    kwargs = dict(begin_s=60.0, duration_s=1.0, availability=True, relation_pairs_only=True)
+    methods = get_methods("hybrid,fused")
+    with SumoRun(resolve_scenario("highway"), cfg, methods, out_dir=tmp_path / "whole", **kwargs) as run:
+        run.run()
+    cut = SumoRun(resolve_scenario("highway"), cfg, methods, out_dir=tmp_path / "cut", chunk_rows=500, **kwargs)
+    cut.start()
+    for _ in range(5):
+        cut.step()
+    cut.close("interrupted")
+    resumed = SumoRun.resume(tmp_path / "cut")
+    assert resumed.relation_pairs_only
+    with resumed:
+        resumed.run()
+    keys = ["time_s", "ego", "target", "ego_face", "target_face", "method"]
+    whole, again = (
+        read_table(tmp_path / n, "estimates").sort_values(keys, ignore_index=True) for n in ("whole", "cut")
+    )
+    pd.testing.assert_frame_equal(again, whole)
+
+
 def test_the_hybrid_prediction_at_the_platoon_gap_is_cm_level(tmp_path):
     """The premise of the hand computation: at 10 m, straight behind, night, the hybrid's
     predicted std (from its CRLB in the run) is far below 10 cm, and the mobility error 0.

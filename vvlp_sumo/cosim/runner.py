@@ -143,7 +143,9 @@ class SumoRun:
             )
         outputs, options, config = RunOutputs.reopen(out_dir)
         man = outputs.manifest
-        return cls(man["sumocfg_resolved"], config, get_methods(",".join(man["methods"])), options, outputs=outputs)
+        only = man.get("evaluated_pairs") == "relations"  # (as the run began)
+        methods = get_methods(",".join(man["methods"]))
+        return cls(man["sumocfg_resolved"], config, methods, options, outputs=outputs, relation_pairs_only=only)
 
     @property
     def sumo(self):
@@ -277,16 +279,16 @@ class SumoRun:
         self.stats.vehicle_s += (len(present) - self.snapshots.persons_present) * (self.t_s - t_before)
         t1 = time.perf_counter()
         times = self.clock.instants(self.t_s, self.history.span_s[0])
-        if times and self.replay_until_s is not None and times[-1] <= self.replay_until_s + 1e-9:
-            # resuming: these instants are written already; the last step written restores the state
-            if times[-1] >= self.replay_until_s - 1e-9:
-                self.plugin.restore(np.array(times), present, equipped, ctx)
-            times = []
         rels = None
         if self.outputs and self.outputs.relations and times:  # the relations of the latest snapshot
             rels = step_relations(times[-1], self.history, ctx, self.cfg, self.snapshots.lanes, self.snapshots.parked)
             if self._relation_pairs is not None:
                 self._relation_pairs.set(rels)
+        if times and self.replay_until_s is not None and times[-1] <= self.replay_until_s + 1e-9:
+            # resuming: these instants are written already; the last step written restores the state
+            if times[-1] >= self.replay_until_s - 1e-9:
+                self.plugin.restore(np.array(times), present, equipped, ctx)
+            times, rels = [], None
         counts = self.plugin.estimate(np.array(times), present, equipped, ctx) if times else []
         self.stats.pairs_per_instant += counts
         gui_s = 0.0
