@@ -59,8 +59,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/cosim/runner.py",
-                "        if not self.clock.last_only:\n            return",
-                "        if False:\n            return",
+                "        return self.clock.last_only and (self.clock.sample_interval_s or step_s)",
+                "        return True or (self.clock.sample_interval_s or step_s)",
             ),
         ),
     ),

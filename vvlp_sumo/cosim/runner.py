@@ -163,7 +163,7 @@ class SumoRun:
         # it; three more snapshots cover the estimates waiting for their follow period
         step_s = api.simulation.getDeltaT()
         self.clock.check_step(step_s)
-        only_relations = self.relation_pairs_only and self._relation_pairs_unused(step_s) is None
+        only_relations = self.relation_pairs_only and self._relation_pairs_suffice(step_s)
         self.history.resize(math.ceil((self.clock.window_s + self.clock.period_s) / step_s) + 3)
         self.network = RoadNetwork.from_sumo(api)
         shapes = obstacle_polygons(api.polygon, self.cfg.obstacles.polygon_types)
@@ -202,19 +202,15 @@ class SumoRun:
         context = keep.rows or keep.unseen
         self.snapshots = StepSnapshots(api, reader, self.history, lanes, forget, context, underground)
 
-    def _relation_pairs_unused(self, step_s: float) -> str | None:
-        """Why ``relation_pairs_only`` would change results (None: it would not): other pairs'
-        estimates are read, or a pair's result depends on its previous instant (a running fix's
-        measurements one VLP period back, or noise drawn over all the step's links)."""
-        if not (self.outputs and self.outputs.relations):
-            return "no relations table"
-        if self.control is not None:
-            return "a controlled run (its controllers read their predecessors' fixes)"
-        if not self.clock.last_only:
-            return "not the bound fidelity at one sampled instant per step"
-        if (self.clock.sample_interval_s or step_s) < self.clock.period_s + 1e-9:
-            return "instants one VLP period apart (a running fix reads the previous one)"
-        return None
+    def _relation_pairs_suffice(self, step_s: float) -> bool:
+        """Whether evaluating the relations' face pairs only leaves their results as they are: no
+        other pair's estimate is read (a relations table; no controller reading its predecessor's
+        fixes) and no pair's result depends on another instant or pair (the bound fidelity at one
+        sampled instant per step, more than a VLP period apart: analytic noise is drawn over all
+        the step's links, a running fix reads the instant one period back)."""
+        if not (self.outputs and self.outputs.relations) or self.control is not None:
+            return False
+        return self.clock.last_only and (self.clock.sample_interval_s or step_s) > self.clock.period_s + 1e-9
 
     def close(self, status: str = "complete", error: str | None = None) -> None:
         """End the run: ``complete`` (the last estimates finished and written), ``interrupted``
