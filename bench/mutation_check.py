@@ -81,6 +81,23 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "workers_serve_several_runs",
+        "a study's local workers run one run after another in the same process",
+        (
+            (
+                "vvlp_sumo/study/executors.py",
+                "    queue = [(spec, 0) for spec in specs]  # (run, attempts before)\n",
+                "    queue = [(spec, 0) for spec in specs]\n    shared = ProcessPoolExecutor(processes, mp_context=ctx)\n",  # noqa: E501
+            ),
+            (
+                "vvlp_sumo/study/executors.py",
+                "                pool = ProcessPoolExecutor(1, mp_context=ctx,",
+                "                pool = shared or ProcessPoolExecutor(1, mp_context=ctx,",
+            ),
+            ("vvlp_sumo/study/executors.py", "                pool.shutdown(wait=True)  #", "                pass  #"),
+        ),
+    ),
+    Mutation(
         "far_leaders_kept",
         "SUMO leaders beyond the receivers' range kept as leader relations",
         (

@@ -176,6 +176,10 @@ def example_local(tmp_path_factory):
 def test_the_example_study_runs_end_to_end_locally(example_local):
     runs = pd.read_csv(example_local / "runs.csv")
     assert len(runs) == 6 and (runs["status"] == "complete").all()
+    # each of the six runs on two workers had a process of its own (libsumo carries random-number
+    # state over between the simulations of a process: docs/studies.md)
+    metas = [driver.read_meta(example_local, run_id) for run_id in runs["run_id"]]
+    assert [m["runs_before_in_process"] for m in metas] == [0] * 6
     summary = pd.read_parquet(example_local / "availability.parquet")
     assert set(summary["relation"].astype(str)) >= {"leader", "follower", "adjacent"}
     # more equipped vehicles, more leaders in view (penetration^2 of the pairs)

@@ -88,6 +88,7 @@ def write_result(out: Path, spec: RunSpec, result: dict) -> None:
         "warm_state": result.get("warm_state"),
         "warmed": result.get("warmed"),
         "node": result.get("node"),  # the Ray node that ran it (None: a local process)
+        "runs_before_in_process": result.get("runs_before_in_process"),  # 0: a process of its own
         "finished_unix_s": time.time(),
         "spec": {k: v for k, v in spec.__dict__.items()},
         "columns": spec.columns(),

@@ -21,6 +21,13 @@ from . import availability as av
 from .run_tables import count_run_tables, count_tables
 from .spec import RunSpec
 
+#: Runs :func:`execute_run` has begun in this process. A study gives every run a process of its
+#: own (:mod:`.executors`): libsumo carries random-number state over from one simulation of a
+#: process to the next, so a run loading a saved state can get other traffic after another
+#: simulation in its process (MoST from its 1150 s state, 30 s: 52 468.25 vehicle-seconds in a
+#: fresh process, 52 474.0 after another run). A result says how many ran before it.
+_RUNS_IN_PROCESS = 0
+
 #: Most of a run's SUMO log a study keeps [bytes]: its end (a city's teleport warnings can run to
 #: megabytes; the last ones and SUMO's closing statistics are what one reads)
 LOG_TAIL_BYTES = 1 << 20
@@ -47,7 +54,9 @@ def execute_run(
     spec: RunSpec, scratch_dir: str | None = None, warm_dir: str | None = None, in_memory: bool = True
 ) -> dict:
     """Run ``spec``; returns ``{"run_id", "status" ("complete" / "failed"), "error", "tables"
-    (name -> DataFrame, complete runs), "wall_s", "sim_s", "vehicle_s", "log"}``.
+    (name -> DataFrame, complete runs), "wall_s", "sim_s", "vehicle_s", "log",
+    "runs_before_in_process"}`` (the last: 0 where the run had its process to itself,
+    :data:`_RUNS_IN_PROCESS`).
 
     The run folder is written to a temporary folder under ``scratch_dir`` (removed afterwards:
     the study keeps the run's tables, docs/studies.md). What SUMO (and the run) print goes to a
@@ -63,10 +72,14 @@ def execute_run(
     bound fidelity evaluates the face pairs of its relations only (SumoRun's
     ``relation_pairs_only``: on a city a third of the candidate pairs); the tables are the
     same."""
+    global _RUNS_IN_PROCESS
     t0 = time.perf_counter()
     run_id = spec.run_id
+    result_before = _RUNS_IN_PROCESS
+    _RUNS_IN_PROCESS += 1
     out = Path(tempfile.mkdtemp(prefix=f"run-{run_id}-", dir=scratch_dir))
     result = {"run_id": run_id, "status": "failed", "error": None, "tables": {}, "sim_s": 0.0, "vehicle_s": 0.0}
+    result["runs_before_in_process"] = result_before
     log = Path(tempfile.mkstemp(prefix=f"run-{run_id}-", suffix=".log", dir=scratch_dir)[1])
     own_warm = None if warm_dir else tempfile.mkdtemp(prefix=f"warm-{run_id}-", dir=scratch_dir)
     try:

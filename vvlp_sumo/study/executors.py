@@ -4,11 +4,14 @@ Both run :func:`.execute.execute_run` in worker processes, one simulation per pr
 time (libsumo holds one simulation per process; never threads), and yield each run's result as it finishes; the
 driver (:mod:`.driver`) writes the results, so workers need no access to the study folder.
 
-* ``local``: a ``ProcessPoolExecutor`` with ``processes`` spawned workers, each running one
-  simulation at a time (closed before its next run: the start-up of a fresh interpreter, ~5 s
-  with vvlp-sumo's imports, is paid once per worker, not per run). A worker that dies (a crash
-  inside SUMO) breaks the pool; its unfinished runs are retried in a new pool up to ``retries``
-  times. Workers die with the driver, however it ends (SIGKILL included): :func:`die_with_parent`.
+* ``local``: up to ``processes`` runs at a time, each in a spawned worker process of its own
+  (a one-worker ``ProcessPoolExecutor`` per run): libsumo carries random-number state over
+  between the simulations of a process (:data:`.execute._RUNS_IN_PROCESS`), so a run is
+  reproducible only in a process of its own; the start of an interpreter with vvlp-sumo's
+  imports (~2-3 CPU-s) is paid per run. (Not ``max_tasks_per_child``: it can deadlock on the
+  Pythons this package supports, CPython gh-115634.) A worker that dies (a crash inside SUMO)
+  fails only its own run, which is retried in a new process up to ``retries`` times. Workers
+  die with the driver, however it ends (SIGKILL included): :func:`die_with_parent`.
 * ``ray``: Ray tasks with ``max_calls=1`` (a new worker process per run) and Ray's own
   ``max_retries`` for workers that die; without ``address`` a local Ray instance with
   ``processes`` CPUs, else the cluster at ``address`` (docs/studies.md).
@@ -22,7 +25,7 @@ import signal
 import sys
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Iterator
 
@@ -66,31 +69,35 @@ def die_with_parent(parent_pid: int) -> None:
 def local_results(
     specs: list[RunSpec], processes: int, scratch_dir: str, retries: int = 1, warm_dir: str | None = None
 ) -> Iterator[dict]:
-    """Results of ``specs`` from ``processes`` local worker processes, as they finish; the runs
-    share their warm-up states in ``warm_dir`` (:func:`vvlp_sumo.cosim.warm_start.warm_state`)."""
-    pending, attempt = list(specs), 0
+    """Results of ``specs`` from at most ``processes`` local worker processes at a time, one
+    process per run, as they finish; the runs share their warm-up states in ``warm_dir``
+    (:func:`vvlp_sumo.cosim.warm_start.warm_state`)."""
     ctx = multiprocessing.get_context("spawn")  # clean interpreters: no SUMO state inherited from the driver
-    while pending:
-        broken: list[RunSpec] = []
-        with ProcessPoolExecutor(
-            max_workers=processes, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),)
-        ) as pool:
-            futures = {pool.submit(execute_run, spec, scratch_dir, warm_dir): spec for spec in pending}
-            for fut in as_completed(futures):
-                spec = futures[fut]
+    queue = [(spec, 0) for spec in specs]  # (run, attempts before)
+    running: dict = {}  # future -> (run, attempts before, its pool)
+    try:
+        while queue or running:
+            while queue and len(running) < processes:
+                spec, attempt = queue.pop(0)
+                pool = ProcessPoolExecutor(1, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),))
+                running[pool.submit(execute_run, spec, scratch_dir, warm_dir)] = (spec, attempt, pool)
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for fut in done:
+                spec, attempt, pool = running.pop(fut)
+                pool.shutdown(wait=True)  # its process gone (and its memory) before the next starts
                 try:
                     yield fut.result()
                 except BrokenProcessPool:
-                    broken.append(spec)
+                    if attempt < retries:
+                        queue.append((spec, attempt + 1))
+                    else:
+                        why = "a crash inside SUMO, or killed for memory"
+                        yield failed(spec, f"its worker process died ({retries + 1} attempts: {why})")
                 except Exception as exc:  # the worker could not even return (e.g. unpicklable)
                     yield failed(spec, f"worker error: {exc}")
-        attempt += 1
-        if broken and attempt > retries:
-            for spec in broken:
-                why = "a crash inside SUMO, or killed for memory"
-                yield failed(spec, f"its worker process died ({retries + 1} attempts: {why})")
-            return
-        pending = broken
+    finally:
+        for _, _, pool in running.values():
+            pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _execute_on_node(spec: RunSpec) -> dict:
