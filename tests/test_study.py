@@ -196,6 +196,21 @@ def test_the_example_study_runs_end_to_end_locally(example_local):
         pd.testing.assert_series_equal(n(pd.read_parquet(example_local / driver.AGGREGATES[name])), n(summary))
 
 
+def test_aggregated_outages_carry_their_runs_parameters_as_categories(example_local):
+    """The aggregated outages (millions of spells on a city) hold each run's parameters as
+    categories, not a value per row, and every run's own spells with its parameters."""
+    tables = driver.aggregate(example_local, load_study(example_local / "study.toml"))
+    outages = tables["outages"]
+    assert isinstance(outages["run_id"].dtype, pd.CategoricalDtype)
+    assert isinstance(outages["penetration"].dtype, pd.CategoricalDtype)
+    runs = tables["runs"].set_index("run_id")
+    for run_id, own in outages.groupby("run_id", observed=True):
+        alone = pd.read_parquet(driver.run_dir(example_local, run_id) / "outages.parquet")
+        assert len(own) == len(alone) > 0
+        assert (own["penetration"].astype(float) == runs.loc[run_id, "penetration"]).all()
+        pd.testing.assert_series_equal(own["duration_s"].reset_index(drop=True), alone["duration_s"], check_names=False)
+
+
 def test_the_ray_executor_gives_identical_tables(example_local, tmp_path):
     out = tmp_path / "ray"
     r = cli("study", "run", str(EXAMPLE), "--out", str(out), "--executor", "ray", "--processes", "2", "--quiet")

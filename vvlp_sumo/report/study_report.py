@@ -143,7 +143,11 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
         *_cell_figures(out, _read_optional(out / "availability_cells.parquet"), method),
         _penetration_figure(summary, method, out / "availability_vs_penetration.png"),
         _gap_figure(pd.read_parquet(out / "availability_gap.parquet"), method, out / "availability_vs_gap.png"),
-        _outage_figure(pd.read_parquet(out / "outages.parquet"), method, out / "outage_cdf.png"),
+        _outage_figure(
+            pd.read_parquet(out / "outages.parquet", columns=["method", "reason", "duration_s"]),
+            method,
+            out / "outage_cdf.png",
+        ),
         _map_figure(pd.read_parquet(out / "availability_map.parquet"), method, out / "availability_map.png"),
     ]
     text = "\n".join(lines) + "\n"

@@ -25,12 +25,14 @@ any point keeps exactly the runs that finished.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from ..errors import VvlpError
@@ -148,15 +150,50 @@ def run_study(
     return study, results
 
 
+#: Run tables of many rows (a run's outage spells: ~1.2 million in 300 s of MoST): their runs'
+#: parameters are categories (one code per row, not a value), their categorical columns stay
+#: categorical when the runs' categories differ; a 12-run hour's outages took 2.7 GB as values.
+MANY_ROWS = ("outages",)
+
+
+def _missing(value) -> bool:
+    """A parameter with no value (None, or NaN: a demand not scaled)."""
+    return value is None or (isinstance(value, float) and math.isnan(value))
+
+
+def _run_columns(spec: RunSpec) -> dict:
+    return {"run_id": spec.run_id, **spec.columns(), **{f"axis.{k}": v for k, v in spec.axes.items()}}
+
+
+def _concat(parts: list[pd.DataFrame]) -> pd.DataFrame:
+    """The parts one after the other; a column categorical in every part stays categorical over
+    the union of their categories (pandas would make it values where they differ)."""
+    out = {}
+    for col in parts[0].columns:
+        pieces = [p[col] for p in parts]
+        if all(isinstance(x.dtype, pd.CategoricalDtype) for x in pieces):
+            out[col] = pd.api.types.union_categoricals(pieces)
+        else:
+            out[col] = pd.concat(pieces, ignore_index=True)
+    return pd.DataFrame(out)
+
+
 def aggregate(out: Path, study: Study) -> dict[str, pd.DataFrame]:
     """Every complete run's tables with its parameters, in the study's run order, written to the
     study folder (:data:`AGGREGATES`, runs.csv); returns them by table name."""
     frames: dict[str, list[pd.DataFrame]] = {name: [] for name in RUN_TABLES}
     rows = []
+    # each parameter's values over the study, in run order (the categories of MANY_ROWS tables)
+    params: dict[str, list] = {}
+    for spec in study.runs:
+        for key, value in _run_columns(spec).items():
+            seen = params.setdefault(key, [])
+            if not _missing(value) and value not in seen:
+                seen.append(value)
     for spec in study.runs:
         run_id = spec.run_id
         meta = read_meta(out, run_id) or {"status": "missing", "error": None}
-        cols = {"run_id": run_id, **spec.columns(), **{f"axis.{k}": v for k, v in spec.axes.items()}}
+        cols = _run_columns(spec)
         rows.append(cols | {k: meta.get(k) for k in ("status", "error", "wall_s", "sim_s", "vehicle_s")})
         if meta.get("status") != "complete":
             continue
@@ -166,15 +203,22 @@ def aggregate(out: Path, study: Study) -> dict[str, pd.DataFrame]:
                 continue
             table = pd.read_parquet(path)
             for key, value in reversed(list(cols.items())):
-                if key not in table.columns:  # a table's own weather / daylight (a schedule) wins
-                    table.insert(0, key, value)
+                if key in table.columns:  # a table's own weather / daylight (a schedule) wins
+                    continue
+                if name in MANY_ROWS and params[key]:  # (a parameter None in every run: a value)
+                    code = -1 if _missing(value) else params[key].index(value)
+                    value = pd.Categorical.from_codes(np.full(len(table), code), categories=params[key])
+                table.insert(0, key, value)
             frames[name].append(table)
     tables = {}
     for name, parts in frames.items():
         if name in OPTIONAL_RUN_TABLES and not parts:  # (a study without them)
             (out / AGGREGATES[name]).unlink(missing_ok=True)
             continue
-        table = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+        if name in MANY_ROWS:
+            table = _concat(parts) if parts else pd.DataFrame()
+        else:
+            table = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
         _write_atomic(table, out / AGGREGATES[name])
         tables[name] = table
     runs = pd.DataFrame(rows)
