@@ -32,7 +32,7 @@ STAGES = (
     ("snapshots (SUMO reads)", step_snapshot.StepSnapshots, "take"),
     ("relations (the step's pairs, before the plugin)", runner, "step_relations"),
     ("plugin: poses over the step", plugin.VlpPlugin, "_step_poses"),
-    ("plugin: candidate pairs", plugin.VlpPlugin, "_candidates"),
+    ("plugin: candidate pairs (the relations' face pairs)", plugin.VlpPlugin, "_candidates"),
     ("plugin: link budgets, measurements", plugin.VlpPlugin, "_measure"),
     ("plugin: occlusion, levels", plugin.VlpPlugin, "_blocked"),
     ("plugin: pair stage (fixes, bounds)", plugin.VlpPlugin, "_fix"),

@@ -98,6 +98,17 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "relation_face_pairs_out_of_range",
+        "the face pairs of a study's relations keep faces beyond the receivers' range",
+        (
+            (
+                "vvlp_sumo/geometry.py",
+                "    keep = np.flatnonzero(facing & (np.hypot(d[:, 0], d[:, 1]) <= max_range_m + margin_m))",
+                "    keep = np.flatnonzero(facing)",
+            ),
+        ),
+    ),
+    Mutation(
         "far_leaders_kept",
         "SUMO leaders beyond the receivers' range kept as leader relations",
         (

@@ -7,7 +7,9 @@ from vvlp_sumo.geometry import (
     FRONT,
     REAR,
     Vehicles,
+    candidate_face_pairs,
     face_normals,
+    face_pairs_of,
     occluder_candidates,
     segment_hits_box,
     to_face_frame,
@@ -194,3 +196,23 @@ def test_occluder_candidates_beyond_the_first_pass_room_are_all_kept():
     pair_of, occ = occluder_candidates(mid, radius, rx_mid, tx_mid, centres, known, 4.0, e, g)
     assert sorted(occ.tolist()) == list(range(2, 3000))
     assert (pair_of == 0).all()
+
+
+def test_face_pairs_of_given_vehicle_pairs_are_the_searched_candidates_among_them():
+    """The face pairs of given ordered vehicle pairs (a study's relations, no search) are exactly
+    the candidates the k-d tree search keeps for those pairs: the same face test either way
+    round, for pairs in range, out of range and of one vehicle with itself left out."""
+    rng = np.random.default_rng(3)
+    n = 300
+    v = Vehicles(rng.uniform(0, 400, n), rng.uniform(0, 60, n), rng.uniform(0, 2 * np.pi, n),
+                 rng.uniform(4, 12, n), np.full(n, 1.8), np.full(n, 1.1), np.full(n, 0.15))  # fmt: skip
+    present = 1000 + np.arange(n)  # registry indices
+    ps, _, _ = candidate_face_pairs(v, present, np.ones(n, bool), 50.0, 2.0)
+    searched = set(zip(ps.ego.tolist(), ps.target.tolist(), ps.ego_face.tolist(), ps.target_face.tolist()))
+    e_pos, g_pos = rng.integers(0, n, 3000), rng.integers(0, n, 3000)
+    e_pos, g_pos = e_pos[e_pos != g_pos], g_pos[e_pos != g_pos]
+    given, ge, gg = face_pairs_of(v, present, e_pos, g_pos, 50.0, 2.0)
+    assert (present[ge] == given.ego).all() and (present[gg] == given.target).all()
+    got = list(zip(given.ego.tolist(), given.target.tolist(), given.ego_face.tolist(), given.target_face.tolist()))
+    wanted = set(zip(present[e_pos].tolist(), present[g_pos].tolist()))
+    assert len(got) > 100 and set(got) == {p for p in searched if (p[0], p[1]) in wanted}

@@ -427,6 +427,36 @@ def candidate_face_pairs(
     return PairSet(present[e_pos], present[g_pos], fe, fg), e_pos, g_pos
 
 
+def face_pairs_of(
+    v: Vehicles,
+    present: np.ndarray,
+    e_pos: np.ndarray,
+    g_pos: np.ndarray,
+    max_range_m: float,
+    margin_m: float = 0.0,
+    units: np.ndarray | None = None,
+) -> tuple[PairSet, np.ndarray, np.ndarray]:
+    """The face pairs of given ordered vehicle pairs (ego ``e_pos``, target ``g_pos``: positions
+    in ``v``) that :func:`candidate_face_pairs` keeps: faces facing each other, within range
+    (plus ``margin_m``); the same test, without the search (a pair's faces decide the same
+    either way round: d -> -d flips both signs exactly). Rows by pair, then faces (ego,
+    target) = (0, 0) ... (1, 1)."""
+    n = len(e_pos)
+    ei, gi = np.repeat(np.asarray(e_pos, int), 4), np.repeat(np.asarray(g_pos, int), 4)
+    fe, fg = np.tile([0, 0, 1, 1], n), np.tile([0, 1, 0, 1], n)
+    if units is None:
+        units = unit_positions(v)
+    face_mid = (0.5 * (units[:, :, 0, :2] + units[:, :, 1, :2])).reshape(-1, 2)
+    normals = face_normals(v).reshape(-1, 2)
+    ia, jb = 2 * ei + fe, 2 * gi + fg
+    d = face_mid.take(jb, axis=0) - face_mid.take(ia, axis=0)
+    n_e, n_g = normals.take(ia, axis=0), normals.take(jb, axis=0)
+    facing = (d[:, 0] * n_e[:, 0] + d[:, 1] * n_e[:, 1] > 0) & (d[:, 0] * n_g[:, 0] + d[:, 1] * n_g[:, 1] < 0)
+    keep = np.flatnonzero(facing & (np.hypot(d[:, 0], d[:, 1]) <= max_range_m + margin_m))
+    e_keep, g_keep = ei[keep], gi[keep]
+    return PairSet(present[e_keep], present[g_keep], fe[keep], fg[keep]), e_keep, g_keep
+
+
 def occluded_links(
     v: Vehicles,
     units_xyz: np.ndarray,

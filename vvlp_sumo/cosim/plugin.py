@@ -41,6 +41,7 @@ from ..geometry import (
     different_levels,
     face_normals,
     face_pair_geometry,
+    face_pairs_of,
     link_ends_xy,
     occluded_links,
     separated_levels,
@@ -115,7 +116,10 @@ class VlpPlugin:
     ):
         """``keep``: what the plugin keeps besides :attr:`current` (:class:`Keep`);
         ``pair_filter``: optional (t_s, ego idx, target idx) -> mask of the candidate pairs to
-        evaluate in the step ending at t_s (a replay's pairs of interest), None: all;
+        evaluate in the step ending at t_s (a replay's pairs of interest), None: all; one with a
+        ``pairs(t_s)`` method returning (ego idx, target idx) names the vehicle pairs it keeps,
+        and the candidates are their face pairs (:func:`vvlp_sumo.geometry.face_pairs_of`: the
+        same test, no search; a study's relations, :class:`.relation_rows.RelationPairs`);
         ``obstacles``: static obstacles (:class:`vvlp_sumo.obstacles.Obstacles`: buildings) that
         block the links crossing them (``context["underground"]``, by registry index, marks the
         vehicles in a tunnel, below them), None: none."""
@@ -200,17 +204,26 @@ class VlpPlugin:
         """The step's face pairs to evaluate: within range at its last instant, filtered by the
         replay's pairs of interest, egos with receivers and target faces that are lit."""
         at_last = step.at_edge(step.n_edges - 1)
-        ps, e_pos, g_pos = candidate_face_pairs(
-            take_rows(step.v_e, at_last),
-            present_idx,
-            equipped_mask & step.ok,
-            self.max_range_m,
-            step.margin_m,
-            step.units_e[at_last],
-        )
+        v_last, units_last = take_rows(step.v_e, at_last), step.units_e[at_last]
+        usable = equipped_mask & step.ok
         keep_masks = []
-        if self.pair_filter is not None and len(ps.ego):
-            keep_masks.append(self.pair_filter(float(step.times_s[-1]), ps.ego, ps.target))
+        named = getattr(self.pair_filter, "pairs", None)
+        if named is not None:  # a filter naming its vehicle pairs: their face pairs, no search
+            ego, target = named(float(step.times_s[-1]))
+            pos_of = np.full(len(self.history.registry.ids), -1)
+            pos_of[present_idx] = np.arange(len(present_idx))
+            e_pos, g_pos = pos_of[ego], pos_of[target]
+            both = (e_pos >= 0) & (g_pos >= 0)
+            both[both] = usable[e_pos[both]] & usable[g_pos[both]]
+            ps, e_pos, g_pos = face_pairs_of(
+                v_last, present_idx, e_pos[both], g_pos[both], self.max_range_m, step.margin_m, units_last
+            )
+        else:
+            ps, e_pos, g_pos = candidate_face_pairs(
+                v_last, present_idx, usable, self.max_range_m, step.margin_m, units_last
+            )
+            if self.pair_filter is not None and len(ps.ego):
+                keep_masks.append(self.pair_filter(float(step.times_s[-1]), ps.ego, ps.target))
         light_count = self.history.registry.light_counts()
         if len(ps.ego) and (light_count < 2).any():  # receivers only where a face has two lights
             keep_masks.append(light_count[ps.ego] == 2)

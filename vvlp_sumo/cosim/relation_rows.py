@@ -100,9 +100,18 @@ class RelationPairs:
     def set(self, rels: StepRelations) -> None:
         self._t_s, self._keys = rels.t_s, np.unique(self._key(rels.ego, rels.target))
 
-    def __call__(self, t_s: float, ego: np.ndarray, target: np.ndarray) -> np.ndarray:
+    def _check(self, t_s: float) -> None:
         if self._t_s is None or abs(t_s - self._t_s) > 1e-9:  # a bookkeeping bug, not an input's
             raise AssertionError(f"the relation pairs are of {self._t_s} s, the plugin's step ends at {t_s} s")
+
+    def pairs(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(ego, target) registry indices of the relations of the step ending at ``t_s``, each
+        pair once: the plugin takes its candidates among them (no search)."""
+        self._check(t_s)
+        return self._keys >> 32, self._keys & 0xFFFFFFFF
+
+    def __call__(self, t_s: float, ego: np.ndarray, target: np.ndarray) -> np.ndarray:
+        self._check(t_s)
         want = self._key(ego, target)
         if self._keys.size == 0:
             return np.zeros(want.size, bool)
