@@ -103,8 +103,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/geometry.py",
-                "    keep = np.flatnonzero(facing & (np.hypot(d[:, 0], d[:, 1]) <= max_range_m + margin_m))",
-                "    keep = np.flatnonzero(facing)",
+                "    keep = np.flatnonzero(_faces_facing(v, units, ei, fe, gi, fg, max_range_m + margin_m))",
+                "    keep = np.flatnonzero(_faces_facing(v, units, ei, fe, gi, fg, np.inf))",
             ),
         ),
     ),

@@ -384,6 +384,21 @@ def _face_pair_geometry(face_units, face_normal, ef, gf, tx, bore, sep):
         sep[i] = np.hypot(face_units[e, 1, 0] - face_units[e, 0, 0], face_units[e, 1, 1] - face_units[e, 0, 1])
 
 
+def _faces_facing(v: Vehicles, units, e_pos, e_face, g_pos, g_face, reach_m: float) -> np.ndarray:
+    """Per row: face ``e_face`` of vehicle ``e_pos`` and face ``g_face`` of ``g_pos`` (positions
+    in ``v``; ``units``: :func:`unit_positions` of ``v``, or None) face each other (each lies
+    in front of the other's face) and their middles are at most ``reach_m`` apart."""
+    if units is None:
+        units = unit_positions(v)
+    face_mid = (0.5 * (units[:, :, 0, :2] + units[:, :, 1, :2])).reshape(-1, 2)  # (vehicle, face) rows
+    normals = face_normals(v).reshape(-1, 2)
+    ia, jb = 2 * e_pos + e_face, 2 * g_pos + g_face
+    d = face_mid.take(jb, axis=0) - face_mid.take(ia, axis=0)
+    n_e, n_g = normals.take(ia, axis=0), normals.take(jb, axis=0)
+    facing = (d[:, 0] * n_e[:, 0] + d[:, 1] * n_e[:, 1] > 0) & (d[:, 0] * n_g[:, 0] + d[:, 1] * n_g[:, 1] < 0)
+    return facing & (np.hypot(d[:, 0], d[:, 1]) <= reach_m)
+
+
 def candidate_face_pairs(
     v: Vehicles,
     present: np.ndarray,
@@ -411,15 +426,7 @@ def candidate_face_pairs(
     # exactly), so the pairs in the order (j, i) take the same test with the face axes swapped
     i_pos, j_pos = np.repeat(pos_eq[ij[:, 0]], 4), np.repeat(pos_eq[ij[:, 1]], 4)
     fa, fb = np.tile([0, 0, 1, 1], len(ij)), np.tile([0, 1, 0, 1], len(ij))
-    if units is None:
-        units = unit_positions(v)
-    face_mid = (0.5 * (units[:, :, 0, :2] + units[:, :, 1, :2])).reshape(-1, 2)  # (vehicle, face) rows
-    normals = face_normals(v).reshape(-1, 2)
-    ia, jb = 2 * i_pos + fa, 2 * j_pos + fb
-    d = face_mid.take(jb, axis=0) - face_mid.take(ia, axis=0)
-    n_i, n_j = normals.take(ia, axis=0), normals.take(jb, axis=0)
-    facing = (d[:, 0] * n_i[:, 0] + d[:, 1] * n_i[:, 1] > 0) & (d[:, 0] * n_j[:, 0] + d[:, 1] * n_j[:, 1] < 0)
-    keep_ij = (facing & (np.hypot(d[:, 0], d[:, 1]) <= max_range_m + margin_m)).reshape(-1, 2, 2)
+    keep_ij = _faces_facing(v, units, i_pos, fa, j_pos, fb, max_range_m + margin_m).reshape(-1, 2, 2)
     # rows in the order (i, j) then (j, i), each with faces (ego, target) = (0, 0) ... (1, 1)
     keep = np.flatnonzero(np.concatenate([keep_ij, keep_ij.transpose(0, 2, 1)]).ravel())
     e_pos, g_pos = np.concatenate([i_pos, j_pos])[keep], np.concatenate([j_pos, i_pos])[keep]
@@ -444,15 +451,7 @@ def face_pairs_of(
     n = len(e_pos)
     ei, gi = np.repeat(np.asarray(e_pos, int), 4), np.repeat(np.asarray(g_pos, int), 4)
     fe, fg = np.tile([0, 0, 1, 1], n), np.tile([0, 1, 0, 1], n)
-    if units is None:
-        units = unit_positions(v)
-    face_mid = (0.5 * (units[:, :, 0, :2] + units[:, :, 1, :2])).reshape(-1, 2)
-    normals = face_normals(v).reshape(-1, 2)
-    ia, jb = 2 * ei + fe, 2 * gi + fg
-    d = face_mid.take(jb, axis=0) - face_mid.take(ia, axis=0)
-    n_e, n_g = normals.take(ia, axis=0), normals.take(jb, axis=0)
-    facing = (d[:, 0] * n_e[:, 0] + d[:, 1] * n_e[:, 1] > 0) & (d[:, 0] * n_g[:, 0] + d[:, 1] * n_g[:, 1] < 0)
-    keep = np.flatnonzero(facing & (np.hypot(d[:, 0], d[:, 1]) <= max_range_m + margin_m))
+    keep = np.flatnonzero(_faces_facing(v, units, ei, fe, gi, fg, max_range_m + margin_m))
     e_keep, g_keep = ei[keep], gi[keep]
     return PairSet(present[e_keep], present[g_keep], fe[keep], fg[keep]), e_keep, g_keep
 
