@@ -181,21 +181,24 @@ class FleetReader:
             parked[idx[still]] = np.fromiter(map(veh.isStoppedParking, (ids[j] for j in still)), bool, still.size)
         return parked
 
-    def context(self, ids, idx: np.ndarray, speed_m_s: np.ndarray, lanes) -> dict:
+    def context(self, ids, idx: np.ndarray, speed_m_s: np.ndarray, lanes, categorical: bool = True) -> dict:
         """The SUMO context of the present vehicles ``ids`` (registry indices ``idx``, the
-        vehicles first, persons after), by registry index: speed [m/s], lane and edge
-        (categorical over ``lanes``, :class:`.network.LaneCodes`), SUMO's leader within the
-        receivers' range (-1: none) and the bumper-to-bumper gap to it [m]."""
+        vehicles first, persons after), by registry index: speed [m/s], lane and edge (codes of
+        ``lanes``, :class:`.network.LaneCodes`, -1: none; as categoricals over its lanes and
+        edges with ``categorical``, where a table takes them as columns), SUMO's leader within
+        the receivers' range (-1: none) and the bumper-to-bumper gap to it [m]."""
         veh = self.api.vehicle
         n = len(self.registry.ids)
         v_idx = idx[: len(ids)]  # the vehicles (persons follow them): the context is theirs
         speed = np.full(n, np.nan)
         speed[idx] = speed_m_s
-        lane_codes = np.full(n, -1)
-        lane_codes[v_idx] = list(map(lanes.code, map(veh.getLaneID, ids)))
-        lane_dtype, edge_dtype, edge_of_lane = lanes.tables()
-        lane = pd.Categorical.from_codes(lane_codes, dtype=lane_dtype)
-        edge = pd.Categorical.from_codes(edge_of_lane[lane_codes], dtype=edge_dtype)
+        lane = np.full(n, -1)
+        lane[v_idx] = list(map(lanes.code, map(veh.getLaneID, ids)))
+        edge = lanes.edge_of(lane)
+        if categorical:
+            lane_dtype, edge_dtype = lanes.dtypes()
+            lane = pd.Categorical.from_codes(lane, dtype=lane_dtype)
+            edge = pd.Categorical.from_codes(edge, dtype=edge_dtype)
         # SUMO's leader on the lane ahead and the bumper-to-bumper gap to it (getLeader's distance
         # excludes the follower's minGap: SUMO's TraCI vehicle reference)
         index = self.registry.index

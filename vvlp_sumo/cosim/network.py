@@ -122,7 +122,8 @@ class LaneCodes:
         self.lane_edge: list[int] = []  # edge code of each lane code
         self.edge_class: list[int] = []  # road class code of each edge code
         self.lane_index: list[int] = []  # SUMO lane index of each lane code (-1: not a number)
-        self._cache: tuple | None = None
+        self._codes: tuple | None = None  # (lane edge, lane index, edge class) arrays
+        self._dtypes: tuple | None = None  # (lane, edge) categorical dtypes
 
     def code(self, lane_id: str) -> int:
         """Code of a lane id (and of its edge: SUMO lane ids are "<edge id>_<lane index>",
@@ -141,36 +142,48 @@ class LaneCodes:
         return code
 
     def _arrays(self) -> tuple:
-        """(lane dtype, edge dtype, each lane code's edge code, lane index, each edge code's
-        class code), the arrays with one more entry for code -1 (no lane: edge -1, index -1,
-        class ``unknown``); rebuilt only after new lanes were seen (edges come with lanes)."""
-        if self._cache is None or len(self._cache[0].categories) != len(self.lanes):
-            self._cache = (
-                pd.CategoricalDtype(list(self.lanes)),
-                pd.CategoricalDtype(list(self.edges)),
+        """(each lane code's edge code, lane index, each edge code's class code), with one more
+        entry for code -1 (no lane: edge -1, index -1, class ``unknown``); rebuilt only after
+        new lanes were seen (edges come with lanes)."""
+        if self._codes is None or len(self._codes[0]) != len(self.lanes) + 1:
+            self._codes = (
                 np.asarray(self.lane_edge + [-1]),
                 np.asarray(self.lane_index + [-1]),
                 np.asarray(self.edge_class + [len(self.network.classes) - 1]),
             )
-        return self._cache
+        return self._codes
 
-    def tables(self) -> tuple[pd.CategoricalDtype, pd.CategoricalDtype, np.ndarray]:
-        """The lane and edge categories and each lane code's edge code (index -1, no lane: -1)."""
-        return self._arrays()[:3]
+    def edge_of(self, lane_codes: np.ndarray) -> np.ndarray:
+        """The edge code of each lane code (-1, no lane: -1)."""
+        return self._arrays()[0][lane_codes]
+
+    def dtypes(self) -> tuple[pd.CategoricalDtype, pd.CategoricalDtype]:
+        """The lane and edge categories (codes in order of first sight): built anew only after
+        new lanes were seen, ~1 ms each on a city's thousands of lanes, so asked for only where
+        a table takes the lanes as columns."""
+        if self._dtypes is None or len(self._dtypes[0].categories) != len(self.lanes):
+            self._dtypes = (pd.CategoricalDtype(list(self.lanes)), pd.CategoricalDtype(list(self.edges)))
+        return self._dtypes
 
     def index_of(self, lane_codes: np.ndarray) -> np.ndarray:
         """SUMO's lane index of each lane code (-1: no lane)."""
-        return self._arrays()[3][lane_codes]
+        return self._arrays()[1][lane_codes]
 
     def road_class_of(self, edge_codes: np.ndarray) -> np.ndarray:
         """The road class code of each edge code (no edge, -1: the class ``unknown``)."""
-        return self._arrays()[4][edge_codes]
+        return self._arrays()[2][edge_codes]
 
     def in_tunnel(self, edge_codes: np.ndarray) -> np.ndarray:
         """Whether each edge code (-1: none) is a tunnel edge."""
         if not self.network.has_tunnels:
             return np.zeros(len(edge_codes), bool)
         return self.road_class_of(edge_codes) == self.network.classes.index("tunnel")
+
+
+def codes_of(column) -> np.ndarray:
+    """The integer codes of a lane or edge column of a SUMO context: a categorical's codes, or
+    the column itself where it holds codes (:meth:`vvlp_sumo.cosim.fleet_reader.FleetReader.context`)."""
+    return np.asarray(column.codes) if isinstance(column, pd.Categorical) else column
 
 
 def obstacle_polygons(polygon_api, types: str) -> list[np.ndarray]:

@@ -101,6 +101,9 @@ class Keep:
     #: the latest instant's candidate pairs not in view with their reasons
     #: (:meth:`VlpPlugin.link_reasons`: the runner's relations table)
     unseen: bool = False
+    #: the estimate rows carry the step's SUMO context as columns (speeds, lanes, edges, gap:
+    #: docs/schema.md): rows written to a table; not where only an availability join reads them
+    row_context: bool = True
 
 
 class VlpPlugin:
@@ -139,6 +142,7 @@ class VlpPlugin:
         self.seed_seq = np.random.SeedSequence(seed)
         self.pending: list[dict] = []
         self.keep_links, self.keep_unseen, self.keep_rows = keep.links, keep.unseen, keep.rows
+        self.keep_row_context = keep.row_context
         self._links: list[dict] = []  # with keep.links: the latest step's link rows (take_links)
         #: the latest instant's pairs, measurements, fixes, tracked methods' velocities (vx, vy)
         #: and the true TX 1 in the ego face frame ``tx1_xy_m`` (run-time API)
@@ -358,7 +362,7 @@ class VlpPlugin:
                 "crlb": crlb,
                 "velocity": velocity,
                 "mobility_m": pair_stage.mobility_error_m(self.cfg, rows(tx1_velocity, sel)),
-                "ctx": schema.row_context(context or {}, rows_ps),
+                "ctx": schema.row_context(context or {}, rows_ps) if self.keep_row_context else {},
             }
         )
         return counts

@@ -18,7 +18,7 @@ from ..config import Config
 from ..geometry import different_levels
 from ..reasons import Reason
 from .history import PoseHistory
-from .network import LaneCodes
+from .network import LaneCodes, codes_of
 
 
 @dataclass(frozen=True)
@@ -71,9 +71,9 @@ def step_relations(
     leader_reg = ctx["leader"][idx]
     near = ctx["leader_gap_m"][idx] <= cfg.qrx.max_range_m
     leader_pos = np.where((leader_reg >= 0) & near, pos_of[leader_reg], -1)
-    lane_codes = np.asarray(ctx["lane"].codes)[idx]
+    lane_codes = codes_of(ctx["lane"])[idx]
     lane_index = lanes.index_of(lane_codes)
-    edge = np.asarray(ctx["edge"].codes)[idx]
+    edge = codes_of(ctx["edge"])[idx]
     e, g, rel = relations.relation_pairs(centre, angle, edge, lane_index, leader_pos, cfg.qrx.max_range_m)
     if snap.has_height:  # a vehicle on a deck above or in a tunnel below is no relation of the ego
         z = snap.z_m[whole] - 0.5 * length * np.sin(snap.slope_rad[whole])  # at the vehicle's centre

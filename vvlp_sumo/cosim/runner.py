@@ -189,7 +189,9 @@ class SumoRun:
         """The plugin (keeping what the outputs write; ``only_relations``: evaluating the face
         pairs of the step's relations only) and the step snapshots over SUMO's API."""
         out = self.outputs
-        keep = Keep(rows=out is not None, links=bool(out and out.links), unseen=bool(out and out.relations))
+        # a run whose estimates go to an availability join (a study's) writes no estimates table
+        to_table = out is not None and out.sink is None
+        keep = Keep(out is not None, bool(out and out.links), bool(out and out.relations), row_context=to_table)
         seed = self.options.seed
         pairs = self.replay.pair_filter(self.registry.ids) if self.replay else None
         if only_relations:
@@ -200,7 +202,7 @@ class SumoRun:
         underground = obstacles is not None and self.network.has_tunnels
         lanes, forget = LaneCodes(self.network), self.plugin.stage.forget
         context = keep.rows or keep.unseen
-        self.snapshots = StepSnapshots(api, reader, self.history, lanes, forget, context, underground)
+        self.snapshots = StepSnapshots(api, reader, self.history, lanes, forget, context, underground, to_table)
 
     def _relation_pairs_suffice(self, step_s: float) -> bool:
         """Whether evaluating the relations' face pairs only leaves their results as they are: no

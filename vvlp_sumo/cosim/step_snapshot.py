@@ -8,14 +8,16 @@ import numpy as np
 
 from .fleet_reader import INVALID_POSITION_M, FleetReader
 from .history import PoseHistory, Snapshot
-from .network import LaneCodes
+from .network import LaneCodes, codes_of
 
 
 class StepSnapshots:
     """Snapshots of SUMO's fleet into ``history`` through ``reader``. ``context``: read the SUMO
     context of the rows (a table takes it); ``underground``: mark the vehicles in a tunnel
     (buildings block no link between two of them); ``forget(idx)``: called with the vehicles
-    SUMO teleported in a step (their pairs' per-pair state restarts)."""
+    SUMO teleported in a step (their pairs' per-pair state restarts); ``row_context``: the
+    estimates rows take the context as columns (its lanes and edges as categoricals, else their
+    codes)."""
 
     def __init__(
         self,
@@ -26,11 +28,13 @@ class StepSnapshots:
         forget,
         context: bool,
         underground: bool,
+        row_context: bool = True,
     ):
         self.api, self.reader, self.history, self.lanes = api, reader, history, lanes
         self.registry = history.registry
         self._forget = forget
         self.context, self.underground = context or underground, underground
+        self.row_context = row_context
         #: which registered vehicles are parked at the latest snapshot
         self.parked = np.zeros(0, bool)
         #: SUMO persons among the latest snapshot's present "vehicles" (occluders)
@@ -64,9 +68,9 @@ class StepSnapshots:
         equipped = np.asarray(self.registry.equipped, bool)[idx] & ~self.parked[idx]
         if not self.context:
             return idx, equipped, {}  # no table takes the SUMO context: lanes and leaders not read
-        ctx = reader.context(ids, idx, state[:, 3], self.lanes)
+        ctx = reader.context(ids, idx, state[:, 3], self.lanes, categorical=self.row_context)
         if self.underground:
-            ctx["underground"] = self.lanes.in_tunnel(np.asarray(ctx["edge"].codes))
+            ctx["underground"] = self.lanes.in_tunnel(codes_of(ctx["edge"]))
         return idx, equipped, ctx
 
     def _break_off_teleports(self) -> None:
