@@ -1,6 +1,7 @@
 """A fleet study on a real city against SUMO alone: simulated vehicle-hours per CPU-hour.
 
-Runs, one after the other, each as its own process tree (CPU time of the children counted):
+Runs, one after the other, each as its own process tree (CPU time of every descendant counted,
+orphans included: this process adopts and waits for them):
 
 1. SUMO alone (libsumo, no VLP) over ``--duration`` seconds from the city's saved state, summing
    vehicle-seconds (vehicles on the road x step length);
@@ -21,6 +22,7 @@ Prints both rates and their ratio (the study's share of SUMO alone's throughput)
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import statistics
 import subprocess
@@ -44,6 +46,24 @@ print(vs)
 """
 
 
+def adopt_orphans() -> None:
+    """Make this process the reaper of its descendants' orphans (Linux PR_SET_CHILD_SUBREAPER):
+    a process a command leaves behind (a server its driver started) is waited for here, so
+    that its CPU time counts too."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(36, 1)  # 36: PR_SET_CHILD_SUBREAPER
+
+
+def reap_orphans() -> None:
+    while True:
+        try:
+            os.waitpid(-1, 0)
+        except ChildProcessError:
+            return
+
+
 def children_cpu_s() -> float:
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
@@ -53,6 +73,7 @@ def measured(cmd: list[str]) -> tuple[str, float, float]:
     """(stdout, CPU seconds of the command's process tree, wall seconds)."""
     cpu0, wall0 = children_cpu_s(), time.perf_counter()
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    reap_orphans()  # (the command's processes that outlived it: their CPU time is the command's)
     return out, children_cpu_s() - cpu0, time.perf_counter() - wall0
 
 
@@ -90,6 +111,7 @@ def main() -> int:
         "--sample-interval", type=float, default=0.0, help="measure.bound_sample_interval_s [s] (0: every SUMO step)"
     )
     a = ap.parse_args()
+    adopt_orphans()
     cfg = str(Path(a.config).resolve())
 
     ratios = []

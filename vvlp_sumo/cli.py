@@ -383,7 +383,10 @@ def _cmd_config_show(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The command line's parser; the commands other packages add (:func:`_add_installed_commands`)
+    are looked up unless ``argv`` names one of vvlp-sumo's own (the lookup reads every installed
+    distribution's metadata: ~0.4 s with a few hundred)."""
     parser = _Parser(
         prog="vvlp-sumo", description="Vehicular visible light positioning (VLP) co-simulation for Eclipse SUMO."
     )
@@ -396,7 +399,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_warnings_command(sub)
     _add_study(sub)
     _add_config(sub)
-    _add_installed_commands(sub)
+    command = next((a for a in argv if not a.startswith("-")), None) if argv is not None else None
+    if command not in sub.choices:
+        _add_installed_commands(sub)
     return parser
 
 
@@ -694,7 +699,8 @@ def _add_installed_commands(sub) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not hasattr(args, "func"):
         parser.print_help()

@@ -34,8 +34,8 @@ import pandas as pd
 
 from ..metrics import CM_LEVEL_M  # the survey's cm-level: mean + std of the error < 10 cm
 from ..reasons import Reason
-from ..recorder import concat_frames
-from ..schema import time_key
+from ..recorder import concat_blocks, concat_frames
+from ..schema import Block, time_key
 
 #: Bins of the availability-versus-gap table [m] (the receivers' default range is 50 m); the
 #: first, (-10, 0], holds leaders overlapping their follower (SUMO's negative gaps on junctions
@@ -111,38 +111,48 @@ class RelationAvailability:
         return pd.DataFrame({c: per_method[c] if c in per_method else self.frame[c] for c in AVAILABILITY_COLUMNS})
 
 
-def relation_availability(
-    relations: pd.DataFrame, estimates: pd.DataFrame, methods: list[str], sort_names: bool = True
-) -> RelationAvailability | None:
-    """:func:`availability_table` as a :class:`RelationAvailability` (None without relations);
-    ``sort_names=False`` leaves the categorical columns' categories as they come (a part of a
-    run, whose names are sorted once over the whole run: :class:`StepJoin`)."""
-    if len(relations) == 0:
+def _rows(table) -> int:
+    """Rows of a DataFrame or a :class:`~vvlp_sumo.schema.Block`."""
+    return table.n_rows if isinstance(table, Block) else len(table)
+
+
+def _cat_codes(col) -> np.ndarray:
+    """The codes of a categorical Series or Categorical."""
+    return np.asarray(col.cat.codes if isinstance(col, pd.Series) else col.codes)
+
+
+def relation_availability(relations, estimates, methods: list[str], sort_names: bool = True):
+    """:func:`availability_table` as a :class:`RelationAvailability` (None without relations)
+    of ``relations`` and ``estimates`` (DataFrames, or a step's
+    :class:`~vvlp_sumo.schema.Block`); ``sort_names=False`` (a part of a run, whose names are
+    sorted once over the whole run: :class:`StepJoin`) leaves the frame a Block, its
+    categorical columns' categories as they come."""
+    if _rows(relations) == 0:
         return None
     rel = relations
-    if len(estimates):
+    if _rows(estimates):
         known = time_key(rel["time_s"]) <= time_key(estimates["time_s"]).max()
-        rel = rel if known.all() else rel[known]  # (a copy only where rows are cut)
+        if not known.all():  # (a copy only where rows are cut)
+            rel = rel[known] if isinstance(rel, pd.DataFrame) else Block({c: v[known] for c, v in rel.items()})
     codes, n_vehicles = _vehicle_codes(rel["ego"], rel["target"], estimates.get("ego"), estimates.get("target"))
     instants = np.unique(time_key(rel["time_s"]))
     keys = _pair_instant_keys(rel["time_s"], *codes[:2], instants, n_vehicles)
     per_pair = _fixes_per_pair(estimates, codes[2:], instants, n_vehicles, methods)
-    link_reason = rel["link_reason"].to_numpy()
+    link_reason = np.asarray(rel["link_reason"])
     in_view = link_reason == Reason.OK
-    columns = {c: rel[c].to_numpy() for c in ("time_s", "gap_m", "dx_m", "dy_m", "distance_m", "ego_x_m", "ego_y_m")}
+    columns = {c: np.asarray(rel[c]) for c in ("time_s", "gap_m", "dx_m", "dy_m", "distance_m", "ego_x_m", "ego_y_m")}
+    names = ("relation", "weather", "daylight", "road_class", "ego", "target")
     # the names as categoricals over the sorted names present
-    names = _sorted_categorical if sort_names else pd.Categorical
-    columns |= {c: names(rel[c]) for c in ("relation", "weather", "daylight", "road_class", "ego", "target")}
+    columns |= {c: _sorted_categorical(rel[c]) if sort_names else pd.Categorical(rel[c]) for c in names}
     columns["in_view"] = in_view
-    shape = (len(methods), len(rel))
-    fix, cm, reason = np.empty(shape, bool), np.empty(shape, bool), np.empty(shape, np.int8)
-    for m in range(len(methods)):
-        fix_m, cm_m, method_reason, found = per_pair.lookup(keys, m)
-        if (in_view & ~found).any():  # every pair in view has estimates rows: a bookkeeping bug
-            raise AssertionError(f"{int((in_view & ~found).sum())} relation-instants in view without estimates")
-        fix[m], cm[m] = in_view & fix_m, in_view & cm_m
-        reason[m] = np.where(in_view, np.where(cm[m], Reason.OK, method_reason), link_reason)
-    frame = pd.DataFrame({c: columns[c] for c in RELATION_COLUMNS})
+    fix, cm, reason, found = per_pair.lookup_all(keys)
+    if (in_view & ~found).any():  # every pair in view has estimates rows: a bookkeeping bug
+        raise AssertionError(f"{int((in_view & ~found).sum())} relation-instants in view without estimates")
+    fix &= in_view
+    cm &= in_view
+    reason = np.where(in_view, np.where(cm, Reason.OK, reason), link_reason).astype(np.int8)
+    frame = {c: columns[c] for c in RELATION_COLUMNS}
+    frame = pd.DataFrame(frame) if sort_names else Block(frame)
     return RelationAvailability(frame, list(methods), fix, cm, reason, pd.CategoricalDtype(sorted(methods)))
 
 
@@ -153,40 +163,41 @@ class StepJoin:
     finished estimates (whole steps, in time order, after their instants' relations), joins
     each waiting instant once estimates at or after it have come, and keeps only its
     :class:`RelationAvailability`; :meth:`result` the run's, equal to
-    :func:`relation_availability` of the whole relations and estimates tables."""
+    :func:`relation_availability` of the whole relations and estimates tables. The steps'
+    rows stay :class:`~vvlp_sumo.schema.Block` columns (no DataFrame per step)."""
 
     def __init__(self, methods: list[str]):
         self.methods = list(methods)
-        self._waiting: list[tuple[int, pd.DataFrame]] = []  # (time key, relation rows) to join
+        self._waiting: list[tuple[int, Block]] = []  # (time key, relation rows) to join
         self._parts: list[RelationAvailability] = []
         self._last_key: int | None = None  # the latest estimates instant (time key)
 
     def write(self, estimates, relations) -> None:
         """A step's rows (:class:`vvlp_sumo.schema.Block`, DataFrame or None)."""
-        if relations is not None and len(relations["time_s"]):
-            frame = pd.DataFrame({c: relations[c] for c in _RELATION_INPUTS}, copy=False)
-            self._waiting.append((int(time_key(frame["time_s"]).max()), frame))
-        if estimates is None or len(estimates["time_s"]) == 0:
+        if relations is not None and _rows(relations):
+            rows = Block({c: relations[c] for c in _RELATION_INPUTS})
+            self._waiting.append((int(time_key(rows["time_s"]).max()), rows))
+        if estimates is None or _rows(estimates) == 0:
             return
-        est = pd.DataFrame({c: estimates[c] for c in ESTIMATES_INPUTS}, copy=False)
+        est = Block({c: estimates[c] for c in ESTIMATES_INPUTS})
         self._last_key = int(time_key(est["time_s"]).max())
         ready = [rel for key, rel in self._waiting if key <= self._last_key]
         self._waiting = [(key, rel) for key, rel in self._waiting if key > self._last_key]
         if ready:
-            self._parts.append(relation_availability(concat_frames(ready), est, self.methods, sort_names=False))
+            self._parts.append(relation_availability(concat_blocks(ready), est, self.methods, sort_names=False))
 
     def result(self) -> RelationAvailability | None:
         """The run's availability (None without relations): instants after the last estimates'
         are left out (an interrupted run), unless the run has no estimates at all."""
         late = [rel for key, rel in self._waiting if self._last_key is None or key <= self._last_key]
         if late:
-            empty = pd.DataFrame({c: [] for c in ESTIMATES_INPUTS})
-            self._parts.append(relation_availability(concat_frames(late), empty, self.methods, sort_names=False))
+            empty = Block({c: np.zeros(0) for c in ESTIMATES_INPUTS})
+            self._parts.append(relation_availability(concat_blocks(late), empty, self.methods, sort_names=False))
         self._waiting = []
         parts = self._parts
         if not parts:
             return None
-        frame = concat_frames([p.frame for p in parts])
+        frame = concat_blocks([p.frame for p in parts]).frame()
         for c in ("ego", "target", "relation", "weather", "daylight", "road_class"):
             frame[c] = _sorted_categorical(frame[c])  # (the whole run's sorted names)
         arrays = {
@@ -209,12 +220,12 @@ def _vocabulary(*columns) -> list[str]:
         if col is None:
             continue
         names.update(
-            map(str, col.cat.categories) if isinstance(col.dtype, pd.CategoricalDtype) else map(str, pd.unique(col))
+            map(str, col.dtype.categories) if isinstance(col.dtype, pd.CategoricalDtype) else map(str, pd.unique(col))
         )
     return sorted(names)
 
 
-def _sorted_categorical(col: pd.Series) -> pd.Categorical:
+def _sorted_categorical(col) -> pd.Categorical:
     """``col`` as a categorical over the sorted names of its values present (as
     ``col.astype(str).astype("category")`` gives, without making a string per row)."""
     cat = pd.Categorical(col)
@@ -237,7 +248,7 @@ def _vehicle_codes(*columns) -> tuple[list[np.ndarray | None], int]:
     if len(cats) == len(given) and cats:
         longest = max(cats, key=len)
         if all(c is longest or longest[: len(c)].equals(c) for c in cats):  # (one run's: mostly one object)
-            return [None if c is None else c.cat.codes.to_numpy().astype(np.int64) for c in columns], len(longest)
+            return [None if c is None else _cat_codes(c).astype(np.int64) for c in columns], len(longest)
     names = _vocabulary(*columns)
     codes = [None if c is None else pd.Categorical(c, categories=names).codes.astype(np.int64) for c in columns]
     return codes, len(names)
@@ -262,34 +273,45 @@ class _PairFixes:
     def __init__(self, keys: np.ndarray, fix: np.ndarray, cm: np.ndarray, reason: np.ndarray, n_methods: int):
         self.keys, self.fix, self.cm, self.reason, self.n_methods = keys, fix, cm, reason, n_methods
 
-    def lookup(self, keys: np.ndarray, method: int):
-        """(fix, cm_level, reason, found) of each key (-1: none) for method index ``method``."""
+    def lookup_all(self, keys: np.ndarray):
+        """(fix, cm_level, reason, found), each (methods, keys), of each key (-1: none) and
+        method index."""
+        shape = (self.n_methods, keys.size)
         if self.keys.size == 0:
-            none = np.zeros(keys.size, bool)
-            return none, none, np.full(keys.size, Reason.OK, np.int8), none
-        wanted = keys * self.n_methods + method
+            none = np.zeros(shape, bool)
+            return none, none.copy(), np.full(shape, Reason.OK, np.int8), none.copy()
+        wanted = keys[None, :] * self.n_methods + np.arange(self.n_methods)[:, None]
         i = np.minimum(np.searchsorted(self.keys, wanted), self.keys.size - 1)
-        found = (keys >= 0) & (self.keys[i] == wanted)
+        found = (keys >= 0)[None, :] & (self.keys[i] == wanted)
         return found & self.fix[i], found & self.cm[i], np.where(found, self.reason[i], Reason.OK), found
 
 
+def _method_codes(col, methods: list[str]) -> np.ndarray:
+    """Each row's index in ``methods`` (-1: none of them)."""
+    if isinstance(col.dtype, pd.CategoricalDtype):
+        index = {m: i for i, m in enumerate(methods)}
+        remap = np.array([index.get(str(c), -1) for c in col.dtype.categories] + [-1], np.int64)
+        return remap[_cat_codes(col)]  # (code -1, no method: the last entry)
+    return pd.Categorical(col, categories=methods).codes.astype(np.int64)
+
+
 def _fixes_per_pair(
-    estimates: pd.DataFrame, codes: list[np.ndarray], instants: np.ndarray, n_vehicles: int, methods: list[str]
+    estimates, codes: list[np.ndarray], instants: np.ndarray, n_vehicles: int, methods: list[str]
 ) -> _PairFixes:
     """:class:`_PairFixes` of the estimates (their ego and target ``codes``, over ``n_vehicles``)
     over each pair's face pairs."""
     n_m = len(methods)
-    if len(estimates) == 0:
+    if _rows(estimates) == 0:
         empty = np.zeros(0, np.int64)
         return _PairFixes(empty, empty.astype(bool), empty.astype(bool), empty.astype(np.int8), n_m)
     keys = _pair_instant_keys(estimates["time_s"], *codes, instants, n_vehicles)
-    method = pd.Categorical(estimates["method"], categories=methods).codes.astype(np.int64)
+    method = _method_codes(estimates["method"], methods)
     keep = (keys >= 0) & (method >= 0)
-    ok = (estimates["reason"] == Reason.OK).to_numpy()
-    predicted = (estimates["sqrt_crlb_m"] + estimates["mobility_error_m"]).to_numpy()
+    reason = np.asarray(estimates["reason"]).astype(np.int8)
+    ok = reason == Reason.OK
+    predicted = np.asarray(estimates["sqrt_crlb_m"]) + np.asarray(estimates["mobility_error_m"])
     with np.errstate(invalid="ignore"):
         cm = ok & (predicted < CM_LEVEL_M)
-    reason = estimates["reason"].to_numpy().astype(np.int8)
     combined = (keys * n_m + method)[keep]
     order = np.argsort(combined, kind="stable")
     combined, ok, cm, reason = combined[order], ok[keep][order], cm[keep][order], reason[keep][order]

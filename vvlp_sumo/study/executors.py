@@ -4,14 +4,17 @@ Both run :func:`.execute.execute_run` in worker processes, one simulation per pr
 time (libsumo holds one simulation per process; never threads), and yield each run's result as it finishes; the
 driver (:mod:`.driver`) writes the results, so workers need no access to the study folder.
 
-* ``local``: up to ``processes`` runs at a time, each in a spawned worker process of its own
-  (a one-worker ``ProcessPoolExecutor`` per run): libsumo carries random-number state over
+* ``local``: up to ``processes`` runs at a time, each in a worker process of its own (a
+  one-worker ``ProcessPoolExecutor`` per run): libsumo carries random-number state over
   between the simulations of a process (:data:`.execute._RUNS_IN_PROCESS`), so a run is
-  reproducible only in a process of its own; the start of an interpreter with vvlp-sumo's
-  imports (~2-3 CPU-s) is paid per run. (Not ``max_tasks_per_child``: it can deadlock on the
-  Pythons this package supports, CPython gh-115634.) A worker that dies (a crash inside SUMO)
-  fails only its own run, which is retried in a new process up to ``retries`` times. Workers
-  die with the driver, however it ends (SIGKILL included): :func:`die_with_parent`.
+  reproducible only in a process of its own. Workers are forked from a server process that
+  imported vvlp-sumo and libsumo once and never simulates (multiprocessing's ``forkserver``,
+  :data:`WORKER_IMPORTS`), so a run does not pay an interpreter's start with those imports
+  (~1-1.5 CPU-s); where there is no forkserver (Windows) each is spawned. (Not
+  ``max_tasks_per_child``: it can deadlock on the Pythons this package supports, CPython
+  gh-115634.) A worker that dies (a crash inside SUMO) fails only its own run, which is
+  retried in a new process up to ``retries`` times. Workers die with the driver, however it
+  ends (SIGKILL included): :func:`die_with_parent`.
 * ``ray``: Ray tasks with ``max_calls=1`` (a new worker process per run) and Ray's own
   ``max_retries`` for workers that die; without ``address`` a local Ray instance with
   ``processes`` CPUs, else the cluster at ``address`` (docs/studies.md).
@@ -27,6 +30,7 @@ import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
 from typing import Iterator
 
 from ..errors import VvlpError
@@ -45,11 +49,63 @@ def failed(spec: RunSpec, error: str) -> dict:
 PARENT_POLL_S = 1.0
 
 
-def die_with_parent(parent_pid: int) -> None:
-    """A worker's initializer: end this process when the driver ``parent_pid`` ends. On Linux the
-    kernel sends SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``, which also ends
-    the libsumo simulation inside it); everywhere a daemon thread polls the parent id as well
-    (a driver killed before the prctl call, other systems)."""
+#: What the forkserver imports before it forks workers (:func:`worker_context`): what a run imports
+WORKER_IMPORTS = (
+    "libsumo",
+    "vvlp_sumo.study.execute",
+    "vvlp_sumo.cosim.runner",
+    "vvlp_sumo.cosim.warm_start",
+    "vvlp_sumo.positioning",
+)
+
+
+def worker_context():
+    """The multiprocessing context of local workers: ``forkserver`` preloading
+    :data:`WORKER_IMPORTS` (a server started once per driver, with no SUMO simulation in it: a
+    fork of it is as clean as a new interpreter), else ``spawn``."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(list(WORKER_IMPORTS))
+    return ctx
+
+
+def _end_forkserver(ctx) -> None:
+    """Stop the forkserver of ``ctx`` and wait for it (it has waited for its workers), once the
+    workers have ended: no process outlives the study's runs, and their CPU time counts as the
+    driver's children's (``time``, a benchmark's rusage). Through CPython's own stop (the one
+    its tests use), where there is one."""
+    if ctx.get_start_method() != "forkserver":
+        return
+    from multiprocessing import forkserver
+
+    stop = getattr(getattr(forkserver, "_forkserver", None), "_stop", None)
+    if stop is not None:
+        stop()
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, dead but not yet waited for, does not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # (someone else's process of that id)
+        return True
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):  # (no /proc: not Linux)
+        return True
+
+
+def die_with_parent(driver_pid: int) -> None:
+    """A worker's initializer: end this process when the driver ``driver_pid`` ends. The
+    worker's parent is the driver (spawned) or the driver's forkserver, which ends with the
+    driver (once its last worker has ended: each holds the pipe whose end tells the forkserver
+    that its driver has gone). On Linux the kernel sends SIGKILL at the parent's death
+    (``prctl(PR_SET_PDEATHSIG)``, which also ends the libsumo simulation inside it); everywhere
+    a daemon thread polls the parent id and the driver (every :data:`PARENT_POLL_S`) as well."""
+    parent = os.getppid()
     if sys.platform.startswith("linux"):
         import ctypes
 
@@ -57,13 +113,24 @@ def die_with_parent(parent_pid: int) -> None:
             ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # 1: PR_SET_PDEATHSIG
         except (OSError, AttributeError):
             pass
+    if not _alive(driver_pid):  # (gone before this worker could watch its parent)
+        os._exit(1)
 
     def watch() -> None:
-        while os.getppid() == parent_pid:
+        while os.getppid() == parent and _alive(driver_pid):
             time.sleep(PARENT_POLL_S)
         os._exit(1)
 
     threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
+def start_worker(driver_pid: int, cwd: str, environ: dict) -> None:
+    """A local worker's initializer: the driver's working folder and environment as they are
+    now (a forked worker has the forkserver's, from its start), and :func:`die_with_parent`."""
+    os.chdir(cwd)
+    os.environ.clear()
+    os.environ.update(environ)
+    die_with_parent(driver_pid)
 
 
 def local_results(
@@ -72,14 +139,15 @@ def local_results(
     """Results of ``specs`` from at most ``processes`` local worker processes at a time, one
     process per run, as they finish; the runs share their warm-up states in ``warm_dir``
     (:func:`vvlp_sumo.cosim.warm_start.warm_state`)."""
-    ctx = multiprocessing.get_context("spawn")  # clean interpreters: no SUMO state inherited from the driver
+    ctx = worker_context()  # clean processes: no SUMO state inherited from the driver
     queue = [(spec, 0) for spec in specs]  # (run, attempts before)
     running: dict = {}  # future -> (run, attempts before, its pool)
     try:
         while queue or running:
             while queue and len(running) < processes:
                 spec, attempt = queue.pop(0)
-                pool = ProcessPoolExecutor(1, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),))
+                start = (os.getpid(), os.getcwd(), dict(os.environ))
+                pool = ProcessPoolExecutor(1, mp_context=ctx, initializer=start_worker, initargs=start)
                 running[pool.submit(execute_run, spec, scratch_dir, warm_dir)] = (spec, attempt, pool)
             done, _ = wait(running, return_when=FIRST_COMPLETED)
             for fut in done:
@@ -95,6 +163,7 @@ def local_results(
                         yield failed(spec, f"its worker process died ({retries + 1} attempts: {why})")
                 except Exception as exc:  # the worker could not even return (e.g. unpicklable)
                     yield failed(spec, f"worker error: {exc}")
+        _end_forkserver(ctx)  # (every worker has ended: else it would wait for them)
     finally:
         for _, _, pool in running.values():
             pool.shutdown(wait=False, cancel_futures=True)
