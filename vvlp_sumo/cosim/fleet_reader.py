@@ -178,7 +178,10 @@ class FleetReader:
         still = np.flatnonzero(speed_m_s == 0.0) if self.cfg.lights.parked == "off" else np.zeros(0, int)
         if still.size:
             veh = self.api.vehicle
-            parked[idx[still]] = np.fromiter(map(veh.isStoppedParking, (ids[j] for j in still)), bool, still.size)
+            # SUMO's stop state, bit 1: parking (what TraCI's isStoppedParking tests, read without
+            # its Python layers: a city has hundreds of vehicles standing at every step)
+            state = np.fromiter(map(veh.getStopState, (ids[j] for j in still.tolist())), np.int64, still.size)
+            parked[idx[still]] = (state & 2) == 2
         return parked
 
     def context(self, ids, idx: np.ndarray, speed_m_s: np.ndarray, lanes, categorical: bool = True) -> dict:

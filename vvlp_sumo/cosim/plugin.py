@@ -426,7 +426,9 @@ class VlpPlugin:
             out[hit] = reasons[at[hit]]
         seen = self.current.get("pairs")
         if seen is not None and len(seen.ego) and self.current.get("measurements") is not None:
-            out[np.isin(want, key(seen.ego, seen.target))] = 0
+            keys = np.sort(key(seen.ego, seen.target))  # (a sorted search: np.isin hashes both sides)
+            at = np.minimum(np.searchsorted(keys, want), keys.size - 1)
+            out[keys[at] == want] = 0
         return out
 
     # ----------------------------------------------------------------- errors
