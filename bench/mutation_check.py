@@ -98,6 +98,28 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "forked_workers_watch_their_parent_only",
+        "a study's forked workers watch only their parent (the forkserver, which outlives a killed driver)",
+        (
+            (
+                "vvlp_sumo/study/executors.py",
+                "        while os.getppid() == parent and _alive(driver_pid):",
+                "        while os.getppid() == parent:",
+            ),
+        ),
+    ),
+    Mutation(
+        "written_estimates_without_context",
+        "estimate rows written to a run's table lose their SUMO context columns (as a study's join rows do)",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                "        to_table = out is not None and out.sink is None",
+                "        to_table = False",
+            ),
+        ),
+    ),
+    Mutation(
         "relation_face_pairs_out_of_range",
         "the face pairs of a study's relations keep faces beyond the receivers' range",
         (
@@ -125,8 +147,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/study/availability.py",
-                'predicted = (estimates["sqrt_crlb_m"] + estimates["mobility_error_m"]).to_numpy()',
-                'predicted = (estimates["sqrt_crlb_m"] + 0 * estimates["mobility_error_m"]).to_numpy()',
+                'predicted = np.asarray(estimates["sqrt_crlb_m"]) + np.asarray(estimates["mobility_error_m"])',
+                'predicted = np.asarray(estimates["sqrt_crlb_m"]) + 0 * np.asarray(estimates["mobility_error_m"])',
             ),
         ),
     ),
@@ -619,8 +641,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/study/executors.py",
-                "initializer=die_with_parent, initargs=(os.getpid(),)",
-                "initializer=None",
+                "initializer=start_worker, initargs=start)",
+                "initializer=None)",
             ),
         ),
     ),

@@ -99,7 +99,7 @@ class RelationPairs:
 
     def set(self, rels: StepRelations) -> None:
         keys = np.sort(self._key(rels.ego, rels.target))  # (np.unique's hashing: ~5x slower here)
-        self._t_s, self._keys = rels.t_s, keys[np.r_[True, keys[1:] != keys[:-1]]]
+        self._t_s, self._keys = rels.t_s, keys[np.r_[True, keys[1:] != keys[:-1]]] if keys.size else keys
 
     def _check(self, t_s: float) -> None:
         if self._t_s is None or abs(t_s - self._t_s) > 1e-9:  # a bookkeeping bug, not an input's
