@@ -109,6 +109,17 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "forkserver_left_running",
+        "a local study leaves its forkserver running (its workers' CPU time not the study's children's)",
+        (
+            (
+                "vvlp_sumo/study/executors.py",
+                "        _end_forkserver(ctx)  # (every worker has ended: else it would wait for them)",
+                "        pass",
+            ),
+        ),
+    ),
+    Mutation(
         "written_estimates_without_context",
         "estimate rows written to a run's table lose their SUMO context columns (as a study's join rows do)",
         (

@@ -242,6 +242,13 @@ def _descendants(pid: int) -> set[int]:
     return out
 
 
+def _cmdline(pid: int) -> bytes:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return b""
+
+
 def _alive(pid: int) -> bool:
     try:
         return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
@@ -486,3 +493,33 @@ def test_every_shipped_study_file_is_valid(path):
     """Each study file in studies/ resolves every run (configuration, scenario, methods, control
     loop) before anything runs."""
     assert load_study(path).runs
+
+
+TWO_SHORT_RUNS = """
+[study]
+scenario = "platoon"
+duration_s = 2.0
+methods = "hybrid"
+[grid]
+seed = [0, 1]
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to list the study's processes")
+def test_a_study_leaves_no_process_and_its_workers_cpu_is_its_own(tmp_path):
+    """run_study in this process: once it returns no process of it is left (the forkserver its
+    workers came from has ended), and the workers' CPU time counts as this process's children's
+    (waited for through the server): at least half the runs' wall time (runs are CPU-bound)."""
+    import resource
+
+    def children_cpu_s() -> float:
+        r = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return r.ru_utime + r.ru_stime
+
+    before = children_cpu_s()
+    _, results = driver.run_study(write(tmp_path, TWO_SHORT_RUNS), tmp_path / "out", processes=2, quiet=True)
+    assert [r["status"] for r in results] == ["complete", "complete"]
+    # (multiprocessing's resource tracker lives as long as this interpreter, whatever it ran)
+    left = [p for p in _descendants(os.getpid()) if b"resource_tracker" not in _cmdline(p)]
+    assert not left, "a process of the study outlived it"
+    assert children_cpu_s() - before >= 0.5 * sum(r["wall_s"] for r in results)
