@@ -45,7 +45,6 @@ def cells_figure(cells: pd.DataFrame, lanes: list[np.ndarray], cell_m: float, ti
         for ax, (col, label, cmap, norm) in zip(axes, panels):
             grid = np.full((ny, nx), np.nan)
             grid[iy, ix] = cells[col].to_numpy(float)
-            _lanes(ax, lanes, extent, cell_m)
             im = ax.imshow(grid, origin="lower", extent=extent, cmap=cmap, norm=norm, alpha=0.8, zorder=2)
             fig.colorbar(im, ax=ax, label=label, shrink=0.85)
             ax.set_ylabel("y [m] (network frame)")
@@ -58,17 +57,22 @@ def cells_figure(cells: pd.DataFrame, lanes: list[np.ndarray], cell_m: float, ti
             ax.set_ylim(extent[2] - cell_m, extent[3] + cell_m)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
+    if len(cells):
+        # the lanes after the layout (inside the axes' limits they do not move it): a city's
+        # thousands of lines drawn once, not once more for the layout
+        near = _near_lanes(lanes, extent, cell_m)
+        for ax in axes:
+            ax.add_collection(LineCollection(near, colors="0.55", linewidths=0.4, zorder=1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def _lanes(ax, lanes: list[np.ndarray], extent, margin_m: float) -> None:
-    """The lanes near ``extent`` in grey (thin lines beneath the cells)."""
+def _near_lanes(lanes: list[np.ndarray], extent, margin_m: float) -> list[np.ndarray]:
+    """The lanes within ``margin_m`` of ``extent`` (drawn in grey, thin, beneath the cells)."""
     x0, x1, y0, y1 = extent[0] - margin_m, extent[1] + margin_m, extent[2] - margin_m, extent[3] + margin_m
-    near = [
+    return [
         s
         for s in lanes
         if len(s) >= 2 and s[:, 0].max() >= x0 and s[:, 0].min() <= x1 and s[:, 1].max() >= y0 and s[:, 1].min() <= y1
     ]
-    ax.add_collection(LineCollection(near, colors="0.55", linewidths=0.4, zorder=1))
