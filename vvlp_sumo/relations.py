@@ -54,8 +54,11 @@ def relative_xy(centre_xy: np.ndarray, angle_rad: np.ndarray, ego: np.ndarray, t
     """(n, 2) the target's centre in the ego's vehicle frame [m]: x to the ego's right, y ahead
     (SUMO angles clockwise from north: heading (sin a, cos a), right (cos a, -sin a))."""
     d = centre_xy[target] - centre_xy[ego]
-    a = angle_rad[ego]
-    sin, cos = np.sin(a), np.cos(a)
+    if len(ego) > len(angle_rad):  # the trigonometry once per vehicle, not per pair (the same bits)
+        sin, cos = np.sin(angle_rad)[ego], np.cos(angle_rad)[ego]
+    else:
+        a = angle_rad[ego]
+        sin, cos = np.sin(a), np.cos(a)
     return np.stack([d[:, 0] * cos - d[:, 1] * sin, d[:, 0] * sin + d[:, 1] * cos], -1)
 
 
