@@ -9,13 +9,16 @@ dictionary), reasons int8 codes of :class:`vvlp_sumo.reasons.Reason`.
 from __future__ import annotations
 
 import functools
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
 from .config import DAYLIGHTS, WEATHERS
-from .geometry import FACE_NAMES, PairSet
 from .reasons import Reason
+
+if TYPE_CHECKING:  # (geometry's kernels and k-d trees are for the pipeline, not for reading tables)
+    from .geometry import PairSet
 
 
 class Block(dict):
@@ -318,6 +321,8 @@ def _tile(a, k: int):
 def _names(cols: dict, registry_ids: list) -> dict:
     """Vehicle and face columns (registry / face indices) as dictionary-encoded strings."""
     vehicles = vehicle_dtype(registry_ids)
+    from .geometry import FACE_NAMES
+
     faces = fixed_dtype(tuple(FACE_NAMES))
     return {
         "ego": categorical(cols["ego"], vehicles),
