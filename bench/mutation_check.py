@@ -48,8 +48,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/cosim/relation_rows.py",
-                "        return self._keys[at] == want\n",
-                "        return (self._keys[at] == want) & (np.arange(want.size) % 2 == 0)\n",
+                "        return self._keys >> 32, self._keys & 0xFFFFFFFF\n",
+                "        return self._keys[::2] >> 32, self._keys[::2] & 0xFFFFFFFF\n",
             ),
         ),
     ),

@@ -384,6 +384,14 @@ def _face_pair_geometry(face_units, face_normal, ef, gf, tx, bore, sep):
         sep[i] = np.hypot(face_units[e, 1, 0] - face_units[e, 0, 0], face_units[e, 1, 1] - face_units[e, 0, 1])
 
 
+def _face_combinations(e_pos, g_pos) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The four face combinations of each vehicle pair: (e_pos, g_pos, e_face, g_face), rows by
+    pair, then faces (0, 0), (0, 1), (1, 0), (1, 1)."""
+    n = len(e_pos)
+    ei, gi = np.repeat(np.asarray(e_pos, int), 4), np.repeat(np.asarray(g_pos, int), 4)
+    return ei, gi, np.tile([0, 0, 1, 1], n), np.tile([0, 1, 0, 1], n)
+
+
 def _faces_facing(v: Vehicles, units, e_pos, e_face, g_pos, g_face, reach_m: float) -> np.ndarray:
     """Per row: face ``e_face`` of vehicle ``e_pos`` and face ``g_face`` of ``g_pos`` (positions
     in ``v``; ``units``: :func:`unit_positions` of ``v``, or None) face each other (each lies
@@ -424,8 +432,7 @@ def candidate_face_pairs(
     # the four face combinations (a, b) of each unordered pair (i, j), rows (pair, a, b): face a
     # of i sees face b of j exactly when face b of j sees face a of i (d -> -d flips both signs
     # exactly), so the pairs in the order (j, i) take the same test with the face axes swapped
-    i_pos, j_pos = np.repeat(pos_eq[ij[:, 0]], 4), np.repeat(pos_eq[ij[:, 1]], 4)
-    fa, fb = np.tile([0, 0, 1, 1], len(ij)), np.tile([0, 1, 0, 1], len(ij))
+    i_pos, j_pos, fa, fb = _face_combinations(pos_eq[ij[:, 0]], pos_eq[ij[:, 1]])
     keep_ij = _faces_facing(v, units, i_pos, fa, j_pos, fb, max_range_m + margin_m).reshape(-1, 2, 2)
     # rows in the order (i, j) then (j, i), each with faces (ego, target) = (0, 0) ... (1, 1)
     keep = np.flatnonzero(np.concatenate([keep_ij, keep_ij.transpose(0, 2, 1)]).ravel())
@@ -448,9 +455,7 @@ def face_pairs_of(
     (plus ``margin_m``); the same test, without the search (a pair's faces decide the same
     either way round: d -> -d flips both signs exactly). Rows by pair, then faces (ego,
     target) = (0, 0) ... (1, 1)."""
-    n = len(e_pos)
-    ei, gi = np.repeat(np.asarray(e_pos, int), 4), np.repeat(np.asarray(g_pos, int), 4)
-    fe, fg = np.tile([0, 0, 1, 1], n), np.tile([0, 1, 0, 1], n)
+    ei, gi, fe, fg = _face_combinations(e_pos, g_pos)
     keep = np.flatnonzero(_faces_facing(v, units, ei, fe, gi, fg, max_range_m + margin_m))
     e_keep, g_keep = ei[keep], gi[keep]
     return PairSet(present[e_keep], present[g_keep], fe[keep], fg[keep]), e_keep, g_keep

@@ -330,6 +330,20 @@ def pair_keys(ego: np.ndarray, target: np.ndarray, ego_face: np.ndarray, target_
     )
 
 
+def vehicle_pair_keys(ego, target) -> np.ndarray:
+    """One int64 per (ego, target) vehicle pair (indices below 2^31), the ego in the high half."""
+    return (np.asarray(ego, np.int64) << 32) | np.asarray(target, np.int64)
+
+
+def in_sorted(sorted_keys: np.ndarray, keys: np.ndarray) -> np.ndarray:
+    """Whether each of ``keys`` is among ``sorted_keys`` (ascending): a sorted search (np.isin
+    hashes both sides, several times slower on a step's thousands of keys)."""
+    if sorted_keys.size == 0:
+        return np.zeros(len(keys), bool)
+    at = np.minimum(np.searchsorted(sorted_keys, keys), sorted_keys.size - 1)
+    return sorted_keys[at] == keys
+
+
 def key_vehicles(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(ego, target) vehicle indices of :func:`pair_keys`."""
     keys = np.asarray(keys, np.int64)

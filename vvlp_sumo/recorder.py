@@ -214,7 +214,8 @@ def _concat_column(parts: list):
     return pd.concat([pd.Series(p) for p in parts], ignore_index=True)
 
 
-def _codes(part) -> np.ndarray:
+def categorical_codes(part) -> np.ndarray:
+    """The codes of a categorical Series or Categorical."""
     return np.asarray(part.cat.codes if isinstance(part, pd.Series) else part.codes)
 
 
@@ -225,7 +226,7 @@ def _concat_categoricals(parts: list) -> pd.Categorical:
     dtypes = {id(p.dtype): p.dtype for p in parts}  # (frames of a run share their dtype objects)
     longest = max((d.categories for d in dtypes.values()), key=len)
     if all(longest[: len(d.categories)].equals(d.categories) for d in dtypes.values()):
-        codes = np.concatenate([_codes(p) for p in parts])
+        codes = np.concatenate([categorical_codes(p) for p in parts])
         return pd.Categorical.from_codes(codes, dtype=pd.CategoricalDtype(longest, ordered=parts[0].dtype.ordered))
     return union_categoricals([pd.Series(p) if isinstance(p, pd.Categorical) else p for p in parts])
 

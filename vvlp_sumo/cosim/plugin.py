@@ -410,7 +410,7 @@ class VlpPlugin:
         pairs), -1 where they were no candidate face pair (faces not toward each other, or out
         of range)."""
         out = np.full(len(ego), -1, np.int8)
-        key = lambda e, g: (np.asarray(e, np.int64) << 32) | np.asarray(g, np.int64)
+        key = pair_stage.vehicle_pair_keys
         want = key(ego, target)
         unseen = self.current.get("unseen")
         if unseen is not None and len(unseen[0].ego):
@@ -426,9 +426,7 @@ class VlpPlugin:
             out[hit] = reasons[at[hit]]
         seen = self.current.get("pairs")
         if seen is not None and len(seen.ego) and self.current.get("measurements") is not None:
-            keys = np.sort(key(seen.ego, seen.target))  # (a sorted search: np.isin hashes both sides)
-            at = np.minimum(np.searchsorted(keys, want), keys.size - 1)
-            out[keys[at] == want] = 0
+            out[pair_stage.in_sorted(np.sort(key(seen.ego, seen.target)), want)] = 0
         return out
 
     # ----------------------------------------------------------------- errors

@@ -16,6 +16,7 @@ import numpy as np
 from .. import relations, schema
 from ..config import Config
 from ..geometry import different_levels
+from ..pair_stage import in_sorted, vehicle_pair_keys
 from ..reasons import Reason
 from .history import PoseHistory
 from .network import LaneCodes, codes_of
@@ -93,12 +94,8 @@ class RelationPairs:
         self._t_s = None
         self._keys = np.zeros(0, np.int64)
 
-    @staticmethod
-    def _key(ego, target) -> np.ndarray:
-        return (np.asarray(ego, np.int64) << 32) | np.asarray(target, np.int64)
-
     def set(self, rels: StepRelations) -> None:
-        keys = np.sort(self._key(rels.ego, rels.target))  # (np.unique's hashing: ~5x slower here)
+        keys = np.sort(vehicle_pair_keys(rels.ego, rels.target))  # (np.unique's hashing: ~5x slower here)
         self._t_s, self._keys = rels.t_s, keys[np.r_[True, keys[1:] != keys[:-1]]] if keys.size else keys
 
     def _check(self, t_s: float) -> None:
@@ -113,11 +110,7 @@ class RelationPairs:
 
     def __call__(self, t_s: float, ego: np.ndarray, target: np.ndarray) -> np.ndarray:
         self._check(t_s)
-        want = self._key(ego, target)
-        if self._keys.size == 0:
-            return np.zeros(want.size, bool)
-        at = np.minimum(np.searchsorted(self._keys, want), self._keys.size - 1)
-        return self._keys[at] == want
+        return in_sorted(self._keys, vehicle_pair_keys(ego, target))
 
 
 def relation_rows(

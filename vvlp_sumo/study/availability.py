@@ -34,7 +34,7 @@ import pandas as pd
 
 from ..metrics import CM_LEVEL_M  # the survey's cm-level: mean + std of the error < 10 cm
 from ..reasons import Reason
-from ..recorder import concat_blocks, concat_frames
+from ..recorder import categorical_codes, concat_blocks, concat_frames
 from ..schema import Block, time_key
 
 #: Bins of the availability-versus-gap table [m] (the receivers' default range is 50 m); the
@@ -114,11 +114,6 @@ class RelationAvailability:
 def _rows(table) -> int:
     """Rows of a DataFrame or a :class:`~vvlp_sumo.schema.Block`."""
     return table.n_rows if isinstance(table, Block) else len(table)
-
-
-def _cat_codes(col) -> np.ndarray:
-    """The codes of a categorical Series or Categorical."""
-    return np.asarray(col.cat.codes if isinstance(col, pd.Series) else col.codes)
 
 
 def relation_availability(relations, estimates, methods: list[str], sort_names: bool = True):
@@ -248,7 +243,7 @@ def _vehicle_codes(*columns) -> tuple[list[np.ndarray | None], int]:
     if len(cats) == len(given) and cats:
         longest = max(cats, key=len)
         if all(c is longest or longest[: len(c)].equals(c) for c in cats):  # (one run's: mostly one object)
-            return [None if c is None else _cat_codes(c).astype(np.int64) for c in columns], len(longest)
+            return [None if c is None else categorical_codes(c).astype(np.int64) for c in columns], len(longest)
     names = _vocabulary(*columns)
     codes = [None if c is None else pd.Categorical(c, categories=names).codes.astype(np.int64) for c in columns]
     return codes, len(names)
@@ -291,7 +286,7 @@ def _method_codes(col, methods: list[str]) -> np.ndarray:
     if isinstance(col.dtype, pd.CategoricalDtype):
         index = {m: i for i, m in enumerate(methods)}
         remap = np.array([index.get(str(c), -1) for c in col.dtype.categories] + [-1], np.int64)
-        return remap[_cat_codes(col)]  # (code -1, no method: the last entry)
+        return remap[categorical_codes(col)]  # (code -1, no method: the last entry)
     return pd.Categorical(col, categories=methods).codes.astype(np.int64)
 
 

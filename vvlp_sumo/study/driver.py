@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import VvlpError
+from ..recorder import concat_frames
 from .executors import EXECUTORS, local_results, ray_results
 from .run_tables import OPTIONAL_RUN_TABLES, RUN_TABLES
 from .spec import RunSpec, Study, load_study
@@ -165,19 +166,6 @@ def _run_columns(spec: RunSpec) -> dict:
     return {"run_id": spec.run_id, **spec.columns(), **{f"axis.{k}": v for k, v in spec.axes.items()}}
 
 
-def _concat(parts: list[pd.DataFrame]) -> pd.DataFrame:
-    """The parts one after the other; a column categorical in every part stays categorical over
-    the union of their categories (pandas would make it values where they differ)."""
-    out = {}
-    for col in parts[0].columns:
-        pieces = [p[col] for p in parts]
-        if all(isinstance(x.dtype, pd.CategoricalDtype) for x in pieces):
-            out[col] = pd.api.types.union_categoricals(pieces)
-        else:
-            out[col] = pd.concat(pieces, ignore_index=True)
-    return pd.DataFrame(out)
-
-
 def aggregate(out: Path, study: Study) -> dict[str, pd.DataFrame]:
     """Every complete run's tables with its parameters, in the study's run order, written to the
     study folder (:data:`AGGREGATES`, runs.csv); returns them by table name."""
@@ -216,7 +204,7 @@ def aggregate(out: Path, study: Study) -> dict[str, pd.DataFrame]:
             (out / AGGREGATES[name]).unlink(missing_ok=True)
             continue
         if name in MANY_ROWS:
-            table = _concat(parts) if parts else pd.DataFrame()
+            table = concat_frames(parts) if parts else pd.DataFrame()  # (categoricals kept)
         else:
             table = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
         _write_atomic(table, out / AGGREGATES[name])
