@@ -967,15 +967,20 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/relations.py",
-                "crossing = ~adjacent & (turn >= lo) & (turn <= hi) & ahead",
-                "crossing = ahead & False",
+                "elif cross_lo_rad <= turn <= cross_hi_rad:",
+                "elif False:",
             ),
         ),
     ),
     Mutation(
+        "relations_targets_unsorted",
+        "each ego's relations left in the order found, not by target",
+        (("vvlp_sumo/relations.py", "while w > start[i] and out_g[w - 1] > gq:", "while False:"),),
+    ),
+    Mutation(
         "oncoming_on_any_road",
         "oncoming without the same-road lateral limit",
-        (("vvlp_sumo/relations.py", "& (np.abs(xy[:, 0]) <= ONCOMING_MAX_LATERAL_M)", ""),),
+        (("vvlp_sumo/relations.py", " and abs(dx * cos_a[a] - dy * sin_a[a]) <= max_lateral_m", ""),),
     ),
     Mutation(
         "leaders_behind_kept",

@@ -613,3 +613,49 @@ def test_a_coarser_bound_sample_gives_the_every_step_rows_at_its_instants(tmp_pa
     with pytest.raises(VvlpError, match="bound_sample_interval_s = 0.15: expected a multiple of SUMO's step length"):
         with SumoRun(resolve_scenario("highway"), cfg, get_methods("hybrid"), duration_s=1.0, out_dir=tmp_path / "bad"):
             pass
+
+
+def test_relations_of_a_crowd_follow_their_rules_in_ego_target_order():
+    """300 random poses (headings on 45 deg multiples too: the class bounds), random lanes and
+    SUMO leaders (some mutual): every relation, pair by pair, is the first rule of the module's
+    list that holds, written out plainly here; rows ordered by ego then target."""
+    rng = np.random.default_rng(7)
+    m = 300
+    centre = rng.uniform(0, 250, (m, 2))
+    angle = np.where(rng.random(m) < 0.5, rng.uniform(0, 2 * np.pi, m), np.radians(45 * rng.integers(0, 8, m)))
+    edge, lane = rng.integers(-1, 4, m), rng.integers(0, 3, m)
+    leader = np.where(rng.random(m) < 0.5, rng.integers(0, m, m), -1)
+    leader[leader == np.arange(m)] = -1
+    leader[leader[:10]] = np.arange(10)  # some mutual leaders
+    e, g, rel = relations.relation_pairs(centre, angle, edge, lane, leader, 50.0)
+    assert (np.diff(e * m + g) >= 0).all()
+
+    def frame(a, b):  # b's centre in a's frame: x right, y ahead
+        dx, dy = centre[b] - centre[a]
+        return dx * np.cos(angle[a]) - dy * np.sin(angle[a]), dx * np.sin(angle[a]) + dy * np.cos(angle[a])
+
+    def faced(a):  # a's SUMO leader ahead within the field of view, else -1
+        b = leader[a]
+        if b < 0:
+            return -1
+        x, y = frame(a, b)
+        return b if y > 0 and abs(x) <= y * np.tan(np.radians(relations.LEADER_MAX_BEARING_DEG)) else -1
+
+    expected = []
+    for a in range(m):
+        for b in range(m):
+            if a == b:
+                continue
+            names = [n for n, ok in (("leader", faced(a) == b), ("follower", faced(b) == a)) if ok]
+            if not names and np.hypot(*(centre[b] - centre[a])) <= 50.0:
+                x, y = frame(a, b)
+                turn = abs((angle[b] - angle[a] + np.pi) % (2 * np.pi) - np.pi)
+                if edge[a] == edge[b] >= 0 and abs(lane[a] - lane[b]) == 1:
+                    names = ["adjacent"]
+                elif y > 0 and turn > relations.ONCOMING_MIN_HEADING_RAD and abs(x) <= relations.ONCOMING_MAX_LATERAL_M:
+                    names = ["oncoming"]
+                elif y > 0 and np.radians(60) <= turn <= np.radians(120):
+                    names = ["crossing"]
+            expected += [(a, b, n) for n in names]
+    got = [(int(a), int(b), relations.RELATIONS[r]) for a, b, r in zip(e, g, rel)]
+    assert got == expected and {n for *_, n in got} == set(relations.RELATIONS)

@@ -34,6 +34,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .jit import kernel
+
 RELATIONS = ("leader", "follower", "adjacent", "oncoming", "crossing")
 LEADER, FOLLOWER, ADJACENT, ONCOMING, CROSSING = range(5)
 #: Headings more than 135 deg apart are "the other way" (ours: half-way between crossing at
@@ -84,30 +86,90 @@ def relation_pairs(
     rxy = relative_xy(centre_xy, angle_rad, has, leader[has])
     faced = (rxy[:, 1] > 0) & (np.abs(rxy[:, 0]) <= rxy[:, 1] * np.tan(np.radians(LEADER_MAX_BEARING_DEG)))
     has = has[faced]
-    lead = np.full(m, -1)
+    lead = np.full(m, -1, np.int64)
     lead[has] = leader[has]
-    e = [has, lead[has]]
-    g = [lead[has], has]
-    rel = [np.full(has.size, LEADER), np.full(has.size, FOLLOWER)]
-    if m >= 2:
-        ij = cKDTree(centre_xy).query_pairs(range_m, output_type="ndarray")
-        pe, pg = np.concatenate([ij[:, 0], ij[:, 1]]), np.concatenate([ij[:, 1], ij[:, 0]])
-        led = (lead[pe] == pg) | (lead[pg] == pe)
-        pe, pg = pe[~led], pg[~led]
-        adjacent = (edge[pe] == edge[pg]) & (edge[pe] >= 0) & (np.abs(lane_index[pe] - lane_index[pg]) == 1)
-        turn = np.abs(np.angle(np.exp(1j * (angle_rad[pg] - angle_rad[pe]))))
-        xy = relative_xy(centre_xy, angle_rad, pe, pg)
-        ahead = xy[:, 1] > 0
-        oncoming = ~adjacent & (turn > ONCOMING_MIN_HEADING_RAD) & ahead & (np.abs(xy[:, 0]) <= ONCOMING_MAX_LATERAL_M)
-        lo, hi = np.radians(CROSSING_HEADING_DEG)
-        crossing = ~adjacent & (turn >= lo) & (turn <= hi) & ahead
-        for mask, code in ((adjacent, ADJACENT), (oncoming, ONCOMING), (crossing, CROSSING)):
-            e.append(pe[mask])
-            g.append(pg[mask])
-            rel.append(np.full(int(mask.sum()), code))
-    ego, target, relation = (np.concatenate(x).astype(np.int64) for x in (e, g, rel))
-    order = np.lexsort((target, ego))
-    return ego[order], target[order], relation[order].astype(np.int8)
+    # then adjacent, oncoming and crossing among the other pairs of centres within the range
+    near = cKDTree(centre_xy).query_pairs(range_m, output_type="ndarray") if m >= 2 else np.zeros((0, 2), np.int64)
+    lo, hi = np.radians(CROSSING_HEADING_DEG)
+    return _sorted_relations(
+        np.concatenate([has, lead[has]]).astype(np.int64),
+        np.concatenate([lead[has], has]).astype(np.int64),
+        np.repeat(np.array([LEADER, FOLLOWER], np.int8), has.size),
+        np.ascontiguousarray(near, np.int64),
+        np.ascontiguousarray(centre_xy, float),
+        np.asarray(angle_rad, float),
+        np.sin(angle_rad),
+        np.cos(angle_rad),
+        np.asarray(edge, np.int64),
+        np.asarray(lane_index, np.int64),
+        lead,
+        (ONCOMING_MAX_LATERAL_M, ONCOMING_MIN_HEADING_RAD, lo, hi),
+    )
+
+
+@kernel
+def _sorted_relations(ego, target, relation, near, centre_xy, angle_rad, sin_a, cos_a, edge, lane_index, lead, limits):
+    """The relations of :func:`relation_pairs` ordered by ego then target (where SUMO's leader
+    relation names a pair twice, in the order given): the leader and follower rows ``ego``,
+    ``target``, ``relation``, and the classes of the vehicle pairs ``near`` (i < j: centres
+    within the range) in both directions other than those; ``lead`` the faced leader of each
+    vehicle (-1: none); ``limits`` (oncoming's lateral limit [m], its least heading difference
+    [rad], the crossing headings' bounds [rad]). One pass over the pairs, then a counting sort
+    by ego and an insertion sort of each ego's few targets (both stable)."""
+    max_lateral_m, oncoming_min_rad, cross_lo_rad, cross_hi_rad = limits
+    m, n_lead = angle_rad.size, ego.size
+    room = n_lead + 2 * near.shape[0]
+    e, g, r = np.empty(room, np.int64), np.empty(room, np.int64), np.empty(room, np.int8)
+    e[:n_lead], g[:n_lead], r[:n_lead] = ego, target, relation
+    count = n_lead
+    for p in range(near.shape[0]):
+        for s in range(2):
+            a, b = (near[p, 0], near[p, 1]) if s == 0 else (near[p, 1], near[p, 0])
+            if lead[a] == b or lead[b] == a:  # SUMO's leader relation: given above
+                continue
+            if edge[a] == edge[b] and edge[a] >= 0 and abs(lane_index[a] - lane_index[b]) == 1:
+                code = ADJACENT
+            else:
+                # the target's centre in the ego's frame (relative_xy), its heading's difference
+                dx, dy = centre_xy[b, 0] - centre_xy[a, 0], centre_xy[b, 1] - centre_xy[a, 1]
+                if dx * sin_a[a] + dy * cos_a[a] <= 0:  # not ahead
+                    continue
+                turn = angle_rad[b] - angle_rad[a]
+                if turn > np.pi:
+                    turn -= 2 * np.pi
+                elif turn < -np.pi:
+                    turn += 2 * np.pi
+                turn = abs(turn)
+                if turn > oncoming_min_rad and abs(dx * cos_a[a] - dy * sin_a[a]) <= max_lateral_m:
+                    code = ONCOMING
+                elif cross_lo_rad <= turn <= cross_hi_rad:
+                    code = CROSSING
+                else:
+                    continue
+            e[count], g[count], r[count] = a, b, code
+            count += 1
+    # counting sort by ego (stable), then each ego's targets by insertion (stable)
+    start = np.zeros(m + 1, np.int64)
+    for q in range(count):
+        start[e[q] + 1] += 1
+    for i in range(m):
+        start[i + 1] += start[i]
+    fill = start[:m].copy()
+    out_g, out_r = np.empty(count, np.int64), np.empty(count, np.int8)
+    for q in range(count):
+        at = fill[e[q]]
+        fill[e[q]] += 1
+        out_g[at], out_r[at] = g[q], r[q]
+    out_e = np.empty(count, np.int64)
+    for i in range(m):
+        out_e[start[i] : start[i + 1]] = i
+        for q in range(start[i] + 1, start[i + 1]):
+            gq, rq, w = out_g[q], out_r[q], q
+            while w > start[i] and out_g[w - 1] > gq:
+                out_g[w], out_r[w] = out_g[w - 1], out_r[w - 1]
+                w -= 1
+            out_g[w], out_r[w] = gq, rq
+    return out_e, out_g, out_r
 
 
 def facing_face(centre_xy: np.ndarray, angle_rad: np.ndarray, ego: np.ndarray, target: np.ndarray) -> np.ndarray:

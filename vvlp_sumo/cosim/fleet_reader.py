@@ -196,7 +196,7 @@ class FleetReader:
         speed = np.full(n, np.nan)
         speed[idx] = speed_m_s
         lane = np.full(n, -1)
-        lane[v_idx] = list(map(lanes.code, map(veh.getLaneID, ids)))
+        lane[v_idx] = lanes.codes(list(map(veh.getLaneID, ids)))
         edge = lanes.edge_of(lane)
         if categorical:
             lane_dtype, edge_dtype = lanes.dtypes()
@@ -206,10 +206,13 @@ class FleetReader:
         # excludes the follower's minGap: SUMO's TraCI vehicle reference)
         index = self.registry.index
         leader, leader_gap = np.full(n, -1), np.full(n, np.nan)
+        # (libsumo's getLeader gives None where there is none, else (leader id, distance [m]))
         found = list(map(veh.getLeader, ids, itertools.repeat(self.cfg.qrx.max_range_m)))
-        lead = np.fromiter((index.get(f[0], -1) if f else -1 for f in found), int, len(found))
-        has = np.flatnonzero(lead >= 0)
-        leader[v_idx[has]] = lead[has]
-        distance_m = np.fromiter((found[j][1] for j in has.tolist()), float, has.size)
-        leader_gap[v_idx[has]] = distance_m + np.asarray(self.min_gap_m)[v_idx[has]]
+        some = np.flatnonzero(np.fromiter(map(bool, found), bool, len(found)))
+        lead_ids, distance_m = zip(*[found[j] for j in some.tolist()]) if some.size else ((), ())
+        lead = np.fromiter(map(index.get, lead_ids, itertools.repeat(-1)), int, some.size)
+        known = lead >= 0
+        has = v_idx[some[known]]
+        leader[has] = lead[known]
+        leader_gap[has] = np.asarray(distance_m, float)[known] + np.asarray(self.min_gap_m)[has]
         return {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap}

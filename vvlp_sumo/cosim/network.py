@@ -21,6 +21,7 @@ the edge's type
 from __future__ import annotations
 
 import gzip
+import itertools
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -140,6 +141,14 @@ class LaneCodes:
         self.lane_edge.append(self.edges[edge_id])
         self.lane_index.append(int(suffix) if suffix.isdigit() else -1)
         return code
+
+    def codes(self, lane_ids) -> np.ndarray:
+        """:meth:`code` of each of ``lane_ids`` (one dictionary lookup each; lanes not seen
+        before registered in order)."""
+        out = np.fromiter(map(self.lanes.get, lane_ids, itertools.repeat(-1)), np.int64, len(lane_ids))
+        for j in np.flatnonzero(out < 0).tolist():
+            out[j] = self.code(lane_ids[j])
+        return out
 
     def _arrays(self) -> tuple:
         """(each lane code's edge code, lane index, each edge code's class code), with one more

@@ -58,7 +58,7 @@ def step_relations(
     # vehicles present over the whole window only (one inserted in this step has no
     # measurement yet: not a relation VLP could have served)
     window_s = cfg.timing.window_length_s()
-    whole = np.isfinite(history.vehicles_at(np.full(len(snap.idx), t_s - window_s), snap.idx).x_m)
+    whole = history.known_at(t_s - window_s, snap.idx)
     whole &= ~parked[snap.idx]  # a parked vehicle is no traffic VLP serves
     light_count = reg.light_counts()
     whole &= light_count[snap.idx] > 0  # bicycles, pedestrians: occluders, no relation
