@@ -131,6 +131,11 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "join_rows_scored_without_truth",
+        "a study's join rows count fixes whose truth is unknown (the written rows say NO_TRUTH)",
+        (("vvlp_sumo/schema.py", "    _score(reason, tile(truth_known))\n", ""),),
+    ),
+    Mutation(
         "relation_face_pairs_out_of_range",
         "the face pairs of a study's relations keep faces beyond the receivers' range",
         (
@@ -676,7 +681,7 @@ MUTATIONS = (
     Mutation(
         "unscored_fixes_counted",
         "fixes whose truth at the error reference is unknown keep reason OK",
-        (("vvlp_sumo/schema.py", 'cols["reason"][unscored] = Reason.NO_TRUTH', "pass"),),
+        (("vvlp_sumo/schema.py", "reason[(reason == Reason.OK) & ~truth_known] = Reason.NO_TRUTH", "pass"),),
     ),
     Mutation(
         "levels_not_separated",

@@ -317,22 +317,25 @@ def test_pose_history_knows_a_vehicle_at_its_last_and_first_snapshot():
 def test_a_fix_without_a_truth_is_not_counted():
     """A pair-instant whose truth at the error reference is unknown (a vehicle left between the
     fix and its error reference, 4 ms later under survey2023) keeps its fix's coordinates but is
-    NO_TRUTH, not OK; rows with a truth keep their reasons."""
+    NO_TRUTH, not OK; rows with a truth keep their reasons. A study's join rows (the columns
+    it reads, the truth only known or not) say the same."""
     from vvlp_sumo import schema
     from vvlp_sumo.geometry import PairSet
     from vvlp_sumo.positioning import Fix
     from vvlp_sumo.reasons import Reason
+    from vvlp_sumo.study.availability import ESTIMATES_INPUTS
 
     ps = PairSet(np.array([0, 1]), np.array([1, 0]), np.array([0, 1]), np.array([1, 0]))
     truth = np.array([[0.1, 10.0], [np.nan, np.nan]])
     fix = Fix(np.array([0.12, -0.3]), np.array([9.9, 8.0]), np.array([Reason.OK, Reason.OK], np.int8))
     other = Fix(np.array([np.nan, np.nan]), np.array([np.nan, np.nan]), np.full(2, Reason.OCCLUDED, np.int8))
-    two = np.zeros((2, 2))
-    frame = schema.estimates_block(
-        np.array([1.0, 1.0]), ps, {"a": fix, "b": other}, truth, two, two, np.ones((2, 2)), two, {}, ["v0", "v1"]
-    ).frame()
+    two, crlb, lag = np.zeros((2, 2)), np.array([[0.01, 0.02], [0.03, 0.04]]), np.array([[0.5, 0.6], [0.7, 0.8]])
+    fixes, t, ids = {"a": fix, "b": other}, np.array([1.0, 1.0]), ["v0", "v1"]
+    frame = schema.estimates_block(t, ps, fixes, truth, two, two, crlb, lag, {}, ids).frame()
     assert list(frame["reason"]) == [Reason.OK, Reason.NO_TRUTH, Reason.OCCLUDED, Reason.OCCLUDED]
     assert frame["x_est_m"].iloc[1] == -0.3
+    join = schema.join_rows_block(t, ps, fixes, np.isfinite(truth).all(1), crlb, lag, ids).frame()
+    pd.testing.assert_frame_equal(join, frame[list(ESTIMATES_INPUTS)])
 
 
 @pytest.mark.parametrize(

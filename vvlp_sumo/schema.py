@@ -277,11 +277,45 @@ def estimates_block(
         "reason": np.concatenate([f.reason for f in fixes.values()]).astype(np.int8),
         "distance_m": tile(np.hypot(truth_xy_m[:, 0], truth_xy_m[:, 1])),
     }
-    # a fix counts only where it can be scored: OK rows without a truth become NO_TRUTH
-    unscored = (cols["reason"] == Reason.OK) & ~np.isfinite(cols["x_true_m"] + cols["y_true_m"])
-    cols["reason"][unscored] = Reason.NO_TRUTH
+    _score(cols["reason"], np.isfinite(cols["x_true_m"] + cols["y_true_m"]))
     cols.update({key: tile(val) for key, val in context.items()})
     return Block(cols | _names(cols, registry_ids))
+
+
+def join_rows_block(
+    time_s: np.ndarray,
+    pairs: PairSet,
+    fixes: dict,
+    truth_known: np.ndarray,
+    sqrt_crlb_m: np.ndarray,
+    mobility_error_m: np.ndarray,
+    registry_ids: list,
+) -> Block:
+    """The columns of :func:`estimates_block` an availability join reads
+    (:data:`vvlp_sumo.study.availability.ESTIMATES_INPUTS`), the same values: ``truth_known``
+    (n,) whether TX 1's truth at the error reference is known (it scores a fix)."""
+    n, k = len(pairs.ego), len(fixes)
+    tile = lambda a: _tile(a, k)
+    vehicles = vehicle_dtype(registry_ids)
+    reason = np.concatenate([f.reason for f in fixes.values()]).astype(np.int8)
+    _score(reason, tile(truth_known))
+    return Block(
+        {
+            "time_s": tile(time_s),
+            "ego": categorical(tile(pairs.ego), vehicles),
+            "target": categorical(tile(pairs.target), vehicles),
+            "method": categorical(np.repeat(np.arange(k), n), fixed_dtype(tuple(fixes))),
+            "reason": reason,
+            "sqrt_crlb_m": np.ravel(sqrt_crlb_m),
+            "mobility_error_m": np.ravel(mobility_error_m),
+        }
+    )
+
+
+def _score(reason: np.ndarray, truth_known: np.ndarray) -> None:
+    """A fix counts only where it can be scored: OK rows without a truth become NO_TRUTH (in
+    place)."""
+    reason[(reason == Reason.OK) & ~truth_known] = Reason.NO_TRUTH
 
 
 def _velocity_columns(fixes: dict, velocity: dict, n: int) -> dict:

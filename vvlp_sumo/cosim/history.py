@@ -198,18 +198,18 @@ class PoseHistory:
         out[outside] = np.nan
         return out
 
-    def known_at(self, t_s: float, idx: np.ndarray) -> np.ndarray:
-        """(m,) whether vehicles ``idx`` have a pose at time ``t_s``: :meth:`state_at`'s x is
-        finite (reading the two snapshots around ``t_s``, not interpolating)."""
+    def known_at(self, t_s, idx: np.ndarray) -> np.ndarray:
+        """(m,) whether vehicles ``idx`` have a pose at times ``t_s`` (m,) or one time: where
+        :meth:`state_at` is finite, read off the two snapshots around each time (no pose
+        interpolated)."""
         times, dense = self._dense_all()
-        if not times[0] - 1e-9 <= t_s <= times[-1] + 1e-9:
-            return np.zeros(len(idx), bool)
-        k = min(max(int(np.searchsorted(times, t_s, side="right")) - 1, 0), len(times) - 2)
+        t_s = np.broadcast_to(np.asarray(t_s, float), np.shape(idx))
+        k = np.clip(np.searchsorted(times, t_s, side="right") - 1, 0, len(times) - 2)
         t0, t1 = times[k], times[k + 1]
-        f = (t_s - t0) / (t1 - t0) if t1 > t0 else 0.0
-        if f == 0.0 or f == 1.0:  # a snapshot's own time: its pose alone
-            return np.isfinite(dense[k + (f == 1.0), idx, 0])
-        return np.isfinite(dense[k, idx, 0]) & np.isfinite(dense[k + 1, idx, 0])
+        f = np.where(t1 > t0, (t_s - t0) / np.where(t1 > t0, t1 - t0, 1.0), 0.0)
+        a, b = np.isfinite(dense[k, idx, 0]), np.isfinite(dense[k + 1, idx, 0])
+        known = np.where(f == 0.0, a, np.where(f == 1.0, b, a & b))  # (a snapshot's own time: its pose)
+        return known & (t_s >= times[0] - 1e-9) & (t_s <= times[-1] + 1e-9)
 
     def vehicles_at(self, t_s, idx: np.ndarray, extrapolate_s: float = 0.0) -> Vehicles:
         st = self.state_at(t_s, idx, extrapolate_s)

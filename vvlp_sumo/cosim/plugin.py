@@ -101,9 +101,10 @@ class Keep:
     #: the latest instant's candidate pairs not in view with their reasons
     #: (:meth:`VlpPlugin.link_reasons`: the runner's relations table)
     unseen: bool = False
-    #: the estimate rows carry the step's SUMO context as columns (speeds, lanes, edges, gap:
-    #: docs/schema.md): rows written to a table; not where only an availability join reads them
-    row_context: bool = True
+    #: the estimate rows are written to a table: every column of docs/schema.md, the step's SUMO
+    #: context among them; else only an availability join reads them (a study's): its columns
+    #: (:data:`vvlp_sumo.study.availability.ESTIMATES_INPUTS`), no context, no errors
+    table: bool = True
 
 
 class VlpPlugin:
@@ -142,7 +143,7 @@ class VlpPlugin:
         self.seed_seq = np.random.SeedSequence(seed)
         self.pending: list[dict] = []
         self.keep_links, self.keep_unseen, self.keep_rows = keep.links, keep.unseen, keep.rows
-        self.keep_row_context = keep.row_context
+        self.keep_table = keep.table
         self._links: list[dict] = []  # with keep.links: the latest step's link rows (take_links)
         #: the latest instant's pairs, measurements, fixes, tracked methods' velocities (vx, vy)
         #: and the true TX 1 in the ego face frame ``tx1_xy_m`` (run-time API)
@@ -362,7 +363,7 @@ class VlpPlugin:
                 "crlb": crlb,
                 "velocity": velocity,
                 "mobility_m": pair_stage.mobility_error_m(self.cfg, rows(tx1_velocity, sel)),
-                "ctx": schema.row_context(context or {}, rows_ps) if self.keep_row_context else {},
+                "ctx": schema.row_context(context or {}, rows_ps) if self.keep_table else {},
             }
         )
         return counts
@@ -480,7 +481,18 @@ class VlpPlugin:
 
     def _columns(self, p: dict, registry_ids: list) -> schema.Block:
         """The estimates rows of one pending batch (docs/schema.md, estimates): errors against
-        the truth over the following period (pair_stage), now that the history covers it."""
+        the truth over the following period (pair_stage), now that the history covers it; for
+        a join (not :attr:`Keep.table`) its columns, with whether the truth is known."""
+        sqrt_crlb = np.stack([pair_stage.sqrt_crlb_m(c) for c in p["crlb"].values()])
+        # a tracked fix moves on with its track: no lag at constant relative velocity
+        mobility = np.stack(
+            [np.zeros_like(p["mobility_m"]) if v in p["velocity"] else p["mobility_m"] for v in p["fixes"]]
+        )
+        if not self.keep_table:  # the truth at the error reference scores a fix: known or not
+            ps = p["pairs"]
+            t_ref = pair_stage.error_reference_s(self.cfg, p["time_s"])
+            known = self.history.known_at(t_ref, ps.ego) & self.history.known_at(t_ref, ps.target)
+            return schema.join_rows_block(p["time_s"], ps, p["fixes"], known, sqrt_crlb, mobility, registry_ids)
         if self.stage.bound_only:  # no fixes, no errors: the truth at the error reference only
             ps = p["pairs"]
             t_ref = pair_stage.error_reference_s(self.cfg, p["time_s"])
@@ -501,9 +513,8 @@ class VlpPlugin:
             truth,
             np.stack([e[0] for e in errors]),
             np.stack([e[1] for e in errors]),
-            np.stack([pair_stage.sqrt_crlb_m(c) for c in p["crlb"].values()]),
-            # a tracked fix moves on with its track: no lag at constant relative velocity
-            np.stack([np.zeros_like(p["mobility_m"]) if v in p["velocity"] else p["mobility_m"] for v in p["fixes"]]),
+            sqrt_crlb,
+            mobility,
             p["ctx"],
             registry_ids,
             p.get("velocity"),

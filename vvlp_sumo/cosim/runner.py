@@ -191,7 +191,7 @@ class SumoRun:
         out = self.outputs
         # a run whose estimates go to an availability join (a study's) writes no estimates table
         to_table = out is not None and out.sink is None
-        keep = Keep(out is not None, bool(out and out.links), bool(out and out.relations), row_context=to_table)
+        keep = Keep(out is not None, bool(out and out.links), bool(out and out.relations), table=to_table)
         seed = self.options.seed
         pairs = self.replay.pair_filter(self.registry.ids) if self.replay else None
         if only_relations:
