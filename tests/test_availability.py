@@ -19,6 +19,7 @@ from vvlp_sumo.cosim.scenarios import resolve_scenario
 from vvlp_sumo.positioning import get_methods
 from vvlp_sumo.reasons import Reason
 from vvlp_sumo.recorder import read_table
+from vvlp_sumo.relation_names import RELATIONS
 from vvlp_sumo.study import availability as av
 
 NET = Path(__file__).parent / "data" / "straight" / "straight.net.xml"
@@ -286,7 +287,7 @@ def test_relations_classify_adjacent_and_oncoming():
     lane = np.array([0, 0, 1, 2, 0, 0])
     leader = np.array([1, -1, -1, -1, -1, 4])
     e, g, rel = relations.relation_pairs(centre, angle, edge, lane, leader, 50.0)
-    got = {(int(a), int(b)): relations.RELATIONS[r] for a, b, r in zip(e, g, rel) if a == 0}
+    got = {(int(a), int(b)): RELATIONS[r] for a, b, r in zip(e, g, rel) if a == 0}
     assert got == {(0, 1): "leader", (0, 2): "adjacent", (0, 4): "oncoming"}
     xy = relations.relative_xy(centre, angle, np.array([0, 4]), np.array([2, 0]))
     np.testing.assert_allclose(
@@ -513,7 +514,7 @@ def _relations_of(poses, leader=None, edge=None, lane=None):
         np.asarray(leader if leader is not None else np.full(m, -1)),
         50.0,
     )
-    return {(int(a), int(b)): relations.RELATIONS[r] for a, b, r in zip(e, g, rel)}
+    return {(int(a), int(b)): RELATIONS[r] for a, b, r in zip(e, g, rel)}
 
 
 def test_crossing_traffic_at_a_junction_is_a_relation():
@@ -657,5 +658,5 @@ def test_relations_of_a_crowd_follow_their_rules_in_ego_target_order():
                 elif y > 0 and np.radians(60) <= turn <= np.radians(120):
                     names = ["crossing"]
             expected += [(a, b, n) for n in names]
-    got = [(int(a), int(b), relations.RELATIONS[r]) for a, b, r in zip(e, g, rel)]
-    assert got == expected and {n for *_, n in got} == set(relations.RELATIONS)
+    got = [(int(a), int(b), RELATIONS[r]) for a, b, r in zip(e, g, rel)]
+    assert got == expected and {n for *_, n in got} == set(RELATIONS)

@@ -35,9 +35,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .jit import kernel
+from .relation_names import ADJACENT, CROSSING, FOLLOWER, LEADER, ONCOMING
 
-RELATIONS = ("leader", "follower", "adjacent", "oncoming", "crossing")
-LEADER, FOLLOWER, ADJACENT, ONCOMING, CROSSING = range(5)
 #: Headings more than 135 deg apart are "the other way" (ours: half-way between crossing at
 #: 90 deg and head-on at 180 deg).
 ONCOMING_MIN_HEADING_RAD = 0.75 * np.pi

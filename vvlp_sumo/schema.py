@@ -16,6 +16,7 @@ import pandas as pd
 
 from .config import DAYLIGHTS, WEATHERS
 from .reasons import Reason
+from .relation_names import RELATIONS
 
 if TYPE_CHECKING:  # (geometry's kernels and k-d trees are for the pipeline, not for reading tables)
     from .geometry import PairSet
@@ -170,15 +171,13 @@ def relations_block(
     sizes_m: tuple[np.ndarray, np.ndarray],
 ) -> Block:
     """The relations rows of one instant: pairs (registry indices) with their relation codes
-    (:data:`vvlp_sumo.relations.RELATIONS`), SUMO gap, SUMO speeds ``speed_m_s`` (by registry
+    (:data:`vvlp_sumo.relation_names.RELATIONS`), SUMO gap, SUMO speeds ``speed_m_s`` (by registry
     index), the target's centre in the ego's vehicle
     frame ``dxy_m`` (n, 2), ``equipped`` per registry index, why there is no link, the
     instant's weather and daylight, the road class of the ego's edge (codes ``road_class`` into
     ``road_classes``: :mod:`vvlp_sumo.cosim.network`) and the ego's centre ``ego_xy_m`` (n, 2) in
     the network frame; the target's heading relative to the ego's ``heading_rad`` (n,) and the
     vehicles' lengths and widths ``sizes_m`` (two arrays by registry index) [m]."""
-    from .relations import RELATIONS
-
     vehicles = vehicle_dtype(registry_ids)
     cols = {
         "time_s": np.full(len(ego), time_s),

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import operator
 import zlib
 
 import numpy as np
@@ -209,10 +210,11 @@ class FleetReader:
         # (libsumo's getLeader gives None where there is none, else (leader id, distance [m]))
         found = list(map(veh.getLeader, ids, itertools.repeat(self.cfg.qrx.max_range_m)))
         some = np.flatnonzero(np.fromiter(map(bool, found), bool, len(found)))
-        lead_ids, distance_m = zip(*[found[j] for j in some.tolist()]) if some.size else ((), ())
-        lead = np.fromiter(map(index.get, lead_ids, itertools.repeat(-1)), int, some.size)
+        hits = list(itertools.compress(found, found))
+        lead = np.fromiter(map(index.get, map(operator.itemgetter(0), hits), itertools.repeat(-1)), int, len(hits))
+        distance_m = np.fromiter(map(operator.itemgetter(1), hits), float, len(hits))
         known = lead >= 0
         has = v_idx[some[known]]
         leader[has] = lead[known]
-        leader_gap[has] = np.asarray(distance_m, float)[known] + np.asarray(self.min_gap_m)[has]
+        leader_gap[has] = distance_m[known] + np.asarray(self.min_gap_m)[has]
         return {"speed_m_s": speed, "lane": lane, "edge": edge, "leader": leader, "leader_gap_m": leader_gap}

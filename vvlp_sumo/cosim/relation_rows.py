@@ -18,6 +18,7 @@ from ..config import Config
 from ..geometry import different_levels
 from ..pair_stage import in_sorted, vehicle_pair_keys
 from ..reasons import Reason
+from ..relation_names import FOLLOWER, LEADER
 from .history import PoseHistory
 from .network import LaneCodes, codes_of
 
@@ -25,7 +26,7 @@ from .network import LaneCodes, codes_of
 @dataclass(frozen=True)
 class StepRelations:
     """One sampled instant's relations: ``ego``, ``target`` (registry indices) and ``relation``
-    (codes of :data:`vvlp_sumo.relations.RELATIONS`) per relation, with what their rows need:
+    (codes of :data:`vvlp_sumo.relation_names.RELATIONS`) per relation, with what their rows need:
     the vehicles' positions ``e``, ``g`` into ``idx`` (the vehicles considered, registry
     indices), their centres [m] and angles [rad] (SUMO's), lengths [m] and edge codes."""
 
@@ -122,7 +123,7 @@ def relation_rows(
     e, g, rel, centre, angle, length = rels.e, rels.g, rels.relation, rels.centre_xy_m, rels.angle_rad, rels.length_m
     ego, target = rels.ego, rels.target
     gap = ctx["leader_gap_m"]
-    gap_m = np.where(rel == relations.LEADER, gap[ego], np.where(rel == relations.FOLLOWER, gap[target], np.nan))
+    gap_m = np.where(rel == LEADER, gap[ego], np.where(rel == FOLLOWER, gap[target], np.nan))
     dxy = relations.relative_xy(centre, angle, e, g)
     equipped = np.asarray(reg.equipped, bool)
     reason = plugin.link_reasons(ego, target)

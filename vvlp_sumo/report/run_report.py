@@ -26,7 +26,7 @@ import pyarrow.parquet as pq
 from ..metrics import CM_LEVEL_M
 from ..reasons import Reason
 from ..recorder import RunData, read_run
-from ..relations import RELATIONS
+from ..relation_names import RELATIONS
 from ..style import method_colours
 
 PAIR = ["ego", "target", "ego_face", "target_face"]

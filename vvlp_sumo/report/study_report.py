@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..errors import VvlpError
 from ..reasons import Reason
-from ..relations import RELATIONS
+from ..relation_names import RELATIONS
 
 SHARES = ("in_view", "fix", "cm_level")
 SHARE_LABELS = {"in_view": "link in view", "fix": "fix", "cm_level": "cm-level fix"}
