@@ -121,7 +121,7 @@ MUTATIONS = (
     ),
     Mutation(
         "written_estimates_without_context",
-        "estimate rows written to a run's table lose their SUMO context columns (as a study's join rows do)",
+        "estimate rows written to a run's table built as a study's join rows (no SUMO context, truth, errors or names)",
         (
             (
                 "vvlp_sumo/cosim/runner.py",
