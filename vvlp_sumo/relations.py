@@ -1,8 +1,10 @@
 """Traffic relations between vehicles: which vehicle is whose leader, follower, adjacent-lane
 neighbour or oncoming vehicle (the cases a fleet availability study asks about).
 
-Pure numpy on one instant's poses (no SUMO calls): the runner passes SUMO's own leader relation
-(``vehicle.getLeader`` within the receivers' range) and each vehicle's edge and lane index.
+On one instant's poses, no SUMO calls (numpy, a k-d tree of the centres and one compiled pass
+over the pairs in range): the runner passes SUMO's own leader relation (``vehicle.getLeader``
+within the receivers' range) and each vehicle's edge and lane index. The names and codes are
+:mod:`vvlp_sumo.relation_names`'.
 
 Relations of an ego vehicle to a target (first match wins):
 
