@@ -83,8 +83,9 @@ def sumo_alone(cfg: str, duration_s: float) -> tuple[float, float]:
     return float(out.strip().splitlines()[-1]) / 3600, cpu
 
 
-def study(cfg: str, a) -> tuple[float, float, float]:
-    """(vehicle-hours, CPU seconds, wall seconds) of the whole study command."""
+def study(cfg: str, a) -> tuple[float, float, float, float]:
+    """(vehicle-hours, CPU seconds, wall seconds) of the whole study command, and its runs' own
+    CPU seconds (runs.csv's cpu_s)."""
     with tempfile.TemporaryDirectory(prefix="bench-study-") as tmp:
         path = Path(tmp) / "study.toml"
         seeds = ", ".join(str(s) for s in range(a.runs))
@@ -96,7 +97,7 @@ def study(cfg: str, a) -> tuple[float, float, float]:
         cmd = [sys.executable, "-m", "vvlp_sumo", "study", "run", str(path), "--out", f"{tmp}/out"]
         _, cpu_s, wall_s = measured([*cmd, "--processes", str(a.processes), "--quiet"])
         runs = pd.read_csv(f"{tmp}/out/runs.csv")
-        return runs["vehicle_s"].sum() / 3600, cpu_s, wall_s
+        return runs["vehicle_s"].sum() / 3600, cpu_s, wall_s, runs["cpu_s"].sum()
 
 
 def main() -> int:
@@ -119,7 +120,7 @@ def main() -> int:
         # SUMO alone before and after the study: the machine's speed drifts over minutes, and the
         # mean of the two brackets the study's moment
         before = sumo_alone(cfg, a.duration)
-        veh_h, cpu_s, wall_s = study(cfg, a)
+        veh_h, cpu_s, wall_s, runs_cpu_s = study(cfg, a)
         after = sumo_alone(cfg, a.duration)
         sumo_rate = (before[0] + after[0]) / ((before[1] + after[1]) / 3600)
         study_rate = veh_h / (cpu_s / 3600)
@@ -127,7 +128,8 @@ def main() -> int:
         print(
             f"round {r + 1}: SUMO alone {before[0]:.2f} vehicle-h in {before[1]:.1f} / {after[1]:.1f} CPU-s "
             f"(before / after); study ({a.runs} runs, {a.fidelity}) {veh_h:.2f} vehicle-h in {cpu_s:.1f} CPU-s "
-            f"({wall_s:.1f} s, sampled every {a.sample_interval or 'step'}); "
+            f"({wall_s:.1f} s, sampled every {a.sample_interval or 'step'}; the runs' own {runs_cpu_s:.1f}, "
+            f"the rest {cpu_s - runs_cpu_s:.1f}: driver, forkserver, the workers' starts and ends); "
             f"vehicle-hours per CPU-hour: SUMO alone {sumo_rate:.0f}, study {study_rate:.0f} "
             f"(study / SUMO alone {ratios[-1]:.2f})"
         )

@@ -104,9 +104,13 @@ def write_study_report(out_dir: str | Path, method: str | None = None) -> tuple[
     axes = varied_axes(summary)
     veh_h = runs["vehicle_s"].fillna(0).sum() / 3600
     wall_h = runs["wall_s"].fillna(0).sum() / 3600
+    # (the runs' own CPU, SUMO's included: the study's driver and worker starts come on top;
+    # studies of earlier versions have no cpu_s)
+    cpu_h = runs["cpu_s"].fillna(0).sum() / 3600 if "cpu_s" in runs else 0.0
     lines += [
         f"simulated {veh_h:.2f} vehicle-hours in {wall_h * 3600:.0f} s of run wall time"
-        + (f" ({veh_h / wall_h:.0f} vehicle-hours per run-wall-hour)" if wall_h > 0 else ""),
+        + (f" ({veh_h / wall_h:.0f} vehicle-hours per run-wall-hour)" if wall_h > 0 else "")
+        + (f" and {cpu_h * 3600:.0f} CPU-s of the runs ({veh_h / cpu_h:.0f} per run-CPU-hour)" if cpu_h > 0 else ""),
         "",
         f"Shares of relation-instants (pooled over seeds and the runs of each setting; every axis the "
         f"study varied kept apart); {CM_NOTE}:",

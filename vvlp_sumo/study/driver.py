@@ -86,6 +86,7 @@ def write_result(out: Path, spec: RunSpec, result: dict) -> None:
         "status": result["status"],
         "error": result["error"],
         "wall_s": result.get("wall_s"),
+        "cpu_s": result.get("cpu_s"),
         "sim_s": result.get("sim_s"),
         "vehicle_s": result.get("vehicle_s"),
         "warm_state": result.get("warm_state"),
@@ -182,7 +183,7 @@ def aggregate(out: Path, study: Study) -> dict[str, pd.DataFrame]:
         run_id = spec.run_id
         meta = read_meta(out, run_id) or {"status": "missing", "error": None}
         cols = _run_columns(spec)
-        rows.append(cols | {k: meta.get(k) for k in ("status", "error", "wall_s", "sim_s", "vehicle_s")})
+        rows.append(cols | {k: meta.get(k) for k in ("status", "error", "wall_s", "cpu_s", "sim_s", "vehicle_s")})
         if meta.get("status") != "complete":
             continue
         for name in RUN_TABLES:

@@ -54,9 +54,9 @@ def execute_run(
     spec: RunSpec, scratch_dir: str | None = None, warm_dir: str | None = None, in_memory: bool = True
 ) -> dict:
     """Run ``spec``; returns ``{"run_id", "status" ("complete" / "failed"), "error", "tables"
-    (name -> DataFrame, complete runs), "wall_s", "sim_s", "vehicle_s", "log",
-    "runs_before_in_process"}`` (the last: 0 where the run had its process to itself,
-    :data:`_RUNS_IN_PROCESS`).
+    (name -> DataFrame, complete runs), "wall_s", "cpu_s" (the process's CPU time over the run,
+    SUMO's inside it included: libsumo), "sim_s", "vehicle_s", "log", "runs_before_in_process"}``
+    (the last: 0 where the run had its process to itself, :data:`_RUNS_IN_PROCESS`).
 
     The run folder is written to a temporary folder under ``scratch_dir`` (removed afterwards:
     the study keeps the run's tables, docs/studies.md). What SUMO (and the run) print goes to a
@@ -73,7 +73,7 @@ def execute_run(
     ``relation_pairs_only``: on a city a third of the candidate pairs); the tables are the
     same."""
     global _RUNS_IN_PROCESS
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     run_id = spec.run_id
     result_before = _RUNS_IN_PROCESS
     _RUNS_IN_PROCESS += 1
@@ -91,7 +91,7 @@ def execute_run(
         shutil.rmtree(out, ignore_errors=True)
         if own_warm:
             shutil.rmtree(own_warm, ignore_errors=True)
-    result["wall_s"] = time.perf_counter() - t0
+    result["wall_s"], result["cpu_s"] = time.perf_counter() - t0, time.process_time() - c0
     return result
 
 

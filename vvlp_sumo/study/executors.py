@@ -43,7 +43,14 @@ EXECUTORS = ("local", "ray")
 
 def failed(spec: RunSpec, error: str) -> dict:
     """The result of a run that did not return one (its worker died)."""
-    return {"run_id": spec.run_id, "status": "failed", "error": error, "tables": {}, "wall_s": float("nan")}
+    return {
+        "run_id": spec.run_id,
+        "status": "failed",
+        "error": error,
+        "tables": {},
+        "wall_s": float("nan"),
+        "cpu_s": float("nan"),
+    }
 
 
 #: how often a worker checks that its driver is still there where the kernel cannot tell it [s]
