@@ -117,9 +117,10 @@ def test_report_and_resume_on_a_corrupt_part(tmp_path, command):
 def test_sigterm_ends_a_run_like_ctrl_c_and_it_resumes(tmp_path):
     """SIGTERM mid-run: exit 130, the manifest says interrupted, the parts written are kept; the
     resumed run's tables equal, row for row, those of the same run done in one go."""
-    # (10 s: about 1.5 s of wall time between the third part and the end, so that the signal
-    # lands mid-run also on a loaded machine)
-    args = ["run", "platoon", "--duration", "10", "--methods", "hybrid,fused", "--chunk-rows", "40", "--quiet"]
+    # (30 s of 40-row parts: ~290 parts over ~2.4 s of the loop's wall time here, so that the
+    # signal sent after the third lands mid-run also on a loaded machine; a 10 s run's ~0.8 s
+    # loop let it land after the end, in the report, on a loaded CI machine)
+    args = ["run", "platoon", "--duration", "30", "--methods", "hybrid,fused", "--chunk-rows", "40", "--quiet"]
     whole, out = tmp_path / "whole", tmp_path / "term"
     assert cli(*args, "--out", str(whole)).returncode == 0
     proc = spawn(*args, "--out", str(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
