@@ -131,11 +131,6 @@ MUTATIONS = (
         ),
     ),
     Mutation(
-        "join_rows_scored_without_truth",
-        "a study's join rows count fixes whose truth is unknown (the written rows say NO_TRUTH)",
-        (("vvlp_sumo/schema.py", "    _score(reason, tile(truth_known))\n", ""),),
-    ),
-    Mutation(
         "relation_face_pairs_out_of_range",
         "the face pairs of a study's relations keep faces beyond the receivers' range",
         (

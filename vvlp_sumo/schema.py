@@ -257,13 +257,24 @@ def estimates_block(
     track velocity (the others' columns NaN)."""
     n, k = len(pairs.ego), len(fixes)
     tile = lambda a: _tile(a, k)
+    # the columns a study's join reads, built once (a fix without a truth is NO_TRUTH there too)
+    joined = join_rows_block(
+        time_s,
+        pairs,
+        fixes,
+        np.isfinite(truth_xy_m[:, 0] + truth_xy_m[:, 1]),
+        sqrt_crlb_m,
+        mobility_error_m,
+        registry_ids,
+    )
+    faces = _face_dtype()
     cols = {
-        "time_s": tile(time_s),
-        "ego": tile(pairs.ego),
-        "target": tile(pairs.target),
-        "ego_face": tile(pairs.ego_face),
-        "target_face": tile(pairs.target_face),
-        "method": categorical(np.repeat(np.arange(k), n), fixed_dtype(tuple(fixes))),
+        "time_s": joined["time_s"],
+        "ego": joined["ego"],
+        "target": joined["target"],
+        "ego_face": categorical(tile(pairs.ego_face), faces),
+        "target_face": categorical(tile(pairs.target_face), faces),
+        "method": joined["method"],
         "x_true_m": tile(truth_xy_m[:, 0]),
         "y_true_m": tile(truth_xy_m[:, 1]),
         "x_est_m": np.concatenate([f.x_m for f in fixes.values()]),
@@ -271,14 +282,13 @@ def estimates_block(
         **_velocity_columns(fixes, velocity_xy_m_s or {}, n),
         "error_m": np.ravel(error_m),
         "max_error_m": np.ravel(max_error_m),
-        "sqrt_crlb_m": np.ravel(sqrt_crlb_m),
-        "mobility_error_m": np.ravel(mobility_error_m),
-        "reason": np.concatenate([f.reason for f in fixes.values()]).astype(np.int8),
+        "sqrt_crlb_m": joined["sqrt_crlb_m"],
+        "mobility_error_m": joined["mobility_error_m"],
+        "reason": joined["reason"],
         "distance_m": tile(np.hypot(truth_xy_m[:, 0], truth_xy_m[:, 1])),
     }
-    _score(cols["reason"], np.isfinite(cols["x_true_m"] + cols["y_true_m"]))
     cols.update({key: tile(val) for key, val in context.items()})
-    return Block(cols | _names(cols, registry_ids))
+    return Block(cols)
 
 
 def join_rows_block(
@@ -353,13 +363,17 @@ def _tile(a, k: int):
 
 def _names(cols: dict, registry_ids: list) -> dict:
     """Vehicle and face columns (registry / face indices) as dictionary-encoded strings."""
-    vehicles = vehicle_dtype(registry_ids)
-    from .geometry import FACE_NAMES
-
-    faces = fixed_dtype(tuple(FACE_NAMES))
+    vehicles, faces = vehicle_dtype(registry_ids), _face_dtype()
     return {
         "ego": categorical(cols["ego"], vehicles),
         "target": categorical(cols["target"], vehicles),
         "ego_face": categorical(cols["ego_face"], faces),
         "target_face": categorical(cols["target_face"], faces),
     }
+
+
+def _face_dtype() -> pd.CategoricalDtype:
+    """The face columns' categories (:data:`vvlp_sumo.geometry.FACE_NAMES`)."""
+    from .geometry import FACE_NAMES
+
+    return fixed_dtype(tuple(FACE_NAMES))

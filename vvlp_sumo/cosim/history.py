@@ -181,11 +181,7 @@ class PoseHistory:
         Up to ``extrapolate_s`` after the latest snapshot, poses continue along the last step's
         motion (for the survey's running-fix convention, which needs a pose just ahead)."""
         times, dense = self._dense_all()  # (k,), (k, n, c)
-        t_s = np.broadcast_to(np.asarray(t_s, float), idx.shape)
-        k = np.clip(np.searchsorted(times, t_s, side="right") - 1, 0, len(times) - 2)
-        t0, t1 = times[k], times[k + 1]
-        f = np.where(t1 > t0, (t_s - t0) / np.where(t1 > t0, t1 - t0, 1.0), 0.0)
-        outside = (t_s < times[0] - 1e-9) | (t_s > times[-1] + extrapolate_s + 1e-9)
+        k, f, outside = _bracket(times, t_s, np.shape(idx), extrapolate_s)
         a, b = dense[k, idx], dense[k + 1, idx]
         out = a + (b - a) * f[:, None]
         d_ang = np.mod(b[:, 2] - a[:, 2] + np.pi, 2 * np.pi) - np.pi  # shortest turn
@@ -203,13 +199,10 @@ class PoseHistory:
         :meth:`state_at` is finite, read off the two snapshots around each time (no pose
         interpolated)."""
         times, dense = self._dense_all()
-        t_s = np.broadcast_to(np.asarray(t_s, float), np.shape(idx))
-        k = np.clip(np.searchsorted(times, t_s, side="right") - 1, 0, len(times) - 2)
-        t0, t1 = times[k], times[k + 1]
-        f = np.where(t1 > t0, (t_s - t0) / np.where(t1 > t0, t1 - t0, 1.0), 0.0)
+        k, f, outside = _bracket(times, t_s, np.shape(idx))
         a, b = np.isfinite(dense[k, idx, 0]), np.isfinite(dense[k + 1, idx, 0])
         known = np.where(f == 0.0, a, np.where(f == 1.0, b, a & b))  # (a snapshot's own time: its pose)
-        return known & (t_s >= times[0] - 1e-9) & (t_s <= times[-1] + 1e-9)
+        return known & ~outside
 
     def vehicles_at(self, t_s, idx: np.ndarray, extrapolate_s: float = 0.0) -> Vehicles:
         st = self.state_at(t_s, idx, extrapolate_s)
@@ -217,3 +210,16 @@ class PoseHistory:
         if st.shape[1] == 4:
             return Vehicles(st[:, 0], st[:, 1], st[:, 2], length, width, height, inset)
         return Vehicles(st[:, 0], st[:, 1], st[:, 2], length, width, height, inset, st[:, 4], st[:, 5])
+
+
+def _bracket(times: np.ndarray, t_s, shape: tuple, extrapolate_s: float = 0.0):
+    """For times ``t_s`` (one, or one per row of ``shape``) among the snapshots' ``times``: the
+    snapshot before each (k, with k + 1 after it), the fraction of the way to the next (0 at a
+    snapshot's own time), and whether it lies outside the snapshots (up to ``extrapolate_s``
+    after the latest is inside)."""
+    t_s = np.broadcast_to(np.asarray(t_s, float), shape)
+    k = np.clip(np.searchsorted(times, t_s, side="right") - 1, 0, len(times) - 2)
+    t0, t1 = times[k], times[k + 1]
+    f = np.where(t1 > t0, (t_s - t0) / np.where(t1 > t0, t1 - t0, 1.0), 0.0)
+    outside = (t_s < times[0] - 1e-9) | (t_s > times[-1] + extrapolate_s + 1e-9)
+    return k, f, outside

@@ -488,14 +488,11 @@ class VlpPlugin:
         mobility = np.stack(
             [np.zeros_like(p["mobility_m"]) if v in p["velocity"] else p["mobility_m"] for v in p["fixes"]]
         )
+        ps, t_ref = p["pairs"], pair_stage.error_reference_s(self.cfg, p["time_s"])
         if not self.keep_table:  # the truth at the error reference scores a fix: known or not
-            ps = p["pairs"]
-            t_ref = pair_stage.error_reference_s(self.cfg, p["time_s"])
             known = self.history.known_at(t_ref, ps.ego) & self.history.known_at(t_ref, ps.target)
             return schema.join_rows_block(p["time_s"], ps, p["fixes"], known, sqrt_crlb, mobility, registry_ids)
         if self.stage.bound_only:  # no fixes, no errors: the truth at the error reference only
-            ps = p["pairs"]
-            t_ref = pair_stage.error_reference_s(self.cfg, p["time_s"])
             truth = self._tx1_face_xy(ps.ego, ps.target, ps.ego_face, ps.target_face, t_ref)
             nan = np.full(len(t_ref), np.nan)
             errors = [(nan, nan)] * len(p["fixes"])
@@ -508,7 +505,7 @@ class VlpPlugin:
             ]
         return schema.estimates_block(
             p["time_s"],
-            p["pairs"],
+            ps,
             p["fixes"],
             truth,
             np.stack([e[0] for e in errors]),
