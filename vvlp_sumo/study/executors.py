@@ -10,7 +10,7 @@ driver (:mod:`.driver`) writes the results, so workers need no access to the stu
   reproducible only in a process of its own. Workers are forked from a server process that
   imported vvlp-sumo and libsumo once and never simulates (multiprocessing's ``forkserver``,
   :data:`WORKER_IMPORTS`), so a run does not pay an interpreter's start with those imports
-  (~1-1.5 CPU-s); where there is no forkserver (Windows) each is spawned. (Not
+  (~1-1.5 CPU-s) nor numba's first load (~0.3 CPU-s); where there is no forkserver (Windows) each is spawned. (Not
   ``max_tasks_per_child``: it can deadlock on the Pythons this package supports, CPython
   gh-115634.) A worker that dies (a crash inside SUMO) fails only its own run, which is
   retried in a new process up to ``retries`` times. Workers die with the driver, however it
@@ -57,14 +57,9 @@ def failed(spec: RunSpec, error: str) -> dict:
 PARENT_POLL_S = 1.0
 
 
-#: What the forkserver imports before it forks workers (:func:`worker_context`): what a run imports
-WORKER_IMPORTS = (
-    "libsumo",
-    "vvlp_sumo.study.execute",
-    "vvlp_sumo.cosim.runner",
-    "vvlp_sumo.cosim.warm_start",
-    "vvlp_sumo.positioning",
-)
+#: What the forkserver imports before it forks workers (:func:`worker_context`): what a run
+#: imports, and numba's compiler tables (:mod:`.worker_preload`)
+WORKER_IMPORTS = ("vvlp_sumo.study.worker_preload",)
 
 
 def worker_context():
