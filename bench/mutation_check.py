@@ -766,8 +766,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/study/availability.py",
-                'cell_x_m=np.floor(table["ego_x_m"].to_numpy(float) / cell_m) * cell_m,',
-                'cell_x_m=np.trunc(table["ego_x_m"].to_numpy(float) / cell_m) * cell_m,',
+                "x, y = (np.floor(np.asarray(table[c], float) / cell_m) * cell_m for c in",
+                "x, y = (np.trunc(np.asarray(table[c], float) / cell_m) * cell_m for c in",
             ),
         ),
     ),
@@ -1162,6 +1162,11 @@ MUTATIONS = (
                 "whole = g * n_m + code",
             ),
         ),
+    ),
+    Mutation(
+        "counted_shares_flag_once_per_group",
+        "a study run's share counts mark a group once it has a flagged row instead of counting them",
+        (("vvlp_sumo/study/method_counts.py", "out[k, g] += 1", "out[k, g] = 1"),),
     ),
     Mutation(
         "counted_outages_unsorted",

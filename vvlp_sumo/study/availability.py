@@ -339,17 +339,18 @@ def shares(av: pd.DataFrame, by: list[str]) -> pd.DataFrame:
 class GroupKey:
     """The groups of :func:`shares`: each row's key, its columns' codes in mixed radix (the
     first column most significant; rows with a missing value left out), counted densely where
-    the key space is small, else over the sorted keys present. ``groups`` the keys present (in
-    order), ``n`` their rows, :meth:`share` a column's mean per group, :meth:`columns` the
-    groups' values per column."""
+    the key space is small, else over the sorted keys present. ``frame``: a DataFrame, or a
+    mapping of column name to equally long arrays, Series or categoricals. ``groups`` the keys
+    present (in order), ``n`` their rows, :meth:`share` a column's mean per group,
+    :meth:`positions` each kept row's group, :meth:`columns` the groups' values per column."""
 
-    def __init__(self, frame: pd.DataFrame, by: list[str]):
+    def __init__(self, frame, by: list[str]):
         self.by, self.sizes, self.levels = list(by), [], []
-        key, valid = np.zeros(len(frame), np.int64), None
+        key, valid = np.zeros(len(frame[by[0]]) if by else len(frame), np.int64), None
         for c in by:
             col = frame[c]
             if isinstance(col.dtype, pd.CategoricalDtype):
-                k, level = col.cat.codes.to_numpy(), col.dtype
+                k, level = np.asarray(categorical_codes(col)), col.dtype
             else:
                 k, level = pd.factorize(col, sort=True)
             size = len(level.categories) if isinstance(level, pd.CategoricalDtype) else len(level)
@@ -370,6 +371,14 @@ class GroupKey:
         else:
             self.groups, self._index = np.unique(key, return_inverse=True)
             self.n, self._space = np.bincount(self._index).astype(np.int64), None
+
+    def positions(self) -> np.ndarray:
+        """Each kept row's group: its position in ``groups``."""
+        if self._space is None:
+            return self._index
+        at = np.full(self._space, -1, np.int64)
+        at[self.groups] = np.arange(self.groups.size)
+        return at[self._index]
 
     def take(self, values: np.ndarray) -> np.ndarray:
         """``values`` (one per row) of the rows with a key."""
@@ -416,10 +425,15 @@ def per_cell(av: pd.DataFrame, cell_m: float = CELL_M) -> pd.DataFrame:
 
 def with_cells(table: pd.DataFrame, cell_m: float = CELL_M) -> pd.DataFrame:
     """``table`` with the map cell of its ego's centre (:func:`per_cell`)."""
-    return table.assign(
-        cell_x_m=np.floor(table["ego_x_m"].to_numpy(float) / cell_m) * cell_m,
-        cell_y_m=np.floor(table["ego_y_m"].to_numpy(float) / cell_m) * cell_m,
-    )
+    x, y = cells_of(table, cell_m)
+    return table.assign(cell_x_m=x, cell_y_m=y)
+
+
+def cells_of(table, cell_m: float = CELL_M) -> tuple[np.ndarray, np.ndarray]:
+    """The lower-left corner [m] of the map cell of each row's ego centre (:func:`per_cell`;
+    ``table`` a DataFrame or a mapping of its columns)."""
+    x, y = (np.floor(np.asarray(table[c], float) / cell_m) * cell_m for c in ("ego_x_m", "ego_y_m"))
+    return x, y
 
 
 def versus(av: pd.DataFrame, column: str, edges) -> pd.DataFrame:
@@ -435,14 +449,27 @@ def versus(av: pd.DataFrame, column: str, edges) -> pd.DataFrame:
 def binned(table: pd.DataFrame, column: str, edges) -> tuple[pd.DataFrame, list[str]]:
     """The rows of ``table`` inside the bins of :func:`versus` with their bins (``bin_lo``,
     ``bin_hi``), and the columns :func:`versus` groups them by."""
+    inside, lo, hi = bins_of(table, column, edges)
+    out = table[inside].assign(bin_lo=lo, bin_hi=hi)
+    return out, versus_groups(table)
+
+
+def bins_of(table, column: str, edges) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which rows of ``table`` (a DataFrame or a mapping of its columns) lie inside the bins
+    (lo, hi] of :func:`versus` (the first bin includes its lower edge), and the lower and upper
+    edges of those rows' bins."""
     values = np.degrees(np.arctan2(table["dx_m"], table["dy_m"])) if column == "bearing_deg" else table[column]
-    edges = np.asarray(edges, float)
-    i = np.searchsorted(edges, np.asarray(values, float), side="left") - 1
-    i = np.where(np.asarray(values) == edges[0], 0, i)  # the first bin includes its lower edge
+    values, edges = np.asarray(values, float), np.asarray(edges, float)
+    i = np.searchsorted(edges, values, side="left") - 1
+    i = np.where(values == edges[0], 0, i)  # the first bin includes its lower edge
     inside = (i >= 0) & (i < edges.size - 1)
-    out = table[inside].assign(bin_lo=edges[i[inside]], bin_hi=edges[i[inside] + 1])
+    return inside, edges[i[inside]], edges[i[inside] + 1]
+
+
+def versus_groups(table) -> list[str]:
+    """The columns :func:`versus` groups ``table``'s binned rows by."""
     conditions = [c for c in ("weather", "daylight") if c in table.columns]
-    return out, ["relation", "method", *conditions, "bin_lo", "bin_hi"]
+    return ["relation", "method", *conditions, "bin_lo", "bin_hi"]
 
 
 #: the columns of :func:`outages`

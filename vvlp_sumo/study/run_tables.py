@@ -63,42 +63,60 @@ def count_tables(ra: av.RelationAvailability | None, sample_s: float) -> dict[st
     if ra is None:  # the definition's empty tables
         return run_tables(pd.DataFrame({c: [] for c in av.AVAILABILITY_COLUMNS}), sample_s)
     frame = ra.frame
+    every = np.arange(len(frame))
+    columns = {c: frame[c].array for c in ("relation", "weather", "daylight", "road_class")}
+
+    def versus(column: str, edges) -> pd.DataFrame:
+        inside, lo, hi = av.bins_of(frame, column, edges)
+        rows = np.flatnonzero(inside)
+        binned = {c: v[rows] for c, v in columns.items()} | {"bin_lo": lo, "bin_hi": hi}
+        return _method_shares(ra, binned, rows, av.versus_groups(frame))
+
+    cell_x, cell_y = av.cells_of(frame)
     return {
-        "summary": _method_shares(ra, frame, SHARE_GROUPS["summary"]),
-        "gap": _method_shares(ra, *av.binned(frame, "gap_m", av.GAP_BINS_M)),
-        "bearing": _method_shares(ra, *av.binned(frame, "bearing_deg", av.BEARING_BINS_DEG)),
-        "map": _method_shares(ra, _with_bins(frame), SHARE_GROUPS["map"]),
-        "road": _method_shares(ra, frame, SHARE_GROUPS["road"]),
-        "cells": _method_shares(ra, av.with_cells(frame), SHARE_GROUPS["cells"]),
+        "summary": _method_shares(ra, columns, every, SHARE_GROUPS["summary"]),
+        "gap": versus("gap_m", av.GAP_BINS_M),
+        "bearing": versus("bearing_deg", av.BEARING_BINS_DEG),
+        "map": _method_shares(ra, columns | _map_bins(frame), every, SHARE_GROUPS["map"]),
+        "road": _method_shares(ra, columns, every, SHARE_GROUPS["road"]),
+        "cells": _method_shares(ra, columns | {"cell_x_m": cell_x, "cell_y_m": cell_y}, every, SHARE_GROUPS["cells"]),
         "outages": _method_outages(ra, sample_s),
     }
 
 
 def _with_bins(table: pd.DataFrame) -> pd.DataFrame:
     """``table`` with the lower edges of its relative position's map bins (NaN outside)."""
-    return table.assign(dx_lo_m=_bin_lo(table["dx_m"], MAP_DX_BINS_M), dy_lo_m=_bin_lo(table["dy_m"], MAP_DY_BINS_M))
+    return table.assign(**_map_bins(table))
 
 
-def _bin_lo(values: pd.Series, edges) -> np.ndarray:
+def _map_bins(table) -> dict[str, np.ndarray]:
+    """The lower edges of the map bins of each row's relative position (NaN outside)."""
+    return {"dx_lo_m": _bin_lo(table["dx_m"], MAP_DX_BINS_M), "dy_lo_m": _bin_lo(table["dy_m"], MAP_DY_BINS_M)}
+
+
+def _bin_lo(values, edges) -> np.ndarray:
     """Lower edge of each value's bin [lo, hi) over ``edges`` (NaN outside)."""
     edges = np.asarray(edges, float)
-    i = np.searchsorted(edges, values.to_numpy(float), side="right") - 1
+    i = np.searchsorted(edges, np.asarray(values, float), side="right") - 1
     return np.where((i >= 0) & (i < edges.size - 1), edges[np.clip(i, 0, edges.size - 1)], np.nan)
 
 
-def _method_shares(ra: av.RelationAvailability, frame: pd.DataFrame, by: list[str]) -> pd.DataFrame:
-    """:func:`.availability.shares` over ``by`` of the availability table, from ``frame`` (rows of
-    ``ra.frame``, its index their positions, with any binned columns ``by`` names): the groups
-    of the other columns keyed once, each method's shares counted on them; rows in the order
-    of the whole key (the method's codes at its place in ``by``)."""
+def _method_shares(ra: av.RelationAvailability, columns: dict, rows: np.ndarray, by: list[str]) -> pd.DataFrame:
+    """:func:`.availability.shares` over ``by`` of the availability table, for the rows ``rows``
+    of ``ra.frame`` with their group ``columns`` (the frame's, binned ones included, each one
+    value per row of ``rows``): the groups of the other columns keyed once, each method's
+    shares counted on them in one pass (:func:`.method_counts.flag_counts`); rows in the
+    order of the whole key (the method's codes at its place in ``by``)."""
+    from .method_counts import flag_counts
+
     pos = by.index("method")
-    groups = av.GroupKey(frame, [c for c in by if c != "method"])
-    rows = frame.index.to_numpy()
+    groups = av.GroupKey(columns, [c for c in by if c != "method"])
+    g, rows = groups.positions(), groups.take(rows)
     order = [ra.methods.index(name) for name in ra.method_dtype.categories]  # the methods by code
     n_g, n_m = groups.groups.size, len(order)
-    fix = np.stack([groups.share(ra.fix[m][rows]) for m in order])  # (method code, group)
-    cm = np.stack([groups.share(ra.cm_level[m][rows]) for m in order])
-    in_view = groups.share(frame["in_view"].to_numpy(bool))
+    fix = flag_counts(g, rows, ra.fix, n_g)[order] / groups.n  # (method code, group)
+    cm = flag_counts(g, rows, ra.cm_level, n_g)[order] / groups.n
+    in_view = flag_counts(g, rows, ra.frame["in_view"].to_numpy(bool)[None, :], n_g)[0] / groups.n
     # the whole key: the groups' key split at the method's place, the method's code inserted
     below = int(np.prod(groups.sizes[pos:], dtype=np.int64))
     g, code = np.tile(groups.groups, n_m), np.repeat(np.arange(n_m), n_g)
