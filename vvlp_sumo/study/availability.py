@@ -35,7 +35,7 @@ import pandas as pd
 from ..metrics import CM_LEVEL_M  # the survey's cm-level: mean + std of the error < 10 cm
 from ..reasons import Reason
 from ..recorder import categorical_codes, concat_blocks, concat_frames
-from ..schema import Block, time_key
+from ..schema import Block, fixed_dtype, time_key
 
 #: Bins of the availability-versus-gap table [m] (the receivers' default range is 50 m); the
 #: first, (-10, 0], holds leaders overlapping their follower (SUMO's negative gaps on junctions
@@ -148,7 +148,7 @@ def relation_availability(relations, estimates, methods: list[str], sort_names: 
     reason = np.where(in_view, np.where(cm, Reason.OK, reason), link_reason).astype(np.int8)
     frame = {c: columns[c] for c in RELATION_COLUMNS}
     frame = pd.DataFrame(frame) if sort_names else Block(frame)
-    return RelationAvailability(frame, list(methods), fix, cm, reason, pd.CategoricalDtype(sorted(methods)))
+    return RelationAvailability(frame, list(methods), fix, cm, reason, fixed_dtype(tuple(sorted(methods))))
 
 
 class StepJoin:
@@ -263,22 +263,30 @@ def _pair_instant_keys(time_s, ego: np.ndarray, target: np.ndarray, instants: np
 class _PairFixes:
     """Per (instant, ego, target) key and method index: whether some face pair has a fix, a
     cm-level one, and the smallest reason of those without a fix (NOT_CM_LEVEL where a fix
-    misses the criterion). ``keys``: key * n_methods + method, sorted."""
+    misses the criterion). ``keys``: the keys present, sorted; ``fix``, ``cm``, ``reason`` and
+    ``found`` (the method has rows for the key) (methods, keys)."""
 
-    def __init__(self, keys: np.ndarray, fix: np.ndarray, cm: np.ndarray, reason: np.ndarray, n_methods: int):
-        self.keys, self.fix, self.cm, self.reason, self.n_methods = keys, fix, cm, reason, n_methods
+    def __init__(self, keys: np.ndarray, fix: np.ndarray, cm: np.ndarray, reason: np.ndarray, found: np.ndarray):
+        self.keys, self.fix, self.cm, self.reason, self.found = keys, fix, cm, reason, found
+        self.n_methods = fix.shape[0]
+
+    @classmethod
+    def empty(cls, n_methods: int, keys: np.ndarray | None = None) -> "_PairFixes":
+        """Tables for ``keys`` (sorted; default none) with nothing found yet."""
+        keys = np.zeros(0, np.int64) if keys is None else keys
+        none = np.zeros((n_methods, keys.size), bool)
+        return cls(keys, none, none.copy(), np.full(none.shape, Reason.OK, np.int8), none.copy())
 
     def lookup_all(self, keys: np.ndarray):
         """(fix, cm_level, reason, found), each (methods, keys), of each key (-1: none) and
-        method index."""
+        method index: one search per key, its methods' entries side by side."""
         shape = (self.n_methods, keys.size)
         if self.keys.size == 0:
             none = np.zeros(shape, bool)
             return none, none.copy(), np.full(shape, Reason.OK, np.int8), none.copy()
-        wanted = keys[None, :] * self.n_methods + np.arange(self.n_methods)[:, None]
-        i = np.minimum(np.searchsorted(self.keys, wanted), self.keys.size - 1)
-        found = (keys >= 0)[None, :] & (self.keys[i] == wanted)
-        return found & self.fix[i], found & self.cm[i], np.where(found, self.reason[i], Reason.OK), found
+        i = np.minimum(np.searchsorted(self.keys, keys), self.keys.size - 1)
+        found = ((keys >= 0) & (self.keys[i] == keys))[None, :] & self.found[:, i]
+        return found & self.fix[:, i], found & self.cm[:, i], np.where(found, self.reason[:, i], Reason.OK), found
 
 
 def _method_codes(col, methods: list[str]) -> np.ndarray:
@@ -297,8 +305,7 @@ def _fixes_per_pair(
     over each pair's face pairs."""
     n_m = len(methods)
     if _rows(estimates) == 0:
-        empty = np.zeros(0, np.int64)
-        return _PairFixes(empty, empty.astype(bool), empty.astype(bool), empty.astype(np.int8), n_m)
+        return _PairFixes.empty(n_m)
     keys = _pair_instant_keys(estimates["time_s"], *codes, instants, n_vehicles)
     method = _method_codes(estimates["method"], methods)
     keep = (keys >= 0) & (method >= 0)
@@ -311,13 +318,20 @@ def _fixes_per_pair(
     order = np.argsort(combined, kind="stable")
     combined, ok, cm, reason = combined[order], ok[keep][order], cm[keep][order], reason[keep][order]
     if combined.size == 0:
-        return _PairFixes(combined, ok, cm, reason, n_m)
+        return _PairFixes.empty(n_m)
     first = np.flatnonzero(np.r_[True, combined[1:] != combined[:-1]])
     any_fix = np.logical_or.reduceat(ok, first)
     # the smallest reason of the face pairs without a fix; a fix that misses the criterion: NOT_CM_LEVEL
     min_reason = np.minimum.reduceat(np.where(ok, np.iinfo(np.int8).max, reason), first)
     min_reason = np.where(any_fix, Reason.NOT_CM_LEVEL, min_reason).astype(np.int8)
-    return _PairFixes(combined[first], any_fix, np.logical_or.reduceat(cm, first), min_reason, n_m)
+    # one column per key present, one row per method (a method without rows for a key: not found)
+    pair, m = combined[first] // n_m, combined[first] % n_m
+    new_key = np.r_[True, pair[1:] != pair[:-1]]
+    slot = np.cumsum(new_key) - 1
+    out = _PairFixes.empty(n_m, pair[new_key])
+    out.fix[m, slot], out.cm[m, slot], out.reason[m, slot] = any_fix, np.logical_or.reduceat(cm, first), min_reason
+    out.found[m, slot] = True
+    return out
 
 
 def shares(av: pd.DataFrame, by: list[str]) -> pd.DataFrame:
