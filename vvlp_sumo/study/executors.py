@@ -10,9 +10,9 @@ driver (:mod:`.driver`) writes the results, so workers need no access to the stu
   reproducible only in a process of its own. Workers are forked from a server process that
   imported vvlp-sumo and libsumo once and never simulates (multiprocessing's ``forkserver``,
   :data:`WORKER_IMPORTS`), so a run does not pay an interpreter's start with those imports
-  (~1-1.5 CPU-s) nor numba's first load (~0.3 CPU-s); where there is no forkserver (Windows) each is spawned. (Not
-  ``max_tasks_per_child``: it can deadlock on the Pythons this package supports, CPython
-  gh-115634.) A worker that dies (a crash inside SUMO) fails only its own run, which is
+  (~1-1.5 CPU-s) nor numba's first load (~0.3 CPU-s); where there is no forkserver (Windows)
+  each is spawned. (Not ``max_tasks_per_child``: it can deadlock on the Pythons this package
+  supports, CPython gh-115634.) A worker that dies (a crash inside SUMO) fails only its own run, which is
   retried in a new process up to ``retries`` times. Workers die with the driver, however it
   ends (SIGKILL included): :func:`die_with_parent`.
 * ``ray``: Ray tasks with ``max_calls=1`` (a new worker process per run) and Ray's own
