@@ -1169,6 +1169,17 @@ MUTATIONS = (
         (("vvlp_sumo/study/method_counts.py", "out[k, g] += 1", "out[k, g] = 1"),),
     ),
     Mutation(
+        "outage_cdf_lower_corner",
+        "the study report's outage CDF drawn at each duration's share before its own outages",
+        (
+            (
+                "vvlp_sumo/report/study_report.py",
+                "np.r_[1, np.cumsum(counts)] / values.size",
+                "np.r_[1, np.cumsum(counts) - counts + 1] / values.size",
+            ),
+        ),
+    ),
+    Mutation(
         "counted_outages_unsorted",
         "a study run's counted outages left method by method instead of in pair and begin order",
         (

@@ -117,3 +117,18 @@ def test_implausible_fixes_are_kept_but_not_counted(tmp_path):
     assert (n, availability, implausible) == (4, 0.75, 0.25)
     assert median == pytest.approx(0.02, rel=0.02)
     assert (tmp_path / "error_cdf.png").is_file()
+
+
+def test_the_outage_cdf_drawn_per_distinct_duration_is_the_empirical_cdf():
+    """The study report's outage CDF (one corner per distinct duration) is, at every duration
+    and between them, the share of outages at most that long, and starts at 1 / n."""
+    from vvlp_sumo.report.study_report import _cdf_steps
+
+    rng = np.random.default_rng(3)
+    d = 0.25 * rng.integers(1, 40, 2000)  # whole numbers of 0.25 s instants: many ties
+    x, y = _cdf_steps(d)
+    assert (x[0], y[0]) == (d.min(), 1 / d.size) and x.size == np.unique(d).size + 1
+    q = np.r_[np.unique(d), np.unique(d) + 0.1]
+    drawn = y[np.searchsorted(x, q, side="right") - 1]  # a post-step line's height at q
+    np.testing.assert_array_equal(drawn, (d[None, :] <= q[:, None]).sum(axis=1) / d.size)
+    assert _cdf_steps(np.zeros(0))[0].size == 0

@@ -339,8 +339,8 @@ def _outage_figure(outages: pd.DataFrame, method: str, path: Path) -> Path:
     if len(t) == 0:
         ax.text(0.5, 0.5, "no outages", ha="center", transform=ax.transAxes)
     for reason, g in t.groupby("reason") if len(t) else []:
-        d = np.sort(g["duration_s"].to_numpy())
-        ax.step(d, np.arange(1, d.size + 1) / d.size, where="post", label=f"{Reason(int(reason)).name} ({d.size})")
+        x, y = _cdf_steps(g["duration_s"].to_numpy())
+        ax.step(x, y, where="post", label=f"{Reason(int(reason)).name} ({len(g)})")
     ax.set_xscale("log")
     ax.set_xlabel("outage duration [s] (runs of sampled instants without a cm-level fix)")
     ax.set_ylabel("CDF")
@@ -348,6 +348,17 @@ def _outage_figure(outages: pd.DataFrame, method: str, path: Path) -> Path:
     if len(t):
         ax.legend(fontsize=7, title="reason at the outage's start (count)", title_fontsize=7)
     return _save(fig, f"{method}: cm-level outages, all relations and runs (censored ones included)", path)
+
+
+def _cdf_steps(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The empirical CDF of ``values`` as the corners of a post-step line: the same line as one
+    point per value (sorted, i / n), but one point per distinct value (outages last whole
+    numbers of sampled instants: a few hundred distinct durations among a study's millions),
+    after the first value's own point 1 / n."""
+    u, counts = np.unique(values, return_counts=True)
+    if u.size == 0:
+        return u, u.astype(float)
+    return np.r_[u[0], u], np.r_[1, np.cumsum(counts)] / values.size
 
 
 def _map_figure(amap: pd.DataFrame, method: str, path: Path) -> Path:
