@@ -47,8 +47,8 @@ def main() -> None:
     ):
         model = ChannelModel.from_config(cfg)
         s0, s1 = (
-            LinkGeometry(g0.tx_xyz_m[:n_links], g0.tx_boresight_xy[:n_links]),
-            LinkGeometry(g1.tx_xyz_m[:n_links], g1.tx_boresight_xy[:n_links]),
+            LinkGeometry(g0.tx_xyz_m[:n_links], g0.tx_boresight[:n_links]),
+            LinkGeometry(g1.tx_xyz_m[:n_links], g1.tx_boresight[:n_links]),
         )
         base = cpu_seconds(lambda: link_signals(s0, s1, model))
         sig = link_signals(s0, s1, model)

@@ -439,8 +439,8 @@ MUTATIONS = (
         (
             (
                 "vvlp_sumo/channel.py",
-                "boresight_cos[i] = -(x * bore[i, 0] + y * bore[i, 1]) / d",
-                "boresight_cos[i] = (x * bore[i, 0] + y * bore[i, 1]) / d",
+                "boresight_cos[i] = -along / d",
+                "boresight_cos[i] = along / d",
             ),
         ),
     ),
@@ -1167,6 +1167,17 @@ MUTATIONS = (
         "counted_shares_flag_once_per_group",
         "a study run's share counts mark a group once it has a flagged row instead of counting them",
         (("vvlp_sumo/study/method_counts.py", "out[k, g] += 1", "out[k, g] = 1"),),
+    ),
+    Mutation(
+        "horizontal_frames_on_grades",
+        "the receivers' and lights' frames stay horizontal on a sloped road instead of pitching with the vehicle",
+        (
+            (
+                "vvlp_sumo/geometry.py",
+                "    if v.slope_rad is None:\n        return None\n    s = np.asarray(v.slope_rad, float)",
+                "    if True:\n        return None\n    s = np.asarray(v.slope_rad, float)",
+            ),
+        ),
     ),
     Mutation(
         "outage_cdf_lower_corner",

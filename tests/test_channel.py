@@ -188,3 +188,31 @@ def test_lambertian_intensity_from_the_boresight_cosine_equals_the_angles_formul
     fast, slow = PHYS.pattern.intensity_toward(geom), PHYS.pattern.intensity_w_per_sr(h, v)
     assert (slow == 0).sum() > 50 and (slow > 0).sum() > 50  # both sides of the lamp
     np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=0)
+
+
+def test_a_tilted_boresight_gives_the_lamp_frame_angles_of_its_pitch():
+    """A lamp 10 m ahead of the receiver, its boresight pitched up by p = 7 deg (a target on a
+    steeper grade than the ego): the receiver lies p below the boresight (v = -p, h = 0, cos
+    phi = cos p); 2 m to the side as well, h and v follow from the lamp's own axes (lateral b x z
+    / |b x z|, up = lateral x b), and a 3-D boresight with no tilt gives the 2-D one's angles."""
+    from vvlp_sumo.channel import LinkGeometry
+
+    p = np.radians(7.0)
+    tilted = np.array([[0.0, -np.cos(p), np.sin(p)]])
+    ahead = LinkGeometry(np.array([[0.0, 10.0, 0.0]]), tilted)
+    h, v = ahead.tx_frame_angles_rad()
+    np.testing.assert_allclose([h[0], v[0], ahead.boresight_cos[0]], [0.0, -p, np.cos(p)], atol=1e-15)
+    side = LinkGeometry(np.array([[2.0, 10.0, 0.3]]), tilted)
+    d = -side.tx_xyz_m[0]  # TX -> RX
+    b = tilted[0]
+    lateral = np.cross(b, [0.0, 0.0, 1.0]) / np.hypot(b[0], b[1])
+    up = np.cross(lateral, b)
+    h, v = side.tx_frame_angles_rad()
+    np.testing.assert_allclose(h[0], np.arctan2(d @ lateral, d @ b), atol=1e-15)
+    np.testing.assert_allclose(v[0], np.arctan2(d @ up, np.hypot(d @ lateral, d @ b)), atol=1e-15)
+    np.testing.assert_allclose(side.boresight_cos[0], d @ b / np.linalg.norm(d), atol=1e-15)
+    flat = np.array([[0.3, -0.9539392014169457, 0.0]])
+    pos = np.array([[2.0, 10.0, 0.3]])
+    three, two = LinkGeometry(pos, flat), LinkGeometry(pos, flat[:, :2])
+    for got, want in zip(three.tx_frame_angles_rad(), two.tx_frame_angles_rad()):
+        np.testing.assert_allclose(got, want, atol=1e-15)

@@ -205,7 +205,7 @@ def test_range_follows_the_lens_fov_bearing_the_usable_fov():
         model = ChannelModel.from_config(cfg)
         geom = LinkGeometry(
             np.concatenate([aimed_geometry(5.0, b, 1).tx_xyz_m for b in (50.0, 56.0, 62.0)]),
-            np.concatenate([aimed_geometry(5.0, b, 1).tx_boresight_xy for b in (50.0, 56.0, 62.0)]),
+            np.concatenate([aimed_geometry(5.0, b, 1).tx_boresight for b in (50.0, 56.0, 62.0)]),
         )
         m = measure_links(link_signals(geom, None, model), model, np.random.default_rng(1))
         assert list(m.range_reason) == [Reason.OK, Reason.OK, Reason.OUT_OF_FOV], fidelity

@@ -438,3 +438,40 @@ def test_pair_keys_decode_to_their_vehicles(ego, target):
             key = pair_stage.pair_keys(np.array([ego]), np.array([target]), np.array([ef]), np.array([tf]))
             e, g = pair_stage.key_vehicles(key)
             assert (int(e[0]), int(g[0])) == (ego, target)
+
+
+def test_on_a_constant_grade_the_frames_pitch_with_the_vehicles_and_fixes_are_unbiased():
+    """A follower 20 m behind a leader's front bumper (horizontally) on one 12 deg grade, both at
+    rest: the receivers and lights are fixed to the pitched bodies, so the ego's frame is the
+    road's. TX 1 lies at y = 20 / cos(12 deg) - L along the grade (the rear face L along it
+    behind the bumper), in the ego's x-y plane (both lights at one height above the road); the
+    hybrid fixes it within 5 predicted range stds. Horizontal frames would see the slant range
+    as a longitudinal bias of y (1 / cos s - 1) = 34 cm (the stds are ~9 mm)."""
+    from vvlp_sumo.geometry import (
+        FRONT,
+        REAR,
+        PairSet,
+        face_normals,
+        face_pair_geometry,
+        face_pitch_rad,
+        unit_positions,
+    )
+
+    s, y_bumper = np.radians(12.0), 20.0
+    cars = [("ego", 0.0, 0.0, 0.0, 0.0), ("target", 0.0, y_bumper, 0.0, 0.0)]
+    plugin, idx, times = pipeline(cars, methods="hybrid", z_m=[0.0, y_bumper * np.tan(s)], slope_deg=[12.0, 12.0])
+    assert plugin.estimate(times, idx, np.ones(2, bool)) == [2] * len(times)
+    cur = plugin.current
+    row = int(np.flatnonzero((cur["pairs"].ego == idx[0]) & (cur["pairs"].ego_face == FRONT))[0])
+    along = y_bumper / np.cos(s) - LENGTH_M
+    np.testing.assert_allclose(cur["tx1_xy_m"][row], [0.0, along], atol=1e-9)
+    tx, _, _ = face_pair_geometry(
+        unit_positions(v := plugin.history.vehicles_at(np.zeros(2), idx)), face_normals(v), np.array([0]),
+        np.array([1]), PairSet(*(np.array([a]) for a in (idx[0], idx[1], FRONT, REAR))), face_pitch_rad(v),
+    )  # fmt: skip
+    np.testing.assert_allclose(tx[0, :, 2], 0.0, atol=1e-12)
+    fix, range_std = cur["fixes"]["hybrid"], cur["measurements"].range_std_m[row]
+    tolerance = 5 * np.nanmax(range_std)
+    assert along * (1 / np.cos(s) - 1) > 5 * tolerance  # the horizontal frames' bias would show
+    assert fix.reason[row] == Reason.OK
+    assert abs(fix.y_m[row] - along) < tolerance and abs(fix.x_m[row]) < tolerance

@@ -53,13 +53,14 @@ class LinkGeometry:
     """Links in the receiver-face frame (arrays of n links).
 
     ``tx_xyz_m``: TX position relative to the receiver [m], shape (n, 3).
-    ``tx_boresight_xy``: unit horizontal boresight of the TX in the same frame, shape (n, 2)
-    (flat road, A1: boresights are horizontal). A tail light facing the receiver of a parallel
-    follower has boresight (0, -1).
+    ``tx_boresight``: unit boresight of the TX in the same frame: (n, 2) horizontal (flat road,
+    A1), or (n, 3) where the frames are the vehicles' own, pitched with the road
+    (:func:`~vvlp_sumo.geometry.face_pair_geometry`; its z the tilt between the two vehicles'
+    pitches). A tail light facing the receiver of a parallel follower has boresight (0, -1).
     """
 
     tx_xyz_m: np.ndarray
-    tx_boresight_xy: np.ndarray
+    tx_boresight: np.ndarray
 
     @cached_property
     def _frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -67,7 +68,8 @@ class LinkGeometry:
         and numpy's arctan2 (SIMD), once per geometry: every stage asks for them."""
         tx = np.asarray(self.tx_xyz_m, float)
         shape = tx.shape[:-1]
-        bore = np.broadcast_to(np.asarray(self.tx_boresight_xy, float), shape + (2,)).reshape(-1, 2)
+        bore = np.asarray(self.tx_boresight, float)
+        bore = np.broadcast_to(bore, shape + bore.shape[-1:]).reshape(-1, bore.shape[-1])
         n = bore.shape[0]
         distance, boresight_cos, xy = np.empty(n), np.empty(n), np.empty((2, n))
         _geometry_arrays(tx.reshape(-1, 3), bore, distance, boresight_cos, xy)
@@ -84,17 +86,28 @@ class LinkGeometry:
         return self._frame[2]
 
     def tx_frame_angles_rad(self) -> tuple[np.ndarray, np.ndarray]:
-        """(h, v) of the TX->RX direction in the lamp's H-V frame (see optics.tx_patterns)."""
+        """(h, v) of the TX->RX direction in the lamp's H-V frame (see optics.tx_patterns).
+
+        The lamp's lateral axis is b x z (horizontal in the receiver's frame) over its length
+        b_h = |(b_x, b_y)|, its up axis lateral x b = (-b_x b_z / b_h, -b_y b_z / b_h, b_h): z
+        for a horizontal boresight. (With pitched frames, the lamp's roll about its boresight
+        relative to the receiver's frame, second order in pitch times yaw, is neglected.)"""
         # the angles of the (unnormalised) TX->RX vector -tx_xyz: atan2 needs no unit vector
-        t, b = self.tx_xyz_m, self.tx_boresight_xy
-        x, y = t[..., 0], t[..., 1]
+        t, b = self.tx_xyz_m, self.tx_boresight
+        x, y, z = t[..., 0], t[..., 1], t[..., 2]
         fwd = -(x * b[..., 0] + y * b[..., 1])  # along the boresight (sums over a length-2 axis
         lat = -(x * b[..., 1] - y * b[..., 0])  # are slow in numpy); lateral: along b x z_up
-        return np.arctan2(lat, fwd), np.arctan2(-t[..., 2], np.hypot(lat, fwd))
+        if b.shape[-1] == 2:
+            return np.arctan2(lat, fwd), np.arctan2(-z, np.hypot(lat, fwd))
+        b_h = np.hypot(b[..., 0], b[..., 1])
+        fwd = fwd - z * b[..., 2]
+        lat = lat / b_h
+        up = -(z * b_h - (x * b[..., 0] + y * b[..., 1]) * b[..., 2] / b_h)
+        return np.arctan2(lat, fwd), np.arctan2(up, np.hypot(lat, fwd))
 
     @property
     def boresight_cos(self) -> np.ndarray:
-        """cos phi of the TX->RX direction off the TX's (horizontal) boresight: its component
+        """cos phi of the TX->RX direction off the TX's boresight: its component
         along the boresight over the distance (= cos h cos v of :meth:`tx_frame_angles_rad`)."""
         return self._frame[1]
 
@@ -102,7 +115,7 @@ class LinkGeometry:
     def tx_heading_from_y_rad(self) -> np.ndarray:
         """Target heading relative to the face normal, from +y toward +x [rad]: the angle of the
         TX's *back* direction (-boresight). 0 for a parallel leading vehicle's tail light."""
-        return np.arctan2(-self.tx_boresight_xy[..., 0], -self.tx_boresight_xy[..., 1])
+        return np.arctan2(-self.tx_boresight[..., 0], -self.tx_boresight[..., 1])
 
 
 def facing_geometry(tx_xyz_m: np.ndarray) -> LinkGeometry:
@@ -401,13 +414,17 @@ def link_budget(
 @kernel
 def _geometry_arrays(tx, bore, distance, boresight_cos, xy):
     """Per link: the 3-D distance sqrt(x^2 + y^2 + z^2), cos phi off the TX's boresight (the
-    TX->RX direction -tx along the boresight over the distance) and the TX's (x, y) as two
-    contiguous rows (for numpy's arctan2)."""
+    TX->RX direction -tx along the boresight, (n, 2) horizontal or (n, 3), over the distance)
+    and the TX's (x, y) as two contiguous rows (for numpy's arctan2)."""
+    tilted = bore.shape[1] == 3
     for i in range(tx.shape[0]):
         x, y, z = tx[i, 0], tx[i, 1], tx[i, 2]
         d = np.sqrt(x * x + y * y + z * z)
         distance[i] = d
-        boresight_cos[i] = -(x * bore[i, 0] + y * bore[i, 1]) / d
+        along = x * bore[i, 0] + y * bore[i, 1]
+        if tilted:
+            along += z * bore[i, 2]
+        boresight_cos[i] = -along / d
         xy[0, i], xy[1, i] = x, y
 
 

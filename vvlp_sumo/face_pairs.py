@@ -2,7 +2,8 @@
 
 Geometry of a face pair is given in the ego face's receiver frame (origin at RX 1, x toward RX 2
 at (L, 0), y along the face normal, z up): the two TX positions (n, 2, 3) and the target face's
-horizontal boresight (n, 2). :func:`measure_face_pairs` runs channel -> measurements for the
+boresight (n, 2) horizontal, or (n, 3) in frames pitched with the road
+(:func:`~vvlp_sumo.geometry.face_pair_geometry`). :func:`measure_face_pairs` runs channel -> measurements for the
 four links of every pair (each link's noise includes the other TX's shot noise) and returns the
 direct measurements as (n, 2, 2) [rx, tx] arrays, the input of the position estimators.
 """
@@ -38,19 +39,21 @@ def heading_boresight(heading_rad: np.ndarray) -> np.ndarray:
     return np.stack([-np.sin(heading_rad), -np.cos(heading_rad)], -1)
 
 
-def face_link_geometry(tx_xyz_m: np.ndarray, boresight_xy: np.ndarray, rx_separation_m: np.ndarray) -> LinkGeometry:
+def face_link_geometry(tx_xyz_m: np.ndarray, boresight: np.ndarray, rx_separation_m: np.ndarray) -> LinkGeometry:
     """The 4 links (rx, tx) of n face pairs, flattened in (pair, rx, tx) order: each TX relative
-    to RX 1 at the origin or RX 2 at (L, 0, 0), with its face's boresight."""
+    to RX 1 at the origin or RX 2 at (L, 0, 0), with its face's boresight ((n, 2) or (n, 3))."""
     n = tx_xyz_m.shape[0]
-    rel, bore = np.empty((n, 2, 2, 3)), np.empty((n, 2, 2, 2))
+    boresight = np.asarray(boresight, float)
+    k = boresight.shape[-1]
+    rel, bore = np.empty((n, 2, 2, 3)), np.empty((n, 2, 2, k))
     _face_links(
         np.asarray(tx_xyz_m, float),
-        np.asarray(boresight_xy, float),
+        boresight,
         np.broadcast_to(np.asarray(rx_separation_m, float), (n,)),
         rel,
         bore,
     )
-    return LinkGeometry(rel.reshape(-1, 3), bore.reshape(-1, 2))
+    return LinkGeometry(rel.reshape(-1, 3), bore.reshape(-1, k))
 
 
 @kernel
@@ -61,7 +64,8 @@ def _face_links(tx, boresight, L, rel, bore):
                 rel[i, r, t, 0] = tx[i, t, 0] - (L[i] if r == 1 else 0.0)
                 rel[i, r, t, 1] = tx[i, t, 1] - 0.0
                 rel[i, r, t, 2] = tx[i, t, 2] - 0.0
-                bore[i, r, t, 0], bore[i, r, t, 1] = boresight[i, 0], boresight[i, 1]
+                for c in range(boresight.shape[1]):
+                    bore[i, r, t, c] = boresight[i, c]
 
 
 def measure_face_pairs(
@@ -84,7 +88,7 @@ def measure_face_pairs(
 
 def face_budgets(
     tx_xyz_m: np.ndarray,
-    boresight_xy: np.ndarray,
+    boresight: np.ndarray,
     rx_separation_m: np.ndarray,
     model: ChannelModel,
     weather: str | None = None,
@@ -94,7 +98,7 @@ def face_budgets(
     share one instant's budget between two windows, one's end and the next one's start), in
     ``weather`` and ``daylight`` (default: the configured ones)."""
     n = tx_xyz_m.shape[0]
-    g = face_link_geometry(tx_xyz_m, boresight_xy, np.broadcast_to(np.asarray(rx_separation_m, float), (n,)))
+    g = face_link_geometry(tx_xyz_m, boresight, np.broadcast_to(np.asarray(rx_separation_m, float), (n,)))
     return g, link_budget(g, model, weather, daylight)
 
 

@@ -63,8 +63,17 @@ class Vehicles:
     def left(self) -> np.ndarray:
         return np.stack([-np.cos(self.angle_rad), np.sin(self.angle_rad)], -1)
 
+    @property
+    def horizontal_length_m(self) -> np.ndarray:
+        """The length's horizontal extent [m]: SUMO lays a vehicle along its lane, pitched with
+        the road, so its rear lies length cos(slope) behind the front bumper horizontally (and
+        length sin(slope) below it, :func:`face_heights_m`); the length on a flat network."""
+        if self.slope_rad is None:
+            return self.length_m
+        return np.asarray(self.length_m, float) * np.cos(np.asarray(self.slope_rad, float))
+
     def centre_xy(self) -> np.ndarray:
-        return np.stack([self.x_m, self.y_m], -1) - self.heading * (self.length_m / 2)[:, None]
+        return np.stack([self.x_m, self.y_m], -1) - self.heading * (self.horizontal_length_m / 2)[:, None]
 
 
 def face_normals(v: Vehicles) -> np.ndarray:
@@ -73,10 +82,21 @@ def face_normals(v: Vehicles) -> np.ndarray:
     return np.stack([h, -h], axis=1)
 
 
+def face_pitch_rad(v: Vehicles) -> np.ndarray | None:
+    """(n, 2 faces) elevation of each face's outward normal [rad]: the vehicle is pitched with
+    the road (SUMO's slope, uphill positive), so its front normal points up the grade by the
+    slope and its rear normal down by it; None on a flat network (no slope)."""
+    if v.slope_rad is None:
+        return None
+    s = np.asarray(v.slope_rad, float)
+    return np.stack([s, -s], axis=1)
+
+
 def face_heights_m(v: Vehicles) -> np.ndarray:
     """(n, 2 faces) height of each face's lights [m]: the ground z under the face plus the light
     height; the rear face lies length x sin(slope) below the front bumper on an uphill road (the
-    vehicle's pitch is the road's). A flat network (no z): the light height."""
+    vehicle's pitch is the road's; horizontally length x cos(slope) behind it,
+    :attr:`Vehicles.horizontal_length_m`). A flat network (no z): the light height."""
     height = np.asarray(v.light_height_m, float)
     if v.ground_z_m is None:
         return np.stack([height, height], -1)
@@ -98,7 +118,7 @@ def unit_positions(v: Vehicles) -> np.ndarray:
         f(v.y_m),
         np.sin(angle),
         np.cos(angle),
-        f(v.length_m),
+        f(v.horizontal_length_m),
         f(v.width_m),
         f(v.light_inset_m),
         f(face_heights_m(v)),
@@ -137,7 +157,7 @@ def _vehicle_frame(v: Vehicles) -> tuple[np.ndarray, np.ndarray]:
 
 def _unit_xy(v: Vehicles, h: np.ndarray, left: np.ndarray, rear: np.ndarray, unit: np.ndarray) -> np.ndarray:
     """:func:`unit_xy` in the vehicles' frame (``h``, ``left``); ``rear`` per row."""
-    base = np.stack([v.x_m, v.y_m], -1) - h * np.where(rear, v.length_m, 0.0)[:, None]
+    base = np.stack([v.x_m, v.y_m], -1) - h * np.where(rear, v.horizontal_length_m, 0.0)[:, None]
     # front face: unit 0 at +l; rear face: unit 0 at -l (each face's unit 0 is on its left)
     side = np.where(rear, -1.0, 1.0) * np.where(unit == 0, 1.0, -1.0)
     return base + (side * (v.width_m / 2 - v.light_inset_m))[:, None] * left
@@ -161,19 +181,32 @@ def vector_to_face_frame(vec_xy: np.ndarray, normal_xy: np.ndarray) -> np.ndarra
 
 def tx1_in_face_frame(ego: Vehicles, target: Vehicles, ego_face: np.ndarray, target_face: np.ndarray) -> np.ndarray:
     """(n, 2) the target's TX 1 in the ego face's receiver frame, one (ego, target) per row:
-    the points of :func:`unit_xy` through :func:`to_face_frame`."""
+    the points of :func:`unit_xy` through :func:`to_face_frame`; on a network with slopes in
+    the ego face's pitched frame (:func:`face_pair_geometry`): y = cos p (d . n) + sin p dz
+    with the lights' height difference dz (:func:`face_heights_m`)."""
+    rows = np.arange(len(ego_face))
     origin = unit_xy(ego, ego_face, np.zeros_like(ego_face))  # RX 1
-    normal = face_normals(ego)[np.arange(len(ego_face)), ego_face]
+    normal = face_normals(ego)[rows, ego_face]
     tx1 = unit_xy(target, target_face, np.full_like(ego_face, TX_ORDER[0]))
     flat = lambda xy: np.column_stack([xy, np.zeros(len(xy))])  # (2-D: z = 0)
-    return to_face_frame(flat(tx1), flat(origin), normal)[:, :2]
+    xy = to_face_frame(flat(tx1), flat(origin), normal)[:, :2]
+    pitch = face_pitch_rad(ego)
+    if pitch is None:
+        return xy
+    p = pitch[rows, ego_face]
+    dz = face_heights_m(target)[rows, target_face] - face_heights_m(ego)[rows, ego_face]
+    return np.column_stack([xy[:, 0], np.cos(p) * xy[:, 1] + np.sin(p) * dz])
 
 
-def face_to_world_xy(xy_face: np.ndarray, origin_xy: np.ndarray, normal_xy: np.ndarray) -> np.ndarray:
+def face_to_world_xy(
+    xy_face: np.ndarray, origin_xy: np.ndarray, normal_xy: np.ndarray, pitch_rad: np.ndarray | None = None
+) -> np.ndarray:
     """Face-frame points (n, 2) back to the world frame (origin (n, 2), normal (n, 2)): the
-    inverse of :func:`to_face_frame` in the road plane."""
+    inverse of :func:`to_face_frame` in the road plane; with the faces' pitch (n,), the
+    horizontal projection of a point of the pitched frame's x-y plane (y cos p along n)."""
     right = np.stack([normal_xy[:, 1], -normal_xy[:, 0]], -1)
-    return origin_xy + xy_face[:, :1] * right + xy_face[:, 1:2] * normal_xy
+    along = xy_face[:, 1:2] if pitch_rad is None else xy_face[:, 1:2] * np.cos(pitch_rad)[:, None]
+    return origin_xy + xy_face[:, :1] * right + along * normal_xy
 
 
 def _dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -344,22 +377,32 @@ class PairSet:
 
 
 def face_pair_geometry(
-    units: np.ndarray, normals: np.ndarray, pairs_ego_pos: np.ndarray, pairs_tgt_pos: np.ndarray, ps: PairSet
+    units: np.ndarray,
+    normals: np.ndarray,
+    pairs_ego_pos: np.ndarray,
+    pairs_tgt_pos: np.ndarray,
+    ps: PairSet,
+    pitch_rad: np.ndarray | None = None,
 ):
-    """TX positions (n, 2, 3) and target boresight (n, 2) in the ego face frames, rx separation,
-    from the vehicles' unit positions (m, face, unit, 3) and face normals (m, face, 2)."""
+    """TX positions (n, 2, 3) and target boresight in the ego face frames, rx separation, from
+    the vehicles' unit positions (m, face, unit, 3), face normals (m, face, 2) and, on a network
+    with slopes, the faces' pitch (m, face) (:func:`face_pitch_rad`).
+
+    Flat (no pitch): the frames are horizontal and the boresight is (n, 2). Pitched: each face
+    frame is the vehicle's own, its y the outward normal tilted by the face's pitch, x the
+    face's (horizontal) right, z = x cross y; the boresight is the target face's tilted normal
+    in it, (n, 3) (:func:`_pitched_face_pair_geometry`)."""
     ef, gf = 2 * pairs_ego_pos + ps.ego_face, 2 * pairs_tgt_pos + ps.target_face
     n = len(ef)
-    tx, bore, sep = np.empty((n, 2, 3)), np.empty((n, 2)), np.empty(n)
-    _face_pair_geometry(
-        np.ascontiguousarray(units, float).reshape(-1, 2, 3),
-        np.ascontiguousarray(normals, float).reshape(-1, 2),
-        np.asarray(ef, np.int64),
-        np.asarray(gf, np.int64),
-        tx,
-        bore,
-        sep,
-    )
+    tx, sep = np.empty((n, 2, 3)), np.empty(n)
+    args = (np.ascontiguousarray(units, float).reshape(-1, 2, 3), np.ascontiguousarray(normals, float).reshape(-1, 2))
+    idx = (np.asarray(ef, np.int64), np.asarray(gf, np.int64))
+    if pitch_rad is None:
+        bore = np.empty((n, 2))
+        _face_pair_geometry(*args, *idx, tx, bore, sep)
+    else:
+        bore = np.empty((n, 3))
+        _pitched_face_pair_geometry(*args, np.ascontiguousarray(pitch_rad, float).reshape(-1), *idx, tx, bore, sep)
     return tx, bore, sep
 
 
@@ -381,6 +424,32 @@ def _face_pair_geometry(face_units, face_normal, ef, gf, tx, bore, sep):
             tx[i, t, 0], tx[i, t, 1], tx[i, t, 2] = dx * rx + dy * ry, dx * nx + dy * ny, dz
         bx, by = face_normal[g, 0], face_normal[g, 1]
         bore[i, 0], bore[i, 1] = bx * rx + by * ry, bx * nx + by * ny
+        sep[i] = np.hypot(face_units[e, 1, 0] - face_units[e, 0, 0], face_units[e, 1, 1] - face_units[e, 0, 1])
+
+
+@kernel
+def _pitched_face_pair_geometry(face_units, face_normal, face_pitch, ef, gf, tx, bore, sep):
+    """:func:`_face_pair_geometry` in pitched face frames: with the ego face's horizontal
+    normal n, pitch p (cos c, sin s): y = (c n, s), x = (n_y, -n_x, 0), z = x cross y =
+    (-s n, c); the target face's normal (c_g n_g, s_g) is its boresight. On a constant grade
+    both vehicles' frames are the flat road's, tilted: the TX lies in the ego's x-y plane
+    (lights of equal height) as on a flat road."""
+    for i in range(ef.size):
+        e, g = ef[i], gf[i]
+        nx, ny = face_normal[e, 0], face_normal[e, 1]
+        c, s = np.cos(face_pitch[e]), np.sin(face_pitch[e])
+        rx, ry = ny, -nx
+        for t in range(2):
+            u = TX_ORDER[t]
+            dx = face_units[g, u, 0] - face_units[e, 0, 0]
+            dy = face_units[g, u, 1] - face_units[e, 0, 1]
+            dz = face_units[g, u, 2] - face_units[e, 0, 2]
+            along = dx * nx + dy * ny
+            tx[i, t, 0], tx[i, t, 1], tx[i, t, 2] = dx * rx + dy * ry, c * along + s * dz, c * dz - s * along
+        cg, sg = np.cos(face_pitch[g]), np.sin(face_pitch[g])
+        bx, by, bz = cg * face_normal[g, 0], cg * face_normal[g, 1], sg
+        along = bx * nx + by * ny
+        bore[i, 0], bore[i, 1], bore[i, 2] = bx * rx + by * ry, c * along + s * bz, c * bz - s * along
         sep[i] = np.hypot(face_units[e, 1, 0] - face_units[e, 0, 0], face_units[e, 1, 1] - face_units[e, 0, 1])
 
 
@@ -513,7 +582,7 @@ def occluded_links(
         f(units),
         f(centres),
         f(heading),
-        f(v.length_m / 2),
+        f(v.horizontal_length_m / 2),
         f(v.width_m / 2),
         k,
         m,

@@ -230,7 +230,7 @@ class GuiView:
 
     def draw(self, current: dict, history, registry) -> None:
         """One frame from the plugin's latest instant (``current``) and the pose history."""
-        from ..geometry import TX_ORDER, face_normals, face_to_world_xy, unit_xy
+        from ..geometry import TX_ORDER, face_normals, face_pitch_rad, face_to_world_xy, unit_xy
 
         api, self._drawn = self.api, set()
         ego = self._pick_ego(current, registry) if current else None
@@ -247,13 +247,15 @@ class GuiView:
             ef = ps.ego_face[rows]
             origin = unit_xy(ve, ef, np.zeros_like(ef))  # RX 1: the face frame's origin
             nrm = face_normals(ve)[np.arange(rows.size), ef]
+            pitch = face_pitch_rad(ve)
+            pitch = None if pitch is None else pitch[np.arange(rows.size), ef]
             truth = unit_xy(vg, ps.target_face[rows], np.full_like(ef, TX_ORDER[0]))  # TX 1, world
             self._follow(np.vstack([v.centre_xy(), faces, truth]))
             errors = {m: np.inf for m in self._methods}
             a = np.linspace(0, 2 * np.pi, 13)[:-1]
             circle = MARKER_RADIUS_M * np.column_stack([np.cos(a), np.sin(a)])
             for m, f in fixes.items():
-                world = face_to_world_xy(np.column_stack([f.x_m[rows], f.y_m[rows]]), origin, nrm)
+                world = face_to_world_xy(np.column_stack([f.x_m[rows], f.y_m[rows]]), origin, nrm, pitch)
                 for j, r in enumerate(rows):
                     p = world[j]
                     if not np.all(np.isfinite(p)):

@@ -42,6 +42,7 @@ from ..geometry import (
     face_normals,
     face_pair_geometry,
     face_pairs_of,
+    face_pitch_rad,
     link_ends_xy,
     occluded_links,
     separated_levels,
@@ -256,6 +257,7 @@ class VlpPlugin:
             (block + e_pos).ravel(),
             (block + g_pos).ravel(),
             ps.tile(step.n_edges),
+            face_pitch_rad(step.v_e),  # the vehicles' own frames, pitched with the road
         )
         g, lb = face_budgets(tx_e, bore_e, sep_e, self.model, weather, daylight)
         start = slice(0, 4 * m_rows)
@@ -292,7 +294,11 @@ class VlpPlugin:
                     walls[:, underground[vis.ego] & underground[vis.target]] = False
                 blocked[:, visible] |= walls
         if self.history.has_height:  # a deck or a tunnel roof between two levels of the network
-            blocked |= separated_levels(tx1, sep).reshape(k_n, n, 2, 2)
+            # (by the world's heights: the links in horizontal face frames, not the pitched ones)
+            v_at = take_rows(step.v_e, at_times)
+            rows_at = (np.arange(k_n)[:, None] * step.n_veh + np.stack([e_pos, g_pos])[:, None]).reshape(2, -1)
+            tx_level, _, _ = face_pair_geometry(step.units_e[at_times], face_normals(v_at), *rows_at, ps.tile(k_n))
+            blocked |= separated_levels(tx_level, sep).reshape(k_n, n, 2, 2)
             # ... between the lights, or between the vehicles' own points on the network (SUMO's
             # positions: a lane shape steeper than any road joins two levels, docs/real_networks.md)
             v_e = step.v_e
