@@ -10,7 +10,8 @@ is on the left when looking outward along the face normal, unit 1 (RX 2) on the 
 target, a face's TX 1 is the unit on the viewer's left, i.e. unit 1 (``TX_ORDER``).
 
 Receiver-face frame of a face: origin at RX 1, x toward RX 2 (the right of the outward normal
-n), y = n, z up.
+n), y = n, z up; on a network with slopes the vehicle's own frame, pitched with the road (y the
+normal tilted by the face's pitch, z = x cross y: :func:`face_pair_geometry`).
 """
 
 from __future__ import annotations
