@@ -2,10 +2,11 @@
 
 Geometry of a face pair is given in the ego face's receiver frame (origin at RX 1, x toward RX 2
 at (L, 0), y along the face normal, z up): the two TX positions (n, 2, 3) and the target face's
-boresight (n, 2) horizontal, or (n, 3) in frames pitched with the road
-(:func:`~vvlp_sumo.geometry.face_pair_geometry`). :func:`measure_face_pairs` runs channel -> measurements for the
-four links of every pair (each link's noise includes the other TX's shot noise) and returns the
-direct measurements as (n, 2, 2) [rx, tx] arrays, the input of the position estimators.
+boresight, (n, 2) horizontal or (n, 3) in frames pitched with the road
+(:func:`~vvlp_sumo.geometry.face_pair_geometry`). :func:`measure_face_pairs` runs channel ->
+measurements for the four links of every pair (each link's noise includes the other TX's shot
+noise) and returns the direct measurements as (n, 2, 2) [rx, tx] arrays, the input of the
+position estimators.
 """
 
 from __future__ import annotations
