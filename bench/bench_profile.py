@@ -33,7 +33,7 @@ from vvlp_sumo.positioning import get_methods
 #: (label, file suffix, function name): the stages, in the pipeline's order
 STAGES = (
     ("SUMO step (libsumo)", "session.py", "step"),
-    ("snapshot: poses, lanes, leaders (TraCI reads)", "step_snapshot.py", "take"),
+    ("snapshot: poses, lanes, leaders (libsumo reads)", "step_snapshot.py", "take"),
     ("candidate face pairs (k-d tree)", "geometry.py", "candidate_face_pairs"),
     ("poses at the window edges (history)", "history.py", "vehicles_at"),
     ("face-pair geometry", "geometry.py", "face_pair_geometry"),
@@ -94,35 +94,37 @@ def line_profile(run, steps: int, min_share: float) -> None:
     print(f"| whole step | | {1000 * total * stats.unit / steps:.1f} | 100% | |")
 
 
-def stage_timers() -> dict[str, float]:
-    """Wrap every STAGES function (wherever vvlp_sumo imported it) with a wall clock; returns the
-    {function name: seconds} the wrappers add up."""
+def stage_timers() -> dict[tuple[str, str], float]:
+    """Wrap every STAGES function and the runner's step (wherever vvlp_sumo imported them) with a
+    wall clock; returns the {(file suffix, function name): seconds} the wrappers add up (keyed by
+    file too: the session's SUMO step and the runner's whole step share a name)."""
     import functools
     import sys
     import time
 
     spent: dict[str, float] = {}
 
-    def timed(fn):
+    def timed(fn, key):
         @functools.wraps(fn)
         def wrapper(*args, **kwargs):
             t0 = time.perf_counter()
             try:
                 return fn(*args, **kwargs)
             finally:
-                spent[fn.__name__] = spent.get(fn.__name__, 0.0) + time.perf_counter() - t0
+                spent[key] = spent.get(key, 0.0) + time.perf_counter() - t0
 
         return wrapper
 
-    wanted = {fn: suffix for _, suffix, fn in STAGES} | {"step": "runner.py"}
+    wanted = {(suffix, fn) for _, suffix, fn in STAGES} | {("runner.py", "step")}
     wrapped = {}
     for module in [m for name, m in sys.modules.items() if name.startswith("vvlp_sumo")]:
         holders = [module] + [c for c in vars(module).values() if isinstance(c, type)]
         for holder in holders:
             for name, obj in list(vars(holder).items()):
                 code = getattr(obj, "__code__", None)
-                if name in wanted and code is not None and code.co_filename.endswith(wanted[name]):
-                    wrapped.setdefault(obj, timed(obj))
+                key = next((k for k in wanted if k[1] == name and code and code.co_filename.endswith(k[0])), None)
+                if key is not None:
+                    wrapped.setdefault(obj, timed(obj, key))
                     setattr(holder, name, wrapped[obj])
     return spent
 
@@ -161,7 +163,8 @@ def main() -> None:
             pairs = sum(run.stats.pairs_per_instant[-a.steps * 10 :]) / (a.steps * 10)
             run.close()
             print(f"{a.fidelity}, {a.vehicles} vehicles, {pairs:.0f} face pairs per instant, {a.steps} steps, clocks")
-            stage_table({fn: spent.get(fn, 0.0) for _, _, fn in STAGES}, spent["step"], a.steps)
+            seconds = {fn: spent.get((sfx, fn), 0.0) for _, sfx, fn in STAGES}
+            stage_table(seconds, spent[("runner.py", "step")], a.steps)
             return
         prof = cProfile.Profile()
         prof.enable()
