@@ -1180,6 +1180,11 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "levels_of_pitched_frames",
+        "the level test of the lights reads the pitched face frames' heights instead of the world's",
+        (("vvlp_sumo/cosim/plugin.py", "separated_levels(tx1, sep, pitch)", "separated_levels(tx1, sep, None)"),),
+    ),
+    Mutation(
         "outage_cdf_lower_corner",
         "the study report's outage CDF drawn at each duration's share before its own outages",
         (

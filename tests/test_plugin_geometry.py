@@ -475,3 +475,55 @@ def test_on_a_constant_grade_the_frames_pitch_with_the_vehicles_and_fixes_are_un
     assert along * (1 / np.cos(s) - 1) > 5 * tolerance  # the horizontal frames' bias would show
     assert fix.reason[row] == Reason.OK
     assert abs(fix.y_m[row] - along) < tolerance and abs(fix.x_m[row]) < tolerance
+
+
+def test_the_levels_test_in_pitched_frames_is_the_worlds():
+    """Levels are the world's: an ego on a 10 deg grade and targets 8-30 m ahead at heights from
+    the same road to a deck 9.25 m above (none on a threshold). The level test of the TXs in the
+    ego's pitched frame, its pitch given, equals that of the same TXs in the horizontal frame, on
+    both sides of the thresholds; without the pitch it would not (a deck 5.75 m above 20 m
+    ahead: 16.0 deg in the world, 6.0 deg in the ego's frame)."""
+    from vvlp_sumo.geometry import (
+        FRONT,
+        REAR,
+        PairSet,
+        Vehicles,
+        face_normals,
+        face_pair_geometry,
+        face_pitch_rad,
+        separated_levels,
+        unit_positions,
+    )
+
+    ahead_m, above_m = (a.ravel() for a in np.meshgrid(np.linspace(8.0, 30.0, 12), np.linspace(0.25, 9.25, 19)))
+    n = ahead_m.size
+    ego_grade = np.radians(10.0)
+    # rows: the egos (at the origin, heading north), then the targets (their front bumpers
+    # LENGTH_M beyond their rear lights, on flat decks)
+    y = np.concatenate([np.zeros(n), ahead_m + LENGTH_M])
+    z = np.concatenate([np.zeros(n), above_m])
+    slope = np.concatenate([np.full(n, ego_grade), np.zeros(n)])
+    full = lambda value: np.full(2 * n, value)
+    v = Vehicles(full(0.0), y, full(0.0), full(LENGTH_M), full(WIDTH_M), full(HEIGHT_M), full(INSET_M), z, slope)
+    ps = PairSet(np.arange(n), np.arange(n, 2 * n), np.full(n, FRONT), np.full(n, REAR))
+    units, normals = unit_positions(v), face_normals(v)
+    pitch = face_pitch_rad(v)
+    tx_pitched, _, sep = face_pair_geometry(units, normals, ps.ego, ps.target, ps, pitch)
+    tx_flat, _, _ = face_pair_geometry(units, normals, ps.ego, ps.target, ps)
+    world = separated_levels(tx_flat, sep)
+    assert 0 < world.sum() < world.size  # both sides of the thresholds
+    np.testing.assert_array_equal(separated_levels(tx_pitched, sep, pitch[ps.ego, ps.ego_face]), world)
+    assert (separated_levels(tx_pitched, sep) != world).any()
+
+
+@pytest.mark.parametrize("target_z_m,linked", [(3.5, False), (2.0, True)], ids=["deck", "same-level"])
+def test_the_lights_levels_are_judged_by_the_worlds_heights_in_pitched_frames(target_z_m, linked):
+    """An ego climbing a 10 deg grade, a target 20 m ahead (front bumper) descending at 20 deg:
+    its rear lights lie 5 cos 20 deg = 4.70 m behind its bumper and 5 sin 20 deg = 1.71 m above
+    it. At 3.5 m they are 5.21 m above the ego's front lights over 15.30 m (18.8 deg: another
+    level; the network points, 3.5 m apart, are not): no link either way, although in the ego's
+    pitched frame they are only 2.47 m up. At 2.0 m (3.71 m above) the pair keeps its links."""
+    cars = [("ego", 0.0, 0.0, 0.0, 0.0), ("target", 0.0, 20.0, 0.0, 0.0)]
+    plugin, idx, times = pipeline(cars, z_m=[0.0, target_z_m], slope_deg=[10.0, -20.0])
+    counts = plugin.estimate(times, idx, np.ones(2, bool))
+    assert counts == ([2] if linked else [0]) * len(times)

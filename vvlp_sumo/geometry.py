@@ -616,15 +616,24 @@ def link_ends_xy(
     return rx.reshape(-1, 2), tx.reshape(-1, 2)
 
 
-def separated_levels(tx_xyz_m: np.ndarray, rx_separation_m: np.ndarray) -> np.ndarray:
+def separated_levels(
+    tx_xyz_m: np.ndarray, rx_separation_m: np.ndarray, pitch_rad: np.ndarray | None = None
+) -> np.ndarray:
     """(n, 2 rx, 2 tx) True where a link's ends lie on different levels of the road network
     (:data:`LEVEL_SEPARATION_M`, :data:`MAX_ROAD_GRADE_DEG`): ``tx_xyz_m`` (n, 2 tx, 3) the TXs in
-    the receiver-face frame (origin RX 1, RX 2 at (L, 0, 0), z up), ``rx_separation_m`` (n,) L."""
+    the receiver-face frame (origin RX 1, RX 2 at (L, 0, 0)), ``rx_separation_m`` (n,) L and, in
+    frames pitched with the road (:func:`face_pair_geometry`), the ego faces' pitch (n,): the
+    levels are the world's, so y and z are turned back about the (horizontal) x axis to the
+    horizontal distance along the normal and the height difference."""
     tx = np.asarray(tx_xyz_m, float)
+    along, dz = tx[..., 1], tx[..., 2]
+    if pitch_rad is not None:
+        c, s = np.cos(pitch_rad)[:, None], np.sin(pitch_rad)[:, None]
+        along, dz = c * along - s * dz, s * along + c * dz
     out = np.empty(tx.shape[:1] + (2, 2), bool)
     for rx, x0 in enumerate((0.0, 1.0)):  # both receivers of a face share its height
-        dh = np.hypot(tx[..., 0] - x0 * np.asarray(rx_separation_m, float)[:, None], tx[..., 1])
-        out[:, rx] = different_levels(dh, tx[..., 2])
+        dh = np.hypot(tx[..., 0] - x0 * np.asarray(rx_separation_m, float)[:, None], along)
+        out[:, rx] = different_levels(dh, dz)
     return out
 
 

@@ -294,16 +294,14 @@ class VlpPlugin:
                     walls[:, underground[vis.ego] & underground[vis.target]] = False
                 blocked[:, visible] |= walls
         if self.history.has_height:  # a deck or a tunnel roof between two levels of the network
-            # (by the world's heights: the links in horizontal face frames, not the pitched ones)
-            v_at = take_rows(step.v_e, at_times)
-            rows_at = (np.arange(k_n)[:, None] * step.n_veh + np.stack([e_pos, g_pos])[:, None]).reshape(2, -1)
-            tx_level, _, _ = face_pair_geometry(step.units_e[at_times], face_normals(v_at), *rows_at, ps.tile(k_n))
-            blocked |= separated_levels(tx_level, sep).reshape(k_n, n, 2, 2)
-            # ... between the lights, or between the vehicles' own points on the network (SUMO's
-            # positions: a lane shape steeper than any road joins two levels, docs/real_networks.md)
             v_e = step.v_e
             base = np.arange(step.n_edges - k_n, step.n_edges)[:, None] * step.n_veh  # the instants' first rows
             re, rg = (base + e_pos).ravel(), (base + g_pos).ravel()
+            pitch = face_pitch_rad(v_e)  # (the world's heights: the pitched frames turned back)
+            pitch = None if pitch is None else pitch[re, np.tile(ps.ego_face, k_n)]
+            blocked |= separated_levels(tx1, sep, pitch).reshape(k_n, n, 2, 2)
+            # ... between the lights, or between the vehicles' own points on the network (SUMO's
+            # positions: a lane shape steeper than any road joins two levels, docs/real_networks.md)
             dh = np.hypot(v_e.x_m[rg] - v_e.x_m[re], v_e.y_m[rg] - v_e.y_m[re])
             blocked |= different_levels(dh, v_e.ground_z_m[rg] - v_e.ground_z_m[re]).reshape(k_n, n, 1, 1)
         return blocked
