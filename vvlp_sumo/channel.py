@@ -100,9 +100,9 @@ class LinkGeometry:
         if b.shape[-1] == 2:
             return np.arctan2(lat, fwd), np.arctan2(-z, np.hypot(lat, fwd))
         b_h = np.hypot(b[..., 0], b[..., 1])
+        up = -(z * b_h + fwd * b[..., 2] / b_h)
         fwd = fwd - z * b[..., 2]
         lat = lat / b_h
-        up = -(z * b_h - (x * b[..., 0] + y * b[..., 1]) * b[..., 2] / b_h)
         return np.arctan2(lat, fwd), np.arctan2(up, np.hypot(lat, fwd))
 
     @property
