@@ -1185,6 +1185,17 @@ MUTATIONS = (
         (("vvlp_sumo/cosim/plugin.py", "separated_levels(tx1, sep, pitch)", "separated_levels(tx1, sep, None)"),),
     ),
     Mutation(
+        "vlp_across_state_load",
+        "a run from a saved state begins VLP before SUMO's first step from it (across the restored poses' turn)",
+        (
+            (
+                "vvlp_sumo/cosim/runner.py",
+                "        if self.session.loaded_state and self.t_s == t_open:",
+                "        if False:",
+            ),
+        ),
+    ),
+    Mutation(
         "outage_cdf_lower_corner",
         "the study report's outage CDF drawn at each duration's share before its own outages",
         (

@@ -2,6 +2,7 @@
 (``vvlp-sumo build-most``), run from a saved state. Needs ``../shared/data/most`` (GPL-3.0 inputs,
 never copied into the package): skipped with the reason when it is absent."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -43,15 +44,20 @@ def test_most_builds_with_heights_and_a_warm_start(most):
 
 @needs_most
 def test_a_warm_started_city_run_holds_the_tables_invariants(most, tmp_path):
-    """A bound run with relations from the saved state: VLP starts at the state's time without
-    a warm-up, there are vehicles and links, every OK row has a finite truth and bound, and no
-    relation pairs vehicles on different levels of the network."""
+    """A bound run with relations from the saved state: VLP starts one SUMO step after the
+    state's time (SUMO derives the restored poses again in that step) and lasts its duration,
+    there are vehicles and links, every OK row has a finite truth and bound, and no relation
+    pairs vehicles on different levels of the network."""
     out = tmp_path / "run"
     r = cli("run", str(most / "most_from_state.sumocfg"), "--duration", "1", "--fidelity", "bound",
             "--availability", "--out", str(out), "--quiet")  # fmt: skip
     assert r.returncode == 0, r.stderr
-    assert "VLP from 120.0 s to 121.0 s" in r.stdout
+    manifest = json.loads((out / "manifest.json").read_text())
+    step_s = manifest["step_length_s"]
+    assert manifest["vlp_begin_s"] == pytest.approx(120.0 + step_s, abs=1e-9)
+    assert manifest["vlp_end_s"] == pytest.approx(121.0 + step_s, abs=1e-9)
     est = read_table(out, "estimates")
+    assert est["time_s"].min() > 120.0 + step_s
     assert len(est) > 1000 and (est["reason"] == 0).sum() > 100
     assert check_run_folder(out) == {}
 
@@ -71,8 +77,6 @@ def test_sumo_teleports_are_taken_from_sumos_own_lists(tmp_path):
     out = tmp_path / "run"
     r = cli("run", str(tmp_path / "t.sumocfg"), "--duration", "12", "--methods", "hybrid", "--out", str(out), "--quiet")
     assert r.returncode == 0, r.stderr
-    import json
-
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["teleports"] >= 1, manifest
     assert check_run_folder(out) == {}

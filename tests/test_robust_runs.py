@@ -219,6 +219,9 @@ def test_runs_sharing_a_warm_cache_step_the_warm_up_once_and_equal_each_other(tm
     a, b = (read_run(tmp_path / d).table("estimates") for d in ("a", "b"))
     assert len(a) > 0
     pd.testing.assert_frame_equal(a, b)
+    # VLP begins after SUMO's first step from the loaded state (SUMO derives its poses again there)
+    manifest = json.loads((tmp_path / "b" / "manifest.json").read_text())
+    assert manifest["vlp_begin_s"] == pytest.approx(5.0 + manifest["step_length_s"], abs=1e-9)
     one_line_error(
         cli("run", "platoon", "--warm-cache", str(cache), "--out", str(tmp_path / "c")), "--warm-cache needs --begin"
     )

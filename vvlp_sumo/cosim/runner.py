@@ -173,10 +173,15 @@ class SumoRun:
             facts["availability_sample_s"] = self.clock.sample_interval_s or step_s  # (the relations' instants apart)
             facts["evaluated_pairs"] = "relations" if only_relations else "all"
             self.outputs.note(**facts, obstacle_polygons=len(shapes))
-        self.t_s = self.session.t_s
+        self.t_s = t_open = self.session.t_s
         while self.t_s < self.begin_s - 1e-9:  # warm-up: SUMO alone, no VLP
             self.t_s = self.session.step()
         while self.control is not None and not self.control.prepare(self):  # until its vehicles are in
+            self.t_s = self.session.step()
+        if self.session.loaded_state and self.t_s == t_open:
+            # SUMO derives a restored vehicle's pose again in its first step (the angle of one
+            # whose body reaches back onto another lane: standing cars turn by up to 37 deg on
+            # MoST); VLP begins after that step, not across a turn that never happened
             self.t_s = self.session.step()
         # VLP starts here: at --begin, or later where the scenario starts later (a loaded state)
         self.vlp_begin_s = self.t_s

@@ -55,6 +55,8 @@ class SumoSession:
         self._gui_proc = None
         #: SUMO's time [s] after the latest (possibly unfinished) step
         self.t_s = 0.0
+        #: whether SUMO began from a saved state (``load-state``, from the .sumocfg or an argument)
+        self.loaded_state = False
 
     def _arguments(self) -> list[str]:
         args = [
@@ -99,6 +101,7 @@ class SumoSession:
                 print("\n".join(sumo_errors), file=sys.stderr)
         self.api = api
         self.t_s = api.simulation.getTime()
+        self.loaded_state = api.simulation.getOption("load-state") != ""
         return api
 
     def step(self, finish: bool = True) -> float:
