@@ -183,7 +183,7 @@ class SumoRun:
             # whose body reaches back onto another lane: standing cars turn by up to 37 deg on
             # MoST); VLP begins after that step, not across a turn that never happened
             self.t_s = self.session.step()
-        # VLP starts here: at --begin, or later where the scenario starts later (a loaded state)
+        # VLP starts here: at --begin, or later where the scenario starts later (after a loaded state's first step)
         self.vlp_begin_s = self.t_s
         if self.outputs:
             self.outputs.note(vlp_begin_s=self.t_s)
