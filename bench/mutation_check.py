@@ -1266,6 +1266,11 @@ MUTATIONS = (
         "the vehicle dtype cache serves another run's list of the same length",
         (("vvlp_sumo/schema.py", "    if owner is not registry_ids:\n", "    if owner is None:\n"),),
     ),
+    Mutation(
+        "compiled_normals_reversed",
+        "the compiled standard normals fill their array from its end (numpy's values in another order)",
+        (("vvlp_sumo/normals.py", "    _fill(rng, out.reshape(-1))", "    _fill(rng, out.reshape(-1)[::-1])"),),
+    ),
 )
 
 

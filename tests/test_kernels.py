@@ -1,9 +1,12 @@
-"""The compiled-kernel helpers: the kernel cache's invalidation and the small-angle arctangent."""
+"""The compiled-kernel helpers: the kernel cache's invalidation, the small-angle arctangent and the
+compiled standard normal draws."""
 
 import numpy as np
+import pytest
 
 from vvlp_sumo.angles import atan2_near_zero
 from vvlp_sumo.jit import STAMP_NAME, refresh_kernel_cache
+from vvlp_sumo.normals import MIN_COMPILED_VALUES, standard_normals
 
 
 def test_kernel_cache_is_dropped_when_any_source_changes(tmp_path):
@@ -43,3 +46,19 @@ def test_atan2_near_zero_equals_arctan2():
     den[:8] = [1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, -1.0]
     got = np.array([atan2_near_zero(a, b) for a, b in zip(num, den)])
     np.testing.assert_allclose(got, np.arctan2(num, den), rtol=4e-16, atol=1e-300)
+
+
+@pytest.mark.parametrize("bit_generator", [np.random.PCG64, np.random.SFC64, np.random.MT19937, np.random.Philox])
+def test_compiled_standard_normals_are_numpys_values_and_leave_the_same_state(bit_generator):
+    """Every seeded result rests on the compiled draws being numpy's own: the same values in the
+    same order for each shape (compiled above MIN_COMPILED_VALUES, numpy's call below it), and
+    the generator left where numpy leaves it (the next draws, normal and uniform, agree). 2 000
+    000 values pass the ziggurat's rare tail and edge branches (~1 in 1 000 values) many times."""
+    shapes = [(2_000_000,), (MIN_COMPILED_VALUES - 1,), (0, 4), (31_000, 4), (7, 5, 2)]
+    ours, numpys = np.random.Generator(bit_generator(11)), np.random.Generator(bit_generator(11))
+    for shape in shapes:
+        got, want = standard_normals(ours, shape), numpys.standard_normal(shape)
+        assert got.shape == want.shape and got.dtype == want.dtype
+        np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(ours.standard_normal(5), numpys.standard_normal(5))
+    np.testing.assert_array_equal(ours.random(5), numpys.random(5))

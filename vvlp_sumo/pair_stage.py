@@ -37,6 +37,7 @@ from .config import Config
 from .containers import take_rows
 from .errors import VvlpError
 from .jit import kernel
+from .normals import standard_normals
 from .positioning import Estimator, Fix, PairMeasurements, Tracked
 from .positioning.tracking import PairTracks
 from .reasons import Reason
@@ -115,7 +116,7 @@ def running_fix_inputs(
     pos = cfg.positioning
     rows = len(index)
     disp = disp_xy_m - prev_disp_xy_m
-    noise = (lambda: rng.standard_normal(rows)) if rng is not None else (lambda: 0.0)
+    noise = (lambda: standard_normals(rng, rows)) if rng is not None else (lambda: 0.0)
     d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * noise()
     if pos.running_fix_angle == "from_x":
         angle = np.arctan2(disp[:, 1], disp[:, 0])

@@ -20,6 +20,7 @@ import numpy as np
 import scipy.fft as sp_fft
 
 from ..jit import inline_kernel, kernel
+from ..normals import standard_normals
 from .signals import LinkSignals
 
 #: Largest number of (link x sample) range-signal samples synthesised at once [values] (250 k
@@ -31,7 +32,7 @@ _WAVEFORM_CHUNK_VALUES = 250_000
 def analytic_noise(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
     """The standard normals of n links' quadrant lock-in estimates: (real parts (n, 4),
     imaginary parts (n, 4)), drawn in that order."""
-    return rng.standard_normal((n, 4)), rng.standard_normal((n, 4))
+    return standard_normals(rng, (n, 4)), standard_normals(rng, (n, 4))
 
 
 def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -50,7 +51,7 @@ def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: 
     sd1 = np.sqrt(sig.single_lockin_var_per_component_a2)
     z1 = (
         sig.amplitude_total_a * np.exp(-1j * sig.phase_mid_rad)
-        + (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * sd1
+        + (standard_normals(rng, n) + 1j * standard_normals(rng, n)) * sd1
     )
     return zq, z1
 
@@ -123,7 +124,7 @@ def waveform_lockin(
         m = s.stop - s.start
         shape = (m, n) if mean_of_angles else (0, 0)
         range_noise = noise_rng.standard_normal(shape, dtype=np.float32)
-        sums_noise = noise_rng.standard_normal((m, 5, 2))
+        sums_noise = standard_normals(noise_rng, (m, 5, 2))
         r_range = np.empty(shape, np.float32)
         _synthesise(
             sig.amplitude_a[s],
