@@ -53,7 +53,8 @@ def test_compiled_standard_normals_are_numpys_values_and_leave_the_same_state(bi
     """Every seeded result rests on the compiled draws being numpy's own: the same values in the
     same order for each shape (compiled above MIN_COMPILED_VALUES, numpy's call below it), and
     the generator left where numpy leaves it (the next draws, normal and uniform, agree). 2 000
-    000 values pass the ziggurat's rare tail and edge branches (~1 in 1 000 values) many times."""
+    000 values pass the ziggurat's slower branches many times: its wedges (~1 % of the values)
+    and its tail beyond 3.654 (2.6e-4 of them, ~500 values)."""
     shapes = [(2_000_000,), (MIN_COMPILED_VALUES - 1,), (0, 4), (31_000, 4), (7, 5, 2)]
     ours, numpys = np.random.Generator(bit_generator(11)), np.random.Generator(bit_generator(11))
     for shape in shapes:
