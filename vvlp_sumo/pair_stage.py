@@ -116,13 +116,13 @@ def running_fix_inputs(
     pos = cfg.positioning
     rows = len(index)
     disp = disp_xy_m - prev_disp_xy_m
-    noise = (lambda: standard_normals(rng, rows)) if rng is not None else (lambda: 0.0)
-    d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * noise()
+    noise = standard_normals(rng, (2, rows)) if rng is not None else np.zeros((2, rows))  # (d_v's, then alpha_v's)
+    d_v = np.hypot(disp[:, 0], disp[:, 1]) + pos.displacement_std_m * noise[0]
     if pos.running_fix_angle == "from_x":
         angle = np.arctan2(disp[:, 1], disp[:, 0])
     else:  # the survey's angle from +y, fed to formulas that expect it from +x
         angle = np.arctan2(disp[:, 0], disp[:, 1])
-    alpha = angle + np.radians(pos.heading_std_deg) * noise()
+    alpha = angle + np.radians(pos.heading_std_deg) * noise[1]
     if pos.running_fix_every == "odd":
         d_v = np.where(index % 2 == 1, d_v, np.nan)
     return PairMeasurements(

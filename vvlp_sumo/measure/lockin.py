@@ -32,7 +32,8 @@ _WAVEFORM_CHUNK_VALUES = 250_000
 def analytic_noise(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
     """The standard normals of n links' quadrant lock-in estimates: (real parts (n, 4),
     imaginary parts (n, 4)), drawn in that order."""
-    return standard_normals(rng, (n, 4)), standard_normals(rng, (n, 4))
+    noise = standard_normals(rng, (2, n, 4))  # (one call: all real parts, then all imaginary)
+    return noise[0], noise[1]
 
 
 def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -49,10 +50,8 @@ def analytic_lockin(sig: LinkSignals, rng: np.random.Generator, single_channel: 
     if not single_channel:
         return zq, zr
     sd1 = np.sqrt(sig.single_lockin_var_per_component_a2)
-    z1 = (
-        sig.amplitude_total_a * np.exp(-1j * sig.phase_mid_rad)
-        + (standard_normals(rng, n) + 1j * standard_normals(rng, n)) * sd1
-    )
+    noise = standard_normals(rng, (2, n))  # (real parts, then imaginary parts)
+    z1 = sig.amplitude_total_a * np.exp(-1j * sig.phase_mid_rad) + (noise[0] + 1j * noise[1]) * sd1
     return zq, z1
 
 
