@@ -509,9 +509,9 @@ seed = [0, 1]
 def test_a_study_leaves_no_process_and_its_workers_cpu_is_its_own(tmp_path):
     """run_study in this process: once it returns no process of it is left (the forkserver its
     workers came from has ended), and the workers' CPU time counts as this process's children's
-    (waited for through the server): at least half the runs' wall time (runs are CPU-bound),
-    and at least what the runs counted as their own (``cpu_s``, in runs.csv; within the
-    clocks' resolution), which is itself most of their wall time."""
+    (waited for through the server): at least what the runs counted as their own (``cpu_s``, in
+    runs.csv), within the clocks' resolution of 0.01 s per run. No share of wall time is
+    asserted: on a shared machine a run may get any share of a core."""
     import resource
 
     def children_cpu_s() -> float:
@@ -525,7 +525,9 @@ def test_a_study_leaves_no_process_and_its_workers_cpu_is_its_own(tmp_path):
     left = [p for p in _descendants(os.getpid()) if b"resource_tracker" not in _cmdline(p)]
     assert not left, "a process of the study outlived it"
     children = children_cpu_s() - before
-    assert children >= 0.5 * sum(r["wall_s"] for r in results)
     runs = pd.read_csv(tmp_path / "out" / "runs.csv")
     assert runs["cpu_s"].sum() == pytest.approx(sum(r["cpu_s"] for r in results))
-    assert 0.5 * runs["wall_s"].sum() <= runs["cpu_s"].sum() <= children + 0.01 * len(runs)
+    resolution_s = 0.01 * len(runs)
+    # the runs' own CPU time is well above the resolution, so the comparison below can fail
+    assert runs["cpu_s"].sum() > 2 * resolution_s
+    assert runs["cpu_s"].sum() <= children + resolution_s
