@@ -1271,6 +1271,17 @@ MUTATIONS = (
         "the compiled standard normals fill their array from its end (numpy's values in another order)",
         (("vvlp_sumo/normals.py", "    _fill(rng, out.reshape(-1))", "    _fill(rng, out.reshape(-1)[::-1])"),),
     ),
+    Mutation(
+        "cell_map_lanes_wholly_inside",
+        "the cell map draws only the lanes wholly inside the cells' extent (a lane crossing it left out)",
+        (
+            (
+                "vvlp_sumo/report/cell_map.py",
+                "    near = (hi[:, 0] >= x0) & (lo[:, 0] <= x1) & (hi[:, 1] >= y0) & (lo[:, 1] <= y1)",
+                "    near = (lo[:, 0] >= x0) & (hi[:, 0] <= x1) & (lo[:, 1] >= y0) & (hi[:, 1] <= y1)",
+            ),
+        ),
+    ),
 )
 
 

@@ -132,3 +132,22 @@ def test_the_outage_cdf_drawn_per_distinct_duration_is_the_empirical_cdf():
     drawn = y[np.searchsorted(x, q, side="right") - 1]  # a post-step line's height at q
     np.testing.assert_array_equal(drawn, (d[None, :] <= q[:, None]).sum(axis=1) / d.size)
     assert _cdf_steps(np.zeros(0))[0].size == 0
+
+
+def test_the_cell_maps_lanes_are_the_ones_near_its_cells_each_ended_by_a_break():
+    """The grey lanes beneath a cell map: one polyline of the lanes whose bounding box reaches
+    within the margin of the cells' extent (one crossing the extent with no point inside it
+    included), each followed by a NaN row (a break the renderer does not draw); lanes of fewer
+    than two points left out."""
+    from vvlp_sumo.report.cell_map import _lanes_path
+
+    inside = np.array([[1.0, 1.0], [2.0, 2.0], [3.0, 1.0]])
+    across = np.array([[-50.0, 5.0], [50.0, 5.0]])  # both ends outside in x, the line through it
+    near = np.array([[14.0, 0.0], [14.0, 3.0]])  # 4 m beyond x1 = 10, within the 5 m margin
+    far = np.array([[30.0, 0.0], [31.0, 0.0]])
+    point = np.array([[2.0, 2.0]])
+    xy = _lanes_path([inside, far, across, point, near], (0.0, 10.0, 0.0, 10.0), 5.0)
+    gap = np.full((1, 2), np.nan)
+    np.testing.assert_array_equal(xy, np.concatenate([inside, gap, across, gap, near, gap]))
+    assert _lanes_path([far, point], (0.0, 10.0, 0.0, 10.0), 5.0).shape == (0, 2)
+    assert _lanes_path([], (0.0, 10.0, 0.0, 10.0), 5.0).shape == (0, 2)

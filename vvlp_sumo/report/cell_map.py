@@ -16,7 +16,7 @@ import matplotlib.colors
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-from matplotlib.collections import LineCollection
+from matplotlib.lines import Line2D
 
 
 def cells_figure(cells: pd.DataFrame, lanes: list[np.ndarray], cell_m: float, title: str, path: Path) -> Path:
@@ -60,19 +60,25 @@ def cells_figure(cells: pd.DataFrame, lanes: list[np.ndarray], cell_m: float, ti
     if len(cells):
         # the lanes after the layout (inside the axes' limits they do not move it): a city's
         # thousands of lines drawn once, not once more for the layout
-        near = _near_lanes(lanes, extent, cell_m)
+        xy = _lanes_path(lanes, extent, cell_m)
         for ax in axes:
-            ax.add_collection(LineCollection(near, colors="0.55", linewidths=0.4, zorder=1))
+            ax.add_line(Line2D(xy[:, 0], xy[:, 1], color="0.55", linewidth=0.4, zorder=1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def _near_lanes(lanes: list[np.ndarray], extent, margin_m: float) -> list[np.ndarray]:
-    """The lanes within ``margin_m`` of ``extent`` (drawn in grey, thin, beneath the cells)."""
+def _lanes_path(lanes: list[np.ndarray], extent, margin_m: float) -> np.ndarray:
+    """The lanes within ``margin_m`` of ``extent`` as one polyline ((k, 2) [m]), a NaN row after
+    each lane (a break the renderer does not draw): one path for the renderer instead of one per
+    lane, and the lanes' bounding boxes from one pass over their points."""
+    lanes = [s for s in lanes if len(s) >= 2]
+    if not lanes:
+        return np.empty((0, 2))
+    starts = np.cumsum([0] + [len(s) for s in lanes[:-1]])
+    points = np.concatenate(lanes)
+    lo, hi = np.minimum.reduceat(points, starts), np.maximum.reduceat(points, starts)
     x0, x1, y0, y1 = extent[0] - margin_m, extent[1] + margin_m, extent[2] - margin_m, extent[3] + margin_m
-    return [
-        s
-        for s in lanes
-        if len(s) >= 2 and s[:, 0].max() >= x0 and s[:, 0].min() <= x1 and s[:, 1].max() >= y0 and s[:, 1].min() <= y1
-    ]
+    near = (hi[:, 0] >= x0) & (lo[:, 0] <= x1) & (hi[:, 1] >= y0) & (lo[:, 1] <= y1)
+    gap = np.full((1, 2), np.nan)
+    return np.concatenate([part for s, keep in zip(lanes, near) if keep for part in (s, gap)] or [np.empty((0, 2))])
