@@ -1272,6 +1272,28 @@ MUTATIONS = (
         (("vvlp_sumo/normals.py", "    _fill(rng, out.reshape(-1))", "    _fill(rng, out.reshape(-1)[::-1])"),),
     ),
     Mutation(
+        "sumo_options_as_written",
+        "a scenario's input files read from its .sumocfg as written, not as SUMO reads it (synonyms, no sections)",
+        (
+            (
+                "vvlp_sumo/cosim/scenarios.py",
+                "        _OPTIONS[key] = _sumos_copy(cfg) or SumoOptions(written, cfg.parent, False)",
+                "        _OPTIONS[key] = SumoOptions(written, cfg.parent, False)",
+            ),
+        ),
+    ),
+    Mutation(
+        "xml_includes_not_followed",
+        "the files a scenario's XML inputs include (<include href>) not among its input files",
+        (
+            (
+                "vvlp_sumo/cosim/scenarios.py",
+                "        for included in xml_includes(path):",
+                "        for included in []:",
+            ),
+        ),
+    ),
+    Mutation(
         "cell_map_lanes_wholly_inside",
         "the cell map draws only the lanes wholly inside the cells' extent (a lane crossing it left out)",
         (

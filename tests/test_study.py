@@ -90,28 +90,47 @@ def test_run_ids_follow_the_content_not_the_spelling(tmp_path):
     assert ids["edited"] != a.runs[0].run_id
 
 
-def test_changing_any_input_file_behind_the_scenario_changes_the_run_id(tmp_path):
-    """A .sumocfg naming a network, two route files, an additional file and a state to load, with
-    a replay's recording beside it: editing any one of them (or the configuration) gives another
-    run id; the untouched scenario keeps its id; a file it names that is missing counts too."""
-    from vvlp_sumo.cosim.scenarios import scenario_input_files
+#: One scenario's inputs spelt three ways: with SUMO's sections; as SUMO also reads it (option
+#: synonyms, no sections, the ``v`` attribute); and in a file SUMO rejects (an unknown option):
+#: then the ``<input>`` sections as written
+SCENARIO_CONFIGS = {
+    "sections": '<configuration><input><net-file value="net.net.xml"/><route-files value="a.rou.xml,b.rou.xml"/>'
+    '<additional-files value="poly.add.xml"/><load-state value="warm.state.xml"/></input></configuration>',
+    "synonyms": '<configuration><n v="net.net.xml"/><routes value="a.rou.xml,b.rou.xml"/><a value="poly.add.xml"/>'
+    '<load-state v="warm.state.xml"/></configuration>',
+    "rejected": '<configuration><input><net-file value="net.net.xml"/><route-files value="a.rou.xml,b.rou.xml"/>'
+    '<additional-files value="poly.add.xml"/><load-state value="warm.state.xml"/></input>'
+    '<processing><no-such-option value="1"/></processing></configuration>',
+}
+
+
+@pytest.mark.parametrize("spelling", SCENARIO_CONFIGS)
+def test_changing_any_input_file_behind_the_scenario_changes_the_run_id(tmp_path, spelling):
+    """A .sumocfg naming a network, two route files (one including a third from a subfolder,
+    ``<include href>``, which SUMO reads in its place), an additional file and a state to load,
+    with a replay's recording beside it: editing any one of them (or the configuration) gives
+    another run id; the untouched scenario keeps its id; a file it names that is missing counts
+    too."""
+    from vvlp_sumo.cosim.scenarios import scenario_input_files, sumo_options
 
     net = Path(__file__).parent / "data" / "straight" / "straight.net.xml"
     files = {
         "net.net.xml": net.read_text(),
-        "a.rou.xml": "<routes/>",
+        "a.rou.xml": '<routes><include href="inc/c.rou.xml"/></routes>',
+        "inc/c.rou.xml": "<routes/>",
         "b.rou.xml": "<routes/>",
         "poly.add.xml": "<additional/>",
         "warm.state.xml": "<snapshot/>",
         "s.replay.parquet": "recorded",
     }
+    (tmp_path / "inc").mkdir()
     for name, text in files.items():
         (tmp_path / name).write_text(text)
-    (tmp_path / "s.sumocfg").write_text(
-        '<configuration><input><net-file value="net.net.xml"/><route-files value="a.rou.xml,b.rou.xml"/>'
-        '<additional-files value="poly.add.xml"/><load-state value="warm.state.xml"/></input></configuration>'
-    )
-    assert {p.name for p in scenario_input_files(tmp_path / "s.sumocfg")} == {"s.sumocfg", *files}
+    (tmp_path / "s.sumocfg").write_text(SCENARIO_CONFIGS[spelling])
+    # (SUMO's own reading where it accepts the file)
+    assert sumo_options(tmp_path / "s.sumocfg").normalised == (spelling != "rejected")
+    named = {p.relative_to(tmp_path).as_posix() for p in scenario_input_files(tmp_path / "s.sumocfg")}
+    assert named == {"s.sumocfg", *files}
     study = write(tmp_path, "[study]\nscenario='s.sumocfg'\n", "study.toml")
 
     def run_id():
@@ -131,6 +150,26 @@ def test_changing_any_input_file_behind_the_scenario_changes_the_run_id(tmp_path
         assert run_id() == base, name
     (tmp_path / "b.rou.xml").unlink()
     assert run_id() != base
+
+
+@pytest.mark.parametrize(
+    "text, end_s",
+    [
+        ('<configuration><time><end value="42"/></time></configuration>', 42.0),
+        ('<configuration><end v="42"/></configuration>', 42.0),  # (SUMO's reading: no section, v)
+        ('<configuration><time><end value="42"/></time><no-such-option value="1"/></configuration>', 42.0),
+        ('<configuration><time><begin value="5"/></time></configuration>', None),
+        ("<configuration>", None),  # (not XML)
+    ],
+)
+def test_a_configurations_end_time_as_sumo_reads_it(tmp_path, text, end_s):
+    """A controlled run's default span ends at the configuration's end time: read as SUMO reads
+    it, also from a file SUMO rejects (the run then says why); none where it has none or is
+    not XML."""
+    from vvlp_sumo.cosim.scenarios import config_end_s
+
+    (tmp_path / "s.sumocfg").write_text(text)
+    assert config_end_s(tmp_path / "s.sumocfg") == end_s
 
 
 @pytest.mark.parametrize(

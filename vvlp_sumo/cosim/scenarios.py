@@ -6,11 +6,16 @@ package carries the same files as ``vvlp_sumo/scenario_files/``.
 
 from __future__ import annotations
 
+import gzip
 import hashlib
 import os
+import subprocess
+import tempfile
+import urllib.parse
 import xml.etree.ElementTree as ET
 from importlib import resources
 from pathlib import Path
+from typing import NamedTuple
 
 from ..errors import VvlpError
 
@@ -48,11 +53,15 @@ def resolve_scenario(name_or_path: str) -> Path:
 
 
 def config_end_s(sumocfg: str | Path) -> float | None:
-    """The ``<time><end>`` of a .sumocfg [s] (None: not set or not readable)."""
+    """The ``end`` time of a .sumocfg [s], as SUMO reads it (:func:`sumo_options`; None: not
+    set or not readable)."""
+    options = sumo_options(sumocfg)
+    if options is None:
+        return None
+    end = options.root.find("time/end") if options.normalised else _option(options.root, "end")
     try:
-        end = ET.parse(sumocfg).getroot().find("time/end")
-        return float(end.get("value")) if end is not None else None
-    except (OSError, ET.ParseError, TypeError, ValueError):
+        return float(end.get("value", end.get("v"))) if end is not None else None
+    except (TypeError, ValueError):
         return None
 
 
@@ -61,28 +70,116 @@ def config_end_s(sumocfg: str | Path) -> float | None:
 BESIDE_SUFFIXES = (".replay.parquet", ".pairs.csv", ".background.rou.xml")
 
 
-def config_inputs(sumocfg: str | Path) -> dict[str, list[Path]]:
-    """The files each ``<input>`` option of a ``.sumocfg`` names (``net-file``, ``route-files``,
-    ...: comma- or space-separated, resolved against the configuration's folder); empty where it
-    cannot be read."""
-    cfg = Path(sumocfg)
+class SumoOptions(NamedTuple):
+    """A configuration's options: ``root`` its XML, relative paths in it relative to ``base``;
+    ``normalised``: SUMO's own copy (long option names in their sections, file names URL-encoded
+    and comma-separated), else the file as written."""
+
+    root: ET.Element
+    base: Path
+    normalised: bool
+
+
+_OPTIONS: dict[tuple, SumoOptions] = {}
+
+
+def sumo_options(sumocfg: str | Path) -> SumoOptions | None:
+    """The options of ``sumocfg`` as SUMO reads them: SUMO's own normalised copy of the file
+    (``sumo -c ... --save-configuration``, which writes no output and loads no input), so that
+    what SUMO accepts counts as it does (synonyms such as ``n``, ``routes`` or ``a``, options
+    outside their sections, the ``v`` attribute); where SUMO rejects the file (an unknown option,
+    no SUMO program: the run will say so) the file as written; None where it cannot be read.
+    Cached per (path, size, modification time): a study asks for each of its runs."""
+    cfg = Path(sumocfg).resolve()
     try:
-        root = ET.parse(cfg).getroot()
+        st = cfg.stat()
+        written = ET.parse(cfg).getroot()
     except (OSError, ET.ParseError):
+        return None
+    key = (str(cfg), st.st_size, st.st_mtime_ns)
+    if key not in _OPTIONS:
+        _OPTIONS[key] = _sumos_copy(cfg) or SumoOptions(written, cfg.parent, False)
+    return _OPTIONS[key]
+
+
+def _sumos_copy(cfg: Path) -> SumoOptions | None:
+    """SUMO's normalised copy of ``cfg`` (None where SUMO rejects it or cannot be started). It
+    runs in the copy's folder: SUMO writes paths relative to its working folder or absolute."""
+    from .sumo_programs import sumo_binary
+
+    with tempfile.TemporaryDirectory(prefix="vvlp-sumocfg-") as tmp:
+        cmd = [sumo_binary("sumo"), "-c", str(cfg), "--save-configuration", "copy.sumocfg"]
+        try:
+            done = subprocess.run(cmd, cwd=tmp, capture_output=True, timeout=60)
+            root = ET.parse(Path(tmp) / "copy.sumocfg").getroot() if done.returncode == 0 else None
+        except (OSError, subprocess.SubprocessError, ET.ParseError):
+            root = None
+        return SumoOptions(root, Path(tmp).resolve(), True) if root is not None else None
+
+
+def _option(root: ET.Element, name: str) -> ET.Element | None:
+    """The element of option ``name`` in a configuration as written (SUMO reads an option's
+    element at any depth, sections or not)."""
+    return next(iter(root.iter(name)), None)
+
+
+def config_inputs(sumocfg: str | Path) -> dict[str, list[Path]]:
+    """The files each input option of a ``.sumocfg`` names (``net-file``, ``route-files``,
+    ...), as SUMO reads them (:func:`sumo_options`: comma-separated lists, resolved against the
+    configuration's folder); in a file SUMO rejects, the options of its ``<input>`` sections
+    (comma- or space-separated); empty where it cannot be read."""
+    options = sumo_options(sumocfg)
+    if options is None:
         return {}
     out: dict[str, list[Path]] = {}
-    for section in root.iter("input"):
+    for section in options.root.iter("input"):
         for option in section:
-            names = option.get("value", "").replace(",", " ").split()
-            out.setdefault(option.tag, []).extend((cfg.parent / name).resolve() for name in names)
+            value = option.get("value", option.get("v", ""))
+            if options.normalised:
+                names = [urllib.parse.unquote(name) for name in value.split(",") if name]
+            else:
+                names = value.replace(",", " ").split()
+            out.setdefault(option.tag, []).extend((options.base / name).resolve() for name in names)
     return out
 
 
+def xml_includes(path: Path) -> list[Path]:
+    """The files ``path`` (SUMO XML, gzipped or not) includes with ``<include href="..."/>``
+    (SUMO reads them in its place; relative to ``path``'s folder); none where it has none or
+    cannot be read. Parsed only where the bytes hold ``<include``; cached like :func:`file_digest`."""
+    try:
+        st = path.stat()
+    except OSError:
+        return []
+    key = (str(path), st.st_size, st.st_mtime_ns)
+    if key not in _INCLUDES:
+        _INCLUDES[key] = []
+        try:
+            with _open_xml(path) as f:
+                if b"<include" in f.read():
+                    f.seek(0)
+                    hrefs = [el.get("href") for _, el in ET.iterparse(f) if el.tag == "include"]
+                    _INCLUDES[key] = [(path.parent / h).resolve() for h in hrefs if h]
+        except (OSError, EOFError, ET.ParseError, gzip.BadGzipFile):
+            pass
+    return _INCLUDES[key]
+
+
+_INCLUDES: dict[tuple, list[Path]] = {}
+
+
+def _open_xml(path: Path):
+    with open(path, "rb") as f:
+        gzipped = f.read(2) == b"\x1f\x8b"
+    return gzip.open(path, "rb") if gzipped else open(path, "rb")
+
+
 def scenario_input_files(sumocfg: str | Path) -> list[Path]:
-    """Every file a run of ``sumocfg`` reads: the configuration, each file its ``<input>``
-    options name (net, routes, additionals, a state to load, ...; comma- or space-separated lists,
-    relative to the configuration's folder, a named .sumocfg followed in turn) and a replay's
-    files beside it. A file named but missing is listed too (the run will say so)."""
+    """Every file a run of ``sumocfg`` reads: the configuration, each file its input options
+    name as SUMO reads them (:func:`config_inputs`: net, routes, additionals, a state to load,
+    ...; a named .sumocfg followed in turn), each file one of those includes (:func:`xml_includes`,
+    in turn) and a replay's files beside it. A file named but missing is listed too (the run
+    will say so)."""
     seen: dict[Path, None] = {}
 
     def visit(cfg: Path) -> None:
@@ -95,7 +192,14 @@ def scenario_input_files(sumocfg: str | Path) -> list[Path]:
                 if path.suffix == ".sumocfg":
                     visit(path)
                 else:
-                    seen.setdefault(path, None)
+                    visit_xml(path)
+
+    def visit_xml(path: Path) -> None:
+        if path in seen:
+            return
+        seen[path] = None
+        for included in xml_includes(path):
+            visit_xml(included)
 
     visit(Path(sumocfg))
     first = Path(sumocfg).resolve()

@@ -36,6 +36,7 @@ it has finished by id, whatever order or executor produced them.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -115,12 +116,14 @@ class RunSpec:
             link=c["link"],
         )  # fmt: skip
 
-    @property
+    @functools.cached_property
     def run_id(self) -> str:
         """A hash of the run's content: its parameters, the resolved configuration (and the
         bytes of a pattern file it names) and every input file of the scenario
         (:func:`vvlp_sumo.cosim.scenarios.inputs_digest`: the .sumocfg, its network, routes,
-        additionals, a state to load, a replay's files), not their spelling or location."""
+        additionals, a state to load, the files they include, a replay's files), not their
+        spelling or location. Computed once per spec, when the study is expanded (a spec sent
+        to a worker carries it)."""
         from ..cosim.scenarios import file_digest, inputs_digest
 
         content = asdict(self)
