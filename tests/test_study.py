@@ -1,11 +1,13 @@
 """Fleet studies: study files, content-derived run ids, the local and Ray executors
 on the shipped example study, restart after a kill, and a failing run among good ones."""
 
+import json
 import os
 import signal
 import subprocess
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import pandas as pd
@@ -219,6 +221,9 @@ def test_the_example_study_runs_end_to_end_locally(example_local):
     # state over between the simulations of a process: docs/studies.md)
     metas = [driver.read_meta(example_local, run_id) for run_id in runs["run_id"]]
     assert [m["runs_before_in_process"] for m in metas] == [0] * 6
+    # each run's record names its parameters (the spec's fields) once, its id beside them
+    specs = {s.run_id: s for s in load_study(EXAMPLE).runs}
+    assert [m["spec"] == json.loads(json.dumps(asdict(specs[m["run_id"]]), default=str)) for m in metas] == [True] * 6
     summary = pd.read_parquet(example_local / "availability.parquet")
     assert set(summary["relation"].astype(str)) >= {"leader", "follower", "adjacent"}
     # more equipped vehicles, more leaders in view (penetration^2 of the pairs)

@@ -30,6 +30,7 @@ import os
 import shutil
 import sys
 import time
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -94,7 +95,7 @@ def write_result(out: Path, spec: RunSpec, result: dict) -> None:
         "node": result.get("node"),  # the Ray node that ran it (None: a local process)
         "runs_before_in_process": result.get("runs_before_in_process"),  # 0: a process of its own
         "finished_unix_s": time.time(),
-        "spec": {k: v for k, v in spec.__dict__.items()},
+        "spec": {f.name: getattr(spec, f.name) for f in fields(spec)},  # (its fields, not its cached id)
         "columns": spec.columns(),
     }
     if result.get("traceback"):
