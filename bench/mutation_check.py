@@ -1294,6 +1294,11 @@ MUTATIONS = (
         ),
     ),
     Mutation(
+        "include_search_without_overlap",
+        "the search for <include in an input file does not carry a block's tail over (split needles missed)",
+        (("vvlp_sumo/cosim/scenarios.py", "            tail = chunk[-(len(needle) - 1) :]", '            tail = b""'),),
+    ),
+    Mutation(
         "cell_map_lanes_wholly_inside",
         "the cell map draws only the lanes wholly inside the cells' extent (a lane crossing it left out)",
         (

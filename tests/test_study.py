@@ -154,6 +154,23 @@ def test_changing_any_input_file_behind_the_scenario_changes_the_run_id(tmp_path
     assert run_id() != base
 
 
+def test_an_include_is_found_across_the_blocks_a_file_is_read_in(tmp_path):
+    """Whether an input file includes another is read a block at a time: ``<include`` is found
+    wherever it starts, also split over two blocks, in plain and gzipped files; absent, not."""
+    import gzip
+
+    from vvlp_sumo.cosim.scenarios import _holds
+
+    needle = b"<include"
+    for start in range(0, 2 * 16):
+        data = b"x" * start + needle + b"y" * 5
+        (tmp_path / "a.xml").write_bytes(data)
+        (tmp_path / "a.xml.gz").write_bytes(gzip.compress(data))
+        assert _holds(tmp_path / "a.xml", needle, block=16), start
+        assert _holds(tmp_path / "a.xml.gz", needle, block=16), start
+        assert not _holds(tmp_path / "a.xml", b"<includ_", block=16), start
+
+
 @pytest.mark.parametrize(
     "text, end_s",
     [

@@ -103,8 +103,8 @@ def sumo_options(sumocfg: str | Path) -> SumoOptions | None:
 
 
 def _sumos_copy(cfg: Path) -> SumoOptions | None:
-    """SUMO's normalised copy of ``cfg`` (None where SUMO rejects it or cannot be started). It
-    runs in the copy's folder: SUMO writes paths relative to its working folder or absolute."""
+    """SUMO's normalised copy of ``cfg`` (None where SUMO rejects it or cannot be started), made
+    in the copy's folder: SUMO writes the copy's paths absolute or relative to that folder."""
     from .sumo_programs import sumo_binary
 
     with tempfile.TemporaryDirectory(prefix="vvlp-sumocfg-") as tmp:
@@ -143,10 +143,13 @@ def config_inputs(sumocfg: str | Path) -> dict[str, list[Path]]:
     return out
 
 
+_INCLUDES: dict[tuple, list[Path]] = {}
+
+
 def xml_includes(path: Path) -> list[Path]:
     """The files ``path`` (SUMO XML, gzipped or not) includes with ``<include href="..."/>``
     (SUMO reads them in its place; relative to ``path``'s folder); none where it has none or
-    cannot be read. Parsed only where the bytes hold ``<include``; cached like :func:`file_digest`."""
+    cannot be read. Parsed only where its bytes hold ``<include``; cached like :func:`file_digest`."""
     try:
         st = path.stat()
     except OSError:
@@ -155,23 +158,31 @@ def xml_includes(path: Path) -> list[Path]:
     if key not in _INCLUDES:
         _INCLUDES[key] = []
         try:
-            with _open_xml(path) as f:
-                if b"<include" in f.read():
-                    f.seek(0)
+            if _holds(path, b"<include"):
+                with _open_xml(path) as f:
                     hrefs = [el.get("href") for _, el in ET.iterparse(f) if el.tag == "include"]
-                    _INCLUDES[key] = [(path.parent / h).resolve() for h in hrefs if h]
+                _INCLUDES[key] = [(path.parent / h).resolve() for h in hrefs if h]
         except (OSError, EOFError, ET.ParseError, gzip.BadGzipFile):
             pass
     return _INCLUDES[key]
-
-
-_INCLUDES: dict[tuple, list[Path]] = {}
 
 
 def _open_xml(path: Path):
     with open(path, "rb") as f:
         gzipped = f.read(2) == b"\x1f\x8b"
     return gzip.open(path, "rb") if gzipped else open(path, "rb")
+
+
+def _holds(path: Path, needle: bytes, block: int = 1 << 20) -> bool:
+    """Whether the (decompressed) bytes of ``path`` hold ``needle``, read a block at a time (a
+    city's route file can be larger than memory would like)."""
+    tail = b""
+    with _open_xml(path) as f:
+        for chunk in iter(lambda: f.read(block), b""):
+            if needle in tail + chunk:
+                return True
+            tail = chunk[-(len(needle) - 1) :]
+    return False
 
 
 def scenario_input_files(sumocfg: str | Path) -> list[Path]:
