@@ -380,7 +380,11 @@ def _why_empty(manifest: dict) -> str:
     if manifest.get("vehicles_seen", 1) == 0:
         return "no vehicle was on the road during the VLP span (before its traffic starts or after it ends: --begin?)"
     if manifest.get("equipped_vehicles", 1) == 0:
-        return "no equipped vehicle (penetration 0, or every vehicle has vlp.equipped=false)"
+        return (
+            "no equipped vehicle (penetration 0, every vehicle has vlp.equipped=false, or only classes without "
+            "lights: trains, trams, bicycles, ...; a vType's param vlp.lightCount gives them lights, "
+            "docs/real_networks.md)"
+        )
     return "no pair of equipped vehicles was in view (range, field of view, facing faces, occlusion)"
 
 
