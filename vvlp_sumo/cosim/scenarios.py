@@ -103,12 +103,13 @@ def sumo_options(sumocfg: str | Path) -> SumoOptions | None:
 
 
 def _sumos_copy(cfg: Path) -> SumoOptions | None:
-    """SUMO's normalised copy of ``cfg`` (None where SUMO rejects it or cannot be started), made
-    in the copy's folder: SUMO writes the copy's paths absolute or relative to that folder."""
-    from .sumo_programs import sumo_binary
+    """SUMO's normalised copy of ``cfg`` (None where SUMO rejects it or cannot be started), by
+    the wheel's ``sumo`` (libsumo's version, whatever is on PATH), made in the copy's folder:
+    SUMO writes the copy's paths absolute or relative to that folder."""
+    from .sumo_programs import wheel_binary
 
     with tempfile.TemporaryDirectory(prefix="vvlp-sumocfg-") as tmp:
-        cmd = [sumo_binary("sumo"), "-c", str(cfg), "--save-configuration", "copy.sumocfg"]
+        cmd = [wheel_binary("sumo"), "-c", str(cfg), "--save-configuration", "copy.sumocfg"]
         try:
             done = subprocess.run(cmd, cwd=tmp, capture_output=True, timeout=60)
             root = ET.parse(Path(tmp) / "copy.sumocfg").getroot() if done.returncode == 0 else None

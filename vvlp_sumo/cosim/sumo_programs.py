@@ -11,9 +11,12 @@ from pathlib import Path
 def sumo_binary(name: str) -> str:
     """A SUMO program (``sumo``, ``sumo-gui``, ``netconvert``, ...): the one on PATH, else the
     wheel's."""
-    found = shutil.which(name)
-    if found:
-        return found
+    return shutil.which(name) or wheel_binary(name)
+
+
+def wheel_binary(name: str) -> str:
+    """The eclipse-sumo wheel's program ``name``: the SUMO version libsumo is (reading a
+    configuration as a run will)."""
     import sumo
 
     return os.path.join(sumo.SUMO_HOME, "bin", name)
