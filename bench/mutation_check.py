@@ -1166,7 +1166,7 @@ MUTATIONS = (
     Mutation(
         "counted_shares_flag_once_per_group",
         "a study run's share counts mark a group once it has a flagged row instead of counting them",
-        (("vvlp_sumo/study/method_counts.py", "out[k, g] += 1", "out[k, g] = 1"),),
+        (("vvlp_sumo/study/method_counts.py", "out[g, k] += flags[k, r]", "out[g, k] |= flags[k, r]"),),
     ),
     Mutation(
         "horizontal_frames_on_grades",
@@ -1297,6 +1297,17 @@ MUTATIONS = (
         "include_search_without_overlap",
         "the search for <include in an input file does not carry a block's tail over (split needles missed)",
         (("vvlp_sumo/cosim/scenarios.py", "            tail = chunk[-(len(needle) - 1) :]", '            tail = b""'),),
+    ),
+    Mutation(
+        "flag_counts_of_the_first_flag",
+        "a run table counts every method's flags as the first method's",
+        (
+            (
+                "vvlp_sumo/study/method_counts.py",
+                "            out[g, k] += flags[k, r]",
+                "            out[g, k] += flags[0, r]",
+            ),
+        ),
     ),
     Mutation(
         "cell_map_lanes_wholly_inside",

@@ -15,13 +15,16 @@ from ..jit import kernel
 
 @kernel
 def _counts(group: np.ndarray, rows: np.ndarray, flags: np.ndarray, n_groups: int) -> np.ndarray:
-    out = np.zeros((flags.shape[0], n_groups), np.int64)
+    n_flags = flags.shape[0]
+    # a group's counts side by side, each flag added as 0 or 1: no branch on the flag (a fix's
+    # flag is set about half the time, where a branch mispredicts: 74 ms against 10 ms for 8
+    # flags of 1.6 million rows)
+    out = np.zeros((n_groups, n_flags), np.int64)
     for j in range(group.size):
         g, r = group[j], rows[j]
-        for k in range(flags.shape[0]):
-            if flags[k, r]:
-                out[k, g] += 1
-    return out
+        for k in range(n_flags):
+            out[g, k] += flags[k, r]
+    return out.T.copy()
 
 
 def flag_counts(group: np.ndarray, rows: np.ndarray, flags: np.ndarray, n_groups: int) -> np.ndarray:
