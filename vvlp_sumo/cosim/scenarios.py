@@ -58,7 +58,7 @@ def config_end_s(sumocfg: str | Path) -> float | None:
     options = sumo_options(sumocfg)
     if options is None:
         return None
-    end = options.root.find("time/end") if options.normalised else _option(options.root, "end")
+    end = next(options.root.iter("end"), None)  # (SUMO reads an option at any depth, sections or not)
     try:
         return float(end.get("value", end.get("v"))) if end is not None else None
     except (TypeError, ValueError):
@@ -91,15 +91,26 @@ def sumo_options(sumocfg: str | Path) -> SumoOptions | None:
     no SUMO program: the run will say so) the file as written; None where it cannot be read.
     Cached per (path, size, modification time): a study asks for each of its runs."""
     cfg = Path(sumocfg).resolve()
-    try:
-        st = cfg.stat()
-        written = ET.parse(cfg).getroot()
-    except (OSError, ET.ParseError):
+    key = _file_key(cfg)
+    if key is None:
         return None
-    key = (str(cfg), st.st_size, st.st_mtime_ns)
     if key not in _OPTIONS:
+        try:
+            written = ET.parse(cfg).getroot()
+        except (OSError, ET.ParseError):
+            return None
         _OPTIONS[key] = _sumos_copy(cfg) or SumoOptions(written, cfg.parent, False)
     return _OPTIONS[key]
+
+
+def _file_key(path: Path) -> tuple | None:
+    """(path, size, modification time) of a file, the key of this module's caches (None: it
+    cannot be read)."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return str(path), st.st_size, st.st_mtime_ns
 
 
 def _sumos_copy(cfg: Path) -> SumoOptions | None:
@@ -116,12 +127,6 @@ def _sumos_copy(cfg: Path) -> SumoOptions | None:
         except (OSError, subprocess.SubprocessError, ET.ParseError):
             root = None
         return SumoOptions(root, Path(tmp).resolve(), True) if root is not None else None
-
-
-def _option(root: ET.Element, name: str) -> ET.Element | None:
-    """The element of option ``name`` in a configuration as written (SUMO reads an option's
-    element at any depth, sections or not)."""
-    return next(iter(root.iter(name)), None)
 
 
 def config_inputs(sumocfg: str | Path) -> dict[str, list[Path]]:
@@ -151,11 +156,9 @@ def xml_includes(path: Path) -> list[Path]:
     """The files ``path`` (SUMO XML, gzipped or not) includes with ``<include href="..."/>``
     (SUMO reads them in its place; relative to ``path``'s folder); none where it has none or
     cannot be read. Parsed only where its bytes hold ``<include``; cached like :func:`file_digest`."""
-    try:
-        st = path.stat()
-    except OSError:
+    key = _file_key(path)
+    if key is None:
         return []
-    key = (str(path), st.st_size, st.st_mtime_ns)
     if key not in _INCLUDES:
         _INCLUDES[key] = []
         try:
@@ -228,11 +231,9 @@ _DIGESTS: dict[tuple, str] = {}
 def file_digest(path: Path) -> str:
     """SHA-256 of a file's bytes ("missing" where it cannot be read), cached per (path, size,
     modification time): a study computes its runs' ids often."""
-    try:
-        st = path.stat()
-    except OSError:
+    key = _file_key(path)
+    if key is None:
         return "missing"
-    key = (str(path), st.st_size, st.st_mtime_ns)
     if key not in _DIGESTS:
         digest = hashlib.sha256()
         with open(path, "rb") as f:
